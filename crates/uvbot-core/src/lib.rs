@@ -1,0 +1,86 @@
+//! Shared vocabulary of uvbot: geometry aliases, unit conversions, and the
+//! [`LineOfSight`] trait that lets the dose model ask the scene about shadows
+//! without depending on it.
+//!
+//! Units: SI everywhere inside uvbot (metres, seconds, watts, W/m² for
+//! irradiance, J/m² for dose). The conversions here are the only place
+//! mJ/cm² and µW/cm² appear; they are used at input parsing and in reports.
+//!
+//! This crate owns no algorithms.
+
+/// A point in 3D, metres.
+pub type Point3 = nalgebra::Point3<f64>;
+/// A vector in 3D, metres (or unitless when a direction).
+pub type Vector3 = nalgebra::Vector3<f64>;
+/// A unit vector in 3D.
+pub type UnitVector3 = nalgebra::Unit<nalgebra::Vector3<f64>>;
+/// A rigid transform; by convention named `world_from_body`.
+pub type Isometry3 = nalgebra::Isometry3<f64>;
+/// A rotation in 3D.
+pub type UnitQuaternion = nalgebra::UnitQuaternion<f64>;
+
+/// 1 mJ/cm² = 10 J/m².
+pub const J_PER_M2_PER_MJ_PER_CM2: f64 = 10.0;
+/// 1 µW/cm² = 0.01 W/m².
+pub const W_PER_M2_PER_UW_PER_CM2: f64 = 0.01;
+
+/// Converts a dose in mJ/cm² to J/m².
+///
+/// ```
+/// assert_eq!(uvbot_core::dose_j_per_m2(22.0), 220.0);
+/// ```
+pub fn dose_j_per_m2(dose_mj_per_cm2: f64) -> f64 {
+    dose_mj_per_cm2 * J_PER_M2_PER_MJ_PER_CM2
+}
+
+/// Converts a dose in J/m² to mJ/cm².
+pub fn dose_mj_per_cm2(dose_j_per_m2: f64) -> f64 {
+    dose_j_per_m2 / J_PER_M2_PER_MJ_PER_CM2
+}
+
+/// Converts an irradiance in W/m² to µW/cm².
+///
+/// ```
+/// assert!((uvbot_core::irradiance_uw_per_cm2(1.0) - 100.0).abs() < 1e-12);
+/// ```
+pub fn irradiance_uw_per_cm2(irradiance_w_per_m2: f64) -> f64 {
+    irradiance_w_per_m2 / W_PER_M2_PER_UW_PER_CM2
+}
+
+/// Formats seconds as `mm:ss` (minutes may exceed 59), as the paper's tables do.
+///
+/// ```
+/// assert_eq!(uvbot_core::format_mm_ss(1466.0), "24:26");
+/// ```
+pub fn format_mm_ss(duration_secs: f64) -> String {
+    let total = duration_secs.max(0.0).round() as u64;
+    format!("{:02}:{:02}", total / 60, total % 60)
+}
+
+/// Answers whether the straight segment between two points is free of
+/// opaque geometry. Implemented by the scene (ray casts against its BVH);
+/// the dose model only sees this trait.
+pub trait LineOfSight: Sync {
+    /// `true` when nothing opaque lies strictly between `from` and `to`.
+    fn is_clear(&self, from: &Point3, to: &Point3) -> bool;
+}
+
+/// A world with nothing in it: every line of sight is clear.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EmptyWorld;
+
+impl LineOfSight for EmptyWorld {
+    fn is_clear(&self, _from: &Point3, _to: &Point3) -> bool {
+        true
+    }
+}
+
+/// Returns a unit vector orthogonal to `v` (any one; deterministic).
+pub fn any_orthogonal(v: &Vector3) -> Vector3 {
+    let helper = if v.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    v.cross(&helper).normalize()
+}

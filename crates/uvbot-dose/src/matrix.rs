@@ -1,0 +1,305 @@
+//! The dose matrix: mean irradiance of every emitter (path segment or
+//! standing stop) on every surface point, with occlusion, stored sparse.
+//!
+//! Entry `a[i][j]` is the mean irradiance (W/m²) of emitter `j` on point
+//! `i`, so that the dose of point `i` is `Σ_j a[i][j]·Δt_j` (J/m²).
+//!
+//! **Sparsity.** Per row, entries below `relative_drop × (row maximum)` are
+//! dropped. Dropping only lowers `A·Δt`, so a plan that meets its targets
+//! on the sparse matrix meets them on the full one too; a point's planned
+//! dose under-states its true dose by at most `relative_drop × row_max × ΣΔt`.
+//!
+//! **Occlusion.** For every kept pair, each tube (at the emitter's middle
+//! pose) is cut into sub-segments; a ray from the point to the middle of
+//! each sub-segment's front part decides whether that sub-segment is seen.
+//! The irradiance is then the exact closed form over the seen sub-segments
+//! only, averaged over the emitter's motion. Far tubes (farther than
+//! `far_field_m`) get one ray each.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use uvbot_core::{LineOfSight, Point3, UnitVector3};
+
+use crate::{DoseError, Emitter};
+
+/// Settings of the dose-matrix assembly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DoseMatrixSettings {
+    /// Drop entries below this fraction of the row's largest entry. Default 1e-3.
+    pub relative_drop: f64,
+    /// Sub-segments per tube for the shadow test near the point. Default 6.
+    pub occlusion_subsegments: usize,
+    /// Beyond this distance a tube gets a single shadow ray. Default 1.0 m.
+    pub far_field_m: f64,
+    /// Ray origins are lifted off the surface by this much, m. Default 1e-4.
+    pub ray_offset_m: f64,
+    /// Whether to cast shadow rays at all. Default true.
+    pub occlusion: bool,
+}
+
+impl Default for DoseMatrixSettings {
+    fn default() -> Self {
+        DoseMatrixSettings {
+            relative_drop: 1e-3,
+            occlusion_subsegments: 6,
+            far_field_m: 1.0,
+            ray_offset_m: 1e-4,
+            occlusion: true,
+        }
+    }
+}
+
+impl DoseMatrixSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), DoseError> {
+        if !(0.0..1.0).contains(&self.relative_drop) {
+            return Err(DoseError::Setting {
+                field: "relative_drop",
+                expected: "a number in [0, 1)",
+                value: self.relative_drop,
+            });
+        }
+        if self.occlusion_subsegments == 0 || self.occlusion_subsegments > 1000 {
+            return Err(DoseError::Setting {
+                field: "occlusion_subsegments",
+                expected: "an integer in 1..=1000",
+                value: self.occlusion_subsegments as f64,
+            });
+        }
+        for (field, value) in [("far_field_m", self.far_field_m), ("ray_offset_m", self.ray_offset_m)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(DoseError::Setting {
+                    field,
+                    expected: "a finite number ≥ 0",
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Sparse row-major (CSR) matrix of mean irradiances, W/m².
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DoseMatrix {
+    /// Number of rows (surface points).
+    pub rows: usize,
+    /// Number of columns (emitters).
+    pub cols: usize,
+    /// Row `i` occupies `row_start[i]..row_start[i+1]`.
+    pub row_start: Vec<usize>,
+    /// Column of each stored entry, increasing within a row.
+    pub col: Vec<u32>,
+    /// Value of each stored entry, W/m².
+    pub value_w_per_m2: Vec<f64>,
+}
+
+/// Counters of an assembly, for benchmarks and reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct AssemblyStats {
+    /// Point–emitter pairs evaluated by the closed form.
+    pub pairs_evaluated: u64,
+    /// Pairs that were shadow-tested.
+    pub pairs_ray_tested: u64,
+    /// Shadow rays cast.
+    pub rays_cast: u64,
+}
+
+impl DoseMatrix {
+    /// Entries of row `i` as `(column, W/m²)`.
+    pub fn row(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.row_start[i]..self.row_start[i + 1];
+        self.col[r.clone()]
+            .iter()
+            .zip(&self.value_w_per_m2[r])
+            .map(|(&c, &v)| (c as usize, v))
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.col.len()
+    }
+
+    /// `A·x`: the dose (J/m²) of every point for dwell times `x` (s).
+    pub fn mul(&self, dwell_s: &[f64]) -> Vec<f64> {
+        (0..self.rows)
+            .into_par_iter()
+            .map(|i| self.row(i).map(|(j, v)| v * dwell_s[j]).sum())
+            .collect()
+    }
+
+    /// Builds a matrix from dense rows (tests, small cases).
+    pub fn from_dense(rows: &[Vec<f64>]) -> Self {
+        let cols = rows.first().map_or(0, Vec::len);
+        let mut m = DoseMatrix {
+            rows: rows.len(),
+            cols,
+            row_start: vec![0],
+            col: vec![],
+            value_w_per_m2: vec![],
+        };
+        for r in rows {
+            for (j, &v) in r.iter().enumerate() {
+                if v != 0.0 {
+                    m.col.push(j as u32);
+                    m.value_w_per_m2.push(v);
+                }
+            }
+            m.row_start.push(m.col.len());
+        }
+        m
+    }
+
+    /// Assembles the matrix for points (with unit normals) and emitters.
+    /// `progress` is called with the number of rows finished (from many threads).
+    pub fn assemble(
+        points: &[Point3],
+        normals: &[UnitVector3],
+        emitters: &[Emitter],
+        world: &dyn LineOfSight,
+        settings: &DoseMatrixSettings,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(DoseMatrix, AssemblyStats), DoseError> {
+        settings.validate()?;
+        if points.len() != normals.len() {
+            return Err(DoseError::Mismatch {
+                points: points.len(),
+                normals: normals.len(),
+            });
+        }
+        if emitters.len() > u32::MAX as usize {
+            return Err(DoseError::TooManyEmitters(emitters.len()));
+        }
+        let rows: Vec<(Vec<(u32, f64)>, AssemblyStats)> = points
+            .par_iter()
+            .zip(normals.par_iter())
+            .map(|(p, n)| {
+                let r = assemble_row(p, n, emitters, world, settings);
+                progress(1);
+                r
+            })
+            .collect();
+        let mut m = DoseMatrix {
+            rows: points.len(),
+            cols: emitters.len(),
+            row_start: Vec::with_capacity(points.len() + 1),
+            col: vec![],
+            value_w_per_m2: vec![],
+        };
+        let mut stats = AssemblyStats::default();
+        m.row_start.push(0);
+        for (row, s) in rows {
+            for (c, v) in row {
+                if !v.is_finite() {
+                    return Err(DoseError::PointOnTube { emitter: c as usize });
+                }
+                m.col.push(c);
+                m.value_w_per_m2.push(v);
+            }
+            m.row_start.push(m.col.len());
+            stats.pairs_evaluated += s.pairs_evaluated;
+            stats.pairs_ray_tested += s.pairs_ray_tested;
+            stats.rays_cast += s.rays_cast;
+        }
+        Ok((m, stats))
+    }
+}
+
+fn assemble_row(
+    p: &Point3,
+    n: &UnitVector3,
+    emitters: &[Emitter],
+    world: &dyn LineOfSight,
+    settings: &DoseMatrixSettings,
+) -> (Vec<(u32, f64)>, AssemblyStats) {
+    let mut stats = AssemblyStats::default();
+    let mut candidates: Vec<(u32, f64)> = emitters
+        .iter()
+        .enumerate()
+        .filter_map(|(j, e)| {
+            let v = e.mean_irradiance(p, n);
+            (v > 0.0).then_some((j as u32, v))
+        })
+        .collect();
+    stats.pairs_evaluated = emitters.len() as u64;
+    // Largest first: occlusion only lowers a value, so once the unoccluded value
+    // falls below the threshold of the running maximum, so does everything after it.
+    candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let mut kept = Vec::new();
+    let mut row_max = 0.0f64;
+    for (j, unoccluded) in candidates {
+        if unoccluded < settings.relative_drop * row_max {
+            break;
+        }
+        let value = if settings.occlusion {
+            stats.pairs_ray_tested += 1;
+            occluded_mean(p, n, &emitters[j as usize], unoccluded, world, settings, &mut stats)
+        } else {
+            unoccluded
+        };
+        if value > 0.0 {
+            kept.push((j, value));
+            row_max = row_max.max(value);
+        }
+    }
+    kept.retain(|&(_, v)| v >= settings.relative_drop * row_max);
+    kept.sort_by_key(|&(j, _)| j);
+    (kept, stats)
+}
+
+/// Mean irradiance of one emitter with shadows.
+fn occluded_mean(
+    p: &Point3,
+    n: &UnitVector3,
+    e: &Emitter,
+    unoccluded: f64,
+    world: &dyn LineOfSight,
+    settings: &DoseMatrixSettings,
+    stats: &mut AssemblyStats,
+) -> f64 {
+    let origin = p + n.into_inner() * settings.ray_offset_m;
+    let mid = e.tubes_at(0.5);
+    // visible[k] = list of seen (a, b) axis ranges of tube k
+    let mut seen: Vec<Vec<(f64, f64)>> = Vec::with_capacity(mid.len());
+    let mut all_seen = true;
+    for tube in &mid {
+        let half = 0.5 * tube.length_m;
+        let far = (tube.center_m - p).norm() > settings.far_field_m;
+        let k = if far { 1 } else { settings.occlusion_subsegments };
+        let mut ranges = Vec::with_capacity(k);
+        for s in 0..k {
+            let a = -half + tube.length_m * s as f64 / k as f64;
+            let b = -half + tube.length_m * (s + 1) as f64 / k as f64;
+            let Some((lo, hi)) = tube.front_interval(p, n, a, b) else {
+                continue; // behind the plane: contributes nothing either way
+            };
+            stats.rays_cast += 1;
+            if world.is_clear(&origin, &tube.point_at(0.5 * (lo + hi))) {
+                ranges.push((a, b));
+            } else {
+                all_seen = false;
+            }
+        }
+        seen.push(ranges);
+    }
+    if all_seen {
+        return unoccluded;
+    }
+    e.nodes()
+        .iter()
+        .map(|&(t, w)| {
+            let tubes = e.tubes_at(t);
+            w * tubes
+                .iter()
+                .zip(&seen)
+                .map(|(tb, ranges)| {
+                    ranges
+                        .iter()
+                        .map(|&(a, b)| tb.irradiance_exact_range(p, n, a, b))
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}

@@ -1,0 +1,269 @@
+//! The scene file as written by users: serde structs mirroring the TOML.
+//! Every length is in metres, every angle in degrees (the names say so),
+//! doses in mJ/cm² (converted to J/m² when the [`crate::Scene`] is built).
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scene file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Name of the scene (free text).
+    pub name: String,
+    /// Room shell: floor polygon and height.
+    pub room: RoomFile,
+    /// The objects in the room.
+    #[serde(default)]
+    pub objects: Vec<ObjectFile>,
+    /// Dosimeter cards.
+    #[serde(default)]
+    pub cards: Vec<CardFile>,
+    /// The robot; defaults follow the paper.
+    #[serde(default)]
+    pub robot: RobotFile,
+    /// Dose standards; defaults follow the paper.
+    #[serde(default)]
+    pub dose: DoseFile,
+    /// Surface sampling.
+    #[serde(default)]
+    pub sampling: SamplingFile,
+    /// Which object classes are hotspots (high-touch).
+    #[serde(default)]
+    pub risk: RiskFile,
+}
+
+/// The room shell.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomFile {
+    /// Floor polygon, counter-clockwise `[x, y]` corners, m.
+    pub floor_polygon_m: Vec<[f64; 2]>,
+    /// Ceiling height, m.
+    pub height_m: f64,
+}
+
+/// One object.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    /// Unique id, used by cards.
+    pub id: String,
+    /// Object class (looked up in the risk table).
+    pub class: String,
+    /// Overrides the risk table: `true` hotspot, `false` not.
+    #[serde(default)]
+    pub hotspot: Option<bool>,
+    /// Whether its surfaces are disinfection targets (default true); `false`
+    /// makes it an occluder only.
+    #[serde(default = "yes")]
+    pub target: bool,
+    /// Origin of the object's frame in the room, m. Boxes and cylinders
+    /// stand on this point: centred in x and y, from z = 0 up.
+    pub position_m: [f64; 3],
+    /// Rotation about the vertical axis, degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// The shape.
+    pub geometry: GeometryFile,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A shape in the object's frame.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum GeometryFile {
+    /// A box `size_m = [x, y, z]`, standing on the origin.
+    Box {
+        /// Edge lengths, m.
+        size_m: [f64; 3],
+    },
+    /// A vertical cylinder standing on the origin.
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Height, m.
+        height_m: f64,
+    },
+    /// A triangle mesh file (OBJ, STL or PLY), path relative to the scene file.
+    Mesh {
+        /// Path of the mesh.
+        file: String,
+        /// Uniform scale applied to the file's coordinates (default 1: metres).
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A dosimeter card.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CardFile {
+    /// Unique id.
+    pub id: String,
+    /// Position of the card's face, m.
+    pub position_m: [f64; 3],
+    /// Outward normal of the card's face (normalised on load).
+    pub normal: [f64; 3],
+    /// The object the card sits on.
+    pub object: String,
+}
+
+/// A lamp type in the file.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LampFile {
+    /// Emitting length, m.
+    pub length_m: f64,
+    /// UV-C output, W.
+    pub uvc_flux_w: f64,
+}
+
+/// The robot.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotFile {
+    /// Head tube type. Default: Philips 4 W, 0.9 W UV-C over 0.136 m.
+    pub head_lamp: LampFile,
+    /// Tube spacing `d` on the head (tubes at +d, 0, −d), m. Default 0.035.
+    pub head_spacing_m: f64,
+    /// Back tube type. Default: Philips 15 W, 4.0 W UV-C over 0.437 m.
+    pub back_lamp: LampFile,
+    /// Number of back tubes (vertical, at the chassis' rear corners). Default 2.
+    pub back_lamp_count: usize,
+    /// Head standoff from the surface, m. Default 0.30 (paper III.B).
+    pub standoff_m: f64,
+    /// Fastest head speed along a path, m/s. Default 0.25.
+    pub max_head_speed_m_per_s: f64,
+    /// Chassis `[length, width, height]`, m. Default 0.8 × 0.6 × 0.9 (paper IV).
+    pub chassis_size_m: [f64; 3],
+    /// Arm reach envelope: the head stays within this distance of the
+    /// shoulder, m. Default 0.70 (TM5-700 nominal reach).
+    pub reach_m: f64,
+    /// The head stays at least this far from the shoulder, m. Default 0.25.
+    pub min_reach_m: f64,
+    /// Height of the arm's shoulder above the floor, m. Default 1.045
+    /// (chassis top 0.9 m + joint 1 offset 0.1451 m).
+    pub shoulder_height_m: f64,
+    /// Row spacing of the sweep, m. Default 0.15.
+    pub row_spacing_m: f64,
+    /// Length of one path segment, m. Default 0.10.
+    pub segment_length_m: f64,
+    /// Head clearance from any object, m. Default 0.05.
+    pub clearance_m: f64,
+}
+
+impl Default for RobotFile {
+    fn default() -> Self {
+        RobotFile {
+            head_lamp: LampFile {
+                length_m: 0.136,
+                uvc_flux_w: 0.9,
+            },
+            head_spacing_m: 0.035,
+            back_lamp: LampFile {
+                length_m: 0.437,
+                uvc_flux_w: 4.0,
+            },
+            back_lamp_count: 2,
+            standoff_m: 0.30,
+            max_head_speed_m_per_s: 0.25,
+            chassis_size_m: [0.8, 0.6, 0.9],
+            reach_m: 0.70,
+            min_reach_m: 0.25,
+            shoulder_height_m: 1.045,
+            row_spacing_m: 0.15,
+            segment_length_m: 0.10,
+            clearance_m: 0.05,
+        }
+    }
+}
+
+/// Dose standards, mJ/cm².
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DoseFile {
+    /// Planning target on hotspot surfaces. Default 22.
+    pub hotspot_target_mj_per_cm2: f64,
+    /// Planning target on other surfaces. Default 5.
+    pub other_target_mj_per_cm2: f64,
+    /// Evaluation threshold of HCR. Default 25.
+    pub hcr_threshold_mj_per_cm2: f64,
+    /// Evaluation threshold of OCR. Default 5.
+    pub ocr_threshold_mj_per_cm2: f64,
+    /// Shortest dwell per arm segment, s. Default 0.1 (Algorithm 1).
+    pub min_segment_dwell_s: f64,
+}
+
+impl Default for DoseFile {
+    fn default() -> Self {
+        DoseFile {
+            hotspot_target_mj_per_cm2: 22.0,
+            other_target_mj_per_cm2: 5.0,
+            hcr_threshold_mj_per_cm2: 25.0,
+            ocr_threshold_mj_per_cm2: 5.0,
+            min_segment_dwell_s: 0.1,
+        }
+    }
+}
+
+/// Surface sampling.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SamplingFile {
+    /// Sampled points per square metre of surface. Default 400 (one per 25 cm²).
+    pub points_per_m2: f64,
+    /// Seed of the sampler.
+    pub seed: u64,
+}
+
+impl Default for SamplingFile {
+    fn default() -> Self {
+        SamplingFile {
+            points_per_m2: 400.0,
+            seed: 1,
+        }
+    }
+}
+
+/// The class → risk table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RiskFile {
+    /// Classes that are hotspots.
+    pub hotspot_classes: Vec<String>,
+}
+
+/// High-touch classes from the paper (III.A) and infection-control practice.
+pub const DEFAULT_HOTSPOT_CLASSES: &[&str] = &[
+    "armless_chair",
+    "office_chair",
+    "chair",
+    "examination_table",
+    "bed_rail",
+    "side_rail",
+    "medical_machine",
+    "medical_device",
+    "monitor",
+    "iv_pole",
+    "switch",
+    "sink",
+    "table",
+    "overbed_table",
+    "door_handle",
+    "bedside_cabinet",
+];
+
+impl Default for RiskFile {
+    fn default() -> Self {
+        RiskFile {
+            hotspot_classes: DEFAULT_HOTSPOT_CLASSES.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+}

@@ -1,0 +1,4 @@
+//! wip
+pub mod format;
+pub mod locate;
+pub mod mesh;

@@ -1,0 +1,136 @@
+//! Loading triangle meshes from OBJ (`tobj`), STL (`stl_io`) and PLY
+//! (`ply-rs-bw`) files.
+
+use std::path::Path;
+
+use uvbot_core::Point3;
+
+/// Vertices and triangles of a loaded mesh, in the file's coordinates.
+#[derive(Debug, Clone, Default)]
+pub struct RawMesh {
+    /// Vertex positions.
+    pub vertices: Vec<Point3>,
+    /// Triangles as vertex indices.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Loads a mesh, choosing the reader by extension. The error is a sentence
+/// saying what is wrong with the file.
+pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let mesh = match ext.as_str() {
+        "obj" => load_obj(path)?,
+        "stl" => load_stl(path)?,
+        "ply" => load_ply(path)?,
+        other => {
+            return Err(format!(
+                "unsupported mesh extension `.{other}` (expected .obj, .stl or .ply)"
+            ))
+        }
+    };
+    if mesh.triangles.is_empty() {
+        return Err("the mesh has no triangles".into());
+    }
+    let n = mesh.vertices.len() as u32;
+    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+        return Err(format!("a triangle {t:?} indexes past the {n} vertices"));
+    }
+    if let Some(v) = mesh.vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
+        return Err(format!("a vertex is not finite: {v}"));
+    }
+    Ok(mesh)
+}
+
+fn load_obj(path: &Path) -> Result<RawMesh, String> {
+    let (models, _) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS).map_err(|e| e.to_string())?;
+    let mut out = RawMesh::default();
+    for m in models {
+        let base = out.vertices.len() as u32;
+        out.vertices.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|c| Point3::new(c[0] as f64, c[1] as f64, c[2] as f64)),
+        );
+        out.triangles.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|c| [base + c[0], base + c[1], base + c[2]]),
+        );
+    }
+    Ok(out)
+}
+
+fn load_stl(path: &Path) -> Result<RawMesh, String> {
+    let mut f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let stl = stl_io::read_stl(&mut f).map_err(|e| e.to_string())?;
+    Ok(RawMesh {
+        vertices: stl
+            .vertices
+            .iter()
+            .map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+            .collect(),
+        triangles: stl
+            .faces
+            .iter()
+            .map(|f| {
+                [
+                    f.vertices[0] as u32,
+                    f.vertices[1] as u32,
+                    f.vertices[2] as u32,
+                ]
+            })
+            .collect(),
+    })
+}
+
+fn load_ply(path: &Path) -> Result<RawMesh, String> {
+    use ply_rs_bw::{parser::Parser, ply::Property};
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut reader = std::io::BufReader::new(f);
+    let parser = Parser::<ply_rs_bw::ply::DefaultElement>::new();
+    let ply = parser.read_ply(&mut reader).map_err(|e| e.to_string())?;
+    let num = |p: Option<&Property>| -> Option<f64> {
+        match p? {
+            Property::Float(v) => Some(*v as f64),
+            Property::Double(v) => Some(*v),
+            Property::Int(v) => Some(*v as f64),
+            Property::UInt(v) => Some(*v as f64),
+            Property::Short(v) => Some(*v as f64),
+            Property::UShort(v) => Some(*v as f64),
+            Property::Char(v) => Some(*v as f64),
+            Property::UChar(v) => Some(*v as f64),
+            _ => None,
+        }
+    };
+    let mut out = RawMesh::default();
+    for (i, v) in ply.payload.get("vertex").into_iter().flatten().enumerate() {
+        let (Some(x), Some(y), Some(z)) = (num(v.get("x")), num(v.get("y")), num(v.get("z"))) else {
+            return Err(format!("vertex {i} lacks numeric x, y, z"));
+        };
+        out.vertices.push(Point3::new(x, y, z));
+    }
+    for (i, f) in ply.payload.get("face").into_iter().flatten().enumerate() {
+        let idx: Vec<u32> = match f.get("vertex_indices").or_else(|| f.get("vertex_index")) {
+            Some(Property::ListInt(l)) => l.iter().map(|&x| x.max(0) as u32).collect(),
+            Some(Property::ListUInt(l)) => l.clone(),
+            Some(Property::ListUChar(l)) => l.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListUShort(l)) => l.iter().map(|&x| x as u32).collect(),
+            Some(Property::ListShort(l)) => l.iter().map(|&x| x.max(0) as u32).collect(),
+            _ => return Err(format!("face {i} lacks a vertex_indices list")),
+        };
+        if idx.len() < 3 {
+            return Err(format!("face {i} has {} vertices", idx.len()));
+        }
+        // fan triangulation of a convex polygon face
+        for k in 1..idx.len() - 1 {
+            out.triangles.push([idx[0], idx[k], idx[k + 1]]);
+        }
+    }
+    Ok(out)
+}
