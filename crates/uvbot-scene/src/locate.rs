@@ -88,6 +88,6 @@ mod tests {
         assert_eq!(p.to_string(), "objects[1].geometry.size_m[2]");
         // a missing field falls back to its parent
         let q = FieldPath::default().key("objects").index(0).key("geometry");
-        assert_eq!(locate(src, &q), Some(6));
+        assert_eq!(locate(src, &q), Some(5)); // the `[[objects]]` header
     }
 }

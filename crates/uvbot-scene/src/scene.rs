@@ -1,0 +1,610 @@
+//! The validated scene: every number checked, units converted to SI,
+//! shapes turned into world-space triangles, plus the ray-cast BVH.
+
+use std::path::{Path, PathBuf};
+
+use parry3d_f64::query::{Ray, RayCast};
+use parry3d_f64::shape::TriMesh;
+use uvbot_core::{dose_j_per_m2, Isometry3, LineOfSight, Point3, UnitVector3, Vector3};
+
+use crate::format::{GeometryFile, LampFile, SceneFile};
+use crate::locate::{line_of, locate, FieldPath};
+use crate::mesh::load_mesh;
+use crate::SceneError;
+
+/// Sides of the polygon that stands in for a cylinder in the ray-cast mesh.
+pub const CYLINDER_SIDES: usize = 48;
+
+/// A shape in its object's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// A box standing on the origin, `[x, y, z]` edge lengths, m.
+    Box {
+        /// Edge lengths, m.
+        size_m: Vector3,
+    },
+    /// A vertical cylinder standing on the origin.
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Height, m.
+        height_m: f64,
+    },
+    /// A triangle mesh (vertices already scaled, in the object frame).
+    Mesh {
+        /// Where it was read from.
+        file: PathBuf,
+    },
+}
+
+/// A validated object.
+#[derive(Debug, Clone)]
+pub struct Object {
+    /// Unique id.
+    pub id: String,
+    /// Class name.
+    pub class: String,
+    /// Hotspot (high-touch) or not, after the risk table and overrides.
+    pub hotspot: bool,
+    /// Whether its surfaces are disinfection targets.
+    pub target: bool,
+    /// Pose of the object in the room.
+    pub world_from_object: Isometry3,
+    /// Its shape.
+    pub shape: Shape,
+    /// Its surface as world-space triangles, outward-facing (counter-clockwise seen from outside).
+    pub triangles: Vec<[Point3; 3]>,
+}
+
+impl Object {
+    /// Whether a world point lies strictly inside the solid (boxes and
+    /// cylinders only; meshes answer `false`: they may be open).
+    pub fn contains(&self, point_in_world: &Point3) -> bool {
+        let p = self.world_from_object.inverse_transform_point(point_in_world);
+        match &self.shape {
+            Shape::Box { size_m } => {
+                p.x.abs() < 0.5 * size_m.x && p.y.abs() < 0.5 * size_m.y && p.z > 0.0 && p.z < size_m.z
+            }
+            Shape::Cylinder { radius_m, height_m } => {
+                p.x * p.x + p.y * p.y < radius_m * radius_m && p.z > 0.0 && p.z < *height_m
+            }
+            Shape::Mesh { .. } => false,
+        }
+    }
+
+    /// Axis-aligned bounds of the object in the world, `(min, max)`.
+    pub fn bounds(&self) -> (Point3, Point3) {
+        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        for t in &self.triangles {
+            for v in t {
+                lo = lo.inf(v);
+                hi = hi.sup(v);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Surface area, m².
+    pub fn area_m2(&self) -> f64 {
+        self.triangles.iter().map(triangle_area).sum()
+    }
+}
+
+/// Area of a triangle, m².
+pub fn triangle_area(t: &[Point3; 3]) -> f64 {
+    0.5 * (t[1] - t[0]).cross(&(t[2] - t[0])).norm()
+}
+
+/// A validated dosimeter card.
+#[derive(Debug, Clone)]
+pub struct Card {
+    /// Unique id.
+    pub id: String,
+    /// Position of its face.
+    pub position_m: Point3,
+    /// Outward normal of its face.
+    pub normal: UnitVector3,
+    /// Index of the object it sits on.
+    pub object: usize,
+}
+
+/// A lamp type (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lamp {
+    /// Emitting length, m.
+    pub length_m: f64,
+    /// UV-C flux, W.
+    pub uvc_flux_w: f64,
+}
+
+/// The robot, validated.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Head tube type.
+    pub head_lamp: Lamp,
+    /// Head tube spacing `d`, m.
+    pub head_spacing_m: f64,
+    /// Back tube type.
+    pub back_lamp: Lamp,
+    /// Number of back tubes.
+    pub back_lamp_count: usize,
+    /// Standoff, m.
+    pub standoff_m: f64,
+    /// Fastest head speed, m/s.
+    pub max_head_speed_m_per_s: f64,
+    /// Chassis `[length, width, height]`, m.
+    pub chassis_size_m: Vector3,
+    /// Reach envelope outer radius from the shoulder, m.
+    pub reach_m: f64,
+    /// Reach envelope inner radius, m.
+    pub min_reach_m: f64,
+    /// Shoulder height above the floor, m.
+    pub shoulder_height_m: f64,
+    /// Sweep row spacing, m.
+    pub row_spacing_m: f64,
+    /// Path segment length, m.
+    pub segment_length_m: f64,
+    /// Head clearance from objects, m.
+    pub clearance_m: f64,
+}
+
+/// Dose standards, SI (J/m², s).
+#[derive(Debug, Clone, Copy)]
+pub struct Standards {
+    /// Planning target on hotspots, J/m².
+    pub hotspot_target_j_per_m2: f64,
+    /// Planning target elsewhere, J/m².
+    pub other_target_j_per_m2: f64,
+    /// HCR threshold, J/m².
+    pub hcr_threshold_j_per_m2: f64,
+    /// OCR threshold, J/m².
+    pub ocr_threshold_j_per_m2: f64,
+    /// Shortest dwell of an arm segment, s.
+    pub min_segment_dwell_s: f64,
+}
+
+/// A validated scene, ready for sampling, planning and ray casts.
+pub struct Scene {
+    /// Name.
+    pub name: String,
+    /// Where it was read from (`<built-in NAME>` for built-ins).
+    pub source: String,
+    /// Floor polygon (counter-clockwise), m.
+    pub floor_polygon_m: Vec<[f64; 2]>,
+    /// Ceiling height, m.
+    pub height_m: f64,
+    /// Objects, in file order.
+    pub objects: Vec<Object>,
+    /// Cards, in file order.
+    pub cards: Vec<Card>,
+    /// Robot.
+    pub robot: Robot,
+    /// Dose standards.
+    pub standards: Standards,
+    /// Sampled points per m².
+    pub points_per_m2: f64,
+    /// Sampling seed.
+    pub seed: u64,
+    bvh: Option<TriMesh>,
+}
+
+impl std::fmt::Debug for Scene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("name", &self.name)
+            .field("objects", &self.objects.len())
+            .field("cards", &self.cards.len())
+            .finish()
+    }
+}
+
+impl LineOfSight for Scene {
+    fn is_clear(&self, from: &Point3, to: &Point3) -> bool {
+        let Some(bvh) = &self.bvh else { return true };
+        let d = to - from;
+        let ray = Ray::new(
+            parry3d_f64::math::Vector::new(from.x, from.y, from.z),
+            parry3d_f64::math::Vector::new(d.x, d.y, d.z),
+        );
+        // time of impact in units of |d|: stop just short of the target
+        !bvh.intersects_local_ray(&ray, 1.0 - 1e-9)
+    }
+}
+
+impl Scene {
+    /// Whether a point lies inside the room's floor polygon (x, y only).
+    pub fn floor_contains(&self, x: f64, y: f64) -> bool {
+        point_in_polygon(&self.floor_polygon_m, x, y)
+    }
+
+    /// Whether a point is in free space: inside the room and inside no solid.
+    pub fn is_free(&self, p: &Point3) -> bool {
+        p.z > 0.0
+            && p.z < self.height_m
+            && self.floor_contains(p.x, p.y)
+            && !self.objects.iter().any(|o| o.contains(p))
+    }
+
+    /// Object index by id.
+    pub fn object_index(&self, id: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.id == id)
+    }
+}
+
+/// Even-odd point-in-polygon test.
+pub fn point_in_polygon(poly: &[[f64; 2]], x: f64, y: f64) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    for i in 0..n {
+        let [xi, yi] = poly[i];
+        let [xj, yj] = poly[(i + n - 1) % n];
+        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+struct Checker<'a> {
+    file: &'a str,
+    source: &'a str,
+}
+
+impl Checker<'_> {
+    fn invalid(&self, path: FieldPath, expected: &str, value: impl std::fmt::Display) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            line: locate(self.source, &path),
+            field: path.to_string(),
+            expected: expected.to_string(),
+            value: value.to_string(),
+        }
+    }
+
+    fn positive(&self, path: FieldPath, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.invalid(path, "a finite number > 0", v))
+        }
+    }
+
+    fn finite(&self, path: FieldPath, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.invalid(path, "a finite number", v))
+        }
+    }
+
+    fn finite3(&self, path: FieldPath, v: [f64; 3]) -> Result<Vector3, SceneError> {
+        for (i, c) in v.iter().enumerate() {
+            self.finite(path.clone().index(i), *c)?;
+        }
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    }
+
+    fn lamp(&self, path: FieldPath, l: &LampFile) -> Result<Lamp, SceneError> {
+        Ok(Lamp {
+            length_m: self.positive(path.clone().key("length_m"), l.length_m)?,
+            uvc_flux_w: self.positive(path.key("uvc_flux_w"), l.uvc_flux_w)?,
+        })
+    }
+}
+
+/// Parses and validates a scene from TOML text. `file` names it in errors;
+/// mesh paths are resolved against `base_dir`.
+pub fn parse_scene(source: &str, file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+    let raw: SceneFile = toml::from_str(source).map_err(|e| {
+        let (line, column) = match e.span() {
+            Some(span) => {
+                let line = line_of(source, span.start);
+                let line_start = source[..span.start].rfind('\n').map_or(0, |i| i + 1);
+                (Some(line), Some(span.start - line_start + 1))
+            }
+            None => (None, None),
+        };
+        SceneError::Parse {
+            file: file.to_string(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    build(raw, source, file, base_dir)
+}
+
+/// Reads a scene file from disk.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let source = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    parse_scene(&source, &path.display().to_string(), base)
+}
+
+fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+    let c = Checker { file, source };
+    let root = FieldPath::default;
+
+    // room
+    let poly_path = root().key("room").key("floor_polygon_m");
+    if raw.room.floor_polygon_m.len() < 3 {
+        return Err(c.invalid(poly_path, "at least 3 corners", raw.room.floor_polygon_m.len()));
+    }
+    for (i, p) in raw.room.floor_polygon_m.iter().enumerate() {
+        for (k, v) in p.iter().enumerate() {
+            c.finite(poly_path.clone().index(i).index(k), *v)?;
+        }
+    }
+    let mut floor = raw.room.floor_polygon_m.clone();
+    let area2: f64 = (0..floor.len())
+        .map(|i| {
+            let [x0, y0] = floor[i];
+            let [x1, y1] = floor[(i + 1) % floor.len()];
+            x0 * y1 - x1 * y0
+        })
+        .sum();
+    if area2.abs() < 1e-6 {
+        return Err(c.invalid(poly_path, "a polygon with non-zero area", "zero area"));
+    }
+    if area2 < 0.0 {
+        floor.reverse(); // same polygon, counter-clockwise inside
+    }
+    let height_m = c.positive(root().key("room").key("height_m"), raw.room.height_m)?;
+
+    // risk table
+    let hotspot_classes = &raw.risk.hotspot_classes;
+
+    // objects
+    let mut objects: Vec<Object> = Vec::with_capacity(raw.objects.len());
+    for (i, o) in raw.objects.iter().enumerate() {
+        let path = root().key("objects").index(i);
+        if o.id.trim().is_empty() {
+            return Err(c.invalid(path.key("id"), "a non-empty id", "\"\""));
+        }
+        if objects.iter().any(|p| p.id == o.id) {
+            return Err(c.invalid(path.key("id"), "an id not used by another object", &o.id));
+        }
+        let pos = c.finite3(path.clone().key("position_m"), o.position_m)?;
+        let yaw = c.finite(path.clone().key("yaw_deg"), o.yaw_deg)?.to_radians();
+        let world_from_object = Isometry3::new(pos, Vector3::z() * yaw);
+        let gpath = path.clone().key("geometry");
+        let (shape, local): (Shape, Vec<[Point3; 3]>) = match &o.geometry {
+            GeometryFile::Box { size_m } => {
+                let mut s = Vector3::zeros();
+                for k in 0..3 {
+                    s[k] = c.positive(gpath.clone().key("size_m").index(k), size_m[k])?;
+                }
+                (Shape::Box { size_m: s }, box_triangles(&s))
+            }
+            GeometryFile::Cylinder { radius_m, height_m } => {
+                let r = c.positive(gpath.clone().key("radius_m"), *radius_m)?;
+                let h = c.positive(gpath.clone().key("height_m"), *height_m)?;
+                (
+                    Shape::Cylinder {
+                        radius_m: r,
+                        height_m: h,
+                    },
+                    cylinder_triangles(r, h, CYLINDER_SIDES),
+                )
+            }
+            GeometryFile::Mesh { file: mesh_file, scale } => {
+                let scale = c.positive(gpath.clone().key("scale"), *scale)?;
+                let full = base_dir.join(mesh_file);
+                let mesh = load_mesh(&full).map_err(|reason| SceneError::Mesh {
+                    file: file.to_string(),
+                    line: locate(source, &gpath.clone().key("file")),
+                    field: gpath.clone().key("file").to_string(),
+                    mesh_file: full.display().to_string(),
+                    reason,
+                })?;
+                let tris = mesh
+                    .triangles
+                    .iter()
+                    .map(|t| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale)))
+                    .filter(|t| triangle_area(t) > 0.0)
+                    .collect();
+                (Shape::Mesh { file: full }, tris)
+            }
+        };
+        let triangles = local
+            .iter()
+            .map(|t| t.map(|v| world_from_object * v))
+            .collect();
+        let hotspot = o
+            .hotspot
+            .unwrap_or_else(|| hotspot_classes.iter().any(|h| h == &o.class));
+        let obj = Object {
+            id: o.id.clone(),
+            class: o.class.clone(),
+            hotspot,
+            target: o.target,
+            world_from_object,
+            shape,
+            triangles,
+        };
+        if !point_in_polygon(&floor, pos.x, pos.y) {
+            return Err(c.invalid(
+                path.key("position_m"),
+                "a position inside the room's floor polygon",
+                format!("[{}, {}, {}]", pos.x, pos.y, pos.z),
+            ));
+        }
+        objects.push(obj);
+    }
+
+    // cards
+    let mut cards: Vec<Card> = Vec::with_capacity(raw.cards.len());
+    for (i, k) in raw.cards.iter().enumerate() {
+        let path = root().key("cards").index(i);
+        if cards.iter().any(|p| p.id == k.id) {
+            return Err(c.invalid(path.key("id"), "an id not used by another card", &k.id));
+        }
+        let pos = c.finite3(path.clone().key("position_m"), k.position_m)?;
+        let n = c.finite3(path.clone().key("normal"), k.normal)?;
+        if n.norm() < 1e-9 {
+            return Err(c.invalid(path.key("normal"), "a non-zero normal", "[0, 0, 0]"));
+        }
+        let Some(object) = objects.iter().position(|o| o.id == k.object) else {
+            return Err(c.invalid(path.key("object"), "the id of an object in this scene", &k.object));
+        };
+        cards.push(Card {
+            id: k.id.clone(),
+            position_m: Point3::from(pos),
+            normal: UnitVector3::new_normalize(n),
+            object,
+        });
+    }
+
+    // robot
+    let rp = || root().key("robot");
+    let r = &raw.robot;
+    let robot = Robot {
+        head_lamp: c.lamp(rp().key("head_lamp"), &r.head_lamp)?,
+        head_spacing_m: c.positive(rp().key("head_spacing_m"), r.head_spacing_m)?,
+        back_lamp: c.lamp(rp().key("back_lamp"), &r.back_lamp)?,
+        back_lamp_count: if r.back_lamp_count <= 8 {
+            r.back_lamp_count
+        } else {
+            return Err(c.invalid(rp().key("back_lamp_count"), "an integer in 0..=8", r.back_lamp_count));
+        },
+        standoff_m: c.positive(rp().key("standoff_m"), r.standoff_m)?,
+        max_head_speed_m_per_s: c.positive(rp().key("max_head_speed_m_per_s"), r.max_head_speed_m_per_s)?,
+        chassis_size_m: {
+            let mut s = Vector3::zeros();
+            for k in 0..3 {
+                s[k] = c.positive(rp().key("chassis_size_m").index(k), r.chassis_size_m[k])?;
+            }
+            s
+        },
+        reach_m: c.positive(rp().key("reach_m"), r.reach_m)?,
+        min_reach_m: {
+            let v = c.finite(rp().key("min_reach_m"), r.min_reach_m)?;
+            if v < 0.0 || v >= r.reach_m {
+                return Err(c.invalid(rp().key("min_reach_m"), "a number in [0, reach_m)", v));
+            }
+            v
+        },
+        shoulder_height_m: c.positive(rp().key("shoulder_height_m"), r.shoulder_height_m)?,
+        row_spacing_m: c.positive(rp().key("row_spacing_m"), r.row_spacing_m)?,
+        segment_length_m: c.positive(rp().key("segment_length_m"), r.segment_length_m)?,
+        clearance_m: {
+            let v = c.finite(rp().key("clearance_m"), r.clearance_m)?;
+            if v < 0.0 {
+                return Err(c.invalid(rp().key("clearance_m"), "a number ≥ 0", v));
+            }
+            v
+        },
+    };
+
+    let dp = || root().key("dose");
+    let d = &raw.dose;
+    let standards = Standards {
+        hotspot_target_j_per_m2: dose_j_per_m2(c.positive(dp().key("hotspot_target_mj_per_cm2"), d.hotspot_target_mj_per_cm2)?),
+        other_target_j_per_m2: dose_j_per_m2(c.positive(dp().key("other_target_mj_per_cm2"), d.other_target_mj_per_cm2)?),
+        hcr_threshold_j_per_m2: dose_j_per_m2(c.positive(dp().key("hcr_threshold_mj_per_cm2"), d.hcr_threshold_mj_per_cm2)?),
+        ocr_threshold_j_per_m2: dose_j_per_m2(c.positive(dp().key("ocr_threshold_mj_per_cm2"), d.ocr_threshold_mj_per_cm2)?),
+        min_segment_dwell_s: {
+            let v = c.finite(dp().key("min_segment_dwell_s"), d.min_segment_dwell_s)?;
+            if v < 0.0 {
+                return Err(c.invalid(dp().key("min_segment_dwell_s"), "a number ≥ 0", v));
+            }
+            v
+        },
+    };
+    let points_per_m2 = raw.sampling.points_per_m2;
+    if !(points_per_m2.is_finite() && points_per_m2 > 0.0 && points_per_m2 <= 1e6) {
+        return Err(c.invalid(root().key("sampling").key("points_per_m2"), "a number in (0, 1e6]", points_per_m2));
+    }
+
+    // The ray-cast mesh: every object plus the walls (the floor and ceiling
+    // are not needed: no ray between two points in the room leaves it vertically).
+    let mut tris: Vec<[Point3; 3]> = objects.iter().flat_map(|o| o.triangles.iter().copied()).collect();
+    for i in 0..floor.len() {
+        let [x0, y0] = floor[i];
+        let [x1, y1] = floor[(i + 1) % floor.len()];
+        let a = Point3::new(x0, y0, 0.0);
+        let b = Point3::new(x1, y1, 0.0);
+        let cc = Point3::new(x1, y1, height_m);
+        let dd = Point3::new(x0, y0, height_m);
+        tris.push([a, b, cc]);
+        tris.push([a, cc, dd]);
+    }
+    let bvh = build_bvh(&tris).map_err(|message| SceneError::Io {
+        file: file.to_string(),
+        message,
+    })?;
+
+    Ok(Scene {
+        name: raw.name,
+        source: file.to_string(),
+        floor_polygon_m: floor,
+        height_m,
+        objects,
+        cards,
+        robot,
+        standards,
+        points_per_m2,
+        seed: raw.sampling.seed,
+        bvh,
+    })
+}
+
+fn build_bvh(tris: &[[Point3; 3]]) -> Result<Option<TriMesh>, String> {
+    if tris.is_empty() {
+        return Ok(None);
+    }
+    let mut vertices = Vec::with_capacity(tris.len() * 3);
+    let mut indices = Vec::with_capacity(tris.len());
+    for t in tris {
+        let base = vertices.len() as u32;
+        for v in t {
+            vertices.push(parry3d_f64::math::Vector::new(v.x, v.y, v.z));
+        }
+        indices.push([base, base + 1, base + 2]);
+    }
+    TriMesh::new(vertices, indices)
+        .map(Some)
+        .map_err(|e| format!("cannot build the ray-cast mesh: {e:?}"))
+}
+
+/// The 12 outward triangles of a box standing on the origin.
+pub fn box_triangles(s: &Vector3) -> Vec<[Point3; 3]> {
+    let (hx, hy, h) = (0.5 * s.x, 0.5 * s.y, s.z);
+    let v = |x: f64, y: f64, z: f64| Point3::new(x * hx, y * hy, z * h);
+    let quads = [
+        // +x, -x, +y, -y, top, bottom; corners counter-clockwise seen from outside
+        [v(1., -1., 0.), v(1., 1., 0.), v(1., 1., 1.), v(1., -1., 1.)],
+        [v(-1., 1., 0.), v(-1., -1., 0.), v(-1., -1., 1.), v(-1., 1., 1.)],
+        [v(1., 1., 0.), v(-1., 1., 0.), v(-1., 1., 1.), v(1., 1., 1.)],
+        [v(-1., -1., 0.), v(1., -1., 0.), v(1., -1., 1.), v(-1., -1., 1.)],
+        [v(-1., -1., 1.), v(1., -1., 1.), v(1., 1., 1.), v(-1., 1., 1.)],
+        [v(-1., 1., 0.), v(1., 1., 0.), v(1., -1., 0.), v(-1., -1., 0.)],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect()
+}
+
+/// Outward triangles of a vertical cylinder standing on the origin, as a prism of `sides` sides.
+pub fn cylinder_triangles(r: f64, h: f64, sides: usize) -> Vec<[Point3; 3]> {
+    let ring = |k: usize, z: f64| {
+        let a = std::f64::consts::TAU * k as f64 / sides as f64;
+        Point3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let mut out = Vec::with_capacity(sides * 4);
+    let (bottom, top) = (Point3::new(0.0, 0.0, 0.0), Point3::new(0.0, 0.0, h));
+    for k in 0..sides {
+        let (a0, a1) = (ring(k, 0.0), ring(k + 1, 0.0));
+        let (b0, b1) = (ring(k, h), ring(k + 1, h));
+        out.push([a0, a1, b1]);
+        out.push([a0, b1, b0]);
+        out.push([top, b0, b1]);
+        out.push([bottom, a1, a0]);
+    }
+    out
+}
