@@ -151,6 +151,10 @@ pub struct RobotFile {
     /// Height of the arm's shoulder above the floor, m. Default 1.045
     /// (chassis top 0.9 m + joint 1 offset 0.1451 m).
     pub shoulder_height_m: f64,
+    /// The arm's base sits this far ahead of the chassis centre, m. Default 0.25.
+    pub arm_mount_forward_m: f64,
+    /// Height of the back tubes' centres above the floor, m. Default 0.35.
+    pub back_lamp_height_m: f64,
     /// Row spacing of the sweep, m. Default 0.15.
     pub row_spacing_m: f64,
     /// Length of one path segment, m. Default 0.10.
@@ -178,6 +182,8 @@ impl Default for RobotFile {
             reach_m: 0.70,
             min_reach_m: 0.25,
             shoulder_height_m: 1.045,
+            arm_mount_forward_m: 0.25,
+            back_lamp_height_m: 0.35,
             row_spacing_m: 0.15,
             segment_length_m: 0.10,
             clearance_m: 0.05,

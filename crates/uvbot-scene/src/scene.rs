@@ -60,15 +60,32 @@ impl Object {
     /// Whether a world point lies strictly inside the solid (boxes and
     /// cylinders only; meshes answer `false`: they may be open).
     pub fn contains(&self, point_in_world: &Point3) -> bool {
+        self.contains_inflated(point_in_world, 0.0)
+    }
+
+    /// Whether a world point lies within `margin_m` of the solid (or inside
+    /// it). Boxes are inflated as boxes, cylinders as cylinders; meshes use
+    /// their bounding box.
+    pub fn contains_inflated(&self, point_in_world: &Point3, margin_m: f64) -> bool {
         let p = self.world_from_object.inverse_transform_point(point_in_world);
+        let m = margin_m;
         match &self.shape {
             Shape::Box { size_m } => {
-                p.x.abs() < 0.5 * size_m.x && p.y.abs() < 0.5 * size_m.y && p.z > 0.0 && p.z < size_m.z
+                p.x.abs() < 0.5 * size_m.x + m
+                    && p.y.abs() < 0.5 * size_m.y + m
+                    && p.z > -m
+                    && p.z < size_m.z + m
             }
             Shape::Cylinder { radius_m, height_m } => {
-                p.x * p.x + p.y * p.y < radius_m * radius_m && p.z > 0.0 && p.z < *height_m
+                (p.x * p.x + p.y * p.y).sqrt() < radius_m + m && p.z > -m && p.z < height_m + m
             }
-            Shape::Mesh { .. } => false,
+            Shape::Mesh { .. } => {
+                if m <= 0.0 {
+                    return false;
+                }
+                let (lo, hi) = self.bounds();
+                (0..3).all(|k| point_in_world[k] > lo[k] - m && point_in_world[k] < hi[k] + m)
+            }
         }
     }
 
@@ -141,6 +158,10 @@ pub struct Robot {
     pub min_reach_m: f64,
     /// Shoulder height above the floor, m.
     pub shoulder_height_m: f64,
+    /// Arm base ahead of the chassis centre, m.
+    pub arm_mount_forward_m: f64,
+    /// Back tube centre height, m.
+    pub back_lamp_height_m: f64,
     /// Sweep row spacing, m.
     pub row_spacing_m: f64,
     /// Path segment length, m.
@@ -224,6 +245,18 @@ impl Scene {
             && p.z < self.height_m
             && self.floor_contains(p.x, p.y)
             && !self.objects.iter().any(|o| o.contains(p))
+    }
+
+    /// Whether a point is at least `clearance_m` from every object, the
+    /// walls, the floor and the ceiling.
+    pub fn is_clear_of_everything(&self, p: &Point3, clearance_m: f64) -> bool {
+        let c = clearance_m;
+        p.z > c
+            && p.z < self.height_m - c
+            && [(0.0, 0.0), (c, 0.0), (-c, 0.0), (0.0, c), (0.0, -c)]
+                .iter()
+                .all(|(dx, dy)| self.floor_contains(p.x + dx, p.y + dy))
+            && !self.objects.iter().any(|o| o.contains_inflated(p, c))
     }
 
     /// Object index by id.
@@ -489,6 +522,8 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
             v
         },
         shoulder_height_m: c.positive(rp().key("shoulder_height_m"), r.shoulder_height_m)?,
+        arm_mount_forward_m: c.finite(rp().key("arm_mount_forward_m"), r.arm_mount_forward_m)?,
+        back_lamp_height_m: c.positive(rp().key("back_lamp_height_m"), r.back_lamp_height_m)?,
         row_spacing_m: c.positive(rp().key("row_spacing_m"), r.row_spacing_m)?,
         segment_length_m: c.positive(rp().key("segment_length_m"), r.segment_length_m)?,
         clearance_m: {

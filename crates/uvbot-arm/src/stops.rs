@@ -1,0 +1,154 @@
+//! Base stops: chassis poses in free space from which the arm's reach
+//! envelope covers an object's sweep segments. A greedy set cover keeps the
+//! stops few.
+
+use serde::Serialize;
+use uvbot_core::{Isometry3, Point3, Vector3};
+use uvbot_scene::{point_in_polygon, Object, Robot, Scene, Shape};
+
+/// A chassis pose on the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BasePose {
+    /// Position of the chassis centre, m.
+    pub x_m: f64,
+    /// Position of the chassis centre, m.
+    pub y_m: f64,
+    /// Heading (chassis +x), rad.
+    pub yaw_rad: f64,
+}
+
+impl BasePose {
+    /// The chassis frame in the world (z = 0 at the floor).
+    pub fn world_from_chassis(&self) -> Isometry3 {
+        Isometry3::new(Vector3::new(self.x_m, self.y_m, 0.0), Vector3::z() * self.yaw_rad)
+    }
+
+    /// Where the arm's shoulder is.
+    pub fn shoulder(&self, robot: &Robot) -> Point3 {
+        self.world_from_chassis()
+            * Point3::new(robot.arm_mount_forward_m, 0.0, robot.shoulder_height_m)
+    }
+
+    /// Corners of the chassis footprint.
+    pub fn footprint(&self, robot: &Robot) -> [[f64; 2]; 4] {
+        let (hl, hw) = (0.5 * robot.chassis_size_m.x, 0.5 * robot.chassis_size_m.y);
+        let t = self.world_from_chassis();
+        [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)].map(|(x, y)| {
+            let p = t * Point3::new(x, y, 0.0);
+            [p.x, p.y]
+        })
+    }
+}
+
+/// The convex footprint of an object on the floor, if it reaches below the
+/// chassis top (higher objects do not block the chassis).
+pub fn object_footprint(obj: &Object, chassis_height_m: f64) -> Option<Vec<[f64; 2]>> {
+    let (lo, hi) = obj.bounds();
+    if lo.z >= chassis_height_m {
+        return None;
+    }
+    let pts: Vec<[f64; 2]> = match &obj.shape {
+        Shape::Box { .. } | Shape::Cylinder { .. } => {
+            // the shape's vertices at its base: box corners or the prism ring
+            obj.triangles
+                .iter()
+                .flatten()
+                .map(|v| [v.x, v.y])
+                .collect()
+        }
+        Shape::Mesh { .. } => vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]],
+    };
+    Some(convex_hull(pts))
+}
+
+/// Monotone-chain convex hull, counter-clockwise.
+pub fn convex_hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Separating-axis test of two convex polygons, each inflated by `margin_m`
+/// along every axis tested.
+pub fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]], margin_m: f64) -> bool {
+    for poly in [a, b] {
+        for i in 0..poly.len() {
+            let p = poly[i];
+            let q = poly[(i + 1) % poly.len()];
+            let (nx, ny) = (q[1] - p[1], p[0] - q[0]);
+            let len = (nx * nx + ny * ny).sqrt();
+            if len == 0.0 {
+                continue;
+            }
+            let proj = |s: &[[f64; 2]]| {
+                s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    let d = (v[0] * nx + v[1] * ny) / len;
+                    (lo.min(d), hi.max(d))
+                })
+            };
+            let (a0, a1) = proj(a);
+            let (b0, b1) = proj(b);
+            if a1 + margin_m < b0 || b1 + margin_m < a0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether the chassis at `pose` stands in free space: inside the room and
+/// at least `margin_m` from every object that reaches below its top.
+pub fn chassis_is_free(scene: &Scene, footprints: &[Option<Vec<[f64; 2]>>], pose: &BasePose, margin_m: f64) -> bool {
+    let fp = pose.footprint(&scene.robot);
+    // corners (and the corners pushed out by the margin) inside the floor,
+    // no floor corner inside the chassis
+    let inside = fp.iter().all(|c| {
+        [(0.0, 0.0), (margin_m, 0.0), (-margin_m, 0.0), (0.0, margin_m), (0.0, -margin_m)]
+            .iter()
+            .all(|(dx, dy)| scene.floor_contains(c[0] + dx, c[1] + dy))
+    }) && !scene
+        .floor_polygon_m
+        .iter()
+        .any(|v| point_in_polygon(&fp, v[0], v[1]));
+    inside
+        && footprints
+            .iter()
+            .flatten()
+            .all(|f| !convex_overlap(&fp, f, margin_m))
+}
+
+/// Whether the head at `head` is inside the arm's reach envelope from a
+/// stop and outside the chassis (inflated by the clearance).
+pub fn reaches(robot: &Robot, pose: &BasePose, head: &Point3) -> bool {
+    let d = (head - pose.shoulder(robot)).norm();
+    if d > robot.reach_m || d < robot.min_reach_m {
+        return false;
+    }
+    let local = pose.world_from_chassis().inverse_transform_point(head);
+    let c = robot.clearance_m;
+    !(local.x.abs() < 0.5 * robot.chassis_size_m.x + c
+        && local.y.abs() < 0.5 * robot.chassis_size_m.y + c
+        && local.z < robot.chassis_size_m.z + c)
+}

@@ -1,0 +1,222 @@
+//! Surface points: every target object's surface sampled area-uniformly
+//! (seeded), each point with its outward normal, its share of the area,
+//! its object, its hotspot tag and its dose target.
+//!
+//! Owns: sampling of primitive and mesh surfaces, the contact filter (faces
+//! resting on the floor, against a wall or inside another object are not
+//! exposed surface and are dropped, counted per object). Later: the octree
+//! reconstruction from depth frames. Does not own: doses.
+//!
+//! Units: metres, m², J/m² for targets.
+#![warn(missing_docs)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use uvbot_core::{Point3, UnitVector3, Vector3};
+use uvbot_scene::{triangle_area, Object, Scene, Shape};
+
+/// How far off the surface the contact filter looks, m.
+pub const CONTACT_PROBE_M: f64 = 0.01;
+
+/// One sampled surface point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SurfacePoint {
+    /// Position, m.
+    pub position_m: Point3,
+    /// Outward unit normal.
+    pub normal: UnitVector3,
+    /// Share of its object's surface area, m².
+    pub area_m2: f64,
+    /// Index of the object in the scene.
+    pub object: u32,
+    /// Whether the object is a hotspot.
+    pub hotspot: bool,
+    /// Planning dose target, J/m².
+    pub target_j_per_m2: f64,
+}
+
+/// All sampled points of a scene, with per-object counts.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SurfacePoints {
+    /// The points, object by object in scene order.
+    pub points: Vec<SurfacePoint>,
+    /// Per object: points dropped by the contact filter.
+    pub dropped_contact: Vec<usize>,
+}
+
+impl SurfacePoints {
+    /// Positions of all points.
+    pub fn positions(&self) -> Vec<Point3> {
+        self.points.iter().map(|p| p.position_m).collect()
+    }
+    /// Normals of all points.
+    pub fn normals(&self) -> Vec<UnitVector3> {
+        self.points.iter().map(|p| p.normal).collect()
+    }
+}
+
+/// Samples every target object of the scene at `scene.points_per_m2`.
+///
+/// Each object gets `round(area × density)` points (at least one), drawn from
+/// its own seeded stream, so one object's sampling does not depend on the others.
+pub fn sample_scene(scene: &Scene) -> SurfacePoints {
+    let mut out = SurfacePoints {
+        points: Vec::new(),
+        dropped_contact: vec![0; scene.objects.len()],
+    };
+    for (i, obj) in scene.objects.iter().enumerate() {
+        if !obj.target {
+            continue;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)));
+        let area = surface_area(obj);
+        let n = ((area * scene.points_per_m2).round() as usize).max(1);
+        let share = area / n as f64;
+        let target = if obj.hotspot {
+            scene.standards.hotspot_target_j_per_m2
+        } else {
+            scene.standards.other_target_j_per_m2
+        };
+        for _ in 0..n {
+            let (p, normal) = sample_object(obj, &mut rng);
+            if is_contact(scene, i, &p, &normal) {
+                out.dropped_contact[i] += 1;
+                continue;
+            }
+            out.points.push(SurfacePoint {
+                position_m: p,
+                normal,
+                area_m2: share,
+                object: i as u32,
+                hotspot: obj.hotspot,
+                target_j_per_m2: target,
+            });
+        }
+    }
+    out
+}
+
+/// True surface area of an object, m² (exact for cylinders, not the prism's).
+pub fn surface_area(obj: &Object) -> f64 {
+    match &obj.shape {
+        Shape::Cylinder { radius_m, height_m } => {
+            std::f64::consts::TAU * radius_m * (radius_m + height_m)
+        }
+        _ => obj.area_m2(),
+    }
+}
+
+/// A point whose outward neighbour is outside the room or inside another
+/// object is a contact face (resting on the floor, against a wall, touching
+/// another object): no light reaches it and no hand touches it.
+pub fn is_contact(scene: &Scene, own: usize, p: &Point3, n: &UnitVector3) -> bool {
+    let probe = p + n.into_inner() * CONTACT_PROBE_M;
+    probe.z <= 0.0
+        || probe.z >= scene.height_m
+        || !scene.floor_contains(probe.x, probe.y)
+        || scene
+            .objects
+            .iter()
+            .enumerate()
+            .any(|(k, o)| k != own && o.contains(&probe))
+}
+
+fn sample_object(obj: &Object, rng: &mut ChaCha8Rng) -> (Point3, UnitVector3) {
+    match &obj.shape {
+        Shape::Cylinder { radius_m, height_m } => {
+            let (r, h) = (*radius_m, *height_m);
+            let side = std::f64::consts::TAU * r * h;
+            let cap = std::f64::consts::PI * r * r;
+            let pick = rng.random::<f64>() * (side + 2.0 * cap);
+            let (local, normal) = if pick < side {
+                let a = rng.random::<f64>() * std::f64::consts::TAU;
+                let z = rng.random::<f64>() * h;
+                (
+                    Point3::new(r * a.cos(), r * a.sin(), z),
+                    Vector3::new(a.cos(), a.sin(), 0.0),
+                )
+            } else {
+                let a = rng.random::<f64>() * std::f64::consts::TAU;
+                let rr = r * rng.random::<f64>().sqrt();
+                let top = pick < side + cap;
+                (
+                    Point3::new(rr * a.cos(), rr * a.sin(), if top { h } else { 0.0 }),
+                    Vector3::new(0.0, 0.0, if top { 1.0 } else { -1.0 }),
+                )
+            };
+            (
+                obj.world_from_object * local,
+                UnitVector3::new_normalize(obj.world_from_object.rotation * normal),
+            )
+        }
+        _ => sample_triangles(&obj.triangles, rng),
+    }
+}
+
+fn sample_triangles(tris: &[[Point3; 3]], rng: &mut ChaCha8Rng) -> (Point3, UnitVector3) {
+    // area-weighted choice of a triangle, then uniform barycentric coordinates
+    let total: f64 = tris.iter().map(triangle_area).sum();
+    let mut pick = rng.random::<f64>() * total;
+    let mut chosen = &tris[tris.len() - 1];
+    for t in tris {
+        let a = triangle_area(t);
+        if pick < a {
+            chosen = t;
+            break;
+        }
+        pick -= a;
+    }
+    let (r1, r2): (f64, f64) = (rng.random::<f64>().sqrt(), rng.random());
+    let [a, b, c] = *chosen;
+    let p = Point3::from(a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2));
+    let normal = UnitVector3::new_normalize((b - a).cross(&(c - a)));
+    (p, normal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampling_is_deterministic_area_weighted_and_outward() {
+        let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+        let a = sample_scene(&scene);
+        let b = sample_scene(&scene);
+        assert_eq!(a.points, b.points);
+        for (i, obj) in scene.objects.iter().enumerate() {
+            let pts: Vec<_> = a.points.iter().filter(|p| p.object as usize == i).collect();
+            let kept_area: f64 = pts.iter().map(|p| p.area_m2).sum();
+            let dropped = a.dropped_contact[i] as f64 * surface_area(obj)
+                / (pts.len() + a.dropped_contact[i]) as f64;
+            // area shares add up to the true surface area
+            assert!((kept_area + dropped - surface_area(obj)).abs() < 1e-9 * surface_area(obj));
+            for p in pts {
+                // outward: a step along the normal leaves the solid, a step against enters it
+                let out = p.position_m + p.normal.into_inner() * 1e-4;
+                let inn = p.position_m - p.normal.into_inner() * 1e-4;
+                assert!(!obj.contains(&out));
+                if matches!(obj.shape, Shape::Box { .. }) {
+                    assert!(obj.contains(&inn));
+                }
+            }
+        }
+        // boxes standing on the floor lose their bottom face
+        let base = scene.object_index("exam-table-base").unwrap();
+        assert!(a.dropped_contact[base] > 0);
+    }
+
+    #[test]
+    fn box_face_shares_follow_area() {
+        // a 1 × 2 × 3 box floating in the room: each face's point count follows its area
+        let src = "name = \"t\"\n[room]\nfloor_polygon_m = [[-5,-5],[5,-5],[5,5],[-5,5]]\nheight_m = 10\n[sampling]\npoints_per_m2 = 20000\nseed = 3\n[[objects]]\nid = \"b\"\nclass = \"x\"\nposition_m = [0,0,1]\ngeometry = { type = \"box\", size_m = [1, 2, 3] }\n";
+        let scene = uvbot_scene::parse_scene(src, "t", std::path::Path::new(".")).unwrap();
+        let s = sample_scene(&scene);
+        let total = s.points.len() as f64;
+        let count = |f: &dyn Fn(&SurfacePoint) -> bool| s.points.iter().filter(|p| f(p)).count() as f64;
+        let top = count(&|p| p.normal.z > 0.9) / total; // area 2 of 22
+        let side_x = count(&|p| p.normal.x > 0.9) / total; // area 6 of 22
+        assert!((top - 2.0 / 22.0).abs() < 0.01, "{top}");
+        assert!((side_x - 6.0 / 22.0).abs() < 0.01, "{side_x}");
+    }
+}
