@@ -1,0 +1,434 @@
+//! The dwell-time LP of Algorithm 1:
+//!
+//! ```text
+//! minimise Σ Δt_j   subject to   A·Δt ≥ D_min,   Δt_j ≥ lb_j
+//! ```
+//!
+//! with `A` the dose matrix (W/m²), `D_min` the per-point targets (J/m²)
+//! and `lb_j` the per-segment lower bounds (0.1 s, or longer where the head
+//! speed limit binds; 0 for standing lamps). Solved by clarabel's interior
+//! point method.
+//!
+//! **Structure used.** With `Δt = lb + y`, every row already met at
+//! `y = 0` stays met (A ≥ 0) and is screened out. The rest is solved by
+//! constraint generation: an LP over a working set of the hardest rows, a
+//! check of every row, the violated ones added, repeated until none is
+//! violated. The last LP's optimum is feasible for the full LP and optimal
+//! for a relaxation of it, hence optimal for the full LP: the optimum stays exact.
+//!
+//! **Outcomes.** A row with no entry (no segment can dose the point) makes
+//! the status [`DwellStatus::Infeasible`]; those rows are listed and the
+//! rest is solved. Every solution is checked by [`verify`] before it is
+//! returned; a failed check is an [`OptimizeError::VerificationFailed`] — a bug.
+#![warn(missing_docs)]
+
+mod mps;
+
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
+use serde::Serialize;
+use uvbot_dose::DoseMatrix;
+
+pub use mps::write_mps;
+
+/// The LP's data.
+#[derive(Debug, Clone, Copy)]
+pub struct DwellProblem<'a> {
+    /// Dose matrix, rows = points, columns = segments/stops, W/m².
+    pub matrix: &'a DoseMatrix,
+    /// Dose target of each row, J/m².
+    pub target_j_per_m2: &'a [f64],
+    /// Lower bound of each column, s.
+    pub lower_bound_s: &'a [f64],
+}
+
+/// How to solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Strategy {
+    /// One interior-point solve with every row that is not met at the lower bounds.
+    Direct,
+    /// Constraint generation (default).
+    ConstraintGeneration,
+}
+
+/// Settings of the solve; every field has a documented default.
+#[derive(Debug, Clone, Serialize)]
+pub struct LpSettings {
+    /// Default [`Strategy::ConstraintGeneration`].
+    pub strategy: Strategy,
+    /// Rows in the first working set: `max(initial_rows, 2 × columns)`. Default 2000.
+    pub initial_rows: usize,
+    /// Most violated rows added per round: `max(rows_per_round, columns)`. Default 2000.
+    pub rows_per_round: usize,
+    /// Rounds before giving up. Default 100.
+    pub max_rounds: usize,
+    /// Relative tolerance of the verification. Default 1e-6.
+    pub verify_rel_tol: f64,
+}
+
+impl Default for LpSettings {
+    fn default() -> Self {
+        LpSettings {
+            strategy: Strategy::ConstraintGeneration,
+            initial_rows: 2000,
+            rows_per_round: 2000,
+            max_rounds: 100,
+            verify_rel_tol: 1e-6,
+        }
+    }
+}
+
+/// Outcome of a solve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum DwellStatus {
+    /// Every point meets its target at minimum total time.
+    Optimal,
+    /// Some points can be dosed by no column; the rest is optimal.
+    Infeasible,
+    /// The interior-point solver stopped without a solution.
+    SolverFailed(String),
+}
+
+/// The verified result.
+#[derive(Debug, Clone, Serialize)]
+pub struct DwellSolution {
+    /// Status.
+    pub status: DwellStatus,
+    /// Dwell time of every column, s.
+    pub dwell_s: Vec<f64>,
+    /// Σ dwell, s.
+    pub total_s: f64,
+    /// Rows no column can dose.
+    pub unreachable_rows: Vec<usize>,
+    /// Rows not already met at the lower bounds.
+    pub active_rows: usize,
+    /// Rows in the last LP.
+    pub rows_in_lp: usize,
+    /// LPs solved.
+    pub rounds: usize,
+    /// Interior-point iterations, all rounds.
+    pub iterations: u32,
+    /// Wall time of the solve, s.
+    pub solve_secs: f64,
+    /// Result of the independent check.
+    pub verification: Verification,
+}
+
+/// What the independent check found.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Verification {
+    /// Rows checked.
+    pub rows_checked: usize,
+    /// Smallest `dose/target − 1` over the checked rows.
+    pub min_relative_slack: f64,
+    /// Columns checked against their bounds.
+    pub columns_checked: usize,
+}
+
+/// Errors: malformed input, or a solution that fails verification (a bug).
+#[derive(Debug, thiserror::Error)]
+pub enum OptimizeError {
+    /// Sizes or values of the problem are wrong.
+    #[error("malformed dwell-time problem: {0}")]
+    Malformed(String),
+    /// clarabel rejected the problem data.
+    #[error("the interior-point solver rejected the problem: {0}")]
+    Solver(String),
+    /// The solution does not satisfy a constraint: this is a bug in uvbot.
+    #[error("BUG: dwell-time solution fails verification at {what} {index}: {got} < {needed} (please report)")]
+    VerificationFailed {
+        /// `row` or `column`.
+        what: &'static str,
+        /// Its index.
+        index: usize,
+        /// Value found.
+        got: f64,
+        /// Value required.
+        needed: f64,
+    },
+}
+
+fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
+    let m = problem.matrix;
+    if problem.target_j_per_m2.len() != m.rows {
+        return Err(OptimizeError::Malformed(format!(
+            "{} targets for {} rows",
+            problem.target_j_per_m2.len(),
+            m.rows
+        )));
+    }
+    if problem.lower_bound_s.len() != m.cols {
+        return Err(OptimizeError::Malformed(format!(
+            "{} lower bounds for {} columns",
+            problem.lower_bound_s.len(),
+            m.cols
+        )));
+    }
+    if let Some((i, t)) = problem.target_j_per_m2.iter().enumerate().find(|(_, t)| !(t.is_finite() && **t >= 0.0)) {
+        return Err(OptimizeError::Malformed(format!("target of row {i} is {t}")));
+    }
+    if let Some((j, t)) = problem.lower_bound_s.iter().enumerate().find(|(_, t)| !(t.is_finite() && **t >= 0.0)) {
+        return Err(OptimizeError::Malformed(format!("lower bound of column {j} is {t}")));
+    }
+    if let Some(v) = m.value_w_per_m2.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
+    }
+    Ok(())
+}
+
+/// Solves the dwell-time LP, then verifies the solution.
+pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolution, OptimizeError> {
+    check(problem)?;
+    let started = Instant::now();
+    let m = problem.matrix;
+    let lb = problem.lower_bound_s;
+    let at_lb = m.mul(lb);
+    let mut unreachable_rows = Vec::new();
+    // residual target b' = b − A·lb of every row that is not already met
+    let mut active: Vec<(usize, f64)> = Vec::new();
+    for i in 0..m.rows {
+        let need = problem.target_j_per_m2[i] - at_lb[i];
+        if m.row_start[i] == m.row_start[i + 1] {
+            if problem.target_j_per_m2[i] > 0.0 {
+                unreachable_rows.push(i);
+            }
+        } else if need > 0.0 {
+            active.push((i, need));
+        }
+    }
+    let n = m.cols;
+    let mut y = vec![0.0; n];
+    let mut rounds = 0;
+    let mut iterations = 0;
+    let mut rows_in_lp = 0;
+    let mut status = if unreachable_rows.is_empty() {
+        DwellStatus::Optimal
+    } else {
+        DwellStatus::Infeasible
+    };
+    if !active.is_empty() {
+        let mut working: Vec<usize> = match settings.strategy {
+            Strategy::Direct => (0..active.len()).collect(),
+            Strategy::ConstraintGeneration => {
+                // hardest rows first: largest need per unit of total irradiance
+                let mut order: Vec<(usize, f64)> = active
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(i, need))| (k, need / m.row(i).map(|(_, v)| v).sum::<f64>()))
+                    .collect();
+                order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+                let k0 = settings.initial_rows.max(2 * n).min(order.len());
+                let mut w: Vec<usize> = order[..k0].iter().map(|&(k, _)| k).collect();
+                w.sort_unstable();
+                w
+            }
+        };
+        let mut in_working = vec![false; active.len()];
+        for &k in &working {
+            in_working[k] = true;
+        }
+        loop {
+            rounds += 1;
+            rows_in_lp = working.len();
+            match solve_subset(m, &active, &working, n) {
+                Ok((sol, iters)) => {
+                    iterations += iters;
+                    y = sol;
+                }
+                Err(Failure::Status(s)) => {
+                    status = DwellStatus::SolverFailed(s);
+                    break;
+                }
+                Err(Failure::Setup(e)) => return Err(OptimizeError::Solver(e)),
+            }
+            // every active row outside the working set: is it met?
+            let mut violated: Vec<(usize, f64)> = active
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !in_working[*k])
+                .filter_map(|(k, &(i, need))| {
+                    let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
+                    (got < need * (1.0 - 1e-9)).then(|| (k, 1.0 - got / need))
+                })
+                .collect();
+            if violated.is_empty() || rounds >= settings.max_rounds {
+                if !violated.is_empty() {
+                    status = DwellStatus::SolverFailed(format!(
+                        "constraint generation did not converge in {rounds} rounds"
+                    ));
+                }
+                break;
+            }
+            violated.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            let add = settings.rows_per_round.max(n).min(violated.len());
+            for &(k, _) in &violated[..add] {
+                in_working[k] = true;
+                working.push(k);
+            }
+            working.sort_unstable();
+        }
+        // Interior-point solutions sit inside tolerance, not exactly on the
+        // boundary: clip at zero, then scale up by the largest shortfall
+        // (a factor 1 + O(1e-8)) so that every row is met exactly.
+        for v in &mut y {
+            *v = v.max(0.0);
+        }
+        if matches!(status, DwellStatus::Optimal | DwellStatus::Infeasible) {
+            let mut scale = 1.0f64;
+            for &(i, need) in &active {
+                let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
+                if got > 0.0 {
+                    scale = scale.max(need / got);
+                }
+            }
+            for v in &mut y {
+                *v *= scale;
+            }
+        }
+    }
+    let dwell_s: Vec<f64> = lb.iter().zip(&y).map(|(l, v)| l + v).collect();
+    let total_s = dwell_s.iter().sum();
+    let verification = if matches!(status, DwellStatus::SolverFailed(_)) {
+        Verification {
+            rows_checked: 0,
+            min_relative_slack: f64::NAN,
+            columns_checked: 0,
+        }
+    } else {
+        verify(problem, &dwell_s, &unreachable_rows, settings.verify_rel_tol)?
+    };
+    Ok(DwellSolution {
+        status,
+        dwell_s,
+        total_s,
+        unreachable_rows,
+        active_rows: active.len(),
+        rows_in_lp,
+        rounds,
+        iterations,
+        solve_secs: started.elapsed().as_secs_f64(),
+        verification,
+    })
+}
+
+enum Failure {
+    Status(String),
+    Setup(String),
+}
+
+/// One clarabel solve of `min Σy  s.t.  A_W y ≥ b'_W, y ≥ 0`.
+fn solve_subset(
+    m: &DoseMatrix,
+    active: &[(usize, f64)],
+    working: &[usize],
+    n: usize,
+) -> Result<(Vec<f64>, u32), Failure> {
+    let rows = working.len();
+    // constraint matrix [−A_W; −I] in CSC, built column by column
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for (r, &k) in working.iter().enumerate() {
+        for (j, v) in m.row(active[k].0) {
+            cols[j].push((r, -v));
+        }
+    }
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for (j, c) in cols.iter().enumerate() {
+        for &(r, v) in c {
+            rowval.push(r);
+            nzval.push(v);
+        }
+        rowval.push(rows + j);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(rows + n, n, colptr, rowval, nzval);
+    let mut b: Vec<f64> = working.iter().map(|&k| -active[k].1).collect();
+    b.extend(std::iter::repeat_n(0.0, n));
+    let p = CscMatrix::<f64>::zeros((n, n));
+    let q = vec![1.0; n];
+    let cones = [NonnegativeConeT(rows + n)];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .direct_solve_method("faer".to_owned())
+        .tol_gap_abs(1e-9)
+        .tol_gap_rel(1e-9)
+        .tol_feas(1e-9)
+        .max_iter(200)
+        .build()
+        .map_err(|e| Failure::Setup(format!("{e:?}")))?;
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| Failure::Setup(format!("{e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Ok((solver.solution.x.clone(), solver.solution.iterations))
+        }
+        s => Err(Failure::Status(format!("{s:?}"))),
+    }
+}
+
+/// Independent check of a dwell vector: recomputes every dose from the
+/// matrix and checks every target (except the listed unreachable rows) and
+/// every lower bound to `rel_tol` relative.
+pub fn verify(
+    problem: &DwellProblem,
+    dwell_s: &[f64],
+    unreachable_rows: &[usize],
+    rel_tol: f64,
+) -> Result<Verification, OptimizeError> {
+    let m = problem.matrix;
+    for (j, (&x, &lb)) in dwell_s.iter().zip(problem.lower_bound_s).enumerate() {
+        if !x.is_finite() || x < lb * (1.0 - rel_tol) {
+            return Err(OptimizeError::VerificationFailed {
+                what: "column",
+                index: j,
+                got: x,
+                needed: lb,
+            });
+        }
+    }
+    let mut skip = vec![false; m.rows];
+    for &i in unreachable_rows {
+        skip[i] = true;
+    }
+    let mut min_slack = f64::INFINITY;
+    let mut checked = 0;
+    for i in 0..m.rows {
+        if skip[i] {
+            continue;
+        }
+        let mut dose = 0.0;
+        for k in m.row_start[i]..m.row_start[i + 1] {
+            dose += m.value_w_per_m2[k] * dwell_s[m.col[k] as usize];
+        }
+        let target = problem.target_j_per_m2[i];
+        checked += 1;
+        if target > 0.0 {
+            let slack = dose / target - 1.0;
+            min_slack = min_slack.min(slack);
+            if slack < -rel_tol {
+                return Err(OptimizeError::VerificationFailed {
+                    what: "row",
+                    index: i,
+                    got: dose,
+                    needed: target,
+                });
+            }
+        }
+    }
+    Ok(Verification {
+        rows_checked: checked,
+        min_relative_slack: min_slack,
+        columns_checked: dwell_s.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,47 @@
+//! Free-format MPS export of the dwell-time LP, so it can be re-solved by
+//! other solvers (HiGHS, GLPK, CPLEX read it).
+
+use std::io::Write;
+
+use crate::DwellProblem;
+
+/// Writes `min Σ x  s.t.  A x ≥ b, x ≥ lb` in free MPS. Rows with no entry
+/// and a positive target (infeasible) are left out, as the solver does;
+/// rows are named `P<i>`, columns `S<j>`.
+pub fn write_mps(problem: &DwellProblem, name: &str, out: &mut dyn Write) -> std::io::Result<()> {
+    let m = problem.matrix;
+    writeln!(out, "NAME {name}")?;
+    writeln!(out, "ROWS")?;
+    writeln!(out, " N TIME")?;
+    let keep: Vec<bool> = (0..m.rows).map(|i| m.row_start[i] < m.row_start[i + 1]).collect();
+    for i in (0..m.rows).filter(|&i| keep[i]) {
+        writeln!(out, " G P{i}")?;
+    }
+    // columns: gather the transpose
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
+    for i in (0..m.rows).filter(|&i| keep[i]) {
+        for (j, v) in m.row(i) {
+            cols[j].push((i, v));
+        }
+    }
+    writeln!(out, "COLUMNS")?;
+    for (j, c) in cols.iter().enumerate() {
+        writeln!(out, " S{j} TIME 1")?;
+        for &(i, v) in c {
+            writeln!(out, " S{j} P{i} {v:e}")?;
+        }
+    }
+    writeln!(out, "RHS")?;
+    for i in (0..m.rows).filter(|&i| keep[i]) {
+        let t = problem.target_j_per_m2[i];
+        if t != 0.0 {
+            writeln!(out, " RHS P{i} {t:e}")?;
+        }
+    }
+    writeln!(out, "BOUNDS")?;
+    for (j, lb) in problem.lower_bound_s.iter().enumerate() {
+        writeln!(out, " LO BND S{j} {lb:e}")?;
+    }
+    writeln!(out, "ENDATA")?;
+    Ok(())
+}

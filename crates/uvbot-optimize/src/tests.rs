@@ -1,0 +1,183 @@
+use super::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Exhaustive vertex enumeration: the optimum of a feasible bounded LP in
+/// `n` variables lies at a vertex where `n` of the constraints are tight.
+fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64]) -> f64 {
+    let n = lb.len();
+    // all constraints as g·x ≥ h
+    let mut cons: Vec<(Vec<f64>, f64)> = a.iter().cloned().zip(b.iter().copied()).collect();
+    for j in 0..n {
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        cons.push((e, lb[j]));
+    }
+    let mut best = f64::INFINITY;
+    let k = cons.len();
+    let mut idx: Vec<usize> = (0..n).collect();
+    loop {
+        let mat = nalgebra::DMatrix::from_fn(n, n, |r, c| cons[idx[r]].0[c]);
+        let rhs = nalgebra::DVector::from_fn(n, |r, _| cons[idx[r]].1);
+        if let Some(x) = mat.lu().solve(&rhs) {
+            let feasible = cons
+                .iter()
+                .all(|(g, h)| g.iter().zip(x.iter()).map(|(p, q)| p * q).sum::<f64>() >= h - 1e-9 * h.abs().max(1.0));
+            if feasible {
+                best = best.min(x.sum());
+            }
+        }
+        // next combination
+        let mut i = n;
+        loop {
+            if i == 0 {
+                return best;
+            }
+            i -= 1;
+            if idx[i] < k - n + i {
+                idx[i] += 1;
+                for t in i + 1..n {
+                    idx[t] = idx[t - 1] + 1;
+                }
+                break;
+            }
+        }
+    }
+}
+
+#[test]
+fn matches_brute_force_on_small_random_instances() {
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    for case in 0..300 {
+        let n = rng.random_range(1..=4);
+        let m = rng.random_range(1..=7);
+        let dense: Vec<Vec<f64>> = (0..m)
+            .map(|_| {
+                let mut r: Vec<f64> = (0..n)
+                    .map(|_| if rng.random::<f64>() < 0.3 { 0.0 } else { rng.random_range(0.01..2.0) })
+                    .collect();
+                if r.iter().all(|v| *v == 0.0) {
+                    r[rng.random_range(0..n)] = rng.random_range(0.01..2.0);
+                }
+                r
+            })
+            .collect();
+        let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
+        let lb: Vec<f64> = (0..n).map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 }).collect();
+        let matrix = DoseMatrix::from_dense(&dense);
+        let problem = DwellProblem {
+            matrix: &matrix,
+            target_j_per_m2: &b,
+            lower_bound_s: &lb,
+        };
+        for strategy in [Strategy::Direct, Strategy::ConstraintGeneration] {
+            let settings = LpSettings {
+                strategy,
+                initial_rows: 1,
+                rows_per_round: 1,
+                ..LpSettings::default()
+            };
+            let sol = solve(&problem, &settings).unwrap();
+            assert_eq!(sol.status, DwellStatus::Optimal);
+            let reference = brute_force(&dense, &b, &lb);
+            assert!(
+                (sol.total_s - reference).abs() <= 1e-6 * reference.max(1.0),
+                "case {case} {strategy:?}: {} vs brute force {reference}",
+                sol.total_s
+            );
+        }
+    }
+}
+
+#[test]
+fn infeasible_rows_are_named_and_the_rest_is_solved() {
+    let dense = vec![
+        vec![1.0, 0.0],
+        vec![0.0, 0.0], // nothing doses this point
+        vec![0.5, 2.0],
+        vec![0.0, 0.0], // nor this one
+    ];
+    let matrix = DoseMatrix::from_dense(&dense);
+    let b = [10.0, 5.0, 10.0, 1.0];
+    let lb = [0.1, 0.1];
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &b,
+        lower_bound_s: &lb,
+    };
+    let sol = solve(&problem, &LpSettings::default()).unwrap();
+    assert_eq!(sol.status, DwellStatus::Infeasible);
+    assert_eq!(sol.unreachable_rows, vec![1, 3]);
+    // row 0 forces x0 = 10, then row 2 is met: 5 + 2·x1 ≥ 10 → x1 = 2.5
+    assert!((sol.dwell_s[0] - 10.0).abs() < 1e-6);
+    assert!((sol.dwell_s[1] - 2.5).abs() < 1e-6);
+}
+
+#[test]
+fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
+    // banded, decaying entries like a dose matrix: each point sees nearby segments
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let (m, n) = (6_000, 300);
+    let dense: Vec<Vec<f64>> = (0..m)
+        .map(|i| {
+            let centre = i as f64 / m as f64 * n as f64;
+            (0..n)
+                .map(|j| {
+                    let d = (j as f64 - centre).abs();
+                    if d < 12.0 { rng.random_range(0.5..1.5) / (1.0 + d * d) } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect();
+    let b: Vec<f64> = (0..m).map(|i| if i % 3 == 0 { 220.0 } else { 50.0 }).collect();
+    let lb = vec![0.1; n];
+    let matrix = DoseMatrix::from_dense(&dense);
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &b,
+        lower_bound_s: &lb,
+    };
+    let direct = solve(&problem, &LpSettings { strategy: Strategy::Direct, ..LpSettings::default() }).unwrap();
+    let cg = solve(&problem, &LpSettings { initial_rows: 300, rows_per_round: 300, ..LpSettings::default() }).unwrap();
+    assert_eq!(direct.status, DwellStatus::Optimal);
+    assert_eq!(cg.status, DwellStatus::Optimal);
+    assert!(cg.rows_in_lp < direct.rows_in_lp);
+    assert!((cg.total_s - direct.total_s).abs() <= 1e-6 * direct.total_s, "{} vs {}", cg.total_s, direct.total_s);
+    assert!(cg.verification.min_relative_slack >= -1e-6);
+}
+
+#[test]
+fn verification_catches_a_short_dose() {
+    let matrix = DoseMatrix::from_dense(&[vec![1.0, 1.0]]);
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &[10.0],
+        lower_bound_s: &[0.1, 0.1],
+    };
+    assert!(matches!(
+        verify(&problem, &[4.0, 5.0], &[], 1e-6),
+        Err(OptimizeError::VerificationFailed { what: "row", index: 0, .. })
+    ));
+    assert!(verify(&problem, &[5.0, 5.0], &[], 1e-6).is_ok());
+    assert!(matches!(
+        verify(&problem, &[0.05, 10.0], &[], 1e-6),
+        Err(OptimizeError::VerificationFailed { what: "column", .. })
+    ));
+}
+
+#[test]
+fn mps_lists_every_row_column_and_bound() {
+    let matrix = DoseMatrix::from_dense(&[vec![1.0, 0.0], vec![0.0, 0.0], vec![0.5, 2.0]]);
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &[10.0, 5.0, 10.0],
+        lower_bound_s: &[0.1, 0.0],
+    };
+    let mut buf = Vec::new();
+    write_mps(&problem, "t", &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    assert!(text.contains(" G P0\n") && text.contains(" G P2\n") && !text.contains(" G P1\n"));
+    assert_eq!(text.matches(" LO BND ").count(), 2);
+    assert!(text.contains(" S1 P2 2e0\n"));
+    assert!(text.trim_end().ends_with("ENDATA"));
+}
