@@ -1,0 +1,299 @@
+//! `uvbot`: plans hotspot-aware UV-C disinfection by a mobile manipulator.
+
+mod bench;
+mod irradiance;
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
+use uvbot_mission::{output, PlanSettings, Progress};
+use uvbot_optimize::DwellStatus;
+
+/// Plans, verifies and reports hotspot-aware UV-C disinfection by an
+/// autonomous mobile manipulator (three 4 W tubes on a TM5-700 arm, two 15 W
+/// tubes on the chassis' back).
+///
+/// A scene is a TOML file (see scenes/README.md) or a built-in name:
+/// `patient-ward` or `clinic-room`. Doses are printed in mJ/cm²; hotspot
+/// surfaces are planned to 22 mJ/cm², all others to 5.
+#[derive(Parser)]
+#[command(name = "uvbot", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan one scene: sample surfaces, sweep, build the dose matrix, solve and
+    /// verify the dwell-time LP; print a summary and write plan.json,
+    /// points.csv and cards.csv.
+    Plan {
+        /// A scene file (.toml) or a built-in name.
+        scene: String,
+        /// Output folder.
+        #[arg(long, short, default_value = "out")]
+        output: PathBuf,
+        #[command(flatten)]
+        opts: PlanOpts,
+    },
+    /// Run `plan` on both built-in rooms, into OUTPUT/<room>/.
+    Demo {
+        /// Output folder.
+        #[arg(long, short, default_value = "out")]
+        output: PathBuf,
+        #[command(flatten)]
+        opts: PlanOpts,
+    },
+    /// Write the scene's dwell-time LP as free MPS and print uvbot's own
+    /// optimum as `objective: <seconds>`.
+    ExportLp {
+        /// A scene file (.toml) or a built-in name.
+        scene: String,
+        /// The MPS file to write.
+        #[arg(long, short)]
+        output: PathBuf,
+        #[command(flatten)]
+        opts: PlanOpts,
+    },
+    /// The lamp designer's calculator: irradiance of tubes on points, by the
+    /// exact model and by the paper's Eq. 3 (no occlusion). Input CSV columns:
+    /// cx,cy,cz,ax,ay,az,length_m,uvc_flux_w,px,py,pz,nx,ny,nz (header line
+    /// required; metres, watts).
+    Irradiance {
+        /// Input CSV.
+        #[arg(long, short)]
+        input: PathBuf,
+        /// Output CSV (default: standard output).
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+    },
+    /// Print speed figures: dose-matrix assembly (pairs/s, with and without
+    /// shadows) and the LP at 10⁴ and 10⁵ points, constraint generation against
+    /// the direct solve.
+    Bench {
+        /// Smaller sizes, for a quick look.
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+#[derive(clap::Args, Clone)]
+struct PlanOpts {
+    /// Override the scene's sampling seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Override the scene's sampling density, points per m².
+    #[arg(long)]
+    points_per_m2: Option<f64>,
+    /// Ignore shadows (no ray casts).
+    #[arg(long)]
+    no_occlusion: bool,
+    /// Solve the LP directly instead of by constraint generation.
+    #[arg(long)]
+    direct_lp: bool,
+    /// No progress bars.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+struct Bars {
+    bar: Mutex<Option<ProgressBar>>,
+    quiet: bool,
+}
+
+impl Progress for Bars {
+    fn stage(&self, name: &str, total: u64) {
+        if self.quiet {
+            return;
+        }
+        let bar = ProgressBar::new(total).with_message(name.to_string());
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>28} [{bar:30}] {pos}/{len} {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        if let Ok(mut b) = self.bar.lock() {
+            *b = Some(bar);
+        }
+    }
+    fn inc(&self, n: u64) {
+        if let Ok(b) = self.bar.lock() {
+            if let Some(b) = b.as_ref() {
+                b.inc(n);
+            }
+        }
+    }
+    fn finish(&self) {
+        if let Ok(mut b) = self.bar.lock() {
+            if let Some(b) = b.take() {
+                b.finish_and_clear();
+            }
+        }
+    }
+}
+
+fn load(scene: &str, opts: &PlanOpts) -> Result<uvbot_scene::Scene> {
+    let mut s = uvbot_scene::resolve(scene).map_err(anyhow::Error::new)?;
+    if let Some(seed) = opts.seed {
+        s.seed = seed;
+    }
+    if let Some(d) = opts.points_per_m2 {
+        anyhow::ensure!(d.is_finite() && d > 0.0 && d <= 1e6, "--points-per-m2 must be in (0, 1e6], got {d}");
+        s.points_per_m2 = d;
+    }
+    Ok(s)
+}
+
+fn settings(opts: &PlanOpts) -> PlanSettings {
+    let mut s = PlanSettings::default();
+    s.dose.occlusion = !opts.no_occlusion;
+    if opts.direct_lp {
+        s.lp.strategy = uvbot_optimize::Strategy::Direct;
+    }
+    s
+}
+
+fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
+    let scene = load(scene_name, opts)?;
+    let settings = settings(opts);
+    let bars = Bars {
+        bar: Mutex::new(None),
+        quiet: opts.quiet,
+    };
+    let plan = uvbot_mission::plan(&scene, &settings, &bars)?;
+    let summary = output::summarize(&scene, &plan, settings.dose.relative_drop);
+    output::write_plan(&scene, &plan, &summary, out)
+        .with_context(|| format!("writing the plan into {}", out.display()))?;
+    print_summary(&scene, &plan, &summary, out);
+    Ok(())
+}
+
+fn print_summary(scene: &uvbot_scene::Scene, plan: &uvbot_mission::Plan, s: &output::Summary, out: &Path) {
+    let t = &plan.timings;
+    let st = &plan.matrix_stats;
+    println!("== {} ({}) ==", s.scene, scene.source);
+    println!(
+        "surface points {:>8}   segments {:>6}   stops {:>3}   LP columns {:>6}",
+        s.points, s.segments, s.stops, s.lp_columns
+    );
+    println!(
+        "dose matrix    {:>8} nonzeros, {} pairs, {} shadow rays, {:.2} s",
+        s.lp_nonzeros, st.pairs_evaluated, st.rays_cast, t.matrix_s
+    );
+    println!(
+        "LP             {} active rows, {} in the last LP, {} rounds, {} IPM iterations, {:.2} s",
+        s.lp_active_rows, s.lp_rows_solved, s.lp_rounds, plan.solution.iterations, t.lp_s
+    );
+    let status = match &s.status {
+        DwellStatus::Optimal => "Optimal".to_string(),
+        DwellStatus::Infeasible => format!("Infeasible ({} points no segment can dose)", plan.solution.unreachable_rows.len()),
+        DwellStatus::SolverFailed(m) => format!("SolverFailed: {m}"),
+    };
+    println!("status         {status}; verified, min dose/target − 1 = {:.2e}", s.verified_min_relative_slack);
+    println!(
+        "total dwell    {} ({:.1} s: arm {:.1} s, back lamps {:.1} s); dropped-entry bound {:.3} mJ/cm²",
+        format_mm_ss(s.total_dwell_s),
+        s.total_dwell_s,
+        s.arm_dwell_s,
+        s.back_lamp_dwell_s,
+        s.dropped_dose_bound_mj_per_cm2
+    );
+    println!(
+        "{:<20} {:>3} {:>6} {:>6} {:>6} {:>9} {:>8} {:>8} {:>9}",
+        "object", "hot", "target", "points", "unrch", "min dose", "segments", "arm s", "back s"
+    );
+    for o in &s.objects {
+        if o.points == 0 && o.segments == 0 {
+            continue;
+        }
+        let mut note = String::new();
+        if o.segments_out_of_reach > 0 {
+            note += &format!(" {} segs out of reach", o.segments_out_of_reach);
+        }
+        if o.segments_head_collision > 0 {
+            note += &format!(" {} segs blocked", o.segments_head_collision);
+        }
+        println!(
+            "{:<20} {:>3} {:>6.0} {:>6} {:>6} {:>9.2} {:>8} {:>8.1} {:>9.1}{}",
+            o.id,
+            if o.hotspot { "yes" } else { "" },
+            o.target_mj_per_cm2,
+            o.points,
+            o.unreachable_points,
+            o.min_dose_mj_per_cm2,
+            o.segments,
+            o.arm_time_s,
+            o.back_lamp_time_s,
+            note
+        );
+    }
+    let hcr = scene.standards.hcr_threshold_j_per_m2;
+    let ocr = scene.standards.ocr_threshold_j_per_m2;
+    let hot: Vec<_> = scene.cards.iter().enumerate().filter(|(_, c)| scene.objects[c.object].hotspot).collect();
+    let hot_ok = hot.iter().filter(|(k, _)| plan.card_dose_j_per_m2[*k] >= hcr).count();
+    let all_ok = plan.card_dose_j_per_m2.iter().filter(|d| **d >= ocr).count();
+    println!(
+        "cards          HCR {}/{} ≥ {:.0} mJ/cm², OCR {}/{} ≥ {:.0} mJ/cm²; lowest card {:.1} mJ/cm²",
+        hot_ok,
+        hot.len(),
+        dose_mj_per_cm2(hcr),
+        all_ok,
+        scene.cards.len(),
+        dose_mj_per_cm2(ocr),
+        dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
+    );
+    println!("wrote          {}/{{plan.json, points.csv, cards.csv}}", out.display());
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan { scene, output, opts } => run_plan(&scene, &output, &opts),
+        Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES
+            .iter()
+            .try_for_each(|name| run_plan(name, &output.join(name), &opts)),
+        Command::ExportLp { scene, output, opts } => export_lp(&scene, &output, &opts),
+        Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
+        Command::Bench { quick } => bench::run(quick),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
+    let scene = load(scene_name, opts)?;
+    let bars = Bars {
+        bar: Mutex::new(None),
+        quiet: opts.quiet,
+    };
+    let plan = uvbot_mission::plan(&scene, &settings(opts), &bars)?;
+    let target: Vec<f64> = plan.points.points.iter().map(|p| p.target_j_per_m2).collect();
+    let problem = uvbot_optimize::DwellProblem {
+        matrix: &plan.matrix,
+        target_j_per_m2: &target,
+        lower_bound_s: &plan.lower_bound_s,
+    };
+    let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    uvbot_optimize::write_mps(&problem, &scene.name, &mut w).with_context(|| format!("writing {}", out.display()))?;
+    std::io::Write::flush(&mut w)?;
+    println!(
+        "wrote {} ({} rows, {} columns; doses in J/m², times in s)",
+        out.display(),
+        plan.matrix.rows - plan.solution.unreachable_rows.len(),
+        plan.matrix.cols
+    );
+    println!("status: {:?}", plan.solution.status);
+    println!("objective: {:.9}", plan.solution.total_s);
+    Ok(())
+}

@@ -1,0 +1,313 @@
+//! Files of a plan: `plan.json` (summary, stops, segments with poses, dwell
+//! times and head speeds), `points.csv` and `cards.csv` (doses in mJ/cm²).
+//! Everything written is a function of the scene and settings only — no
+//! wall times — so the same seed gives byte-identical files.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+use uvbot_core::dose_mj_per_cm2;
+use uvbot_optimize::DwellStatus;
+use uvbot_scene::Scene;
+
+use crate::{pose_summary, segment_speed_m_per_s, Column, Plan};
+
+/// Dosimeter cards saturate at this dose (UV-C 254 TRI cards), mJ/cm².
+pub const CARD_SATURATION_MJ_PER_CM2: f64 = 100.0;
+
+/// Per-object figures of a plan.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectSummary {
+    /// Object id.
+    pub id: String,
+    /// Class.
+    pub class: String,
+    /// Hotspot or not.
+    pub hotspot: bool,
+    /// Planning target, mJ/cm².
+    pub target_mj_per_cm2: f64,
+    /// Sampled points kept.
+    pub points: usize,
+    /// Points dropped as contact faces.
+    pub contact_points_dropped: usize,
+    /// Points no column can dose.
+    pub unreachable_points: usize,
+    /// Smallest planned dose over its reachable points, mJ/cm².
+    pub min_dose_mj_per_cm2: f64,
+    /// Arm segments planned.
+    pub segments: usize,
+    /// Segments left out because the head would collide.
+    pub segments_head_collision: usize,
+    /// Segments left out because no stop reaches them.
+    pub segments_out_of_reach: usize,
+    /// Stops serving it.
+    pub stops: usize,
+    /// Arm dwell on it, s.
+    pub arm_time_s: f64,
+    /// Back-lamp dwell at its stops, s.
+    pub back_lamp_time_s: f64,
+}
+
+/// The whole-plan summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// LP status.
+    pub status: DwellStatus,
+    /// Surface points.
+    pub points: usize,
+    /// Arm segments.
+    pub segments: usize,
+    /// Stops.
+    pub stops: usize,
+    /// LP columns.
+    pub lp_columns: usize,
+    /// Stored dose-matrix entries.
+    pub lp_nonzeros: usize,
+    /// Rows not met at the lower bounds.
+    pub lp_active_rows: usize,
+    /// Rows in the last LP.
+    pub lp_rows_solved: usize,
+    /// Constraint-generation rounds.
+    pub lp_rounds: usize,
+    /// Relative drop threshold of the matrix.
+    pub relative_drop: f64,
+    /// Upper bound of the dose any point's planned figure leaves out, mJ/cm²
+    /// (`relative_drop × largest entry × total time`).
+    pub dropped_dose_bound_mj_per_cm2: f64,
+    /// Σ dwell, s.
+    pub total_dwell_s: f64,
+    /// Arm dwell, s.
+    pub arm_dwell_s: f64,
+    /// Back-lamp dwell, s.
+    pub back_lamp_dwell_s: f64,
+    /// Verification: smallest dose/target − 1.
+    pub verified_min_relative_slack: f64,
+    /// Per object.
+    pub objects: Vec<ObjectSummary>,
+}
+
+/// Builds the summary of a plan.
+pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
+    let sol = &plan.solution;
+    let mut objects: Vec<ObjectSummary> = scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ObjectSummary {
+            id: o.id.clone(),
+            class: o.class.clone(),
+            hotspot: o.hotspot,
+            target_mj_per_cm2: dose_mj_per_cm2(if o.hotspot {
+                scene.standards.hotspot_target_j_per_m2
+            } else {
+                scene.standards.other_target_j_per_m2
+            }),
+            points: 0,
+            contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
+            unreachable_points: 0,
+            min_dose_mj_per_cm2: f64::INFINITY,
+            segments: 0,
+            segments_head_collision: 0,
+            segments_out_of_reach: 0,
+            stops: plan.arm.stops.iter().filter(|s| s.object == i).count(),
+            arm_time_s: 0.0,
+            back_lamp_time_s: 0.0,
+        })
+        .collect();
+    let mut unreachable = vec![false; plan.points.points.len()];
+    for &r in &sol.unreachable_rows {
+        unreachable[r] = true;
+    }
+    for (k, p) in plan.points.points.iter().enumerate() {
+        let o = &mut objects[p.object as usize];
+        o.points += 1;
+        if unreachable[k] {
+            o.unreachable_points += 1;
+        } else {
+            o.min_dose_mj_per_cm2 = o.min_dose_mj_per_cm2.min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]));
+        }
+    }
+    for u in &plan.arm.unswept {
+        match u.reason {
+            uvbot_arm::UnsweptReason::HeadCollision => objects[u.object].segments_head_collision += u.segments,
+            uvbot_arm::UnsweptReason::OutOfReach => objects[u.object].segments_out_of_reach += u.segments,
+        }
+    }
+    let (mut arm, mut back) = (0.0, 0.0);
+    for (c, col) in plan.columns.iter().enumerate() {
+        let dt = sol.dwell_s[c];
+        match *col {
+            Column::Segment(k) => {
+                let o = &mut objects[plan.arm.segments[k].object];
+                o.segments += 1;
+                o.arm_time_s += dt;
+                arm += dt;
+            }
+            Column::BackLamps(k) => {
+                objects[plan.arm.stops[k].object].back_lamp_time_s += dt;
+                back += dt;
+            }
+        }
+    }
+    for o in &mut objects {
+        if !o.min_dose_mj_per_cm2.is_finite() {
+            o.min_dose_mj_per_cm2 = 0.0;
+        }
+    }
+    let max_entry = plan.matrix.value_w_per_m2.iter().copied().fold(0.0, f64::max);
+    Summary {
+        scene: scene.name.clone(),
+        status: sol.status.clone(),
+        points: plan.points.points.len(),
+        segments: plan.arm.segments.len(),
+        stops: plan.arm.stops.len(),
+        lp_columns: plan.columns.len(),
+        lp_nonzeros: plan.matrix.nnz(),
+        lp_active_rows: sol.active_rows,
+        lp_rows_solved: sol.rows_in_lp,
+        lp_rounds: sol.rounds,
+        relative_drop,
+        dropped_dose_bound_mj_per_cm2: dose_mj_per_cm2(relative_drop * max_entry * sol.total_s),
+        total_dwell_s: sol.total_s,
+        arm_dwell_s: arm,
+        back_lamp_dwell_s: back,
+        verified_min_relative_slack: sol.verification.min_relative_slack,
+        objects,
+    }
+}
+
+#[derive(Serialize)]
+struct StopOut {
+    object: String,
+    x_m: f64,
+    y_m: f64,
+    yaw_rad: f64,
+    back_lamp_dwell_s: f64,
+}
+
+#[derive(Serialize)]
+struct SegmentOut {
+    object: String,
+    stop: usize,
+    start_m: [f64; 3],
+    end_m: [f64; 3],
+    facing: [f64; 3],
+    tube_axis: [f64; 3],
+    dwell_s: f64,
+    min_dwell_s: f64,
+    speed_m_per_s: f64,
+}
+
+#[derive(Serialize)]
+struct PlanFile<'a> {
+    summary: &'a Summary,
+    stops: Vec<StopOut>,
+    segments: Vec<SegmentOut>,
+}
+
+/// Writes `plan.json`, `points.csv` and `cards.csv` into `dir` (created).
+pub fn write_plan(scene: &Scene, plan: &Plan, summary: &Summary, dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let sol = &plan.solution;
+    let mut stop_dwell = vec![0.0; plan.arm.stops.len()];
+    let mut segments = Vec::new();
+    for (c, col) in plan.columns.iter().enumerate() {
+        match *col {
+            Column::BackLamps(k) => stop_dwell[k] = sol.dwell_s[c],
+            Column::Segment(k) => {
+                let s = &plan.arm.segments[k];
+                let (start, facing, axis) = pose_summary(&s.start);
+                let (end, _, _) = pose_summary(&s.end);
+                segments.push(SegmentOut {
+                    object: scene.objects[s.object].id.clone(),
+                    stop: s.stop,
+                    start_m: start,
+                    end_m: end,
+                    facing,
+                    tube_axis: axis,
+                    dwell_s: sol.dwell_s[c],
+                    min_dwell_s: plan.lower_bound_s[c],
+                    speed_m_per_s: segment_speed_m_per_s(plan, c).unwrap_or(0.0),
+                });
+            }
+        }
+    }
+    let stops = plan
+        .arm
+        .stops
+        .iter()
+        .enumerate()
+        .map(|(k, s)| StopOut {
+            object: scene.objects[s.object].id.clone(),
+            x_m: s.pose.x_m,
+            y_m: s.pose.y_m,
+            yaw_rad: s.pose.yaw_rad,
+            back_lamp_dwell_s: stop_dwell[k],
+        })
+        .collect();
+    let file = PlanFile {
+        summary,
+        stops,
+        segments,
+    };
+    let json = serde_json::to_string_pretty(&file).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("plan.json"), json + "\n")?;
+
+    let mut unreachable = vec![false; plan.points.points.len()];
+    for &r in &sol.unreachable_rows {
+        unreachable[r] = true;
+    }
+    let mut csv = String::from("x_m,y_m,z_m,nx,ny,nz,area_m2,object,hotspot,target_mj_per_cm2,planned_dose_mj_per_cm2,status\n");
+    for (k, p) in plan.points.points.iter().enumerate() {
+        let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]);
+        let target = dose_mj_per_cm2(p.target_j_per_m2);
+        let status = if unreachable[k] {
+            "unreachable"
+        } else if dose >= target * (1.0 - 1e-6) {
+            "met"
+        } else {
+            "short"
+        };
+        let _ = writeln!(
+            csv,
+            "{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.6e},{},{},{},{:.4},{}",
+            p.position_m.x,
+            p.position_m.y,
+            p.position_m.z,
+            p.normal.x,
+            p.normal.y,
+            p.normal.z,
+            p.area_m2,
+            scene.objects[p.object as usize].id,
+            p.hotspot,
+            target,
+            dose,
+            status
+        );
+    }
+    std::fs::write(dir.join("points.csv"), csv)?;
+
+    let hcr = dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2);
+    let ocr = dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2);
+    let mut csv = format!("card,object,hotspot,dose_mj_per_cm2,card_reading_mj_per_cm2,passes_hcr_{hcr}_mj,passes_ocr_{ocr}_mj\n");
+    for (k, c) in scene.cards.iter().enumerate() {
+        let dose = dose_mj_per_cm2(plan.card_dose_j_per_m2[k]);
+        let obj = &scene.objects[c.object];
+        let _ = writeln!(
+            csv,
+            "{},{},{},{:.4},{:.1},{},{}",
+            c.id,
+            obj.id,
+            obj.hotspot,
+            dose,
+            dose.min(CARD_SATURATION_MJ_PER_CM2),
+            if obj.hotspot { (dose >= hcr).to_string() } else { "n/a".into() },
+            dose >= ocr
+        );
+    }
+    std::fs::write(dir.join("cards.csv"), csv)?;
+    Ok(())
+}
