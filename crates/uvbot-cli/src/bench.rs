@@ -63,6 +63,7 @@ pub fn run(quick: bool) -> Result<()> {
             matrix: &plan.matrix,
             target_j_per_m2: &target,
             lower_bound_s: &plan.lower_bound_s,
+            upper_bound_s: &plan.upper_bound_s,
         };
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {

@@ -282,6 +282,7 @@ fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         matrix: &plan.matrix,
         target_j_per_m2: &target,
         lower_bound_s: &plan.lower_bound_s,
+        upper_bound_s: &plan.upper_bound_s,
     };
     let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
     let mut w = std::io::BufWriter::new(file);

@@ -78,6 +78,8 @@ pub struct Plan {
     pub columns: Vec<Column>,
     /// Lower bound of each column, s.
     pub lower_bound_s: Vec<f64>,
+    /// Upper bound of each column, s.
+    pub upper_bound_s: Vec<f64>,
     /// The dose matrix.
     pub matrix: DoseMatrix,
     /// Its assembly counters.
@@ -149,6 +151,7 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
     let mut emitters = Vec::new();
     let mut columns = Vec::new();
     let mut lower_bound_s = Vec::new();
+    let mut upper_bound_s = Vec::new();
     for (k, s) in arm.segments.iter().enumerate() {
         emitters.push(Emitter {
             tubes_in_body: head.clone(),
@@ -157,13 +160,16 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         });
         columns.push(Column::Segment(k));
         // the head-speed cap is a lower bound on the dwell, not a clamp afterwards
-        lower_bound_s.push(scene.standards.min_segment_dwell_s.max(s.length_m() / robot.max_head_speed_m_per_s));
+        let lb = scene.standards.min_segment_dwell_s.max(s.length_m() / robot.max_head_speed_m_per_s);
+        lower_bound_s.push(lb);
+        upper_bound_s.push(scene.standards.max_segment_dwell_s.max(lb));
     }
     if !back.is_empty() {
         for (k, s) in arm.stops.iter().enumerate() {
             emitters.push(Emitter::standing(back.clone(), s.pose.world_from_chassis()));
             columns.push(Column::BackLamps(k));
             lower_bound_s.push(0.0);
+            upper_bound_s.push(scene.standards.max_stop_dwell_s);
         }
     }
 
@@ -187,6 +193,7 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         matrix: &matrix,
         target_j_per_m2: &target,
         lower_bound_s: &lower_bound_s,
+        upper_bound_s: &upper_bound_s,
     };
     let solution = uvbot_optimize::solve(&problem, &settings.lp)?;
     progress.finish();
@@ -201,6 +208,7 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         emitters,
         columns,
         lower_bound_s,
+        upper_bound_s,
         matrix,
         matrix_stats,
         solution,

@@ -1,13 +1,14 @@
 //! The dwell-time LP of Algorithm 1:
 //!
 //! ```text
-//! minimise Σ Δt_j   subject to   A·Δt ≥ D_min,   Δt_j ≥ lb_j
+//! minimise Σ Δt_j   subject to   A·Δt ≥ D_min,   lb_j ≤ Δt_j ≤ ub_j
 //! ```
 //!
-//! with `A` the dose matrix (W/m²), `D_min` the per-point targets (J/m²)
-//! and `lb_j` the per-segment lower bounds (0.1 s, or longer where the head
-//! speed limit binds; 0 for standing lamps). Solved by clarabel's interior
-//! point method.
+//! with `A` the dose matrix (W/m²), `D_min` the per-point targets (J/m²),
+//! `lb_j` the per-segment lower bounds (0.1 s, or longer where the head
+//! speed limit binds; 0 for standing lamps) and `ub_j` the longest dwell a
+//! column may take (the slowest useful head speed, the longest stop; may be
+//! `∞`). Solved by clarabel's interior point method.
 //!
 //! **Structure used.** With `Δt = lb + y`, every row already met at
 //! `y = 0` stays met (A ≥ 0) and is screened out. The rest is solved by
@@ -16,9 +17,11 @@
 //! violated. The last LP's optimum is feasible for the full LP and optimal
 //! for a relaxation of it, hence optimal for the full LP: the optimum stays exact.
 //!
-//! **Outcomes.** A row with no entry (no segment can dose the point) makes
-//! the status [`DwellStatus::Infeasible`]; those rows are listed and the
-//! rest is solved. Every solution is checked by [`verify`] before it is
+//! **Outcomes.** A row that cannot reach its target even with every column
+//! at its upper bound (`A_i·ub < D_i`: no segment can dose the point, or
+//! only at a grazing trickle) makes the status [`DwellStatus::Infeasible`];
+//! those rows are listed and the rest is solved. The rest is always
+//! feasible: `Δt = ub` meets every other row at once. Every solution is checked by [`verify`] before it is
 //! returned; a failed check is an [`OptimizeError::VerificationFailed`] — a bug.
 #![warn(missing_docs)]
 
@@ -44,6 +47,8 @@ pub struct DwellProblem<'a> {
     pub target_j_per_m2: &'a [f64],
     /// Lower bound of each column, s.
     pub lower_bound_s: &'a [f64],
+    /// Upper bound of each column, s (`f64::INFINITY` for none).
+    pub upper_bound_s: &'a [f64],
 }
 
 /// How to solve.
@@ -102,7 +107,7 @@ pub struct DwellSolution {
     pub dwell_s: Vec<f64>,
     /// Σ dwell, s.
     pub total_s: f64,
-    /// Rows no column can dose.
+    /// Rows that cannot reach their target with every column at its upper bound.
     pub unreachable_rows: Vec<usize>,
     /// Rows not already met at the lower bounds.
     pub active_rows: usize,
@@ -174,6 +179,20 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
     if let Some((j, t)) = problem.lower_bound_s.iter().enumerate().find(|(_, t)| !(t.is_finite() && **t >= 0.0)) {
         return Err(OptimizeError::Malformed(format!("lower bound of column {j} is {t}")));
     }
+    if problem.upper_bound_s.len() != m.cols {
+        return Err(OptimizeError::Malformed(format!(
+            "{} upper bounds for {} columns",
+            problem.upper_bound_s.len(),
+            m.cols
+        )));
+    }
+    for (j, (lb, ub)) in problem.lower_bound_s.iter().zip(problem.upper_bound_s).enumerate() {
+        if ub.is_nan() || ub < lb {
+            return Err(OptimizeError::Malformed(format!(
+                "column {j}: upper bound {ub} below lower bound {lb}"
+            )));
+        }
+    }
     if let Some(v) = m.value_w_per_m2.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
         return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
     }
@@ -186,20 +205,22 @@ pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolut
     let started = Instant::now();
     let m = problem.matrix;
     let lb = problem.lower_bound_s;
+    let ub = problem.upper_bound_s;
     let at_lb = m.mul(lb);
+    let at_ub = m.mul(ub);
     let mut unreachable_rows = Vec::new();
     // residual target b' = b − A·lb of every row that is not already met
     let mut active: Vec<(usize, f64)> = Vec::new();
     for i in 0..m.rows {
-        let need = problem.target_j_per_m2[i] - at_lb[i];
-        if m.row_start[i] == m.row_start[i + 1] {
-            if problem.target_j_per_m2[i] > 0.0 {
-                unreachable_rows.push(i);
-            }
+        let target = problem.target_j_per_m2[i];
+        let need = target - at_lb[i];
+        if !(at_ub[i] >= target * (1.0 - 1e-9)) || (target > 0.0 && m.row_start[i] == m.row_start[i + 1]) {
+            unreachable_rows.push(i);
         } else if need > 0.0 {
             active.push((i, need));
         }
     }
+    let room: Vec<f64> = lb.iter().zip(ub).map(|(l, u)| u - l).collect();
     let n = m.cols;
     let mut y = vec![0.0; n];
     let mut rounds = 0;
@@ -234,7 +255,7 @@ pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolut
         loop {
             rounds += 1;
             rows_in_lp = working.len();
-            match solve_subset(m, &active, &working, n) {
+            match solve_subset(m, &active, &working, &room) {
                 Ok((sol, iters)) => {
                     iterations += iters;
                     y = sol;
@@ -285,8 +306,8 @@ pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolut
                     scale = scale.max(need / got);
                 }
             }
-            for v in &mut y {
-                *v *= scale;
+            for (v, r) in y.iter_mut().zip(&room) {
+                *v = (*v * scale).min(*r);
             }
         }
     }
@@ -320,14 +341,20 @@ enum Failure {
     Setup(String),
 }
 
-/// One clarabel solve of `min Σy  s.t.  A_W y ≥ b'_W, y ≥ 0`.
+/// One clarabel solve of `min Σy  s.t.  A_W y ≥ b'_W, 0 ≤ y ≤ room`.
 fn solve_subset(
     m: &DoseMatrix,
     active: &[(usize, f64)],
     working: &[usize],
-    n: usize,
+    room: &[f64],
 ) -> Result<(Vec<f64>, u32), Failure> {
+    let n = room.len();
     let rows = working.len();
+    let bounded: Vec<usize> = (0..n).filter(|&j| room[j].is_finite()).collect();
+    let mut upper_row = vec![usize::MAX; n];
+    for (k, &j) in bounded.iter().enumerate() {
+        upper_row[j] = rows + n + k;
+    }
     // constraint matrix [−A_W; −I] in CSC, built column by column
     let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
     for (r, &k) in working.iter().enumerate() {
@@ -346,14 +373,20 @@ fn solve_subset(
         }
         rowval.push(rows + j);
         nzval.push(-1.0);
+        if upper_row[j] != usize::MAX {
+            rowval.push(upper_row[j]);
+            nzval.push(1.0);
+        }
         colptr.push(rowval.len());
     }
-    let a = CscMatrix::new(rows + n, n, colptr, rowval, nzval);
+    let total_rows = rows + n + bounded.len();
+    let a = CscMatrix::new(total_rows, n, colptr, rowval, nzval);
     let mut b: Vec<f64> = working.iter().map(|&k| -active[k].1).collect();
     b.extend(std::iter::repeat_n(0.0, n));
+    b.extend(bounded.iter().map(|&j| room[j]));
     let p = CscMatrix::<f64>::zeros((n, n));
     let q = vec![1.0; n];
-    let cones = [NonnegativeConeT(rows + n)];
+    let cones = [NonnegativeConeT(total_rows)];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .direct_solve_method("faer".to_owned())
@@ -391,6 +424,15 @@ pub fn verify(
                 index: j,
                 got: x,
                 needed: lb,
+            });
+        }
+        let ub = problem.upper_bound_s[j];
+        if x > ub * (1.0 + rel_tol) {
+            return Err(OptimizeError::VerificationFailed {
+                what: "column (upper bound)",
+                index: j,
+                got: ub,
+                needed: x,
             });
         }
     }

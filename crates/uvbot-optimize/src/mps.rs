@@ -5,8 +5,8 @@ use std::io::Write;
 
 use crate::DwellProblem;
 
-/// Writes `min Σ x  s.t.  A x ≥ b, x ≥ lb` in free MPS. Rows with no entry
-/// and a positive target (infeasible) are left out, as the solver does;
+/// Writes `min Σ x  s.t.  A x ≥ b, lb ≤ x ≤ ub` in free MPS. Rows with no
+/// entry are left out;
 /// rows are named `P<i>`, columns `S<j>`.
 pub fn write_mps(problem: &DwellProblem, name: &str, out: &mut dyn Write) -> std::io::Result<()> {
     let m = problem.matrix;
@@ -41,6 +41,10 @@ pub fn write_mps(problem: &DwellProblem, name: &str, out: &mut dyn Write) -> std
     writeln!(out, "BOUNDS")?;
     for (j, lb) in problem.lower_bound_s.iter().enumerate() {
         writeln!(out, " LO BND S{j} {lb:e}")?;
+        let ub = problem.upper_bound_s[j];
+        if ub.is_finite() {
+            writeln!(out, " UP BND S{j} {ub:e}")?;
+        }
     }
     writeln!(out, "ENDATA")?;
     Ok(())

@@ -4,14 +4,17 @@ use rand_chacha::ChaCha8Rng;
 
 /// Exhaustive vertex enumeration: the optimum of a feasible bounded LP in
 /// `n` variables lies at a vertex where `n` of the constraints are tight.
-fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64]) -> f64 {
+fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64], ub: &[f64]) -> f64 {
     let n = lb.len();
     // all constraints as g·x ≥ h
     let mut cons: Vec<(Vec<f64>, f64)> = a.iter().cloned().zip(b.iter().copied()).collect();
     for j in 0..n {
         let mut e = vec![0.0; n];
         e[j] = 1.0;
-        cons.push((e, lb[j]));
+        cons.push((e.clone(), lb[j]));
+        if ub[j].is_finite() {
+            cons.push((e.iter().map(|v| -v).collect(), -ub[j]));
+        }
     }
     let mut best = f64::INFINITY;
     let k = cons.len();
@@ -64,11 +67,13 @@ fn matches_brute_force_on_small_random_instances() {
             .collect();
         let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
         let lb: Vec<f64> = (0..n).map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 }).collect();
+        let ub = vec![f64::INFINITY; n];
         let matrix = DoseMatrix::from_dense(&dense);
         let problem = DwellProblem {
             matrix: &matrix,
             target_j_per_m2: &b,
             lower_bound_s: &lb,
+            upper_bound_s: &ub,
         };
         for strategy in [Strategy::Direct, Strategy::ConstraintGeneration] {
             let settings = LpSettings {
@@ -79,7 +84,7 @@ fn matches_brute_force_on_small_random_instances() {
             };
             let sol = solve(&problem, &settings).unwrap();
             assert_eq!(sol.status, DwellStatus::Optimal);
-            let reference = brute_force(&dense, &b, &lb);
+            let reference = brute_force(&dense, &b, &lb, &ub);
             assert!(
                 (sol.total_s - reference).abs() <= 1e-6 * reference.max(1.0),
                 "case {case} {strategy:?}: {} vs brute force {reference}",
@@ -100,10 +105,12 @@ fn infeasible_rows_are_named_and_the_rest_is_solved() {
     let matrix = DoseMatrix::from_dense(&dense);
     let b = [10.0, 5.0, 10.0, 1.0];
     let lb = [0.1, 0.1];
+    let ub = [f64::INFINITY; 2];
     let problem = DwellProblem {
         matrix: &matrix,
         target_j_per_m2: &b,
         lower_bound_s: &lb,
+            upper_bound_s: &ub,
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
     assert_eq!(sol.status, DwellStatus::Infeasible);
@@ -131,11 +138,13 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         .collect();
     let b: Vec<f64> = (0..m).map(|i| if i % 3 == 0 { 220.0 } else { 50.0 }).collect();
     let lb = vec![0.1; n];
+    let ub = vec![f64::INFINITY; n];
     let matrix = DoseMatrix::from_dense(&dense);
     let problem = DwellProblem {
         matrix: &matrix,
         target_j_per_m2: &b,
         lower_bound_s: &lb,
+            upper_bound_s: &ub,
     };
     let direct = solve(&problem, &LpSettings { strategy: Strategy::Direct, ..LpSettings::default() }).unwrap();
     let cg = solve(&problem, &LpSettings { initial_rows: 300, rows_per_round: 300, ..LpSettings::default() }).unwrap();
@@ -153,6 +162,7 @@ fn verification_catches_a_short_dose() {
         matrix: &matrix,
         target_j_per_m2: &[10.0],
         lower_bound_s: &[0.1, 0.1],
+        upper_bound_s: &[f64::INFINITY; 2],
     };
     assert!(matches!(
         verify(&problem, &[4.0, 5.0], &[], 1e-6),
@@ -172,12 +182,34 @@ fn mps_lists_every_row_column_and_bound() {
         matrix: &matrix,
         target_j_per_m2: &[10.0, 5.0, 10.0],
         lower_bound_s: &[0.1, 0.0],
+        upper_bound_s: &[f64::INFINITY, 3.0],
     };
     let mut buf = Vec::new();
     write_mps(&problem, "t", &mut buf).unwrap();
     let text = String::from_utf8(buf).unwrap();
     assert!(text.contains(" G P0\n") && text.contains(" G P2\n") && !text.contains(" G P1\n"));
     assert_eq!(text.matches(" LO BND ").count(), 2);
+    assert!(text.contains(" UP BND S1 3e0\n") && !text.contains(" UP BND S0"));
     assert!(text.contains(" S1 P2 2e0\n"));
     assert!(text.trim_end().ends_with("ENDATA"));
+}
+
+#[test]
+fn upper_bounds_bind_and_starved_rows_are_unreachable() {
+    // row 2 could only be met with x1 = 1000 s, beyond its 60 s bound
+    let dense = vec![vec![1.0, 0.1], vec![0.2, 1.0], vec![0.0, 0.01]];
+    let matrix = DoseMatrix::from_dense(&dense);
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &[10.0, 10.0, 10.0],
+        lower_bound_s: &[0.1, 0.1],
+        upper_bound_s: &[5.0, 60.0],
+    };
+    let sol = solve(&problem, &LpSettings::default()).unwrap();
+    assert_eq!(sol.status, DwellStatus::Infeasible);
+    assert_eq!(sol.unreachable_rows, vec![2]);
+    // x0 capped at 5: row 0 needs 0.1·x1 ≥ 5 → x1 = 50; row 1: 1 + 50 ≥ 10
+    let reference = brute_force(&dense[..2], &[10.0, 10.0], &[0.1, 0.1], &[5.0, 60.0]);
+    assert!((sol.total_s - reference).abs() < 1e-6 * reference, "{} vs {reference}", sol.total_s);
+    assert!((sol.dwell_s[0] - 5.0).abs() < 1e-6 && (sol.dwell_s[1] - 50.0).abs() < 1e-5);
 }

@@ -205,6 +205,10 @@ pub struct DoseFile {
     pub ocr_threshold_mj_per_cm2: f64,
     /// Shortest dwell per arm segment, s. Default 0.1 (Algorithm 1).
     pub min_segment_dwell_s: f64,
+    /// Longest dwell per arm segment, s (the slowest useful sweep, 1 cm/s over 10 cm). Default 10.
+    pub max_segment_dwell_s: f64,
+    /// Longest back-lamp dwell at one stop, s. Default 300.
+    pub max_stop_dwell_s: f64,
 }
 
 impl Default for DoseFile {
@@ -215,6 +219,8 @@ impl Default for DoseFile {
             hcr_threshold_mj_per_cm2: 25.0,
             ocr_threshold_mj_per_cm2: 5.0,
             min_segment_dwell_s: 0.1,
+            max_segment_dwell_s: 10.0,
+            max_stop_dwell_s: 300.0,
         }
     }
 }

@@ -183,6 +183,10 @@ pub struct Standards {
     pub ocr_threshold_j_per_m2: f64,
     /// Shortest dwell of an arm segment, s.
     pub min_segment_dwell_s: f64,
+    /// Longest dwell of an arm segment, s.
+    pub max_segment_dwell_s: f64,
+    /// Longest back-lamp dwell at a stop, s.
+    pub max_stop_dwell_s: f64,
 }
 
 /// A validated scene, ready for sampling, planning and ray casts.
@@ -546,6 +550,20 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
             let v = c.finite(dp().key("min_segment_dwell_s"), d.min_segment_dwell_s)?;
             if v < 0.0 {
                 return Err(c.invalid(dp().key("min_segment_dwell_s"), "a number ≥ 0", v));
+            }
+            v
+        },
+        max_segment_dwell_s: {
+            let v = c.positive(dp().key("max_segment_dwell_s"), d.max_segment_dwell_s)?;
+            if v < d.min_segment_dwell_s {
+                return Err(c.invalid(dp().key("max_segment_dwell_s"), "a number ≥ min_segment_dwell_s", v));
+            }
+            v
+        },
+        max_stop_dwell_s: {
+            let v = c.finite(dp().key("max_stop_dwell_s"), d.max_stop_dwell_s)?;
+            if v < 0.0 {
+                return Err(c.invalid(dp().key("max_stop_dwell_s"), "a number ≥ 0", v));
             }
             v
         },
