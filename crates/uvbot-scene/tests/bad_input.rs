@@ -69,7 +69,7 @@ fn nan_is_rejected_with_its_field() {
     match e {
         SceneError::Invalid { line, field, .. } => {
             assert_eq!(field, "cards[0].position_m[1]");
-            assert_eq!(line, Some(16));
+            assert_eq!(line, Some(15));
         }
         other => panic!("wrong error {other}"),
     }
