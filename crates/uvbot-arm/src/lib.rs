@@ -218,7 +218,12 @@ mod tests {
             .map(|o| stops::object_footprint(o, scene.robot.chassis_size_m.z))
             .collect();
         for s in &plan.stops {
-            assert!(stops::chassis_is_free(&scene, &footprints, &s.pose, CHASSIS_MARGIN_M));
+            assert!(stops::chassis_is_free(
+                &scene,
+                &footprints,
+                &s.pose,
+                CHASSIS_MARGIN_M
+            ));
         }
         for seg in &plan.segments {
             let stop = &plan.stops[seg.stop];

@@ -20,7 +20,10 @@ pub struct BasePose {
 impl BasePose {
     /// The chassis frame in the world (z = 0 at the floor).
     pub fn world_from_chassis(&self) -> Isometry3 {
-        Isometry3::new(Vector3::new(self.x_m, self.y_m, 0.0), Vector3::z() * self.yaw_rad)
+        Isometry3::new(
+            Vector3::new(self.x_m, self.y_m, 0.0),
+            Vector3::z() * self.yaw_rad,
+        )
     }
 
     /// Where the arm's shoulder is.
@@ -50,11 +53,7 @@ pub fn object_footprint(obj: &Object, chassis_height_m: f64) -> Option<Vec<[f64;
     let pts: Vec<[f64; 2]> = match &obj.shape {
         Shape::Box { .. } | Shape::Cylinder { .. } => {
             // the shape's vertices at its base: box corners or the prism ring
-            obj.triangles
-                .iter()
-                .flatten()
-                .map(|v| [v.x, v.y])
-                .collect()
+            obj.triangles.iter().flatten().map(|v| [v.x, v.y]).collect()
         }
         Shape::Mesh { .. } => vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]],
     };
@@ -80,7 +79,9 @@ pub fn convex_hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
             Box::new(pts.iter().rev())
         };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -103,10 +104,11 @@ pub fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]], margin_m: f64) -> bool {
                 continue;
             }
             let proj = |s: &[[f64; 2]]| {
-                s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                    let d = (v[0] * nx + v[1] * ny) / len;
-                    (lo.min(d), hi.max(d))
-                })
+                s.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                        let d = (v[0] * nx + v[1] * ny) / len;
+                        (lo.min(d), hi.max(d))
+                    })
             };
             let (a0, a1) = proj(a);
             let (b0, b1) = proj(b);
@@ -120,14 +122,25 @@ pub fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]], margin_m: f64) -> bool {
 
 /// Whether the chassis at `pose` stands in free space: inside the room and
 /// at least `margin_m` from every object that reaches below its top.
-pub fn chassis_is_free(scene: &Scene, footprints: &[Option<Vec<[f64; 2]>>], pose: &BasePose, margin_m: f64) -> bool {
+pub fn chassis_is_free(
+    scene: &Scene,
+    footprints: &[Option<Vec<[f64; 2]>>],
+    pose: &BasePose,
+    margin_m: f64,
+) -> bool {
     let fp = pose.footprint(&scene.robot);
     // corners (and the corners pushed out by the margin) inside the floor,
     // no floor corner inside the chassis
     let inside = fp.iter().all(|c| {
-        [(0.0, 0.0), (margin_m, 0.0), (-margin_m, 0.0), (0.0, margin_m), (0.0, -margin_m)]
-            .iter()
-            .all(|(dx, dy)| scene.floor_contains(c[0] + dx, c[1] + dy))
+        [
+            (0.0, 0.0),
+            (margin_m, 0.0),
+            (-margin_m, 0.0),
+            (0.0, margin_m),
+            (0.0, -margin_m),
+        ]
+        .iter()
+        .all(|(dx, dy)| scene.floor_contains(c[0] + dx, c[1] + dy))
     }) && !scene
         .floor_polygon_m
         .iter()

@@ -105,8 +105,8 @@ pub fn patches(obj: &Object, robot: &Robot) -> Vec<Patch> {
                 });
             }
             // the side as vertical strips, one row each
-            let strips = ((std::f64::consts::TAU * (r + robot.standoff_m) / robot.row_spacing_m).ceil()
-                as usize)
+            let strips = ((std::f64::consts::TAU * (r + robot.standoff_m) / robot.row_spacing_m)
+                .ceil() as usize)
                 .clamp(3, 64);
             let width = std::f64::consts::TAU * r / strips as f64;
             for s in 0..strips {
@@ -131,8 +131,12 @@ pub fn head_pose(position: Point3, normal: &Vector3, v: &Vector3) -> Isometry3 {
     let z = -normal.normalize();
     let x = (v - z * v.dot(&z)).normalize();
     let y = z.cross(&x);
-    let rot = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
-    Isometry3::from_parts(position.coords.into(), UnitQuaternion::from_rotation_matrix(&rot))
+    let rot =
+        nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
+    Isometry3::from_parts(
+        position.coords.into(),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
 }
 
 /// The rows of the sweep over one object, serpentine over each patch.

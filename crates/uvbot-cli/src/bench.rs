@@ -15,7 +15,11 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
          [[objects]]\nid = \"table\"\nclass = \"table\"\nposition_m = [4, 3, 0.75]\n\
          geometry = {{ type = \"box\", size_m = [4.0, 2.0, 0.05] }}\n"
     );
-    Ok(uvbot_scene::parse_scene(&src, "<bench>", std::path::Path::new("."))?)
+    Ok(uvbot_scene::parse_scene(
+        &src,
+        "<bench>",
+        std::path::Path::new("."),
+    )?)
 }
 
 pub fn run(quick: bool) -> Result<()> {
@@ -31,7 +35,8 @@ pub fn run(quick: bool) -> Result<()> {
             ..DoseMatrixSettings::default()
         };
         let t = Instant::now();
-        let (m, stats) = DoseMatrix::assemble(&points, &normals, &plan.emitters, &ward, &settings, &|_| {})?;
+        let (m, stats) =
+            DoseMatrix::assemble(&points, &normals, &plan.emitters, &ward, &settings, &|_| {})?;
         let secs = t.elapsed().as_secs_f64();
         println!(
             "dose matrix, patient ward, occlusion {:<5}: {} points × {} emitters = {} pairs in {:.2} s → {:.2e} pairs/s; {} nonzeros, {} rays ({:.2e} rays/s)",
@@ -47,7 +52,11 @@ pub fn run(quick: bool) -> Result<()> {
         );
     }
     // 2. the LP at 10⁴ and 10⁵ points: constraint generation vs the direct solve
-    let sizes: &[f64] = if quick { &[500.0] } else { &[1_000.0, 10_000.0] };
+    let sizes: &[f64] = if quick {
+        &[500.0]
+    } else {
+        &[1_000.0, 10_000.0]
+    };
     for &density in sizes {
         let scene = table_scene(density)?;
         let settings = PlanSettings {
@@ -58,7 +67,12 @@ pub fn run(quick: bool) -> Result<()> {
             ..PlanSettings::default()
         };
         let plan = uvbot_mission::plan(&scene, &settings, &())?;
-        let target: Vec<f64> = plan.points.points.iter().map(|p| p.target_j_per_m2).collect();
+        let target: Vec<f64> = plan
+            .points
+            .points
+            .iter()
+            .map(|p| p.target_j_per_m2)
+            .collect();
         let problem = DwellProblem {
             matrix: &plan.matrix,
             target_j_per_m2: &target,
@@ -68,7 +82,13 @@ pub fn run(quick: bool) -> Result<()> {
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {
             let t = Instant::now();
-            let sol = uvbot_optimize::solve(&problem, &LpSettings { strategy, ..LpSettings::default() })?;
+            let sol = uvbot_optimize::solve(
+                &problem,
+                &LpSettings {
+                    strategy,
+                    ..LpSettings::default()
+                },
+            )?;
             let secs = t.elapsed().as_secs_f64();
             println!(
                 "LP {:>7} points × {:>5} columns, {:>9} nonzeros, {:?}: {:.2} s, {} rows in last LP, {} rounds, objective {:.6} s, {:?}",

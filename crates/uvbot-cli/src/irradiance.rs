@@ -8,12 +8,26 @@ use uvbot_core::{irradiance_uw_per_cm2, Point3, UnitVector3, Vector3};
 use uvbot_dose::Tube;
 
 const COLUMNS: [&str; 14] = [
-    "cx", "cy", "cz", "ax", "ay", "az", "length_m", "uvc_flux_w", "px", "py", "pz", "nx", "ny", "nz",
+    "cx",
+    "cy",
+    "cz",
+    "ax",
+    "ay",
+    "az",
+    "length_m",
+    "uvc_flux_w",
+    "px",
+    "py",
+    "pz",
+    "nx",
+    "ny",
+    "nz",
 ];
 
 /// Reads the CSV, writes the results (to `output` or stdout).
 pub fn run(input: &Path, output: Option<&Path>) -> Result<()> {
-    let text = std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
+    let text =
+        std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
     let out = compute(&text, &input.display().to_string())?;
     match output {
         Some(p) => std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?,
@@ -24,19 +38,28 @@ pub fn run(input: &Path, output: Option<&Path>) -> Result<()> {
 
 /// The calculation on CSV text; errors name the file, line and column.
 pub fn compute(text: &str, file: &str) -> Result<String> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
-        bail!("{file}: empty file; expected a header line `{}`", COLUMNS.join(","));
+        bail!(
+            "{file}: empty file; expected a header line `{}`",
+            COLUMNS.join(",")
+        );
     };
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut index = [0usize; 14];
     for (k, c) in COLUMNS.iter().enumerate() {
-        index[k] = names
-            .iter()
-            .position(|n| n == c)
-            .with_context(|| format!("{file}:1: missing column `{c}`; expected columns {}", COLUMNS.join(",")))?;
+        index[k] = names.iter().position(|n| n == c).with_context(|| {
+            format!(
+                "{file}:1: missing column `{c}`; expected columns {}",
+                COLUMNS.join(",")
+            )
+        })?;
     }
-    let mut out = String::from("line,exact_w_per_m2,eq3_w_per_m2,exact_uw_per_cm2,eq3_uw_per_cm2\n");
+    let mut out =
+        String::from("line,exact_w_per_m2,eq3_w_per_m2,exact_uw_per_cm2,eq3_uw_per_cm2\n");
     for (ln, line) in lines {
         let line_no = ln + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -49,7 +72,11 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
                 .parse()
                 .ok()
                 .filter(|x: &f64| x.is_finite())
-                .with_context(|| format!("{file}:{line_no}: column `{c}`: expected a finite number, got `{cell}`"))?;
+                .with_context(|| {
+                    format!(
+                        "{file}:{line_no}: column `{c}`: expected a finite number, got `{cell}`"
+                    )
+                })?;
             v[k] = x;
         }
         let axis = Vector3::new(v[3], v[4], v[5]);
@@ -61,10 +88,16 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
             bail!("{file}:{line_no}: columns `nx,ny,nz`: expected a non-zero normal");
         }
         if v[6] <= 0.0 {
-            bail!("{file}:{line_no}: column `length_m`: expected a length > 0, got {}", v[6]);
+            bail!(
+                "{file}:{line_no}: column `length_m`: expected a length > 0, got {}",
+                v[6]
+            );
         }
         if v[7] < 0.0 {
-            bail!("{file}:{line_no}: column `uvc_flux_w`: expected a flux ≥ 0, got {}", v[7]);
+            bail!(
+                "{file}:{line_no}: column `uvc_flux_w`: expected a flux ≥ 0, got {}",
+                v[7]
+            );
         }
         let tube = Tube {
             center_m: Point3::new(v[0], v[1], v[2]),
@@ -105,8 +138,14 @@ mod tests {
         let e = compute(bad, "t.csv").unwrap_err().to_string();
         assert!(e.contains("t.csv:2") && e.contains("length_m"), "{e}");
         let nan = "cx,cy,cz,ax,ay,az,length_m,uvc_flux_w,px,py,pz,nx,ny,nz\n0,0,0,1,0,0,0.1,NaN,0,0,-1,0,0,1\n";
-        assert!(compute(nan, "t.csv").unwrap_err().to_string().contains("uvc_flux_w"));
+        assert!(compute(nan, "t.csv")
+            .unwrap_err()
+            .to_string()
+            .contains("uvc_flux_w"));
         let missing = "cx,cy\n1,2\n";
-        assert!(compute(missing, "t.csv").unwrap_err().to_string().contains("missing column `cz`"));
+        assert!(compute(missing, "t.csv")
+            .unwrap_err()
+            .to_string()
+            .contains("missing column `cz`"));
     }
 }

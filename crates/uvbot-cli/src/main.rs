@@ -143,7 +143,10 @@ fn load(scene: &str, opts: &PlanOpts) -> Result<uvbot_scene::Scene> {
         s.seed = seed;
     }
     if let Some(d) = opts.points_per_m2 {
-        anyhow::ensure!(d.is_finite() && d > 0.0 && d <= 1e6, "--points-per-m2 must be in (0, 1e6], got {d}");
+        anyhow::ensure!(
+            d.is_finite() && d > 0.0 && d <= 1e6,
+            "--points-per-m2 must be in (0, 1e6], got {d}"
+        );
         s.points_per_m2 = d;
     }
     Ok(s)
@@ -173,7 +176,12 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     Ok(())
 }
 
-fn print_summary(scene: &uvbot_scene::Scene, plan: &uvbot_mission::Plan, s: &output::Summary, out: &Path) {
+fn print_summary(
+    scene: &uvbot_scene::Scene,
+    plan: &uvbot_mission::Plan,
+    s: &output::Summary,
+    out: &Path,
+) {
     let t = &plan.timings;
     let st = &plan.matrix_stats;
     println!("== {} ({}) ==", s.scene, scene.source);
@@ -191,10 +199,16 @@ fn print_summary(scene: &uvbot_scene::Scene, plan: &uvbot_mission::Plan, s: &out
     );
     let status = match &s.status {
         DwellStatus::Optimal => "Optimal".to_string(),
-        DwellStatus::Infeasible => format!("Infeasible ({} points no segment can dose)", plan.solution.unreachable_rows.len()),
+        DwellStatus::Infeasible => format!(
+            "Infeasible ({} points no segment can dose)",
+            plan.solution.unreachable_rows.len()
+        ),
         DwellStatus::SolverFailed(m) => format!("SolverFailed: {m}"),
     };
-    println!("status         {status}; verified, min dose/target − 1 = {:.2e}", s.verified_min_relative_slack);
+    println!(
+        "status         {status}; verified, min dose/target − 1 = {:.2e}",
+        s.verified_min_relative_slack
+    );
     println!(
         "total dwell    {} ({:.1} s: arm {:.1} s, back lamps {:.1} s); dropped-entry bound {:.3} mJ/cm²",
         format_mm_ss(s.total_dwell_s),
@@ -234,9 +248,21 @@ fn print_summary(scene: &uvbot_scene::Scene, plan: &uvbot_mission::Plan, s: &out
     }
     let hcr = scene.standards.hcr_threshold_j_per_m2;
     let ocr = scene.standards.ocr_threshold_j_per_m2;
-    let hot: Vec<_> = scene.cards.iter().enumerate().filter(|(_, c)| scene.objects[c.object].hotspot).collect();
-    let hot_ok = hot.iter().filter(|(k, _)| plan.card_dose_j_per_m2[*k] >= hcr).count();
-    let all_ok = plan.card_dose_j_per_m2.iter().filter(|d| **d >= ocr).count();
+    let hot: Vec<_> = scene
+        .cards
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| scene.objects[c.object].hotspot)
+        .collect();
+    let hot_ok = hot
+        .iter()
+        .filter(|(k, _)| plan.card_dose_j_per_m2[*k] >= hcr)
+        .count();
+    let all_ok = plan
+        .card_dose_j_per_m2
+        .iter()
+        .filter(|d| **d >= ocr)
+        .count();
     println!(
         "cards          HCR {}/{} ≥ {:.0} mJ/cm², OCR {}/{} ≥ {:.0} mJ/cm²; lowest card {:.1} mJ/cm²",
         hot_ok,
@@ -247,17 +273,28 @@ fn print_summary(scene: &uvbot_scene::Scene, plan: &uvbot_mission::Plan, s: &out
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );
-    println!("wrote          {}/{{plan.json, points.csv, cards.csv}}", out.display());
+    println!(
+        "wrote          {}/{{plan.json, points.csv, cards.csv}}",
+        out.display()
+    );
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Plan { scene, output, opts } => run_plan(&scene, &output, &opts),
+        Command::Plan {
+            scene,
+            output,
+            opts,
+        } => run_plan(&scene, &output, &opts),
         Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES
             .iter()
             .try_for_each(|name| run_plan(name, &output.join(name), &opts)),
-        Command::ExportLp { scene, output, opts } => export_lp(&scene, &output, &opts),
+        Command::ExportLp {
+            scene,
+            output,
+            opts,
+        } => export_lp(&scene, &output, &opts),
         Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
         Command::Bench { quick } => bench::run(quick),
     };
@@ -277,7 +314,12 @@ fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         quiet: opts.quiet,
     };
     let plan = uvbot_mission::plan(&scene, &settings(opts), &bars)?;
-    let target: Vec<f64> = plan.points.points.iter().map(|p| p.target_j_per_m2).collect();
+    let target: Vec<f64> = plan
+        .points
+        .points
+        .iter()
+        .map(|p| p.target_j_per_m2)
+        .collect();
     let problem = uvbot_optimize::DwellProblem {
         matrix: &plan.matrix,
         target_j_per_m2: &target,
@@ -286,7 +328,8 @@ fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     };
     let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    uvbot_optimize::write_mps(&problem, &scene.name, &mut w).with_context(|| format!("writing {}", out.display()))?;
+    uvbot_optimize::write_mps(&problem, &scene.name, &mut w)
+        .with_context(|| format!("writing {}", out.display()))?;
     std::io::Write::flush(&mut w)?;
     println!(
         "wrote {} ({} rows, {} columns; doses in J/m², times in s)",

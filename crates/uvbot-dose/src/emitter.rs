@@ -93,7 +93,10 @@ impl Emitter {
     /// The tubes in the world at fraction `t` of the segment.
     pub fn tubes_at(&self, t: f64) -> Vec<Tube> {
         let pose = self.pose_at(t);
-        self.tubes_in_body.iter().map(|tb| tb.transformed(&pose)).collect()
+        self.tubes_in_body
+            .iter()
+            .map(|tb| tb.transformed(&pose))
+            .collect()
     }
 
     /// Quadrature nodes `(t, weight)` used to average over the segment.
@@ -121,7 +124,8 @@ impl Emitter {
 
     /// Length travelled by the body origin, m.
     pub fn travel_m(&self) -> f64 {
-        (self.world_from_body_end.translation.vector - self.world_from_body_start.translation.vector)
+        (self.world_from_body_end.translation.vector
+            - self.world_from_body_start.translation.vector)
             .norm()
     }
 }
@@ -133,11 +137,18 @@ mod tests {
     #[test]
     fn moving_mean_matches_fine_riemann_average() {
         let tubes = head_tubes(LampSpec::PHILIPS_4W, 0.04);
-        let facing_down = uvbot_core::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let facing_down =
+            uvbot_core::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
         let e = Emitter {
             tubes_in_body: tubes,
-            world_from_body_start: Isometry3::from_parts(Vector3::new(-0.05, 0.0, 0.3).into(), facing_down),
-            world_from_body_end: Isometry3::from_parts(Vector3::new(0.05, 0.0, 0.3).into(), facing_down),
+            world_from_body_start: Isometry3::from_parts(
+                Vector3::new(-0.05, 0.0, 0.3).into(),
+                facing_down,
+            ),
+            world_from_body_end: Isometry3::from_parts(
+                Vector3::new(0.05, 0.0, 0.3).into(),
+                facing_down,
+            ),
         };
         let p = Point3::new(0.02, 0.03, 0.0);
         let n = Vector3::z_axis();
@@ -145,11 +156,17 @@ mod tests {
         let riemann: f64 = (0..k)
             .map(|i| {
                 let t = (i as f64 + 0.5) / k as f64;
-                e.tubes_at(t).iter().map(|tb| tb.irradiance_exact(&p, &n)).sum::<f64>()
+                e.tubes_at(t)
+                    .iter()
+                    .map(|tb| tb.irradiance_exact(&p, &n))
+                    .sum::<f64>()
             })
             .sum::<f64>()
             / k as f64;
         let mean = e.mean_irradiance(&p, &n);
-        assert!(((mean - riemann) / riemann).abs() < 1e-5, "{mean} vs {riemann}");
+        assert!(
+            ((mean - riemann) / riemann).abs() < 1e-5,
+            "{mean} vs {riemann}"
+        );
     }
 }

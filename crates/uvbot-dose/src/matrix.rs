@@ -67,7 +67,10 @@ impl DoseMatrixSettings {
                 value: self.occlusion_subsegments as f64,
             });
         }
-        for (field, value) in [("far_field_m", self.far_field_m), ("ray_offset_m", self.ray_offset_m)] {
+        for (field, value) in [
+            ("far_field_m", self.far_field_m),
+            ("ray_offset_m", self.ray_offset_m),
+        ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(DoseError::Setting {
                     field,
@@ -192,7 +195,9 @@ impl DoseMatrix {
         for (row, s) in rows {
             for (c, v) in row {
                 if !v.is_finite() {
-                    return Err(DoseError::PointOnTube { emitter: c as usize });
+                    return Err(DoseError::PointOnTube {
+                        emitter: c as usize,
+                    });
                 }
                 m.col.push(c);
                 m.value_w_per_m2.push(v);
@@ -234,7 +239,15 @@ fn assemble_row(
         }
         let value = if settings.occlusion {
             stats.pairs_ray_tested += 1;
-            occluded_mean(p, n, &emitters[j as usize], unoccluded, world, settings, &mut stats)
+            occluded_mean(
+                p,
+                n,
+                &emitters[j as usize],
+                unoccluded,
+                world,
+                settings,
+                &mut stats,
+            )
         } else {
             unoccluded
         };
@@ -266,7 +279,11 @@ fn occluded_mean(
     for tube in &mid {
         let half = 0.5 * tube.length_m;
         let far = (tube.center_m - p).norm() > settings.far_field_m;
-        let k = if far { 1 } else { settings.occlusion_subsegments };
+        let k = if far {
+            1
+        } else {
+            settings.occlusion_subsegments
+        };
         let mut ranges = Vec::with_capacity(k);
         for s in 0..k {
             let a = -half + tube.length_m * s as f64 / k as f64;

@@ -119,8 +119,8 @@ impl Tube {
         } else {
             (u2 / s2 - u1 / s1) / h2
         };
-        let value = self.uvc_flux_w / (4.0 * std::f64::consts::PI * self.length_m)
-            * (alpha * f + beta * g);
+        let value =
+            self.uvc_flux_w / (4.0 * std::f64::consts::PI * self.length_m) * (alpha * f + beta * g);
         value.max(0.0)
     }
 
@@ -176,6 +176,7 @@ mod tests {
 
     /// Adaptive Simpson quadrature with Richardson correction.
     fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+        #[allow(clippy::too_many_arguments)]
         fn rec(
             f: &dyn Fn(f64) -> f64,
             a: f64,
@@ -316,7 +317,10 @@ mod tests {
             let got = tube.irradiance_exact(&p, &n);
             // relative deviations of order (L/r) where the cosine is not small
             if cos > 0.05 {
-                assert!(((got - expected) / expected).abs() < 1e-3, "{got} vs {expected}");
+                assert!(
+                    ((got - expected) / expected).abs() < 1e-3,
+                    "{got} vs {expected}"
+                );
             } else {
                 assert!(got <= expected + 1e-2 * tube.uvc_flux_w / (r * r));
             }
@@ -354,7 +358,10 @@ mod tests {
                 * (2.0 * (half / z).atan() / z);
             assert!(((exact - exact_ref) / exact_ref).abs() < 1e-12);
             assert!(((eq3 - eq3_ref) / eq3_ref).abs() < 1e-12);
-            assert!(rel > 0.0 && rel < 0.02, "Eq. 3 over-estimates by {rel} at {z} m");
+            assert!(
+                rel > 0.0 && rel < 0.02,
+                "Eq. 3 over-estimates by {rel} at {z} m"
+            );
             // 10 cm sideways along the axis: Eq. 3's single cosine now differs more
             let p = Point3::new(0.1, 0.0, -z);
             let exact = tube.irradiance_exact(&p, &n);
@@ -381,7 +388,8 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..1_000 {
             let tube = random_tube(&mut rng);
-            let p = tube.center_m + random_unit(&mut rng).into_inner() * rng.random_range(0.05..2.0);
+            let p =
+                tube.center_m + random_unit(&mut rng).into_inner() * rng.random_range(0.05..2.0);
             let n = random_unit(&mut rng);
             let half = 0.5 * tube.length_m;
             let k = 7;

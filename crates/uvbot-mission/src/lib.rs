@@ -120,8 +120,15 @@ pub fn back_tubes(robot: &Robot) -> Vec<uvbot_dose::Tube> {
     let half_w = 0.5 * robot.chassis_size_m.y - 0.05;
     (0..n)
         .map(|k| {
-            let y = if n == 1 { 0.0 } else { -half_w + 2.0 * half_w * k as f64 / (n - 1) as f64 };
-            lamp.tube(Point3::new(x, y, robot.back_lamp_height_m), Vector3::z_axis())
+            let y = if n == 1 {
+                0.0
+            } else {
+                -half_w + 2.0 * half_w * k as f64 / (n - 1) as f64
+            };
+            lamp.tube(
+                Point3::new(x, y, robot.back_lamp_height_m),
+                Vector3::z_axis(),
+            )
         })
         .collect()
 }
@@ -129,7 +136,11 @@ pub fn back_tubes(robot: &Robot) -> Vec<uvbot_dose::Tube> {
 /// Plans the scene: every target object is swept by the arm (hotspots to
 /// their 22 mJ/cm² target, others to 5), the back lamps burn at every stop,
 /// and one LP sets all dwell times.
-pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> Result<Plan, MissionError> {
+pub fn plan(
+    scene: &Scene,
+    settings: &PlanSettings,
+    progress: &dyn Progress,
+) -> Result<Plan, MissionError> {
     let robot = &scene.robot;
     let mut timings = Timings::default();
 
@@ -140,7 +151,9 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
     timings.sampling_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let targets: Vec<usize> = (0..scene.objects.len()).filter(|&i| scene.objects[i].target).collect();
+    let targets: Vec<usize> = (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].target)
+        .collect();
     progress.stage("planning sweeps and stops", targets.len() as u64);
     let arm = uvbot_arm::plan_sweeps(scene, &targets);
     progress.finish();
@@ -160,7 +173,10 @@ pub fn plan(scene: &Scene, settings: &PlanSettings, progress: &dyn Progress) -> 
         });
         columns.push(Column::Segment(k));
         // the head-speed cap is a lower bound on the dwell, not a clamp afterwards
-        let lb = scene.standards.min_segment_dwell_s.max(s.length_m() / robot.max_head_speed_m_per_s);
+        let lb = scene
+            .standards
+            .min_segment_dwell_s
+            .max(s.length_m() / robot.max_head_speed_m_per_s);
         lower_bound_s.push(lb);
         upper_bound_s.push(scene.standards.max_segment_dwell_s.max(lb));
     }
@@ -249,5 +265,9 @@ pub fn pose_summary(p: &Isometry3) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let t = p.translation.vector;
     let facing = p.rotation * Vector3::z();
     let axis = p.rotation * Vector3::x();
-    ([t.x, t.y, t.z], [facing.x, facing.y, facing.z], [axis.x, axis.y, axis.z])
+    (
+        [t.x, t.y, t.z],
+        [facing.x, facing.y, facing.z],
+        [axis.x, axis.y, axis.z],
+    )
 }

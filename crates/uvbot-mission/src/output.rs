@@ -127,13 +127,19 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         if unreachable[k] {
             o.unreachable_points += 1;
         } else {
-            o.min_dose_mj_per_cm2 = o.min_dose_mj_per_cm2.min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]));
+            o.min_dose_mj_per_cm2 = o
+                .min_dose_mj_per_cm2
+                .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]));
         }
     }
     for u in &plan.arm.unswept {
         match u.reason {
-            uvbot_arm::UnsweptReason::HeadCollision => objects[u.object].segments_head_collision += u.segments,
-            uvbot_arm::UnsweptReason::OutOfReach => objects[u.object].segments_out_of_reach += u.segments,
+            uvbot_arm::UnsweptReason::HeadCollision => {
+                objects[u.object].segments_head_collision += u.segments
+            }
+            uvbot_arm::UnsweptReason::OutOfReach => {
+                objects[u.object].segments_out_of_reach += u.segments
+            }
         }
     }
     let (mut arm, mut back) = (0.0, 0.0);
@@ -157,7 +163,12 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             o.min_dose_mj_per_cm2 = 0.0;
         }
     }
-    let max_entry = plan.matrix.value_w_per_m2.iter().copied().fold(0.0, f64::max);
+    let max_entry = plan
+        .matrix
+        .value_w_per_m2
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
     Summary {
         scene: scene.name.clone(),
         status: sol.status.clone(),
@@ -209,7 +220,12 @@ struct PlanFile<'a> {
 }
 
 /// Writes `plan.json`, `points.csv` and `cards.csv` into `dir` (created).
-pub fn write_plan(scene: &Scene, plan: &Plan, summary: &Summary, dir: &Path) -> std::io::Result<()> {
+pub fn write_plan(
+    scene: &Scene,
+    plan: &Plan,
+    summary: &Summary,
+    dir: &Path,
+) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let sol = &plan.solution;
     let mut stop_dwell = vec![0.0; plan.arm.stops.len()];
@@ -304,7 +320,11 @@ pub fn write_plan(scene: &Scene, plan: &Plan, summary: &Summary, dir: &Path) -> 
             obj.hotspot,
             dose,
             dose.min(CARD_SATURATION_MJ_PER_CM2),
-            if obj.hotspot { (dose >= hcr).to_string() } else { "n/a".into() },
+            if obj.hotspot {
+                (dose >= hcr).to_string()
+            } else {
+                "n/a".into()
+            },
             dose >= ocr
         );
     }

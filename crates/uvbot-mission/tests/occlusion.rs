@@ -1,5 +1,6 @@
 //! Shadows: a point behind an opaque box gets nothing from a tube it cannot
 //! see; a partial shadow gives the exact integral over the visible part.
+#![allow(clippy::unwrap_used)]
 
 use std::path::Path;
 
@@ -24,7 +25,10 @@ geometry = { type = "box", size_m = [1.0, 2.0, 0.05] }
 
 fn one_tube(center: Point3) -> Emitter {
     let tube = LampSpec::PHILIPS_15W.tube(Point3::origin(), Vector3::x_axis());
-    Emitter::standing(vec![tube], Isometry3::translation(center.x, center.y, center.z))
+    Emitter::standing(
+        vec![tube],
+        Isometry3::translation(center.x, center.y, center.z),
+    )
 }
 
 #[test]
@@ -41,7 +45,10 @@ fn full_shadow_gives_zero_and_open_sky_gives_the_closed_form() {
         &[up, up],
         std::slice::from_ref(&e),
         &scene,
-        &DoseMatrixSettings { relative_drop: 0.0, ..Default::default() },
+        &DoseMatrixSettings {
+            relative_drop: 0.0,
+            ..Default::default()
+        },
         &|_| {},
     )
     .unwrap();
@@ -66,7 +73,15 @@ fn partial_shadow_is_the_visible_fraction() {
         far_field_m: 10.0,
         ..Default::default()
     };
-    let (m, _) = DoseMatrix::assemble(&[p], &[up], std::slice::from_ref(&e), &scene, &settings, &|_| {}).unwrap();
+    let (m, _) = DoseMatrix::assemble(
+        &[p],
+        &[up],
+        std::slice::from_ref(&e),
+        &scene,
+        &settings,
+        &|_| {},
+    )
+    .unwrap();
     let got: f64 = m.row(0).map(|(_, v)| v).sum();
     // ray from p to (x, 0, 1) passes z = 0.5 at x_p + (x − x_p)·(0.4/0.9); clear when that is > 0
     let x_c = 0.05 - 0.05 * 0.9 / 0.4;
@@ -78,7 +93,10 @@ fn partial_shadow_is_the_visible_fraction() {
     // resolution of the shadow test: one sub-segment of the tube
     let step = tube.length_m / subsegments as f64;
     let slack = tube.irradiance_exact_range(&p, &up, x_c - step, x_c + step);
-    assert!((got - visible).abs() <= slack, "{got} vs visible part {visible} (± {slack})");
+    assert!(
+        (got - visible).abs() <= slack,
+        "{got} vs visible part {visible} (± {slack})"
+    );
     // and the scene's own line of sight agrees on either side of x_c
     assert!(!scene.is_clear(&p, &Point3::new(x_c - 0.02, 0.0, 1.0)));
     assert!(scene.is_clear(&p, &Point3::new(x_c + 0.02, 0.0, 1.0)));

@@ -1,6 +1,7 @@
 //! The built-in rooms plan end to end (at a coarse density, to keep the suite fast):
 //! every reachable point meets its target on the verified plan, unreachable points
 //! are named, and the same seed gives byte-identical files.
+#![allow(clippy::unwrap_used)]
 
 use uvbot_mission::{output, plan, PlanSettings};
 
@@ -24,18 +25,35 @@ fn both_rooms_meet_every_reachable_target() {
         for (k, pt) in p.points.points.iter().enumerate() {
             if !unreachable[k] {
                 // recomputed here from the matrix, independently of the solver's own check
-                let dose: f64 = p.matrix.row(k).map(|(j, v)| v * p.solution.dwell_s[j]).sum();
-                assert!(dose >= pt.target_j_per_m2 * (1.0 - 1e-6), "{name}: point {k} {dose} < {}", pt.target_j_per_m2);
+                let dose: f64 = p
+                    .matrix
+                    .row(k)
+                    .map(|(j, v)| v * p.solution.dwell_s[j])
+                    .sum();
+                assert!(
+                    dose >= pt.target_j_per_m2 * (1.0 - 1e-6),
+                    "{name}: point {k} {dose} < {}",
+                    pt.target_j_per_m2
+                );
                 met += 1;
             }
         }
-        assert!(met as f64 > 0.8 * p.points.points.len() as f64, "{name}: only {met} reachable");
+        assert!(
+            met as f64 > 0.8 * p.points.points.len() as f64,
+            "{name}: only {met} reachable"
+        );
         for (j, &dt) in p.solution.dwell_s.iter().enumerate() {
-            assert!(dt >= p.lower_bound_s[j] * (1.0 - 1e-9) && dt <= p.upper_bound_s[j] * (1.0 + 1e-9));
+            assert!(
+                dt >= p.lower_bound_s[j] * (1.0 - 1e-9) && dt <= p.upper_bound_s[j] * (1.0 + 1e-9)
+            );
         }
         let s = output::summarize(&scene, &p, 1e-3);
         let named: usize = s.objects.iter().map(|o| o.unreachable_points).sum();
-        assert_eq!(named, p.solution.unreachable_rows.len(), "every unreachable point is named by object");
+        assert_eq!(
+            named,
+            p.solution.unreachable_rows.len(),
+            "every unreachable point is named by object"
+        );
     }
 }
 
@@ -53,6 +71,9 @@ fn same_seed_same_bytes() {
             ["plan.json", "points.csv", "cards.csv"].map(|f| std::fs::read(d.join(f)).unwrap()),
         );
     }
-    assert!(files[0] == files[1], "outputs differ between runs with the same seed");
+    assert!(
+        files[0] == files[1],
+        "outputs differ between runs with the same seed"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

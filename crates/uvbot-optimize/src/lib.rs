@@ -173,11 +173,25 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             m.cols
         )));
     }
-    if let Some((i, t)) = problem.target_j_per_m2.iter().enumerate().find(|(_, t)| !(t.is_finite() && **t >= 0.0)) {
-        return Err(OptimizeError::Malformed(format!("target of row {i} is {t}")));
+    if let Some((i, t)) = problem
+        .target_j_per_m2
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !(t.is_finite() && **t >= 0.0))
+    {
+        return Err(OptimizeError::Malformed(format!(
+            "target of row {i} is {t}"
+        )));
     }
-    if let Some((j, t)) = problem.lower_bound_s.iter().enumerate().find(|(_, t)| !(t.is_finite() && **t >= 0.0)) {
-        return Err(OptimizeError::Malformed(format!("lower bound of column {j} is {t}")));
+    if let Some((j, t)) = problem
+        .lower_bound_s
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !(t.is_finite() && **t >= 0.0))
+    {
+        return Err(OptimizeError::Malformed(format!(
+            "lower bound of column {j} is {t}"
+        )));
     }
     if problem.upper_bound_s.len() != m.cols {
         return Err(OptimizeError::Malformed(format!(
@@ -186,21 +200,33 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             m.cols
         )));
     }
-    for (j, (lb, ub)) in problem.lower_bound_s.iter().zip(problem.upper_bound_s).enumerate() {
+    for (j, (lb, ub)) in problem
+        .lower_bound_s
+        .iter()
+        .zip(problem.upper_bound_s)
+        .enumerate()
+    {
         if ub.is_nan() || ub < lb {
             return Err(OptimizeError::Malformed(format!(
                 "column {j}: upper bound {ub} below lower bound {lb}"
             )));
         }
     }
-    if let Some(v) = m.value_w_per_m2.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+    if let Some(v) = m
+        .value_w_per_m2
+        .iter()
+        .find(|v| !(v.is_finite() && **v >= 0.0))
+    {
         return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
     }
     Ok(())
 }
 
 /// Solves the dwell-time LP, then verifies the solution.
-pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolution, OptimizeError> {
+pub fn solve(
+    problem: &DwellProblem,
+    settings: &LpSettings,
+) -> Result<DwellSolution, OptimizeError> {
     check(problem)?;
     let started = Instant::now();
     let m = problem.matrix;
@@ -214,7 +240,9 @@ pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolut
     for i in 0..m.rows {
         let target = problem.target_j_per_m2[i];
         let need = target - at_lb[i];
-        if !(at_ub[i] >= target * (1.0 - 1e-9)) || (target > 0.0 && m.row_start[i] == m.row_start[i + 1]) {
+        if at_ub[i].partial_cmp(&(target * (1.0 - 1e-9))) == Some(std::cmp::Ordering::Less)
+            || (target > 0.0 && m.row_start[i] == m.row_start[i + 1])
+        {
             unreachable_rows.push(i);
         } else if need > 0.0 {
             active.push((i, need));
@@ -320,7 +348,12 @@ pub fn solve(problem: &DwellProblem, settings: &LpSettings) -> Result<DwellSolut
             columns_checked: 0,
         }
     } else {
-        verify(problem, &dwell_s, &unreachable_rows, settings.verify_rel_tol)?
+        verify(
+            problem,
+            &dwell_s,
+            &unreachable_rows,
+            settings.verify_rel_tol,
+        )?
     };
     Ok(DwellSolution {
         status,
@@ -442,8 +475,8 @@ pub fn verify(
     }
     let mut min_slack = f64::INFINITY;
     let mut checked = 0;
-    for i in 0..m.rows {
-        if skip[i] {
+    for (i, &skipped) in skip.iter().enumerate() {
+        if skipped {
             continue;
         }
         let mut dose = 0.0;

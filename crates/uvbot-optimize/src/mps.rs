@@ -13,7 +13,9 @@ pub fn write_mps(problem: &DwellProblem, name: &str, out: &mut dyn Write) -> std
     writeln!(out, "NAME {name}")?;
     writeln!(out, "ROWS")?;
     writeln!(out, " N TIME")?;
-    let keep: Vec<bool> = (0..m.rows).map(|i| m.row_start[i] < m.row_start[i + 1]).collect();
+    let keep: Vec<bool> = (0..m.rows)
+        .map(|i| m.row_start[i] < m.row_start[i + 1])
+        .collect();
     for i in (0..m.rows).filter(|&i| keep[i]) {
         writeln!(out, " G P{i}")?;
     }

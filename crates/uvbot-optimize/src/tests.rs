@@ -23,9 +23,10 @@ fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64], ub: &[f64]) -> f64 {
         let mat = nalgebra::DMatrix::from_fn(n, n, |r, c| cons[idx[r]].0[c]);
         let rhs = nalgebra::DVector::from_fn(n, |r, _| cons[idx[r]].1);
         if let Some(x) = mat.lu().solve(&rhs) {
-            let feasible = cons
-                .iter()
-                .all(|(g, h)| g.iter().zip(x.iter()).map(|(p, q)| p * q).sum::<f64>() >= h - 1e-9 * h.abs().max(1.0));
+            let feasible = cons.iter().all(|(g, h)| {
+                g.iter().zip(x.iter()).map(|(p, q)| p * q).sum::<f64>()
+                    >= h - 1e-9 * h.abs().max(1.0)
+            });
             if feasible {
                 best = best.min(x.sum());
             }
@@ -57,7 +58,13 @@ fn matches_brute_force_on_small_random_instances() {
         let dense: Vec<Vec<f64>> = (0..m)
             .map(|_| {
                 let mut r: Vec<f64> = (0..n)
-                    .map(|_| if rng.random::<f64>() < 0.3 { 0.0 } else { rng.random_range(0.01..2.0) })
+                    .map(|_| {
+                        if rng.random::<f64>() < 0.3 {
+                            0.0
+                        } else {
+                            rng.random_range(0.01..2.0)
+                        }
+                    })
                     .collect();
                 if r.iter().all(|v| *v == 0.0) {
                     r[rng.random_range(0..n)] = rng.random_range(0.01..2.0);
@@ -66,7 +73,9 @@ fn matches_brute_force_on_small_random_instances() {
             })
             .collect();
         let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
-        let lb: Vec<f64> = (0..n).map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 }).collect();
+        let lb: Vec<f64> = (0..n)
+            .map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 })
+            .collect();
         let ub = vec![f64::INFINITY; n];
         let matrix = DoseMatrix::from_dense(&dense);
         let problem = DwellProblem {
@@ -110,7 +119,7 @@ fn infeasible_rows_are_named_and_the_rest_is_solved() {
         matrix: &matrix,
         target_j_per_m2: &b,
         lower_bound_s: &lb,
-            upper_bound_s: &ub,
+        upper_bound_s: &ub,
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
     assert_eq!(sol.status, DwellStatus::Infeasible);
@@ -131,12 +140,18 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
             (0..n)
                 .map(|j| {
                     let d = (j as f64 - centre).abs();
-                    if d < 12.0 { rng.random_range(0.5..1.5) / (1.0 + d * d) } else { 0.0 }
+                    if d < 12.0 {
+                        rng.random_range(0.5..1.5) / (1.0 + d * d)
+                    } else {
+                        0.0
+                    }
                 })
                 .collect()
         })
         .collect();
-    let b: Vec<f64> = (0..m).map(|i| if i % 3 == 0 { 220.0 } else { 50.0 }).collect();
+    let b: Vec<f64> = (0..m)
+        .map(|i| if i % 3 == 0 { 220.0 } else { 50.0 })
+        .collect();
     let lb = vec![0.1; n];
     let ub = vec![f64::INFINITY; n];
     let matrix = DoseMatrix::from_dense(&dense);
@@ -144,14 +159,34 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         matrix: &matrix,
         target_j_per_m2: &b,
         lower_bound_s: &lb,
-            upper_bound_s: &ub,
+        upper_bound_s: &ub,
     };
-    let direct = solve(&problem, &LpSettings { strategy: Strategy::Direct, ..LpSettings::default() }).unwrap();
-    let cg = solve(&problem, &LpSettings { initial_rows: 300, rows_per_round: 300, ..LpSettings::default() }).unwrap();
+    let direct = solve(
+        &problem,
+        &LpSettings {
+            strategy: Strategy::Direct,
+            ..LpSettings::default()
+        },
+    )
+    .unwrap();
+    let cg = solve(
+        &problem,
+        &LpSettings {
+            initial_rows: 300,
+            rows_per_round: 300,
+            ..LpSettings::default()
+        },
+    )
+    .unwrap();
     assert_eq!(direct.status, DwellStatus::Optimal);
     assert_eq!(cg.status, DwellStatus::Optimal);
     assert!(cg.rows_in_lp < direct.rows_in_lp);
-    assert!((cg.total_s - direct.total_s).abs() <= 1e-6 * direct.total_s, "{} vs {}", cg.total_s, direct.total_s);
+    assert!(
+        (cg.total_s - direct.total_s).abs() <= 1e-6 * direct.total_s,
+        "{} vs {}",
+        cg.total_s,
+        direct.total_s
+    );
     assert!(cg.verification.min_relative_slack >= -1e-6);
 }
 
@@ -166,7 +201,11 @@ fn verification_catches_a_short_dose() {
     };
     assert!(matches!(
         verify(&problem, &[4.0, 5.0], &[], 1e-6),
-        Err(OptimizeError::VerificationFailed { what: "row", index: 0, .. })
+        Err(OptimizeError::VerificationFailed {
+            what: "row",
+            index: 0,
+            ..
+        })
     ));
     assert!(verify(&problem, &[5.0, 5.0], &[], 1e-6).is_ok());
     assert!(matches!(
@@ -210,6 +249,10 @@ fn upper_bounds_bind_and_starved_rows_are_unreachable() {
     assert_eq!(sol.unreachable_rows, vec![2]);
     // x0 capped at 5: row 0 needs 0.1·x1 ≥ 5 → x1 = 50; row 1: 1 + 50 ≥ 10
     let reference = brute_force(&dense[..2], &[10.0, 10.0], &[0.1, 0.1], &[5.0, 60.0]);
-    assert!((sol.total_s - reference).abs() < 1e-6 * reference, "{} vs {reference}", sol.total_s);
+    assert!(
+        (sol.total_s - reference).abs() < 1e-6 * reference,
+        "{} vs {reference}",
+        sol.total_s
+    );
     assert!((sol.dwell_s[0] - 5.0).abs() < 1e-6 && (sol.dwell_s[1] - 50.0).abs() < 1e-5);
 }

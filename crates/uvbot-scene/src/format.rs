@@ -275,7 +275,10 @@ pub const DEFAULT_HOTSPOT_CLASSES: &[&str] = &[
 impl Default for RiskFile {
     fn default() -> Self {
         RiskFile {
-            hotspot_classes: DEFAULT_HOTSPOT_CLASSES.iter().map(|s| s.to_string()).collect(),
+            hotspot_classes: DEFAULT_HOTSPOT_CLASSES
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
         }
     }
 }

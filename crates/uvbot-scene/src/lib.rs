@@ -37,8 +37,13 @@ pub fn builtin_source(name: &str) -> Option<&'static str> {
 
 /// A built-in scene by name, parsed and validated; `None` for unknown names.
 pub fn builtin(name: &str) -> Option<Result<Scene, SceneError>> {
-    builtin_source(name)
-        .map(|src| parse_scene(src, &format!("<built-in {name}>"), std::path::Path::new(".")))
+    builtin_source(name).map(|src| {
+        parse_scene(
+            src,
+            &format!("<built-in {name}>"),
+            std::path::Path::new("."),
+        )
+    })
 }
 
 /// Loads a scene given as a built-in name or a path to a TOML file.

@@ -82,9 +82,17 @@ mod tests {
     #[test]
     fn finds_nested_array_fields() {
         let src = "name = \"x\"\n[room]\nheight_m = 2\n\n[[objects]]\nid = \"a\"\n\n[[objects]]\nid = \"b\"\ngeometry = { type = \"box\", size_m = [1, 2,\n -3] }\n";
-        let p = FieldPath::default().key("objects").index(1).key("geometry").key("size_m").index(2);
+        let p = FieldPath::default()
+            .key("objects")
+            .index(1)
+            .key("geometry")
+            .key("size_m")
+            .index(2);
         assert_eq!(locate(src, &p), Some(11));
-        assert_eq!(locate(src, &FieldPath::default().key("room").key("height_m")), Some(3));
+        assert_eq!(
+            locate(src, &FieldPath::default().key("room").key("height_m")),
+            Some(3)
+        );
         assert_eq!(p.to_string(), "objects[1].geometry.size_m[2]");
         // a missing field falls back to its parent
         let q = FieldPath::default().key("objects").index(0).key("geometry");

@@ -39,7 +39,11 @@ pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
     if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
         return Err(format!("a triangle {t:?} indexes past the {n} vertices"));
     }
-    if let Some(v) = mesh.vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
+    if let Some(v) = mesh
+        .vertices
+        .iter()
+        .find(|v| !v.iter().all(|c| c.is_finite()))
+    {
         return Err(format!("a vertex is not finite: {v}"));
     }
     Ok(mesh)
@@ -110,7 +114,8 @@ fn load_ply(path: &Path) -> Result<RawMesh, String> {
     };
     let mut out = RawMesh::default();
     for (i, v) in ply.payload.get("vertex").into_iter().flatten().enumerate() {
-        let (Some(x), Some(y), Some(z)) = (num(v.get("x")), num(v.get("y")), num(v.get("z"))) else {
+        let (Some(x), Some(y), Some(z)) = (num(v.get("x")), num(v.get("y")), num(v.get("z")))
+        else {
             return Err(format!("vertex {i} lacks numeric x, y, z"));
         };
         out.vertices.push(Point3::new(x, y, z));

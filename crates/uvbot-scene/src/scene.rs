@@ -67,7 +67,9 @@ impl Object {
     /// it). Boxes are inflated as boxes, cylinders as cylinders; meshes use
     /// their bounding box.
     pub fn contains_inflated(&self, point_in_world: &Point3, margin_m: f64) -> bool {
-        let p = self.world_from_object.inverse_transform_point(point_in_world);
+        let p = self
+            .world_from_object
+            .inverse_transform_point(point_in_world);
         let m = margin_m;
         match &self.shape {
             Shape::Box { size_m } => {
@@ -289,7 +291,12 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
-    fn invalid(&self, path: FieldPath, expected: &str, value: impl std::fmt::Display) -> SceneError {
+    fn invalid(
+        &self,
+        path: FieldPath,
+        expected: &str,
+        value: impl std::fmt::Display,
+    ) -> SceneError {
         SceneError::Invalid {
             file: self.file.to_string(),
             line: locate(self.source, &path),
@@ -369,7 +376,11 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     // room
     let poly_path = root().key("room").key("floor_polygon_m");
     if raw.room.floor_polygon_m.len() < 3 {
-        return Err(c.invalid(poly_path, "at least 3 corners", raw.room.floor_polygon_m.len()));
+        return Err(c.invalid(
+            poly_path,
+            "at least 3 corners",
+            raw.room.floor_polygon_m.len(),
+        ));
     }
     for (i, p) in raw.room.floor_polygon_m.iter().enumerate() {
         for (k, v) in p.iter().enumerate() {
@@ -406,7 +417,9 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
             return Err(c.invalid(path.key("id"), "an id not used by another object", &o.id));
         }
         let pos = c.finite3(path.clone().key("position_m"), o.position_m)?;
-        let yaw = c.finite(path.clone().key("yaw_deg"), o.yaw_deg)?.to_radians();
+        let yaw = c
+            .finite(path.clone().key("yaw_deg"), o.yaw_deg)?
+            .to_radians();
         let world_from_object = Isometry3::new(pos, Vector3::z() * yaw);
         let gpath = path.clone().key("geometry");
         let (shape, local): (Shape, Vec<[Point3; 3]>) = match &o.geometry {
@@ -428,7 +441,10 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
                     cylinder_triangles(r, h, CYLINDER_SIDES),
                 )
             }
-            GeometryFile::Mesh { file: mesh_file, scale } => {
+            GeometryFile::Mesh {
+                file: mesh_file,
+                scale,
+            } => {
                 let scale = c.positive(gpath.clone().key("scale"), *scale)?;
                 let full = base_dir.join(mesh_file);
                 let mesh = load_mesh(&full).map_err(|reason| SceneError::Mesh {
@@ -486,7 +502,11 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
             return Err(c.invalid(path.key("normal"), "a non-zero normal", "[0, 0, 0]"));
         }
         let Some(object) = objects.iter().position(|o| o.id == k.object) else {
-            return Err(c.invalid(path.key("object"), "the id of an object in this scene", &k.object));
+            return Err(c.invalid(
+                path.key("object"),
+                "the id of an object in this scene",
+                &k.object,
+            ));
         };
         cards.push(Card {
             id: k.id.clone(),
@@ -506,10 +526,15 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         back_lamp_count: if r.back_lamp_count <= 8 {
             r.back_lamp_count
         } else {
-            return Err(c.invalid(rp().key("back_lamp_count"), "an integer in 0..=8", r.back_lamp_count));
+            return Err(c.invalid(
+                rp().key("back_lamp_count"),
+                "an integer in 0..=8",
+                r.back_lamp_count,
+            ));
         },
         standoff_m: c.positive(rp().key("standoff_m"), r.standoff_m)?,
-        max_head_speed_m_per_s: c.positive(rp().key("max_head_speed_m_per_s"), r.max_head_speed_m_per_s)?,
+        max_head_speed_m_per_s: c
+            .positive(rp().key("max_head_speed_m_per_s"), r.max_head_speed_m_per_s)?,
         chassis_size_m: {
             let mut s = Vector3::zeros();
             for k in 0..3 {
@@ -542,10 +567,22 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     let dp = || root().key("dose");
     let d = &raw.dose;
     let standards = Standards {
-        hotspot_target_j_per_m2: dose_j_per_m2(c.positive(dp().key("hotspot_target_mj_per_cm2"), d.hotspot_target_mj_per_cm2)?),
-        other_target_j_per_m2: dose_j_per_m2(c.positive(dp().key("other_target_mj_per_cm2"), d.other_target_mj_per_cm2)?),
-        hcr_threshold_j_per_m2: dose_j_per_m2(c.positive(dp().key("hcr_threshold_mj_per_cm2"), d.hcr_threshold_mj_per_cm2)?),
-        ocr_threshold_j_per_m2: dose_j_per_m2(c.positive(dp().key("ocr_threshold_mj_per_cm2"), d.ocr_threshold_mj_per_cm2)?),
+        hotspot_target_j_per_m2: dose_j_per_m2(c.positive(
+            dp().key("hotspot_target_mj_per_cm2"),
+            d.hotspot_target_mj_per_cm2,
+        )?),
+        other_target_j_per_m2: dose_j_per_m2(c.positive(
+            dp().key("other_target_mj_per_cm2"),
+            d.other_target_mj_per_cm2,
+        )?),
+        hcr_threshold_j_per_m2: dose_j_per_m2(c.positive(
+            dp().key("hcr_threshold_mj_per_cm2"),
+            d.hcr_threshold_mj_per_cm2,
+        )?),
+        ocr_threshold_j_per_m2: dose_j_per_m2(c.positive(
+            dp().key("ocr_threshold_mj_per_cm2"),
+            d.ocr_threshold_mj_per_cm2,
+        )?),
         min_segment_dwell_s: {
             let v = c.finite(dp().key("min_segment_dwell_s"), d.min_segment_dwell_s)?;
             if v < 0.0 {
@@ -556,7 +593,11 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         max_segment_dwell_s: {
             let v = c.positive(dp().key("max_segment_dwell_s"), d.max_segment_dwell_s)?;
             if v < d.min_segment_dwell_s {
-                return Err(c.invalid(dp().key("max_segment_dwell_s"), "a number ≥ min_segment_dwell_s", v));
+                return Err(c.invalid(
+                    dp().key("max_segment_dwell_s"),
+                    "a number ≥ min_segment_dwell_s",
+                    v,
+                ));
             }
             v
         },
@@ -570,12 +611,19 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     };
     let points_per_m2 = raw.sampling.points_per_m2;
     if !(points_per_m2.is_finite() && points_per_m2 > 0.0 && points_per_m2 <= 1e6) {
-        return Err(c.invalid(root().key("sampling").key("points_per_m2"), "a number in (0, 1e6]", points_per_m2));
+        return Err(c.invalid(
+            root().key("sampling").key("points_per_m2"),
+            "a number in (0, 1e6]",
+            points_per_m2,
+        ));
     }
 
     // The ray-cast mesh: every object plus the walls (the floor and ceiling
     // are not needed: no ray between two points in the room leaves it vertically).
-    let mut tris: Vec<[Point3; 3]> = objects.iter().flat_map(|o| o.triangles.iter().copied()).collect();
+    let mut tris: Vec<[Point3; 3]> = objects
+        .iter()
+        .flat_map(|o| o.triangles.iter().copied())
+        .collect();
     for i in 0..floor.len() {
         let [x0, y0] = floor[i];
         let [x1, y1] = floor[(i + 1) % floor.len()];
@@ -631,11 +679,31 @@ pub fn box_triangles(s: &Vector3) -> Vec<[Point3; 3]> {
     let quads = [
         // +x, -x, +y, -y, top, bottom; corners counter-clockwise seen from outside
         [v(1., -1., 0.), v(1., 1., 0.), v(1., 1., 1.), v(1., -1., 1.)],
-        [v(-1., 1., 0.), v(-1., -1., 0.), v(-1., -1., 1.), v(-1., 1., 1.)],
+        [
+            v(-1., 1., 0.),
+            v(-1., -1., 0.),
+            v(-1., -1., 1.),
+            v(-1., 1., 1.),
+        ],
         [v(1., 1., 0.), v(-1., 1., 0.), v(-1., 1., 1.), v(1., 1., 1.)],
-        [v(-1., -1., 0.), v(1., -1., 0.), v(1., -1., 1.), v(-1., -1., 1.)],
-        [v(-1., -1., 1.), v(1., -1., 1.), v(1., 1., 1.), v(-1., 1., 1.)],
-        [v(-1., 1., 0.), v(1., 1., 0.), v(1., -1., 0.), v(-1., -1., 0.)],
+        [
+            v(-1., -1., 0.),
+            v(1., -1., 0.),
+            v(1., -1., 1.),
+            v(-1., -1., 1.),
+        ],
+        [
+            v(-1., -1., 1.),
+            v(1., -1., 1.),
+            v(1., 1., 1.),
+            v(-1., 1., 1.),
+        ],
+        [
+            v(-1., 1., 0.),
+            v(1., 1., 0.),
+            v(1., -1., 0.),
+            v(-1., -1., 0.),
+        ],
     ];
     quads
         .iter()

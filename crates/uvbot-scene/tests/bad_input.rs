@@ -1,4 +1,5 @@
 //! Malformed scenes give errors that name the file, the line and the field.
+#![allow(clippy::unwrap_used)]
 
 use std::path::Path;
 
@@ -30,29 +31,47 @@ fn err(src: &str) -> SceneError {
 fn the_good_scene_parses() {
     let s = parse_scene(GOOD, "room.toml", Path::new(".")).unwrap();
     assert_eq!(s.objects.len(), 1);
-    assert!(s.objects[0].hotspot, "tables are hotspots by the default risk table");
+    assert!(
+        s.objects[0].hotspot,
+        "tables are hotspots by the default risk table"
+    );
 }
 
 #[test]
 fn unknown_field_names_line_and_field() {
     let e = err(&GOOD.replace("class = \"table\"", "class = \"table\"\ncolour = \"red\""));
     let msg = e.to_string();
-    assert!(matches!(e, SceneError::Parse { line: Some(9), .. }), "{msg}");
-    assert!(msg.contains("room.toml:9") && msg.contains("colour"), "{msg}");
+    assert!(
+        matches!(e, SceneError::Parse { line: Some(9), .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("room.toml:9") && msg.contains("colour"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn wrong_type_names_line() {
     let e = err(&GOOD.replace("height_m = 2.5", "height_m = \"tall\""));
     let msg = e.to_string();
-    assert!(matches!(e, SceneError::Parse { line: Some(4), .. }), "{msg}");
+    assert!(
+        matches!(e, SceneError::Parse { line: Some(4), .. }),
+        "{msg}"
+    );
 }
 
 #[test]
 fn negative_length_names_the_field() {
     let e = err(&GOOD.replace("size_m = [1.0, 0.6, 0.7]", "size_m = [1.0, -0.6, 0.7]"));
     match &e {
-        SceneError::Invalid { file, line, field, value, .. } => {
+        SceneError::Invalid {
+            file,
+            line,
+            field,
+            value,
+            ..
+        } => {
             assert_eq!(file, "room.toml");
             assert_eq!(*line, Some(10));
             assert_eq!(field, "objects[0].geometry.size_m[1]");
@@ -60,7 +79,9 @@ fn negative_length_names_the_field() {
         }
         other => panic!("wrong error {other}"),
     }
-    assert!(e.to_string().starts_with("room.toml:10: field `objects[0].geometry.size_m[1]`"));
+    assert!(e
+        .to_string()
+        .starts_with("room.toml:10: field `objects[0].geometry.size_m[1]`"));
 }
 
 #[test]
@@ -82,7 +103,12 @@ fn missing_mesh_file_names_field_and_path() {
         r#"geometry = { type = "mesh", file = "no-such-chair.obj" }"#,
     ));
     match &e {
-        SceneError::Mesh { line, field, mesh_file, .. } => {
+        SceneError::Mesh {
+            line,
+            field,
+            mesh_file,
+            ..
+        } => {
             assert_eq!(*line, Some(10));
             assert_eq!(field, "objects[0].geometry.file");
             assert!(mesh_file.ends_with("no-such-chair.obj"));
@@ -104,7 +130,11 @@ fn meshes_load_from_obj_stl_and_ply() {
     let dir = std::env::temp_dir().join(format!("uvbot-mesh-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // one unit tetrahedron in each format (outward faces)
-    std::fs::write(dir.join("t.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").unwrap();
+    std::fs::write(
+        dir.join("t.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
     std::fs::write(
         dir.join("t.ply"),
         "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
@@ -115,7 +145,10 @@ fn meshes_load_from_obj_stl_and_ply() {
             ([0., 0., -1.], [[0., 0., 0.], [0., 1., 0.], [1., 0., 0.]]),
             ([0., -1., 0.], [[0., 0., 0.], [1., 0., 0.], [0., 0., 1.]]),
             ([-1., 0., 0.], [[0., 0., 0.], [0., 0., 1.], [0., 1., 0.]]),
-            ([0.577, 0.577, 0.577], [[1., 0., 0.], [0., 1., 0.], [0., 0., 1.]]),
+            (
+                [0.577, 0.577, 0.577],
+                [[1., 0., 0.], [0., 1., 0.], [0., 0., 1.]],
+            ),
         ]
         .iter()
         .map(|(n, vs)| {
@@ -137,12 +170,19 @@ fn meshes_load_from_obj_stl_and_ply() {
         );
         let s = parse_scene(&src, "room.toml", &dir).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert_eq!(s.objects[0].triangles.len(), 4, "{f}");
-        assert!((s.objects[0].area_m2() - 0.25 * area).abs() < 1e-6, "{f}: {}", s.objects[0].area_m2());
+        assert!(
+            (s.objects[0].area_m2() - 0.25 * area).abs() < 1e-6,
+            "{f}: {}",
+            s.objects[0].area_m2()
+        );
     }
     let src = GOOD.replace(
         r#"geometry = { type = "box", size_m = [1.0, 0.6, 0.7] }"#,
         r#"geometry = { type = "mesh", file = "bad.obj" }"#,
     );
-    assert!(matches!(parse_scene(&src, "room.toml", &dir), Err(SceneError::Mesh { .. })));
+    assert!(matches!(
+        parse_scene(&src, "room.toml", &dir),
+        Err(SceneError::Mesh { .. })
+    ));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -69,7 +69,9 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
         if !obj.target {
             continue;
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)));
+        let mut rng = ChaCha8Rng::seed_from_u64(
+            scene.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)),
+        );
         let area = surface_area(obj);
         let n = ((area * scene.points_per_m2).round() as usize).max(1);
         let share = area / n as f64;
@@ -169,7 +171,8 @@ fn sample_triangles(tris: &[[Point3; 3]], rng: &mut ChaCha8Rng) -> (Point3, Unit
     }
     let (r1, r2): (f64, f64) = (rng.random::<f64>().sqrt(), rng.random());
     let [a, b, c] = *chosen;
-    let p = Point3::from(a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2));
+    let p =
+        Point3::from(a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2));
     let normal = UnitVector3::new_normalize((b - a).cross(&(c - a)));
     (p, normal)
 }
@@ -213,7 +216,8 @@ mod tests {
         let scene = uvbot_scene::parse_scene(src, "t", std::path::Path::new(".")).unwrap();
         let s = sample_scene(&scene);
         let total = s.points.len() as f64;
-        let count = |f: &dyn Fn(&SurfacePoint) -> bool| s.points.iter().filter(|p| f(p)).count() as f64;
+        let count =
+            |f: &dyn Fn(&SurfacePoint) -> bool| s.points.iter().filter(|p| f(p)).count() as f64;
         let top = count(&|p| p.normal.z > 0.9) / total; // area 2 of 22
         let side_x = count(&|p| p.normal.x > 0.9) / total; // area 6 of 22
         assert!((top - 2.0 / 22.0).abs() < 0.01, "{top}");
