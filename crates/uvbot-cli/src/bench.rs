@@ -7,7 +7,8 @@ use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
 use uvbot_mission::PlanSettings;
 use uvbot_optimize::{DwellProblem, LpSettings, Strategy};
 
-/// A table 4 m × 2 m in a 8 m × 6 m room: one object, sampled at `density`.
+/// A table 4 m × 2 m × 5 cm in a 8 m × 6 m room: one object of 16.6 m², sampled at `density`
+/// (600 per m² ≈ 10⁴ points, 6000 ≈ 10⁵).
 fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
     let src = format!(
         "name = \"bench-table\"\n[room]\nfloor_polygon_m = [[0,0],[8,0],[8,6],[0,6]]\nheight_m = 3\n\
@@ -53,9 +54,9 @@ pub fn run(quick: bool) -> Result<()> {
     }
     // 2. the LP at 10⁴ and 10⁵ points: constraint generation vs the direct solve
     let sizes: &[f64] = if quick {
-        &[500.0]
+        &[150.0]
     } else {
-        &[1_000.0, 10_000.0]
+        &[600.0, 6_000.0]
     };
     for &density in sizes {
         let scene = table_scene(density)?;
