@@ -53,11 +53,7 @@ pub fn run(quick: bool) -> Result<()> {
         );
     }
     // 2. the LP at 10⁴ and 10⁵ points: constraint generation vs the direct solve
-    let sizes: &[f64] = if quick {
-        &[150.0]
-    } else {
-        &[600.0, 6_000.0]
-    };
+    let sizes: &[f64] = if quick { &[150.0] } else { &[600.0, 6_000.0] };
     for &density in sizes {
         let scene = table_scene(density)?;
         let settings = PlanSettings {
