@@ -5,7 +5,7 @@ use std::time::Instant;
 use anyhow::Result;
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
 use uvbot_mission::PlanSettings;
-use uvbot_optimize::{DwellProblem, LpSettings, Strategy};
+use uvbot_optimize::{LpSettings, Strategy};
 
 /// A table 4 m × 2 m × 5 cm in a 8 m × 6 m room: one object of 16.6 m², sampled at `density`
 /// (600 per m² ≈ 10⁴ points, 6000 ≈ 10⁵).
@@ -64,18 +64,7 @@ pub fn run(quick: bool) -> Result<()> {
             ..PlanSettings::default()
         };
         let plan = uvbot_mission::plan(&scene, &settings, &())?;
-        let target: Vec<f64> = plan
-            .points
-            .points
-            .iter()
-            .map(|p| p.target_j_per_m2)
-            .collect();
-        let problem = DwellProblem {
-            matrix: &plan.matrix,
-            target_j_per_m2: &target,
-            lower_bound_s: &plan.lower_bound_s,
-            upper_bound_s: &plan.upper_bound_s,
-        };
+        let problem = plan.dwell_problem();
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {
             let t = Instant::now();

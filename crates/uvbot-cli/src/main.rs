@@ -314,18 +314,7 @@ fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         quiet: opts.quiet,
     };
     let plan = uvbot_mission::plan(&scene, &settings(opts), &bars)?;
-    let target: Vec<f64> = plan
-        .points
-        .points
-        .iter()
-        .map(|p| p.target_j_per_m2)
-        .collect();
-    let problem = uvbot_optimize::DwellProblem {
-        matrix: &plan.matrix,
-        target_j_per_m2: &target,
-        lower_bound_s: &plan.lower_bound_s,
-        upper_bound_s: &plan.upper_bound_s,
-    };
+    let problem = plan.dwell_problem();
     let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
     let mut w = std::io::BufWriter::new(file);
     uvbot_optimize::write_mps(&problem, &scene.name, &mut w)

@@ -80,6 +80,8 @@ pub struct Plan {
     pub lower_bound_s: Vec<f64>,
     /// Upper bound of each column, s.
     pub upper_bound_s: Vec<f64>,
+    /// Dose target of each point (row), J/m².
+    pub target_j_per_m2: Vec<f64>,
     /// The dose matrix.
     pub matrix: DoseMatrix,
     /// Its assembly counters.
@@ -204,10 +206,10 @@ pub fn plan(
 
     let t = Instant::now();
     progress.stage("solving the dwell-time LP", 1);
-    let target: Vec<f64> = points.points.iter().map(|p| p.target_j_per_m2).collect();
+    let target_j_per_m2: Vec<f64> = points.points.iter().map(|p| p.target_j_per_m2).collect();
     let problem = DwellProblem {
         matrix: &matrix,
-        target_j_per_m2: &target,
+        target_j_per_m2: &target_j_per_m2,
         lower_bound_s: &lower_bound_s,
         upper_bound_s: &upper_bound_s,
     };
@@ -225,6 +227,7 @@ pub fn plan(
         columns,
         lower_bound_s,
         upper_bound_s,
+        target_j_per_m2,
         matrix,
         matrix_stats,
         solution,
@@ -232,6 +235,18 @@ pub fn plan(
         card_dose_j_per_m2,
         timings,
     })
+}
+
+impl Plan {
+    /// The plan's LP, e.g. to re-solve it with other settings or export it.
+    pub fn dwell_problem(&self) -> DwellProblem<'_> {
+        DwellProblem {
+            matrix: &self.matrix,
+            target_j_per_m2: &self.target_j_per_m2,
+            lower_bound_s: &self.lower_bound_s,
+            upper_bound_s: &self.upper_bound_s,
+        }
+    }
 }
 
 /// Dose of every card under the given dwell times, with shadows and no

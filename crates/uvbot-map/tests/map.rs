@@ -1,0 +1,266 @@
+#![allow(clippy::unwrap_used)]
+//! The grid, its distance field and the footprint test against brute force;
+//! ROS map files round trip and bad ones are refused with file and line.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use uvbot_map::{ros, DistanceField, Footprint, GridMap, MapError, Occupancy, RasterSettings};
+
+fn random_map(rng: &mut ChaCha8Rng, w: usize, h: usize, p_occ: f64) -> GridMap {
+    let mut m = GridMap::new(
+        0.05,
+        [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)],
+        w,
+        h,
+        Occupancy::Free,
+    );
+    for c in &mut m.cells {
+        let u: f64 = rng.random();
+        if u < p_occ {
+            *c = Occupancy::Occupied;
+        } else if u < p_occ * 1.2 {
+            *c = Occupancy::Unknown;
+        }
+    }
+    m
+}
+
+#[test]
+fn distance_field_matches_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for case in 0..60 {
+        let (w, h) = (rng.random_range(1..40), rng.random_range(1..40));
+        let p = [0.0, 0.01, 0.05, 0.3][case % 4];
+        let mut m = random_map(&mut rng, w, h, p);
+        if case % 4 == 0 {
+            m.cells[0] = Occupancy::Occupied;
+        }
+        let f = DistanceField::new(&m);
+        let blocked: Vec<(usize, usize)> = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .filter(|&(i, j)| !m.is_free(i, j))
+            .collect();
+        for j in 0..h {
+            for i in 0..w {
+                let want = blocked
+                    .iter()
+                    .map(|&(a, b)| {
+                        ((a as f64 - i as f64).powi(2) + (b as f64 - j as f64).powi(2)).sqrt()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    * m.resolution_m;
+                let edge = (i + 1).min(w - i).min(j + 1).min(h - j) as f64 * m.resolution_m;
+                let want = want.min(edge);
+                {
+                    assert!(
+                        (f.at(i, j) - want).abs() < 1e-9,
+                        "case {case} cell ({i},{j}): {} vs {want}",
+                        f.at(i, j)
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The footprint test without the distance-field shortcuts.
+fn collides_brute(fp: &Footprint, m: &GridMap, x: f64, y: f64, yaw: f64) -> bool {
+    let hd = 0.5 * m.resolution_m * std::f64::consts::SQRT_2;
+    let (hl, hw) = (0.5 * fp.length_m + hd, 0.5 * fp.width_m + hd);
+    let (s, c) = yaw.sin_cos();
+    // every corner of the grown rectangle must be on the map
+    for (a, b) in [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)] {
+        if m.cell_of(x + c * a - s * b, y + s * a + c * b).is_none() {
+            return true;
+        }
+    }
+    for j in 0..m.height {
+        for i in 0..m.width {
+            if m.is_free(i, j) {
+                continue;
+            }
+            let [px, py] = m.center(i, j);
+            let (dx, dy) = (px - x, py - y);
+            if (c * dx + s * dy).abs() <= hl && (-s * dx + c * dy).abs() <= hw {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+#[test]
+fn footprint_test_matches_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let fp = Footprint {
+        length_m: 0.8,
+        width_m: 0.6,
+    };
+    let mut edge_cases = 0;
+    for _ in 0..20 {
+        let p = rng.random_range(0.0..0.01);
+        let m = random_map(&mut rng, 80, 80, p);
+        let f = DistanceField::new(&m);
+        for _ in 0..300 {
+            let x = m.origin_m[0] + rng.random_range(0.0..4.0);
+            let y = m.origin_m[1] + rng.random_range(0.0..4.0);
+            let yaw = rng.random_range(-3.2..3.2);
+            let fast = fp.collides(&m, &f, x, y, yaw);
+            let slow = collides_brute(&fp, &m, x, y, yaw);
+            let interior = [x - m.origin_m[0], y - m.origin_m[1]]
+                .iter()
+                .all(|v| (0.6..3.4).contains(v));
+            if interior {
+                assert_eq!(fast, slow, "({x},{y},{yaw})");
+            } else {
+                // at the map's edge the bounding-box test may only be stricter
+                assert!(fast || !slow, "({x},{y},{yaw})");
+                edge_cases += 1;
+            }
+        }
+    }
+    assert!(edge_cases > 100);
+}
+
+#[test]
+fn ros_files_round_trip() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let m = random_map(&mut rng, 37, 23, 0.2);
+    let dir = tempdir("roundtrip");
+    let yaml = ros::write(&m, &dir, "map").unwrap();
+    let back = ros::read(&yaml).unwrap();
+    assert_eq!(back.width, m.width);
+    assert_eq!(back.height, m.height);
+    assert_eq!(back.cells, m.cells);
+    assert!((back.resolution_m - m.resolution_m).abs() < 1e-12);
+    assert!((back.origin_m[0] - m.origin_m[0]).abs() < 1e-12);
+}
+
+fn tempdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("uvbot-map-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn bad_yaml(name: &str, yaml: &str) -> MapError {
+    let dir = tempdir(name);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    ros::write(&random_map(&mut rng, 5, 4, 0.2), &dir, "good").unwrap();
+    let p = dir.join("map.yaml");
+    std::fs::write(&p, yaml).unwrap();
+    ros::read(&p).unwrap_err()
+}
+
+#[test]
+fn malformed_map_files_are_refused_with_file_and_line() {
+    let good = "image: good.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n";
+    let cases: &[(&str, String, usize, &str)] = &[
+        ("unknown", format!("{good}colour: red\n"), 7, "colour"),
+        (
+            "type",
+            good.replace("resolution: 0.05", "resolution: fine"),
+            2,
+            "resolution",
+        ),
+        (
+            "negres",
+            good.replace("resolution: 0.05", "resolution: -0.05"),
+            2,
+            "resolution",
+        ),
+        (
+            "thresh",
+            good.replace("free_thresh: 0.25", "free_thresh: 0.7"),
+            6,
+            "free_thresh",
+        ),
+        (
+            "range",
+            good.replace("occupied_thresh: 0.65", "occupied_thresh: 1.5"),
+            5,
+            "occupied_thresh",
+        ),
+        (
+            "yaw",
+            good.replace("[0.0, 0.0, 0.0]", "[0.0, 0.0, 0.5]"),
+            3,
+            "yaw",
+        ),
+        (
+            "missing",
+            good.replace("resolution: 0.05\n", ""),
+            0,
+            "resolution",
+        ),
+    ];
+    for (name, text, line, word) in cases {
+        let e = bad_yaml(name, text);
+        let msg = e.to_string();
+        assert!(msg.contains("map.yaml"), "{name}: {msg}");
+        assert!(msg.contains(word), "{name}: {msg}");
+        if *line > 0 {
+            assert!(msg.contains(&format!("map.yaml:{line}:")), "{name}: {msg}");
+        }
+    }
+    // an image that is missing, or not an image
+    let e = bad_yaml("noimage", &good.replace("good.pgm", "nothere.pgm"));
+    assert!(e.to_string().contains("nothere.pgm"), "{e}");
+    let dir = tempdir("garbage");
+    std::fs::write(dir.join("g.pgm"), b"P5\n10 10\n255\nshort").unwrap();
+    std::fs::write(dir.join("map.yaml"), good.replace("good.pgm", "g.pgm")).unwrap();
+    let e = ros::read(&dir.join("map.yaml")).unwrap_err();
+    assert!(e.to_string().contains("g.pgm"), "{e}");
+}
+
+#[test]
+fn built_in_rooms_rasterize_soundly() {
+    for name in uvbot_scene::BUILTIN_NAMES {
+        let scene = uvbot_scene::builtin(name).unwrap().unwrap();
+        let s = RasterSettings::for_scene(&scene);
+        let m = GridMap::from_scene(&scene, &s).unwrap();
+        let r = m.resolution_m;
+        let mut free = 0;
+        for j in 0..m.height {
+            for i in 0..m.width {
+                let [x, y] = m.center(i, j);
+                let under_object = scene.objects.iter().any(|o| {
+                    let (lo, hi) = o.bounds();
+                    lo.z < s.block_below_m
+                        && x >= lo.x - r
+                        && x <= hi.x + r
+                        && y >= lo.y - r
+                        && y <= hi.y + r
+                });
+                let in_floor = scene.floor_contains(x, y);
+                if m.is_free(i, j) {
+                    free += 1;
+                    assert!(in_floor, "{name}: free cell outside the floor at ({x},{y})");
+                    // boxes and cylinders fill their bounding boxes' cores
+                    let inside_core = scene.objects.iter().any(|o| {
+                        let (lo, hi) = o.bounds();
+                        lo.z < s.block_below_m
+                            && matches!(o.shape, uvbot_scene::Shape::Box { .. })
+                            && x > lo.x
+                            && x < hi.x
+                            && y > lo.y
+                            && y < hi.y
+                    });
+                    assert!(
+                        !inside_core,
+                        "{name}: free cell under an object at ({x},{y})"
+                    );
+                } else if in_floor && !under_object {
+                    // occupied only near the floor's edge
+                    assert!(
+                        !scene.floor_contains(x - r, y)
+                            || !scene.floor_contains(x + r, y)
+                            || !scene.floor_contains(x, y - r)
+                            || !scene.floor_contains(x, y + r),
+                        "{name}: occupied cell in open floor at ({x},{y})"
+                    );
+                }
+            }
+        }
+        assert!(free > 1000, "{name}: {free} free cells");
+    }
+}
