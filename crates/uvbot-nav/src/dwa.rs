@@ -1,0 +1,516 @@
+//! Driving one leg: A* for the global path, then a Dynamic Window Approach
+//! controller (Fox, Burgard & Thrun 1997) that follows it under the
+//! chassis' speed and acceleration limits, simulated at a fixed control
+//! rate on the true robot state (a differential drive moving on exact
+//! arcs). Every control step the real rectangular footprint is checked
+//! against the map; a sampled trajectory that would meet an obstacle within
+//! the horizon is never chosen. Driving time is the simulated time.
+
+use serde::Serialize;
+use uvbot_map::Footprint;
+
+use crate::astar::{astar, NavGrid, PathFailure};
+use crate::{wrap_angle, Pose2};
+
+/// Limits and tuning of the controller; every field has a documented default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DwaSettings {
+    /// Forward speed limit, m/s. Default 0.5.
+    pub max_speed_m_per_s: f64,
+    /// Reverse speed limit, m/s. Default 0.1.
+    pub max_reverse_m_per_s: f64,
+    /// Turn-rate limit, rad/s. Default 1.0.
+    pub max_turn_rad_per_s: f64,
+    /// Linear acceleration limit, m/s². Default 0.5.
+    pub max_accel_m_per_s2: f64,
+    /// Angular acceleration limit, rad/s². Default 2.0.
+    pub max_turn_accel_rad_per_s2: f64,
+    /// Control rate, Hz. Default 10.
+    pub control_rate_hz: f64,
+    /// Look-ahead time of each sampled trajectory, s. Default 1.5.
+    pub horizon_s: f64,
+    /// Speed samples in the window. Default 9.
+    pub speed_samples: usize,
+    /// Turn-rate samples in the window. Default 15.
+    pub turn_samples: usize,
+    /// Distance of the followed point ahead on the path, m. Default 0.5.
+    pub lookahead_m: f64,
+    /// Position tolerance at the goal, m. Default 0.05.
+    pub goal_tolerance_m: f64,
+    /// Heading tolerance at the goal, rad. Default 5°.
+    pub goal_tolerance_rad: f64,
+    /// A leg that makes less than 2 cm progress in this time is stuck, s. Default 15.
+    pub stuck_after_s: f64,
+}
+
+impl Default for DwaSettings {
+    fn default() -> Self {
+        DwaSettings {
+            max_speed_m_per_s: 0.5,
+            max_reverse_m_per_s: 0.1,
+            max_turn_rad_per_s: 1.0,
+            max_accel_m_per_s2: 0.5,
+            max_turn_accel_rad_per_s2: 2.0,
+            control_rate_hz: 10.0,
+            horizon_s: 1.5,
+            speed_samples: 9,
+            turn_samples: 15,
+            lookahead_m: 0.5,
+            goal_tolerance_m: 0.05,
+            goal_tolerance_rad: 5f64.to_radians(),
+            stuck_after_s: 15.0,
+        }
+    }
+}
+
+/// How a leg ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum LegStatus {
+    /// At the goal within tolerance.
+    Reached,
+    /// The footprint at the start meets an obstacle.
+    StartOccupied,
+    /// The footprint at the goal meets an obstacle.
+    GoalOccupied,
+    /// A* found no path.
+    NoPath,
+    /// The controller made no progress (or ran out of time).
+    Stuck,
+}
+
+/// One simulated leg.
+#[derive(Debug, Clone, Serialize)]
+pub struct Leg {
+    /// Outcome.
+    pub status: LegStatus,
+    /// Simulated driving time, s.
+    pub time_s: f64,
+    /// Distance driven, m.
+    pub driven_m: f64,
+    /// Length of the A* path, m (0 without one).
+    pub path_length_m: f64,
+    /// The A* path, m.
+    pub path_m: Vec<[f64; 2]>,
+    /// The true poses, one per control step.
+    pub trajectory: Vec<Pose2>,
+    /// Distance to the goal at the end, m.
+    pub final_error_m: f64,
+    /// Heading error at the end, rad.
+    pub final_error_rad: f64,
+    /// Footprint checks of the true state, one per control step (a step whose
+    /// pose would collide is checked, refused, and ends the leg as `Stuck`).
+    pub poses_checked: usize,
+}
+
+/// Advances a pose along the arc of `(v, w)` for `dt`.
+pub fn step(p: Pose2, v: f64, w: f64, dt: f64) -> Pose2 {
+    let th = p.yaw_rad;
+    if w.abs() < 1e-9 {
+        Pose2::new(p.x_m + v * dt * th.cos(), p.y_m + v * dt * th.sin(), th)
+    } else {
+        let r = v / w;
+        let th2 = th + w * dt;
+        Pose2::new(
+            p.x_m + r * (th2.sin() - th.sin()),
+            p.y_m - r * (th2.cos() - th.cos()),
+            wrap_angle(th2),
+        )
+    }
+}
+
+/// The nearest traversable cell centre within `radius_m` of a point.
+fn snap(grid: &NavGrid, p: [f64; 2], radius_m: f64) -> Option<[f64; 2]> {
+    let (ci, cj) = grid.map.cell_of(p[0], p[1])?;
+    let k = (radius_m / grid.map.resolution_m).ceil() as isize;
+    let mut best: Option<([f64; 2], f64)> = None;
+    for dj in -k..=k {
+        for di in -k..=k {
+            let (Some(i), Some(j)) = (ci.checked_add_signed(di), cj.checked_add_signed(dj)) else {
+                continue;
+            };
+            if i >= grid.map.width || j >= grid.map.height || !grid.traversable(i, j) {
+                continue;
+            }
+            let c = grid.map.center(i, j);
+            let d = (c[0] - p[0]).hypot(c[1] - p[1]);
+            if d <= radius_m && best.is_none_or(|(_, b)| d < b) {
+                best = Some((c, d));
+            }
+        }
+    }
+    best.map(|(c, _)| c)
+}
+
+/// Plans and drives one leg from `start` to `goal`.
+pub fn drive(
+    grid: &NavGrid,
+    footprint: &Footprint,
+    start: Pose2,
+    goal: Pose2,
+    s: &DwaSettings,
+) -> Leg {
+    let collides = |p: &Pose2| footprint.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad);
+    let mut leg = Leg {
+        status: LegStatus::Reached,
+        time_s: 0.0,
+        driven_m: 0.0,
+        path_length_m: 0.0,
+        path_m: Vec::new(),
+        trajectory: vec![start],
+        final_error_m: start.distance(&goal),
+        final_error_rad: wrap_angle(goal.yaw_rad - start.yaw_rad).abs(),
+        poses_checked: 1,
+    };
+    if collides(&start) {
+        leg.status = LegStatus::StartOccupied;
+        return leg;
+    }
+    if collides(&goal) {
+        leg.status = LegStatus::GoalOccupied;
+        return leg;
+    }
+    // a stop close to furniture may sit where the inscribed circle does
+    // not fit although the rectangle does: plan from the nearest cell that
+    // fits and let the controller cover the last few centimetres
+    let reach = footprint.circumscribed_radius_m();
+    let a = snap(grid, [start.x_m, start.y_m], reach);
+    let b = snap(grid, [goal.x_m, goal.y_m], reach);
+    let path = match (a, b) {
+        (None, _) => Err(PathFailure::StartOccupied),
+        (_, None) => Err(PathFailure::GoalOccupied),
+        (Some(a), Some(b)) => astar(grid, a, b),
+    };
+    let path = match path {
+        Ok(p) => p,
+        Err(PathFailure::NoPath) | Err(_) => {
+            leg.status = LegStatus::NoPath;
+            return leg;
+        }
+    };
+    // where the goal is too tight to turn on, park through a pre-goal on
+    // the goal's heading line where turning is possible, and drive the last
+    // stretch straight
+    let turnable = |x: f64, y: f64| {
+        (0..16).all(|k| !collides(&Pose2::new(x, y, k as f64 * std::f64::consts::TAU / 16.0)))
+    };
+    let mut waypoints = vec![goal];
+    if !turnable(goal.x_m, goal.y_m) {
+        let (c, sn) = (goal.yaw_rad.cos(), goal.yaw_rad.sin());
+        let pre = (1..=8)
+            .flat_map(|k| [-(k as f64), k as f64].map(|sign| 0.1 * sign))
+            .map(|d| Pose2::new(goal.x_m + d * c, goal.y_m + d * sn, goal.yaw_rad))
+            .find(|p| {
+                turnable(p.x_m, p.y_m)
+                    && (1..10).all(|k| {
+                        let f = k as f64 / 10.0;
+                        !collides(&Pose2::new(
+                            p.x_m + f * (goal.x_m - p.x_m),
+                            p.y_m + f * (goal.y_m - p.y_m),
+                            goal.yaw_rad,
+                        ))
+                    })
+            });
+        if let Some(pre) = pre {
+            waypoints.insert(0, pre);
+        }
+    }
+    let mut pts = vec![[start.x_m, start.y_m]];
+    pts.extend_from_slice(&path.points_m);
+    for wp in &waypoints {
+        pts.push([wp.x_m, wp.y_m]);
+    }
+    leg.path_length_m = pts
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    // arc length along the path
+    let mut arc = vec![0.0];
+    for w in pts.windows(2) {
+        let l = arc[arc.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        arc.push(l);
+    }
+    let total = arc[arc.len() - 1];
+    leg.path_m = pts.clone();
+
+    let dt = 1.0 / s.control_rate_hz;
+    let steps = (s.horizon_s / dt).round().max(1.0) as usize;
+    let time_limit = 60.0 + 6.0 * total / s.max_speed_m_per_s;
+    let (mut pose, mut v, mut w) = (start, 0.0f64, 0.0f64);
+    let mut progress_idx = 0usize;
+    let mut best_goal_dist = start.distance(&goal);
+    let mut last_progress_t = 0.0;
+    let mut t = 0.0;
+    let mut parking = false;
+    let mut best_yaw_err = f64::INFINITY;
+    let mut wp = 0usize;
+    loop {
+        let d_goal = pose.distance(&goal);
+        let yaw_err = wrap_angle(goal.yaw_rad - pose.yaw_rad);
+        if d_goal <= s.goal_tolerance_m
+            && yaw_err.abs() <= s.goal_tolerance_rad
+            && v.abs() < 1e-9
+            && w.abs() < 1e-9
+        {
+            break;
+        }
+        if t > time_limit || t - last_progress_t > s.stuck_after_s {
+            leg.status = LegStatus::Stuck;
+            break;
+        }
+        let first = &waypoints[0];
+        parking |= pose.distance(first) < PARK_RADIUS_M;
+        if parking {
+            // the last centimetres: turn to the waypoint, drive straight
+            // onto it, then turn on the spot to its heading
+            let target = waypoints[wp];
+            if wp + 1 < waypoints.len()
+                && pose.distance(&target) <= s.goal_tolerance_m
+                && wrap_angle(target.yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
+            {
+                wp += 1;
+            }
+            let target = waypoints[wp];
+            let (cv, cw) = park(&pose, &target, v, w, dt, s);
+            let next = step(pose, cv, cw, dt);
+            leg.poses_checked += 1;
+            if collides(&next) {
+                leg.status = LegStatus::Stuck;
+                break;
+            }
+            leg.driven_m += pose.distance(&next);
+            pose = next;
+            v = cv;
+            w = cw;
+            t += dt;
+            leg.trajectory.push(pose);
+            let dg = pose.distance(&goal);
+            let ye = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
+            if dg < best_goal_dist - 0.005 || ye < best_yaw_err - 0.01 {
+                best_goal_dist = best_goal_dist.min(dg);
+                best_yaw_err = best_yaw_err.min(ye);
+                last_progress_t = t;
+            }
+            continue;
+        }
+        // where on the path we are: the nearest point ahead of the last one
+        let window_end = (progress_idx + 40).min(pts.len() - 1);
+        let mut best = (progress_idx, f64::INFINITY);
+        for (k, p) in pts
+            .iter()
+            .enumerate()
+            .take(window_end + 1)
+            .skip(progress_idx)
+        {
+            let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
+            if d < best.1 {
+                best = (k, d);
+            }
+        }
+        progress_idx = best.0;
+        let target_arc = (arc[progress_idx] + s.lookahead_m).min(total);
+        let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
+        let carrot = pts[carrot_idx];
+        let final_approach = false;
+
+        // the dynamic window
+        let (v_lo, v_hi) = (
+            (v - s.max_accel_m_per_s2 * dt).max(-s.max_reverse_m_per_s),
+            (v + s.max_accel_m_per_s2 * dt).min(s.max_speed_m_per_s),
+        );
+        let (w_lo, w_hi) = (
+            (w - s.max_turn_accel_rad_per_s2 * dt).max(-s.max_turn_rad_per_s),
+            (w + s.max_turn_accel_rad_per_s2 * dt).min(s.max_turn_rad_per_s),
+        );
+        let mut choice: Option<(f64, f64, f64)> = None;
+        let ns = s.speed_samples.max(2);
+        let nw = s.turn_samples.max(2);
+        let mut vs: Vec<f64> = (0..ns)
+            .map(|k| v_lo + (v_hi - v_lo) * k as f64 / (ns - 1) as f64)
+            .collect();
+        if v_lo < 0.0 && v_hi > 0.0 {
+            vs.push(0.0);
+        }
+        let mut ws: Vec<f64> = (0..nw)
+            .map(|k| w_lo + (w_hi - w_lo) * k as f64 / (nw - 1) as f64)
+            .collect();
+        if w_lo < 0.0 && w_hi > 0.0 {
+            ws.push(0.0);
+        }
+        for &cv in &vs {
+            for &cw in &ws {
+                // simulate the horizon with the sample held, then braking
+                let mut p = pose;
+                let mut ok = true;
+                let mut first = pose;
+                for k in 0..steps {
+                    p = step(p, cv, cw, dt);
+                    if k == 0 {
+                        first = p;
+                    }
+                    if collides(&p) {
+                        ok = false;
+                        break;
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let end = if final_approach { first } else { p };
+                let score = cost(&end, cv, cw, carrot, &goal, final_approach, d_goal, s);
+                if choice.is_none_or(|(_, _, b)| score < b) {
+                    choice = Some((cv, cw, score));
+                }
+            }
+        }
+        let (cv, cw) = match choice {
+            Some((cv, cw, _)) => (cv, cw),
+            None => {
+                // every sample meets an obstacle within the horizon: brake hard
+                let bv = if v > 0.0 {
+                    (v - s.max_accel_m_per_s2 * dt).max(0.0)
+                } else {
+                    (v + s.max_accel_m_per_s2 * dt).min(0.0)
+                };
+                let bw = if w > 0.0 {
+                    (w - s.max_turn_accel_rad_per_s2 * dt).max(0.0)
+                } else {
+                    (w + s.max_turn_accel_rad_per_s2 * dt).min(0.0)
+                };
+                if collides(&step(pose, bv, bw, dt)) {
+                    leg.status = LegStatus::Stuck;
+                    break;
+                }
+                (bv, bw)
+            }
+        };
+        let next = step(pose, cv, cw, dt);
+        leg.poses_checked += 1;
+        if collides(&next) {
+            // cannot happen: the sample's first step was checked
+            leg.status = LegStatus::Stuck;
+            break;
+        }
+        leg.driven_m += pose.distance(&next);
+        pose = next;
+        v = cv;
+        w = cw;
+        t += dt;
+        leg.trajectory.push(pose);
+        let dg = pose.distance(&goal);
+        let yaw_progress = final_approach && cw.abs() > 1e-3;
+        if dg < best_goal_dist - 0.02 || yaw_progress {
+            best_goal_dist = best_goal_dist.min(dg);
+            last_progress_t = t;
+        }
+    }
+    leg.time_s = t;
+    leg.final_error_m = pose.distance(&goal);
+    leg.final_error_rad = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
+    if leg.status == LegStatus::Reached
+        && (leg.final_error_m > s.goal_tolerance_m || leg.final_error_rad > s.goal_tolerance_rad)
+    {
+        leg.status = LegStatus::Stuck;
+    }
+    leg
+}
+
+/// Within this distance of the goal the controller parks.
+const PARK_RADIUS_M: f64 = 0.25;
+
+/// A command toward `target` within the acceleration limits.
+fn limited(v: f64, w: f64, tv: f64, tw: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
+    let dv = s.max_accel_m_per_s2 * dt;
+    let dw = s.max_turn_accel_rad_per_s2 * dt;
+    (
+        tv.clamp(v - dv, v + dv)
+            .clamp(-s.max_reverse_m_per_s, s.max_speed_m_per_s),
+        tw.clamp(w - dw, w + dw)
+            .clamp(-s.max_turn_rad_per_s, s.max_turn_rad_per_s),
+    )
+}
+
+/// The fastest turn rate that can still stop within `err` rad.
+fn braking_rate(err: f64, s: &DwaSettings) -> f64 {
+    err.signum()
+        * (2.0 * s.max_turn_accel_rad_per_s2 * err.abs())
+            .sqrt()
+            .min(s.max_turn_rad_per_s)
+}
+
+/// Parking: point at the goal (forwards or backwards), drive onto it, turn
+/// to its heading.
+fn park(pose: &Pose2, goal: &Pose2, v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
+    let dx = goal.x_m - pose.x_m;
+    let dy = goal.y_m - pose.y_m;
+    let d = dx.hypot(dy);
+    let (tv, tw) = if d > 0.5 * s.goal_tolerance_m {
+        let mut bearing = wrap_angle(dy.atan2(dx) - pose.yaw_rad);
+        let mut dir = 1.0;
+        if bearing.abs() > std::f64::consts::FRAC_PI_2 {
+            bearing = wrap_angle(bearing - std::f64::consts::PI);
+            dir = -1.0;
+        }
+        if bearing.abs() > 0.15 {
+            (0.0, braking_rate(bearing, s))
+        } else {
+            let cap = if dir > 0.0 {
+                s.max_speed_m_per_s
+            } else {
+                s.max_reverse_m_per_s
+            };
+            let speed = (2.0 * s.max_accel_m_per_s2 * d)
+                .sqrt()
+                .min(0.8 * d / dt)
+                .min(cap);
+            (dir * speed, 2.0 * bearing)
+        }
+    } else {
+        let err = wrap_angle(goal.yaw_rad - pose.yaw_rad);
+        if err.abs() <= 0.5 * s.goal_tolerance_rad {
+            (0.0, 0.0)
+        } else {
+            (
+                0.0,
+                braking_rate(err, s).clamp(-0.8 * err.abs() / dt, 0.8 * err.abs() / dt),
+            )
+        }
+    };
+    limited(v, w, tv, tw, dt, s)
+}
+
+/// The controller's objective for a sampled command (lower is better).
+#[allow(clippy::too_many_arguments)]
+fn cost(
+    end: &Pose2,
+    v: f64,
+    w: f64,
+    carrot: [f64; 2],
+    goal: &Pose2,
+    final_approach: bool,
+    d_goal: f64,
+    s: &DwaSettings,
+) -> f64 {
+    if final_approach {
+        // park: position first, then heading; drive slowly, stop at the goal
+        let dx = goal.x_m - end.x_m;
+        let dy = goal.y_m - end.y_m;
+        let d = dx.hypot(dy);
+        let yaw_err = wrap_angle(goal.yaw_rad - end.yaw_rad).abs();
+        let speed_cap = (0.8 * d_goal).clamp(0.03, s.max_speed_m_per_s);
+        let over = (v.abs() - speed_cap).max(0.0);
+        let bearing = if d > 0.5 * s.goal_tolerance_m {
+            let b = wrap_angle(dy.atan2(dx) - end.yaw_rad).abs();
+            b.min(std::f64::consts::PI - b) // forwards or backwards
+        } else {
+            0.0
+        };
+        let _ = w;
+        10.0 * d + 0.5 * bearing * (d / (d + 0.05)) + yaw_err * (0.05 / (d + 0.05)) + 5.0 * over
+    } else {
+        let dx = carrot[0] - end.x_m;
+        let dy = carrot[1] - end.y_m;
+        let d = dx.hypot(dy);
+        let heading = wrap_angle(dy.atan2(dx) - end.yaw_rad).abs();
+        d + 0.4 * heading - 0.2 * v
+    }
+}

@@ -1,0 +1,267 @@
+#![allow(clippy::unwrap_used)]
+//! A* against Dijkstra, the tour solver against brute force and DP, and the
+//! controller on random rooms.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use uvbot_map::{DistanceField, Footprint, GridMap, Occupancy};
+use uvbot_nav::astar::{astar, dijkstra, NavGrid, PathFailure};
+use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
+use uvbot_nav::tour::{held_karp, improve, solve, tour_cost, TourSettings};
+use uvbot_nav::Pose2;
+
+/// A walled room with random rectangular furniture.
+fn random_room(rng: &mut ChaCha8Rng, w: usize, h: usize, blocks: usize) -> GridMap {
+    let mut m = GridMap::new(0.05, [0.0, 0.0], w, h, Occupancy::Free);
+    for j in 0..h {
+        for i in 0..w {
+            if i == 0 || j == 0 || i == w - 1 || j == h - 1 {
+                m.cells[j * w + i] = Occupancy::Occupied;
+            }
+        }
+    }
+    for _ in 0..blocks {
+        let (bw, bh) = (rng.random_range(2..w / 4), rng.random_range(2..h / 4));
+        let (x, y) = (rng.random_range(0..w - bw), rng.random_range(0..h - bh));
+        for j in y..y + bh {
+            for i in x..x + bw {
+                m.cells[j * w + i] = Occupancy::Occupied;
+            }
+        }
+    }
+    m
+}
+
+#[test]
+fn astar_equals_dijkstra_on_random_queries() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut found, mut queries) = (0, 0);
+    for case in 0..50 {
+        let m = random_room(&mut rng, 60, 50, 12);
+        let f = DistanceField::new(&m);
+        let grid = NavGrid {
+            map: &m,
+            field: &f,
+            robot_radius_m: [0.0, 0.1, 0.2][case % 3],
+            penalty_weight: [0.0, 2.0][case % 2],
+            penalty_distance_m: 0.5,
+        };
+        for _ in 0..22 {
+            let a = [rng.random_range(0.0..3.0), rng.random_range(0.0..2.5)];
+            let b = [rng.random_range(0.0..3.0), rng.random_range(0.0..2.5)];
+            queries += 1;
+            match (astar(&grid, a, b), dijkstra(&grid, a, b)) {
+                (Ok(x), Ok(y)) => {
+                    found += 1;
+                    assert!(
+                        (x.cost - y.cost).abs() < 1e-9 * y.cost.max(1.0),
+                        "{} vs {}",
+                        x.cost,
+                        y.cost
+                    );
+                    assert!(x.expanded <= y.expanded);
+                    // the path is connected, traversable, and its cost is what it says
+                    let mut c = 0.0;
+                    for w in x.cells.windows(2) {
+                        assert!(w[0].0.abs_diff(w[1].0) <= 1 && w[0].1.abs_diff(w[1].1) <= 1);
+                        assert!(grid.traversable(w[1].0, w[1].1));
+                        let len = if w[0].0 != w[1].0 && w[0].1 != w[1].1 {
+                            0.05 * 2f64.sqrt()
+                        } else {
+                            0.05
+                        };
+                        c += len * grid.factor(w[1].0, w[1].1);
+                    }
+                    assert!((c - x.cost).abs() < 1e-9);
+                    if grid.penalty_weight == 0.0 {
+                        assert!((x.length_m - y.length_m).abs() < 1e-9);
+                    }
+                }
+                (Err(x), Err(y)) => assert_eq!(x, y),
+                (x, y) => panic!("A* {x:?} vs Dijkstra {y:?}"),
+            }
+        }
+    }
+    assert!(queries >= 1000);
+    assert!(found >= 300, "{found} of {queries} queries had a path");
+}
+
+#[test]
+fn astar_reports_occupied_ends() {
+    let mut m = GridMap::new(0.05, [0.0, 0.0], 20, 20, Occupancy::Free);
+    for j in 0..20 {
+        m.cells[j * 20 + 10] = Occupancy::Occupied;
+    }
+    let f = DistanceField::new(&m);
+    let grid = NavGrid {
+        map: &m,
+        field: &f,
+        robot_radius_m: 0.0,
+        penalty_weight: 0.0,
+        penalty_distance_m: 0.0,
+    };
+    assert_eq!(
+        astar(&grid, [0.52, 0.3], [0.8, 0.3]).unwrap_err(),
+        PathFailure::StartOccupied
+    );
+    assert_eq!(
+        astar(&grid, [0.3, 0.3], [0.52, 0.3]).unwrap_err(),
+        PathFailure::GoalOccupied
+    );
+    assert_eq!(
+        astar(&grid, [0.3, 0.3], [0.8, 0.3]).unwrap_err(),
+        PathFailure::NoPath
+    );
+    assert_eq!(
+        astar(&grid, [-1.0, 0.3], [0.8, 0.3]).unwrap_err(),
+        PathFailure::StartOccupied
+    );
+}
+
+fn random_costs(rng: &mut ChaCha8Rng, n: usize, symmetric: bool) -> Vec<Vec<f64>> {
+    let pts: Vec<(f64, f64)> = (0..n)
+        .map(|_| (rng.random_range(0.0..5.0), rng.random_range(0.0..5.0)))
+        .collect();
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let d = (pts[i].0 - pts[j].0).hypot(pts[i].1 - pts[j].1);
+                    if symmetric || i == j {
+                        d
+                    } else {
+                        d * rng.random_range(1.0..1.3)
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn brute_force(cost: &[Vec<f64>]) -> f64 {
+    fn rec(cost: &[Vec<f64>], order: &mut Vec<usize>, used: &mut Vec<bool>, best: &mut f64) {
+        if order.len() == cost.len() {
+            *best = best.min(tour_cost(cost, order));
+            return;
+        }
+        for k in 1..cost.len() {
+            if !used[k] {
+                used[k] = true;
+                order.push(k);
+                rec(cost, order, used, best);
+                order.pop();
+                used[k] = false;
+            }
+        }
+    }
+    let mut best = f64::INFINITY;
+    let mut used = vec![false; cost.len()];
+    used[0] = true;
+    rec(cost, &mut vec![0], &mut used, &mut best);
+    best
+}
+
+#[test]
+fn tour_matches_brute_force_up_to_eight_stops() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for case in 0..120 {
+        let n = 1 + case % 9; // 0..=8 stops besides the start
+        let c = random_costs(&mut rng, n, case % 2 == 0);
+        let t = solve(&c, &TourSettings::default());
+        assert!(t.exact);
+        assert_eq!(t.order[0], 0);
+        let mut seen = t.order.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..n).collect::<Vec<_>>());
+        assert!((t.cost - tour_cost(&c, &t.order)).abs() < 1e-9);
+        assert!(
+            (t.cost - brute_force(&c)).abs() < 1e-9,
+            "case {case}: {} vs {}",
+            t.cost,
+            brute_force(&c)
+        );
+    }
+}
+
+#[test]
+fn heuristic_within_five_percent_of_dp_from_nine_stops() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut worst: f64 = 0.0;
+    for case in 0..40 {
+        let n = 10 + case % 4; // 9..=12 stops
+        let c = random_costs(&mut rng, n, case % 2 == 0);
+        let heuristic = solve(&c, &TourSettings { exact_max_stops: 0 });
+        assert!(!heuristic.exact);
+        let exact = held_karp(&c);
+        let gap = heuristic.cost / exact.cost - 1.0;
+        assert!(gap > -1e-9, "heuristic below the optimum: {gap}");
+        worst = worst.max(gap);
+        assert!(gap <= 0.05, "case {case}: {:.1} %", 100.0 * gap);
+    }
+    eprintln!("worst heuristic gap on 9–12 stops: {:.2} %", 100.0 * worst);
+    // 2-opt never makes a tour worse
+    let c = random_costs(&mut rng, 30, true);
+    let mut order: Vec<usize> = (0..30).collect();
+    let before = tour_cost(&c, &order);
+    improve(&c, &mut order);
+    assert!(tour_cost(&c, &order) <= before);
+}
+
+#[test]
+fn controller_reaches_goals_in_random_rooms_without_collision() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let fp = Footprint {
+        length_m: 0.8,
+        width_m: 0.6,
+    };
+    let s = DwaSettings::default();
+    let (mut reached, mut legs) = (0, 0);
+    for _ in 0..6 {
+        let m = random_room(&mut rng, 120, 100, 5);
+        let f = DistanceField::new(&m);
+        let grid = NavGrid {
+            map: &m,
+            field: &f,
+            robot_radius_m: 0.3,
+            penalty_weight: 2.0,
+            penalty_distance_m: 0.6,
+        };
+        let free_pose = |rng: &mut ChaCha8Rng| loop {
+            let p = Pose2::new(
+                rng.random_range(0.4..5.6),
+                rng.random_range(0.4..4.6),
+                rng.random_range(-3.1..3.1),
+            );
+            if !fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad) {
+                return p;
+            }
+        };
+        for _ in 0..4 {
+            let (a, b) = (free_pose(&mut rng), free_pose(&mut rng));
+            let leg = drive(&grid, &fp, a, b, &s);
+            legs += 1;
+            for p in &leg.trajectory {
+                assert!(
+                    !fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad),
+                    "collision at {p:?}"
+                );
+            }
+            assert!(leg.poses_checked + 1 >= leg.trajectory.len());
+            match leg.status {
+                LegStatus::Reached => {
+                    reached += 1;
+                    assert!(leg.final_error_m <= 0.05 && leg.final_error_rad <= 5f64.to_radians());
+                    assert!(leg.time_s * s.max_speed_m_per_s >= leg.driven_m - 1e-9);
+                }
+                LegStatus::NoPath => {}
+                other => eprintln!(
+                    "leg {a:?} → {b:?}: {other:?} after {:.1} s, {:.2} m off",
+                    leg.time_s, leg.final_error_m
+                ),
+            }
+        }
+    }
+    // random goals include spots wedged against furniture where a 60 × 80 cm
+    // chassis cannot turn; those end as a named `Stuck`, never in collision
+    assert!(reached * 10 >= legs * 7, "{reached} of {legs} legs reached");
+}
