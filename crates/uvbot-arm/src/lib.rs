@@ -90,6 +90,16 @@ pub struct ArmPlan {
 
 /// Plans stops and sweep segments for each object in `objects` (scene indices).
 pub fn plan_sweeps(scene: &Scene, objects: &[usize]) -> ArmPlan {
+    plan_sweeps_where(scene, objects, &|_| true)
+}
+
+/// [`plan_sweeps`] with base stops restricted to the poses `admissible`
+/// accepts (e.g. those the base can drive to on the map).
+pub fn plan_sweeps_where(
+    scene: &Scene,
+    objects: &[usize],
+    admissible: &dyn Fn(&BasePose) -> bool,
+) -> ArmPlan {
     let robot = &scene.robot;
     let footprints: Vec<_> = scene
         .objects
@@ -115,7 +125,9 @@ pub fn plan_sweeps(scene: &Scene, objects: &[usize]) -> ArmPlan {
                     y_m: lo[1] + j as f64 * STOP_GRID_M,
                     yaw_rad: std::f64::consts::TAU * h as f64 / STOP_HEADINGS as f64,
                 };
-                if stops::chassis_is_free(scene, &footprints, &pose, CHASSIS_MARGIN_M) {
+                if stops::chassis_is_free(scene, &footprints, &pose, CHASSIS_MARGIN_M)
+                    && admissible(&pose)
+                {
                     candidates.push(pose);
                 }
             }

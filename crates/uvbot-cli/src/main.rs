@@ -1,6 +1,7 @@
 //! `uvbot`: plans hotspot-aware UV-C disinfection by a mobile manipulator.
 
 mod bench;
+mod compare;
 mod irradiance;
 
 use std::path::{Path, PathBuf};
@@ -41,7 +42,20 @@ enum Command {
         #[command(flatten)]
         opts: PlanOpts,
     },
-    /// Run `plan` on both built-in rooms, into OUTPUT/<room>/.
+    /// Run the paper's three robots (Towerbot, Armbot-F, Armbot-H) on one
+    /// scene: stops, tour, simulated driving, UV time; print HCR / OCR / ET
+    /// as in the paper's tables and write compare.json and the map
+    /// (ROS PGM + YAML).
+    Compare {
+        /// A scene file (.toml) or a built-in name.
+        scene: String,
+        /// Output folder.
+        #[arg(long, short, default_value = "out")]
+        output: PathBuf,
+        #[command(flatten)]
+        opts: PlanOpts,
+    },
+    /// Run `compare` on both built-in rooms, into OUTPUT/<room>/.
     Demo {
         /// Output folder.
         #[arg(long, short, default_value = "out")]
@@ -176,6 +190,20 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     Ok(())
 }
 
+fn run_compare(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
+    let scene = load(scene_name, opts)?;
+    let settings = uvbot_mission::mission::MissionSettings {
+        plan: settings(opts),
+        ..Default::default()
+    };
+    let bars = Bars {
+        bar: Mutex::new(None),
+        quiet: opts.quiet,
+    };
+    compare::run(&scene, &settings, out, &bars)?;
+    Ok(())
+}
+
 fn print_summary(
     scene: &uvbot_scene::Scene,
     plan: &uvbot_mission::Plan,
@@ -287,9 +315,14 @@ fn main() -> std::process::ExitCode {
             output,
             opts,
         } => run_plan(&scene, &output, &opts),
+        Command::Compare {
+            scene,
+            output,
+            opts,
+        } => run_compare(&scene, &output, &opts),
         Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES
             .iter()
-            .try_for_each(|name| run_plan(name, &output.join(name), &opts)),
+            .try_for_each(|name| run_compare(name, &output.join(name), &opts)),
         Command::ExportLp {
             scene,
             output,

@@ -90,7 +90,8 @@ pub enum MapError {
 /// How to rasterize a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RasterSettings {
-    /// Cell edge, m. Default 0.05.
+    /// Cell edge, m. Default 0.025 (fine enough that the raster's
+    /// conservative margin stays below the stops' 5 cm clearance).
     pub resolution_m: f64,
     /// Objects whose lowest point is below this height block the chassis,
     /// m. Default: the robot's chassis height.
@@ -101,7 +102,7 @@ impl RasterSettings {
     /// The defaults for a scene's robot.
     pub fn for_scene(scene: &Scene) -> Self {
         RasterSettings {
-            resolution_m: 0.05,
+            resolution_m: 0.025,
             block_below_m: scene.robot.chassis_size_m.z,
         }
     }

@@ -10,6 +10,7 @@
 //! Units: SI inside; mJ/cm² only in [`output`].
 #![warn(missing_docs)]
 
+pub mod mission;
 pub mod output;
 
 use std::time::Instant;
@@ -34,6 +35,29 @@ pub trait Progress: Sync {
 
 impl Progress for () {}
 
+/// Which objects the arm sweeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum ArmObjects {
+    /// Every target object (default).
+    #[default]
+    All,
+    /// Hotspot objects only; the rest is left to the back lamps and the
+    /// arm's incidental light (Armbot-H).
+    Hotspots,
+}
+
+/// How dose targets and dwell times are set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Dosing {
+    /// Hotspot points to the hotspot target, the rest to the other target;
+    /// one dwell time per segment (default, Armbot-H).
+    #[default]
+    Tiered,
+    /// Every point to the hotspot target, the head at one constant speed
+    /// per object (Armbot-F: thorough, even disinfection, no tiers).
+    Uniform,
+}
+
 /// Settings of a plan.
 #[derive(Debug, Clone, Default)]
 pub struct PlanSettings {
@@ -41,6 +65,10 @@ pub struct PlanSettings {
     pub dose: DoseMatrixSettings,
     /// The LP.
     pub lp: LpSettings,
+    /// Which objects the arm sweeps.
+    pub arm_objects: ArmObjects,
+    /// Tiered or uniform dosing.
+    pub dosing: Dosing,
 }
 
 /// What an LP column is.
@@ -105,6 +133,12 @@ pub enum MissionError {
     /// The LP rejected its input, or a solution failed verification.
     #[error(transparent)]
     Optimize(#[from] uvbot_optimize::OptimizeError),
+    /// The room could not be rasterized.
+    #[error(transparent)]
+    Map(#[from] uvbot_map::MapError),
+    /// No free spot for the robot to start from.
+    #[error("scene `{0}`: no free floor where the chassis can turn, so no start pose")]
+    NoStart(String),
 }
 
 fn lamp(l: uvbot_scene::Lamp) -> LampSpec {
@@ -143,6 +177,16 @@ pub fn plan(
     settings: &PlanSettings,
     progress: &dyn Progress,
 ) -> Result<Plan, MissionError> {
+    plan_where(scene, settings, &|_| true, progress)
+}
+
+/// [`plan`] with base stops restricted to the poses `admissible` accepts.
+pub fn plan_where(
+    scene: &Scene,
+    settings: &PlanSettings,
+    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
+    progress: &dyn Progress,
+) -> Result<Plan, MissionError> {
     let robot = &scene.robot;
     let mut timings = Timings::default();
 
@@ -155,9 +199,10 @@ pub fn plan(
     let t = Instant::now();
     let targets: Vec<usize> = (0..scene.objects.len())
         .filter(|&i| scene.objects[i].target)
+        .filter(|&i| settings.arm_objects == ArmObjects::All || scene.objects[i].hotspot)
         .collect();
     progress.stage("planning sweeps and stops", targets.len() as u64);
-    let arm = uvbot_arm::plan_sweeps(scene, &targets);
+    let arm = uvbot_arm::plan_sweeps_where(scene, &targets, admissible);
     progress.finish();
     timings.sweeps_s = t.elapsed().as_secs_f64();
 
@@ -206,14 +251,39 @@ pub fn plan(
 
     let t = Instant::now();
     progress.stage("solving the dwell-time LP", 1);
-    let target_j_per_m2: Vec<f64> = points.points.iter().map(|p| p.target_j_per_m2).collect();
+    let target_j_per_m2: Vec<f64> = match settings.dosing {
+        Dosing::Tiered => points.points.iter().map(|p| p.target_j_per_m2).collect(),
+        Dosing::Uniform => points
+            .points
+            .iter()
+            .map(|p| {
+                if p.target_j_per_m2 > 0.0 {
+                    scene.standards.hotspot_target_j_per_m2
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    };
     let problem = DwellProblem {
         matrix: &matrix,
         target_j_per_m2: &target_j_per_m2,
         lower_bound_s: &lower_bound_s,
         upper_bound_s: &upper_bound_s,
     };
-    let solution = uvbot_optimize::solve(&problem, &settings.lp)?;
+    let solution = match settings.dosing {
+        Dosing::Tiered => uvbot_optimize::solve(&problem, &settings.lp)?,
+        Dosing::Uniform => {
+            let groups: Vec<(usize, f64)> = columns
+                .iter()
+                .map(|c| match *c {
+                    Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
+                    Column::BackLamps(k) => (scene.objects.len() + k, 1.0),
+                })
+                .collect();
+            solve_grouped(&problem, &groups, &settings.lp)?
+        }
+    };
     progress.finish();
     timings.lp_s = t.elapsed().as_secs_f64();
 
@@ -235,6 +305,82 @@ pub fn plan(
         card_dose_j_per_m2,
         timings,
     })
+}
+
+/// Solves the LP with the columns tied in groups: column `j` dwells
+/// `weight_j · s_g` for its group's one variable `s_g` (for arm segments:
+/// seconds per metre, i.e. one head speed per object). The expanded
+/// solution is verified on the full problem.
+pub fn solve_grouped(
+    problem: &DwellProblem,
+    groups: &[(usize, f64)],
+    lp: &LpSettings,
+) -> Result<DwellSolution, MissionError> {
+    let m = problem.matrix;
+    let mut ids: Vec<usize> = groups.iter().map(|g| g.0).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let index = |g: usize| ids.partition_point(|&x| x < g);
+    let g_of: Vec<usize> = groups.iter().map(|g| index(g.0)).collect();
+    let n = ids.len();
+    let mut lb = vec![0.0f64; n];
+    let mut ub = vec![f64::INFINITY; n];
+    for (j, &(_, w)) in groups.iter().enumerate() {
+        let g = g_of[j];
+        lb[g] = lb[g].max(problem.lower_bound_s[j] / w);
+        ub[g] = ub[g].min(problem.upper_bound_s[j] / w);
+    }
+    for g in 0..n {
+        ub[g] = ub[g].max(lb[g]);
+    }
+    let mut grouped = DoseMatrix {
+        rows: m.rows,
+        cols: n,
+        row_start: vec![0],
+        col: Vec::new(),
+        value_w_per_m2: Vec::new(),
+    };
+    let mut acc = vec![0.0f64; n];
+    let mut touched: Vec<usize> = Vec::new();
+    for i in 0..m.rows {
+        for (j, v) in m.row(i) {
+            let g = g_of[j];
+            if acc[g] == 0.0 {
+                touched.push(g);
+            }
+            acc[g] += v * groups[j].1;
+        }
+        touched.sort_unstable();
+        for &g in &touched {
+            grouped.col.push(g as u32);
+            grouped.value_w_per_m2.push(acc[g]);
+            acc[g] = 0.0;
+        }
+        touched.clear();
+        grouped.row_start.push(grouped.col.len());
+    }
+    let sub = DwellProblem {
+        matrix: &grouped,
+        target_j_per_m2: problem.target_j_per_m2,
+        lower_bound_s: &lb,
+        upper_bound_s: &ub,
+    };
+    let mut sol = uvbot_optimize::solve(&sub, lp)?;
+    let dwell_s: Vec<f64> = groups
+        .iter()
+        .enumerate()
+        .map(|(j, &(_, w))| {
+            // clamp the rounding of w·s back into the column's own bounds
+            (w * sol.dwell_s[g_of[j]]).clamp(problem.lower_bound_s[j], problem.upper_bound_s[j])
+        })
+        .collect();
+    if !matches!(sol.status, uvbot_optimize::DwellStatus::SolverFailed(_)) {
+        sol.verification =
+            uvbot_optimize::verify(problem, &dwell_s, &sol.unreachable_rows, lp.verify_rel_tol)?;
+    }
+    sol.total_s = dwell_s.iter().sum();
+    sol.dwell_s = dwell_s;
+    Ok(sol)
 }
 
 impl Plan {

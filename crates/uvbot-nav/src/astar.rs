@@ -104,11 +104,7 @@ impl NavGrid<'_> {
         })
     }
 
-    fn endpoints(
-        &self,
-        start: [f64; 2],
-        goal: [f64; 2],
-    ) -> Result<(Cell, Cell), PathFailure> {
+    fn endpoints(&self, start: [f64; 2], goal: [f64; 2]) -> Result<(Cell, Cell), PathFailure> {
         let s = self
             .map
             .cell_of(start[0], start[1])

@@ -1,0 +1,120 @@
+//! `uvbot compare`: the paper's three robots on one room, in the layout of
+//! its Tables I and II, plus the mission's parts and compare.json.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
+use uvbot_mission::mission::{self, Mission, MissionSettings, RobotKind, Room};
+use uvbot_mission::Progress;
+use uvbot_nav::dwa::LegStatus;
+
+/// Runs the three robots and prints the table.
+pub fn run(
+    scene: &uvbot_scene::Scene,
+    settings: &MissionSettings,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<Vec<Mission>> {
+    let room = Room::new(scene)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    uvbot_map::ros::write(&room.map, out, "map")?;
+    let mut missions = Vec::new();
+    for robot in RobotKind::ALL {
+        missions.push(mission::run(scene, &room, robot, settings, progress)?);
+    }
+    println!(
+        "== {} — start ({:.2}, {:.2}) ==",
+        scene.name, room.start.x_m, room.start.y_m
+    );
+    println!(
+        "{:<10} {:>7} {:>7} {:>8}   {:>8} {:>8} {:>8} {:>6} {:>9} {:>9}  legs",
+        "robot", "HCR", "OCR", "ET", "UV", "drive", "arm", "stops", "hot area", "all area"
+    );
+    for m in &missions {
+        let c = &m.coverage;
+        let reached = m
+            .legs
+            .iter()
+            .filter(|l| l.status == LegStatus::Reached)
+            .count();
+        let failed: Vec<String> = m
+            .legs
+            .iter()
+            .filter(|l| l.status != LegStatus::Reached)
+            .map(|l| format!("{}→{} {:?}", l.from, l.to, l.status))
+            .collect();
+        println!(
+            "{:<10} {:>6.1}% {:>6.1}% {:>8}   {:>8} {:>8} {:>8} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
+            m.robot.name(),
+            c.hcr_percent(),
+            c.ocr_percent(),
+            format_mm_ss(m.execution_time_s),
+            format_mm_ss(m.uv_time_s),
+            format_mm_ss(m.drive_time_s),
+            format_mm_ss(m.arm_transit_s),
+            m.stops.len(),
+            100.0 * c.hotspot_area_share,
+            100.0 * c.area_share,
+            reached,
+            m.legs.len(),
+            if failed.is_empty() { String::new() } else { format!(" ({})", failed.join(", ")) }
+        );
+    }
+    let et = |k: RobotKind| {
+        missions
+            .iter()
+            .find(|m| m.robot == k)
+            .map(|m| m.execution_time_s)
+    };
+    if let (Some(h), Some(f)) = (et(RobotKind::ArmbotH), et(RobotKind::ArmbotF)) {
+        println!("Armbot-H vs Armbot-F: ET {:+.1} %", 100.0 * (h / f - 1.0));
+    }
+    for m in &missions {
+        let low: Vec<String> = scene
+            .cards
+            .iter()
+            .zip(&m.card_dose_j_per_m2)
+            .filter(|(c, d)| {
+                let need = if scene.objects[c.object].hotspot {
+                    scene.standards.hcr_threshold_j_per_m2
+                } else {
+                    scene.standards.ocr_threshold_j_per_m2
+                };
+                **d < need
+            })
+            .map(|(c, d)| {
+                format!(
+                    "card {} on {} {:.1}",
+                    c.id,
+                    scene.objects[c.object].id,
+                    dose_mj_per_cm2(d.max(0.0)) + 0.0
+                )
+            })
+            .collect();
+        if !low.is_empty() {
+            println!(
+                "{:<10} cards below threshold (mJ/cm²): {}",
+                m.robot.name(),
+                low.join("; ")
+            );
+        }
+        if m.unreachable_points > 0 {
+            println!(
+                "{:<10} {} of {} points no column can dose to target ({})",
+                m.robot.name(),
+                m.unreachable_points,
+                m.points,
+                m.status
+            );
+        }
+    }
+    let path = out.join("compare.json");
+    let text = serde_json::to_string_pretty(&missions)?;
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "wrote {}/{{compare.json, map.yaml, map.pgm}}",
+        out.display()
+    );
+    Ok(missions)
+}

@@ -1,0 +1,599 @@
+//! A whole disinfection mission of one robot in one room: the map, the
+//! stops, their order, the driving (simulated), the UV time, and the
+//! evaluation on the dosimeter cards and on every surface point.
+//!
+//! The three robots of the paper ([`RobotKind`]) run on the same scene,
+//! dose model and cards:
+//! - **Armbot-H**: the arm sweeps hotspot objects (22 mJ/cm²); the rest is
+//!   dosed to 5 mJ/cm² by the back lamps and the arm's incidental light, all
+//!   dwell times in one LP.
+//! - **Armbot-F**: the arm sweeps every object at the hotspot standard, one
+//!   constant head speed per object.
+//! - **Towerbot**: no arm; four 15 W tubes on a tower, a fixed loop of stops
+//!   through the room's free space, a fixed time at each.
+//!
+//! Execution time ET = UV time + driving time (simulated DWA legs) + arm
+//! transit between segments at the head-speed limit.
+
+use serde::Serialize;
+use uvbot_arm::BasePose;
+use uvbot_core::{Point3, Vector3};
+use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter, LampSpec, Tube};
+use uvbot_map::{DistanceField, Footprint, GridMap, RasterSettings};
+use uvbot_nav::astar::{astar, NavGrid};
+use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
+use uvbot_nav::tour::{self, TourSettings};
+use uvbot_nav::Pose2;
+use uvbot_scene::Scene;
+
+use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress};
+
+/// The robots compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RobotKind {
+    /// The paper's system: hotspot-aware arm dosing, one joint LP.
+    ArmbotH,
+    /// Uniform arm dosing of every object, no tiers.
+    ArmbotF,
+    /// A lamp tower on a fixed path with fixed times.
+    Towerbot,
+}
+
+impl RobotKind {
+    /// The three, in the paper's table order.
+    pub const ALL: [RobotKind; 3] = [RobotKind::Towerbot, RobotKind::ArmbotF, RobotKind::ArmbotH];
+
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotKind::ArmbotH => "Armbot-H",
+            RobotKind::ArmbotF => "Armbot-F",
+            RobotKind::Towerbot => "Towerbot",
+        }
+    }
+}
+
+/// The tower of the Towerbot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TowerSettings {
+    /// Tubes on the tower. Default 4 (the paper).
+    pub tubes: usize,
+    /// Each tube: default Philips 15 W (4.0 W UV-C over 0.437 m).
+    pub lamp: LampSpec,
+    /// Height of the tubes' centres, m. Default 1.0.
+    pub tube_centre_height_m: f64,
+    /// Radius of the ring of tubes around the tower axis, m. Default 0.1.
+    pub ring_radius_m: f64,
+    /// Time at each stop, s. Default 900 (the operators' fixed time).
+    pub stop_time_s: f64,
+    /// Free floor per stop, m² (the number of stops). Default 5.
+    pub floor_per_stop_m2: f64,
+}
+
+impl Default for TowerSettings {
+    fn default() -> Self {
+        TowerSettings {
+            tubes: 4,
+            lamp: LampSpec::PHILIPS_15W,
+            tube_centre_height_m: 1.0,
+            ring_radius_m: 0.1,
+            stop_time_s: 900.0,
+            floor_per_stop_m2: 5.0,
+        }
+    }
+}
+
+/// Settings of a mission.
+#[derive(Debug, Clone, Default)]
+pub struct MissionSettings {
+    /// The plan (dose matrix, LP); `arm_objects` and `dosing` are set per robot.
+    pub plan: PlanSettings,
+    /// The controller.
+    pub dwa: DwaSettings,
+    /// The tour solver.
+    pub tour: TourSettings,
+    /// The Towerbot.
+    pub tower: TowerSettings,
+}
+
+/// One driven leg, for the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct LegSummary {
+    /// Tour node it starts from (0 the start pose).
+    pub from: usize,
+    /// Tour node it ends at.
+    pub to: usize,
+    /// Outcome.
+    pub status: LegStatus,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// A* path length, m.
+    pub path_length_m: f64,
+    /// Final position error, m.
+    pub final_error_m: f64,
+    /// Final heading error, rad.
+    pub final_error_rad: f64,
+    /// The driven poses, every 5th control step.
+    pub trajectory: Vec<[f64; 3]>,
+}
+
+/// Coverage on cards and surface points.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Coverage {
+    /// Hotspot cards at or above the evaluation dose (25 mJ/cm²).
+    pub hotspot_cards_ok: usize,
+    /// Hotspot cards.
+    pub hotspot_cards: usize,
+    /// Cards at or above the other target (5 mJ/cm²).
+    pub cards_ok: usize,
+    /// Cards.
+    pub cards: usize,
+    /// Hotspot surface area at or above 25 mJ/cm², share.
+    pub hotspot_area_share: f64,
+    /// Target surface area at or above 5 mJ/cm², share.
+    pub area_share: f64,
+}
+
+impl Coverage {
+    /// HCR, %.
+    pub fn hcr_percent(&self) -> f64 {
+        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
+    }
+    /// OCR, %.
+    pub fn ocr_percent(&self) -> f64 {
+        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
+    }
+}
+
+/// One robot's mission.
+#[derive(Debug, Clone, Serialize)]
+pub struct Mission {
+    /// Which robot.
+    pub robot: RobotKind,
+    /// The start pose (by the door).
+    pub start: Pose2,
+    /// Stops in visiting order.
+    pub stops: Vec<Pose2>,
+    /// Whether the order is provably optimal.
+    pub tour_exact: bool,
+    /// The legs, start → stops → start.
+    pub legs: Vec<LegSummary>,
+    /// Lamps on, s.
+    pub uv_time_s: f64,
+    /// Driving, s.
+    pub drive_time_s: f64,
+    /// Arm moves between segments, s.
+    pub arm_transit_s: f64,
+    /// ET, s.
+    pub execution_time_s: f64,
+    /// UV time per object (arm segments), s.
+    pub object_time_s: Vec<(String, f64)>,
+    /// Dose of each card, J/m².
+    pub card_dose_j_per_m2: Vec<f64>,
+    /// Coverage.
+    pub coverage: Coverage,
+    /// LP status, or `fixed` for the Towerbot.
+    pub status: String,
+    /// Points no column can dose to target.
+    pub unreachable_points: usize,
+    /// Sampled points.
+    pub points: usize,
+}
+
+/// The room's map, its distance field, and what they are for.
+pub struct Room {
+    /// Planning map.
+    pub map: GridMap,
+    /// Its distance field.
+    pub field: DistanceField,
+    /// The chassis.
+    pub footprint: Footprint,
+    /// Where missions start and end.
+    pub start: Pose2,
+}
+
+impl Room {
+    /// Rasterizes the scene and finds the start pose: the pose nearest the
+    /// door (an object of class `door`; else the room's most open spot)
+    /// where the chassis can turn on the spot, facing into the room.
+    pub fn new(scene: &Scene) -> Result<Room, MissionError> {
+        let map = GridMap::from_scene(scene, &RasterSettings::for_scene(scene))?;
+        let field = DistanceField::new(&map);
+        let footprint = Footprint {
+            length_m: scene.robot.chassis_size_m.x,
+            width_m: scene.robot.chassis_size_m.y,
+        };
+        let n = scene.floor_polygon_m.len() as f64;
+        let centroid = scene
+            .floor_polygon_m
+            .iter()
+            .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
+        let door = scene.objects.iter().find(|o| o.class == "door").map(|o| {
+            let (lo, hi) = o.bounds();
+            [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
+        });
+        let turnable = |x: f64, y: f64| {
+            (0..16).all(|k| {
+                !footprint.collides(&map, &field, x, y, k as f64 * std::f64::consts::TAU / 16.0)
+            })
+        };
+        let mut best: Option<([f64; 2], f64)> = None;
+        for j in 0..map.height {
+            for i in 0..map.width {
+                let c = map.center(i, j);
+                if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
+                    || !turnable(c[0], c[1])
+                {
+                    continue;
+                }
+                let score = match door {
+                    Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
+                    None => -field.at(i, j),
+                };
+                if best.is_none_or(|(_, b)| score < b) {
+                    best = Some((c, score));
+                }
+            }
+        }
+        let Some((c, _)) = best else {
+            return Err(MissionError::NoStart(scene.name.clone()));
+        };
+        let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
+        Ok(Room {
+            map,
+            field,
+            footprint,
+            start: Pose2::new(c[0], c[1], yaw),
+        })
+    }
+
+    /// The planner's view of the grid.
+    pub fn grid(&self) -> NavGrid<'_> {
+        NavGrid {
+            map: &self.map,
+            field: &self.field,
+            robot_radius_m: self.footprint.inscribed_radius_m(),
+            penalty_weight: 2.0,
+            penalty_distance_m: 0.6,
+        }
+    }
+
+    /// Whether the base can stand at `pose` and drive there from the start:
+    /// the real footprint is free and a traversable cell connected to the
+    /// start lies within reach of the controller.
+    pub fn admissible(&self, pose: &BasePose) -> bool {
+        if self
+            .footprint
+            .collides(&self.map, &self.field, pose.x_m, pose.y_m, pose.yaw_rad)
+        {
+            return false;
+        }
+        let g = self.grid();
+        let Some((ci, cj)) = self.map.cell_of(pose.x_m, pose.y_m) else {
+            return false;
+        };
+        let k = (self.footprint.circumscribed_radius_m() / self.map.resolution_m).ceil() as isize;
+        for dj in -k..=k {
+            for di in -k..=k {
+                let (Some(i), Some(j)) = (ci.checked_add_signed(di), cj.checked_add_signed(dj))
+                else {
+                    continue;
+                };
+                if i < self.map.width && j < self.map.height && g.traversable(i, j) {
+                    return astar(&g, [self.start.x_m, self.start.y_m], self.map.center(i, j))
+                        .is_ok();
+                }
+            }
+        }
+        false
+    }
+}
+
+fn pose2(p: &BasePose) -> Pose2 {
+    Pose2::new(p.x_m, p.y_m, p.yaw_rad)
+}
+
+/// The tower's tubes in the chassis frame.
+pub fn tower_tubes(t: &TowerSettings) -> Vec<Tube> {
+    (0..t.tubes)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / t.tubes.max(1) as f64;
+            t.lamp.tube(
+                Point3::new(
+                    t.ring_radius_m * a.cos(),
+                    t.ring_radius_m * a.sin(),
+                    t.tube_centre_height_m,
+                ),
+                Vector3::z_axis(),
+            )
+        })
+        .collect()
+}
+
+/// Orders the stops and drives the loop start → stops → start.
+fn drive_tour(
+    room: &Room,
+    stops: &[Pose2],
+    settings: &MissionSettings,
+) -> (Vec<Pose2>, bool, Vec<LegSummary>, f64) {
+    let grid = room.grid();
+    let mut nodes = vec![room.start];
+    nodes.extend_from_slice(stops);
+    let n = nodes.len();
+    let mut cost = vec![vec![0.0; n]; n];
+    for a in 0..n {
+        for b in a + 1..n {
+            let c = astar(
+                &grid,
+                [nodes[a].x_m, nodes[a].y_m],
+                [nodes[b].x_m, nodes[b].y_m],
+            )
+            .map_or_else(|_| nodes[a].distance(&nodes[b]) * 10.0 + 100.0, |p| p.cost);
+            cost[a][b] = c;
+            cost[b][a] = c;
+        }
+    }
+    let t = tour::solve(&cost, &settings.tour);
+    let mut legs = Vec::new();
+    let mut total = 0.0;
+    let mut order = t.order.clone();
+    order.push(0);
+    for w in order.windows(2) {
+        let leg = drive(
+            &grid,
+            &room.footprint,
+            nodes[w[0]],
+            nodes[w[1]],
+            &settings.dwa,
+        );
+        total += leg.time_s;
+        legs.push(LegSummary {
+            from: w[0],
+            to: w[1],
+            status: leg.status,
+            time_s: leg.time_s,
+            path_length_m: leg.path_length_m,
+            final_error_m: leg.final_error_m,
+            final_error_rad: leg.final_error_rad,
+            trajectory: leg
+                .trajectory
+                .iter()
+                .step_by(5)
+                .map(|p| [p.x_m, p.y_m, p.yaw_rad])
+                .collect(),
+        });
+    }
+    let visited: Vec<Pose2> = t.order[1..].iter().map(|&k| nodes[k]).collect();
+    (visited, t.exact, legs, total)
+}
+
+fn coverage(
+    scene: &Scene,
+    points: &uvbot_surface::SurfacePoints,
+    point_dose: &[f64],
+    cards: &[f64],
+) -> Coverage {
+    let eval = scene.standards.hcr_threshold_j_per_m2;
+    let other = scene.standards.ocr_threshold_j_per_m2;
+    let hot: Vec<bool> = scene
+        .cards
+        .iter()
+        .map(|c| scene.objects[c.object].hotspot)
+        .collect();
+    let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
+    for (p, &d) in points.points.iter().zip(point_dose) {
+        if p.target_j_per_m2 <= 0.0 {
+            continue;
+        }
+        a += p.area_m2;
+        if d >= other {
+            aok += p.area_m2;
+        }
+        if p.hotspot {
+            ha += p.area_m2;
+            if d >= eval {
+                hok += p.area_m2;
+            }
+        }
+    }
+    Coverage {
+        hotspot_cards_ok: cards
+            .iter()
+            .zip(&hot)
+            .filter(|(d, h)| **h && **d >= eval)
+            .count(),
+        hotspot_cards: hot.iter().filter(|h| **h).count(),
+        cards_ok: cards.iter().filter(|d| **d >= other).count(),
+        cards: cards.len(),
+        hotspot_area_share: if ha > 0.0 { hok / ha } else { 1.0 },
+        area_share: if a > 0.0 { aok / a } else { 1.0 },
+    }
+}
+
+/// Runs one robot's mission.
+pub fn run(
+    scene: &Scene,
+    room: &Room,
+    robot: RobotKind,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    match robot {
+        RobotKind::Towerbot => run_tower(scene, room, settings, progress),
+        RobotKind::ArmbotH | RobotKind::ArmbotF => {
+            let plan_settings = PlanSettings {
+                arm_objects: if robot == RobotKind::ArmbotH {
+                    ArmObjects::Hotspots
+                } else {
+                    ArmObjects::All
+                },
+                dosing: if robot == RobotKind::ArmbotH {
+                    Dosing::Tiered
+                } else {
+                    Dosing::Uniform
+                },
+                ..settings.plan.clone()
+            };
+            let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
+            let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
+            let (visited, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+            // arm transit: between consecutive segments at the same stop
+            let v = scene.robot.max_head_speed_m_per_s;
+            let mut transit = 0.0;
+            for w in plan.arm.segments.windows(2) {
+                if w[0].stop == w[1].stop {
+                    let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
+                    transit += gap / v;
+                }
+            }
+            let mut per_object = vec![0.0; scene.objects.len()];
+            for (c, col) in plan.columns.iter().enumerate() {
+                if let crate::Column::Segment(k) = col {
+                    per_object[plan.arm.segments[*k].object] += plan.solution.dwell_s[c];
+                }
+            }
+            let uv = plan.solution.total_s;
+            let cov = coverage(
+                scene,
+                &plan.points,
+                &plan.point_dose_j_per_m2,
+                &plan.card_dose_j_per_m2,
+            );
+            Ok(Mission {
+                robot,
+                start: room.start,
+                stops: visited,
+                tour_exact: exact,
+                legs,
+                uv_time_s: uv,
+                drive_time_s: drive_s,
+                arm_transit_s: transit,
+                execution_time_s: uv + drive_s + transit,
+                object_time_s: scene
+                    .objects
+                    .iter()
+                    .zip(&per_object)
+                    .filter(|(_, t)| **t > 0.0)
+                    .map(|(o, t)| (o.id.clone(), *t))
+                    .collect(),
+                card_dose_j_per_m2: plan.card_dose_j_per_m2.clone(),
+                coverage: cov,
+                status: format!("{:?}", plan.solution.status),
+                unreachable_points: plan.solution.unreachable_rows.len(),
+                points: plan.points.points.len(),
+            })
+        }
+    }
+}
+
+/// The tower's stops: spread over the free floor by farthest-point sampling
+/// from the start, among poses where the chassis can turn.
+fn tower_stops(room: &Room, scene: &Scene, t: &TowerSettings) -> Vec<Pose2> {
+    let g = room.grid();
+    let mut cand: Vec<[f64; 2]> = Vec::new();
+    let mut free = 0usize;
+    for j in 0..room.map.height {
+        for i in 0..room.map.width {
+            if !room.map.is_free(i, j) {
+                continue;
+            }
+            free += 1;
+            if g.traversable(i, j) && room.field.at(i, j) >= room.footprint.circumscribed_radius_m()
+            {
+                cand.push(room.map.center(i, j));
+            }
+        }
+    }
+    let area = free as f64 * room.map.resolution_m.powi(2);
+    let k = ((area / t.floor_per_stop_m2).round() as usize).max(1);
+    let reachable: Vec<[f64; 2]> = cand
+        .into_iter()
+        .step_by(3)
+        .filter(|c| astar(&g, [room.start.x_m, room.start.y_m], *c).is_ok())
+        .collect();
+    let mut chosen: Vec<[f64; 2]> = Vec::new();
+    let mut d: Vec<f64> = reachable
+        .iter()
+        .map(|c| (c[0] - room.start.x_m).hypot(c[1] - room.start.y_m))
+        .collect();
+    for _ in 0..k {
+        let Some((best, _)) = d.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+            break;
+        };
+        let c = reachable[best];
+        chosen.push(c);
+        for (q, dq) in reachable.iter().zip(d.iter_mut()) {
+            *dq = dq.min((q[0] - c[0]).hypot(q[1] - c[1]));
+        }
+    }
+    let _ = scene;
+    chosen
+        .into_iter()
+        .map(|c| Pose2::new(c[0], c[1], room.start.yaw_rad))
+        .collect()
+}
+
+fn run_tower(
+    scene: &Scene,
+    room: &Room,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    let t = &settings.tower;
+    let stops = tower_stops(room, scene, t);
+    let (visited, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+    let tubes = tower_tubes(t);
+    let emitters: Vec<Emitter> = visited
+        .iter()
+        .map(|p| {
+            Emitter::standing(
+                tubes.clone(),
+                BasePose {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    yaw_rad: p.yaw_rad,
+                }
+                .world_from_chassis(),
+            )
+        })
+        .collect();
+    let dwell = vec![t.stop_time_s; emitters.len()];
+    progress.stage("sampling surfaces", 1);
+    let points = uvbot_surface::sample_scene(scene);
+    progress.finish();
+    progress.stage("tower doses", points.points.len() as u64);
+    let dose = DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..settings.plan.dose.clone()
+    };
+    let (m, _) = DoseMatrix::assemble(
+        &points.positions(),
+        &points.normals(),
+        &emitters,
+        scene,
+        &dose,
+        &|n| progress.inc(n),
+    )?;
+    progress.finish();
+    let point_dose = m.mul(&dwell);
+    let cards = crate::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
+    let cov = coverage(scene, &points, &point_dose, &cards);
+    let uv = dwell.iter().sum::<f64>();
+    Ok(Mission {
+        robot: RobotKind::Towerbot,
+        start: room.start,
+        stops: visited,
+        tour_exact: exact,
+        legs,
+        uv_time_s: uv,
+        drive_time_s: drive_s,
+        arm_transit_s: 0.0,
+        execution_time_s: uv + drive_s,
+        object_time_s: Vec::new(),
+        card_dose_j_per_m2: cards,
+        coverage: cov,
+        status: "fixed".into(),
+        unreachable_points: 0,
+        points: points.points.len(),
+    })
+}
