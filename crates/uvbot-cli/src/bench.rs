@@ -23,8 +23,86 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
     )?)
 }
 
+/// A* on a 400 × 400 grid, the tour solver at 12 and 50 stops, one full
+/// `compare` on the patient ward.
+fn navigation(quick: bool) -> Result<()> {
+    use uvbot_map::{DistanceField, GridMap, Occupancy};
+    use uvbot_nav::astar::{astar, NavGrid};
+    // a 20 m × 20 m floor with a lattice of 1 m pillars, 5 cm cells
+    let n = 400;
+    let mut map = GridMap::new(0.05, [0.0, 0.0], n, n, Occupancy::Free);
+    for j in 0..n {
+        for i in 0..n {
+            let edge = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+            let pillar = (i % 50) >= 20 && (i % 50) < 40 && (j % 50) >= 20 && (j % 50) < 40;
+            if edge || pillar {
+                map.cells[j * n + i] = Occupancy::Occupied;
+            }
+        }
+    }
+    let field = DistanceField::new(&map);
+    let grid = NavGrid {
+        map: &map,
+        field: &field,
+        robot_radius_m: 0.3,
+        penalty_weight: 2.0,
+        penalty_distance_m: 0.6,
+    };
+    let t = Instant::now();
+    let reps = 20;
+    let mut expanded = 0;
+    for _ in 0..reps {
+        let p = astar(&grid, [0.6, 0.6], [19.4, 19.4])
+            .map_err(|e| anyhow::anyhow!("bench A*: {e:?}"))?;
+        expanded = p.expanded;
+    }
+    let secs = t.elapsed().as_secs_f64() / reps as f64;
+    println!(
+        "A* 400 × 400 grid corner to corner: {:.1} ms per query, {} cells expanded ({:.2e} cells/s)",
+        1e3 * secs,
+        expanded,
+        expanded as f64 / secs
+    );
+    for stops in [12usize, 50] {
+        let pts: Vec<(f64, f64)> = (0..=stops)
+            .map(|k| {
+                let a = k as f64 * 2.399_963;
+                let r = (k as f64).sqrt();
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let cost: Vec<Vec<f64>> = pts
+            .iter()
+            .map(|a| pts.iter().map(|b| (a.0 - b.0).hypot(a.1 - b.1)).collect())
+            .collect();
+        let t = Instant::now();
+        let tour = uvbot_nav::tour::solve(&cost, &uvbot_nav::tour::TourSettings::default());
+        println!(
+            "tour, {stops} stops: {:.1} ms, cost {:.3}, exact {}",
+            1e3 * t.elapsed().as_secs_f64(),
+            tour.cost,
+            tour.exact
+        );
+    }
+    if !quick {
+        let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
+        let t = Instant::now();
+        let room = uvbot_mission::mission::Room::new(&ward)?;
+        let settings = uvbot_mission::mission::MissionSettings::default();
+        for robot in uvbot_mission::mission::RobotKind::ALL {
+            uvbot_mission::mission::run(&ward, &room, robot, &settings, &())?;
+        }
+        println!(
+            "compare, patient ward (three robots, 400 pts/m²): {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(quick: bool) -> Result<()> {
     println!("uvbot bench — {} threads", rayon_threads());
+    navigation(quick)?;
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), &())?;

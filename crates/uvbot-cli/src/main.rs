@@ -55,7 +55,7 @@ enum Command {
         #[command(flatten)]
         opts: PlanOpts,
     },
-    /// Run `compare` on both built-in rooms, into OUTPUT/<room>/.
+    /// Run `plan` and `compare` on both built-in rooms, into OUTPUT/<room>/.
     Demo {
         /// Output folder.
         #[arg(long, short, default_value = "out")]
@@ -320,9 +320,10 @@ fn main() -> std::process::ExitCode {
             output,
             opts,
         } => run_compare(&scene, &output, &opts),
-        Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES
-            .iter()
-            .try_for_each(|name| run_compare(name, &output.join(name), &opts)),
+        Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
+            run_plan(name, &output.join(name), &opts)?;
+            run_compare(name, &output.join(name), &opts)
+        }),
         Command::ExportLp {
             scene,
             output,
