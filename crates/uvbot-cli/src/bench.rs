@@ -52,7 +52,7 @@ fn navigation(quick: bool) -> Result<()> {
     let reps = 20;
     let mut expanded = 0;
     for _ in 0..reps {
-        let p = astar(&grid, [0.6, 0.6], [19.4, 19.4])
+        let p = astar(&grid, [0.6, 0.6], [18.0, 18.0])
             .map_err(|e| anyhow::anyhow!("bench A*: {e:?}"))?;
         expanded = p.expanded;
     }
