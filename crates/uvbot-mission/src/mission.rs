@@ -498,7 +498,9 @@ fn tower_stops(room: &Room, scene: &Scene, t: &TowerSettings) -> Vec<Pose2> {
                 continue;
             }
             free += 1;
-            if g.traversable(i, j) && room.field.at(i, j) >= room.footprint.circumscribed_radius_m()
+            if g.traversable(i, j)
+                && room.field.at(i, j)
+                    >= room.footprint.circumscribed_radius_m() + 2.0 * room.map.resolution_m
             {
                 cand.push(room.map.center(i, j));
             }
