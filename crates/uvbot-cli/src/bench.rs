@@ -146,10 +146,12 @@ pub fn run(quick: bool) -> Result<()> {
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {
             let t = Instant::now();
+            // the direct solve at 10⁵ rows takes over an hour here: cap it
             let sol = uvbot_optimize::solve(
                 &problem,
                 &LpSettings {
                     strategy,
+                    time_limit_s: Some(DIRECT_LIMIT_S),
                     ..LpSettings::default()
                 },
             )?;
@@ -168,14 +170,24 @@ pub fn run(quick: bool) -> Result<()> {
             );
             results.push((secs, sol.total_s));
         }
-        println!(
-            "   speed-up {:.1}×, objectives differ by {:.2e} relative",
-            results[1].0 / results[0].0,
-            (results[0].1 - results[1].1).abs() / results[1].1
-        );
+        if results[1].0 >= DIRECT_LIMIT_S {
+            println!(
+                "   the direct solve did not finish within {DIRECT_LIMIT_S:.0} s: speed-up > {:.1}×",
+                results[1].0 / results[0].0
+            );
+        } else {
+            println!(
+                "   speed-up {:.1}×, objectives differ by {:.2e} relative",
+                results[1].0 / results[0].0,
+                (results[0].1 - results[1].1).abs() / results[1].1
+            );
+        }
     }
     Ok(())
 }
+
+/// Wall-time cap of each LP solve in the bench, s.
+const DIRECT_LIMIT_S: f64 = 1200.0;
 
 fn rayon_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())

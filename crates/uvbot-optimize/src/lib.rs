@@ -89,6 +89,9 @@ pub struct LpSettings {
     pub rows_per_round: usize,
     /// KKT factorisation. Default [`KktSolver::Qdldl`].
     pub kkt: KktSolver,
+    /// Wall-time limit of each interior-point solve, s; past it the status
+    /// is `SolverFailed("MaxTime")`. Default none.
+    pub time_limit_s: Option<f64>,
     /// Rounds before giving up. Default 100.
     pub max_rounds: usize,
     /// Relative tolerance of the verification. Default 1e-6.
@@ -102,6 +105,7 @@ impl Default for LpSettings {
             initial_rows: 500,
             rows_per_round: 500,
             kkt: KktSolver::Qdldl,
+            time_limit_s: None,
             max_rounds: 100,
             verify_rel_tol: 1e-6,
         }
@@ -304,7 +308,7 @@ pub fn solve(
         loop {
             rounds += 1;
             rows_in_lp = working.len();
-            match solve_subset(m, &active, &working, &room, settings.kkt) {
+            match solve_subset(m, &active, &working, &room, settings) {
                 Ok((sol, iters)) => {
                     iterations += iters;
                     y = sol;
@@ -401,7 +405,7 @@ fn solve_subset(
     active: &[(usize, f64)],
     working: &[usize],
     room: &[f64],
-    kkt: KktSolver,
+    lp: &LpSettings,
 ) -> Result<(Vec<f64>, u32), Failure> {
     let n = room.len();
     let rows = working.len();
@@ -444,7 +448,8 @@ fn solve_subset(
     let cones = [NonnegativeConeT(total_rows)];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .direct_solve_method(kkt.name().to_owned())
+        .direct_solve_method(lp.kkt.name().to_owned())
+        .time_limit(lp.time_limit_s.unwrap_or(f64::INFINITY))
         .tol_gap_abs(1e-9)
         .tol_gap_rel(1e-9)
         .tol_feas(1e-9)
