@@ -190,6 +190,8 @@ pub struct Room {
     pub footprint: Footprint,
     /// Where missions start and end.
     pub start: Pose2,
+    /// Traversable cells connected to the start.
+    pub connected: Vec<bool>,
 }
 
 impl Room {
@@ -239,12 +241,15 @@ impl Room {
             return Err(MissionError::NoStart(scene.name.clone()));
         };
         let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
-        Ok(Room {
+        let mut room = Room {
             map,
             field,
             footprint,
             start: Pose2::new(c[0], c[1], yaw),
-        })
+            connected: Vec::new(),
+        };
+        room.connected = connected_cells(&room.grid(), &room.start);
+        Ok(room)
     }
 
     /// The planner's view of the grid.
@@ -268,7 +273,6 @@ impl Room {
         {
             return false;
         }
-        let g = self.grid();
         let Some((ci, cj)) = self.map.cell_of(pose.x_m, pose.y_m) else {
             return false;
         };
@@ -279,14 +283,45 @@ impl Room {
                 else {
                     continue;
                 };
-                if i < self.map.width && j < self.map.height && g.traversable(i, j) {
-                    return astar(&g, [self.start.x_m, self.start.y_m], self.map.center(i, j))
-                        .is_ok();
+                if i < self.map.width
+                    && j < self.map.height
+                    && self.connected[j * self.map.width + i]
+                {
+                    return true;
                 }
             }
         }
         false
     }
+}
+
+/// Traversable cells connected to the start's (8-connected flood fill).
+fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
+    let (w, h) = (grid.map.width, grid.map.height);
+    let mut seen = vec![false; w * h];
+    let Some(s) = grid.map.cell_of(start.x_m, start.y_m) else {
+        return seen;
+    };
+    if !grid.traversable(s.0, s.1) {
+        return seen;
+    }
+    let mut stack = vec![s];
+    seen[s.1 * w + s.0] = true;
+    while let Some((i, j)) = stack.pop() {
+        for dj in -1isize..=1 {
+            for di in -1isize..=1 {
+                let (Some(ni), Some(nj)) = (i.checked_add_signed(di), j.checked_add_signed(dj))
+                else {
+                    continue;
+                };
+                if ni < w && nj < h && !seen[nj * w + ni] && grid.traversable(ni, nj) {
+                    seen[nj * w + ni] = true;
+                    stack.push((ni, nj));
+                }
+            }
+        }
+    }
+    seen
 }
 
 fn pose2(p: &BasePose) -> Pose2 {
