@@ -97,9 +97,6 @@ pub struct Leg {
     pub final_error_m: f64,
     /// Heading error at the end, rad.
     pub final_error_rad: f64,
-    /// Footprint checks of the true state, one per control step (a step whose
-    /// pose would collide is checked, refused, and ends the leg as `Stuck`).
-    pub poses_checked: usize,
 }
 
 /// Advances a pose along the arc of `(v, w)` for `dt`.
@@ -159,7 +156,6 @@ pub fn drive(
         trajectory: vec![start],
         final_error_m: start.distance(&goal),
         final_error_rad: wrap_angle(goal.yaw_rad - start.yaw_rad).abs(),
-        poses_checked: 1,
     };
     if collides(&start) {
         leg.status = LegStatus::StartOccupied;
@@ -233,7 +229,6 @@ pub fn drive(
     leg.path_m = pts.clone();
 
     let dt = 1.0 / s.control_rate_hz;
-    let steps = (s.horizon_s / dt).round().max(1.0) as usize;
     let time_limit = 60.0 + 6.0 * total / s.max_speed_m_per_s;
     let (mut pose, mut v, mut w) = (start, 0.0f64, 0.0f64);
     let mut progress_idx = 0usize;
@@ -259,134 +254,47 @@ pub fn drive(
         }
         let first = &waypoints[0];
         parking |= pose.distance(first) < PARK_RADIUS_M;
-        if parking {
+        let (cv, cw) = if parking {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
-            let target = waypoints[wp];
             if wp + 1 < waypoints.len()
-                && pose.distance(&target) <= s.goal_tolerance_m
-                && wrap_angle(target.yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
+                && pose.distance(&waypoints[wp]) <= s.goal_tolerance_m
+                && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
             {
                 wp += 1;
             }
-            let target = waypoints[wp];
-            let (cv, cw) = park(&pose, &target, v, w, dt, s);
-            let next = step(pose, cv, cw, dt);
-            leg.poses_checked += 1;
-            if collides(&next) {
-                leg.status = LegStatus::Stuck;
-                break;
-            }
-            leg.driven_m += pose.distance(&next);
-            pose = next;
-            v = cv;
-            w = cw;
-            t += dt;
-            leg.trajectory.push(pose);
-            let dg = pose.distance(&goal);
-            let ye = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
-            if dg < best_goal_dist - 0.005 || ye < best_yaw_err - 0.01 {
-                best_goal_dist = best_goal_dist.min(dg);
-                best_yaw_err = best_yaw_err.min(ye);
-                last_progress_t = t;
-            }
-            continue;
-        }
-        // where on the path we are: the nearest point ahead of the last one
-        let window_end = (progress_idx + 40).min(pts.len() - 1);
-        let mut best = (progress_idx, f64::INFINITY);
-        for (k, p) in pts
-            .iter()
-            .enumerate()
-            .take(window_end + 1)
-            .skip(progress_idx)
-        {
-            let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
-            if d < best.1 {
-                best = (k, d);
-            }
-        }
-        progress_idx = best.0;
-        let target_arc = (arc[progress_idx] + s.lookahead_m).min(total);
-        let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
-        let carrot = pts[carrot_idx];
-        let final_approach = false;
-
-        // the dynamic window
-        let (v_lo, v_hi) = (
-            (v - s.max_accel_m_per_s2 * dt).max(-s.max_reverse_m_per_s),
-            (v + s.max_accel_m_per_s2 * dt).min(s.max_speed_m_per_s),
-        );
-        let (w_lo, w_hi) = (
-            (w - s.max_turn_accel_rad_per_s2 * dt).max(-s.max_turn_rad_per_s),
-            (w + s.max_turn_accel_rad_per_s2 * dt).min(s.max_turn_rad_per_s),
-        );
-        let mut choice: Option<(f64, f64, f64)> = None;
-        let ns = s.speed_samples.max(2);
-        let nw = s.turn_samples.max(2);
-        let mut vs: Vec<f64> = (0..ns)
-            .map(|k| v_lo + (v_hi - v_lo) * k as f64 / (ns - 1) as f64)
-            .collect();
-        if v_lo < 0.0 && v_hi > 0.0 {
-            vs.push(0.0);
-        }
-        let mut ws: Vec<f64> = (0..nw)
-            .map(|k| w_lo + (w_hi - w_lo) * k as f64 / (nw - 1) as f64)
-            .collect();
-        if w_lo < 0.0 && w_hi > 0.0 {
-            ws.push(0.0);
-        }
-        for &cv in &vs {
-            for &cw in &ws {
-                // simulate the horizon with the sample held, then braking
-                let mut p = pose;
-                let mut ok = true;
-                let mut first = pose;
-                for k in 0..steps {
-                    p = step(p, cv, cw, dt);
-                    if k == 0 {
-                        first = p;
-                    }
-                    if collides(&p) {
-                        ok = false;
-                        break;
-                    }
-                }
-                if !ok {
-                    continue;
-                }
-                let end = if final_approach { first } else { p };
-                let score = cost(&end, cv, cw, carrot, &goal, final_approach, d_goal, s);
-                if choice.is_none_or(|(_, _, b)| score < b) {
-                    choice = Some((cv, cw, score));
+            park(&pose, &waypoints[wp], v, w, dt, s)
+        } else {
+            // where on the path we are: the nearest point ahead of the last one
+            let window_end = (progress_idx + 40).min(pts.len() - 1);
+            let mut best = (progress_idx, f64::INFINITY);
+            for (k, p) in pts
+                .iter()
+                .enumerate()
+                .take(window_end + 1)
+                .skip(progress_idx)
+            {
+                let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
+                if d < best.1 {
+                    best = (k, d);
                 }
             }
-        }
-        let (cv, cw) = match choice {
-            Some((cv, cw, _)) => (cv, cw),
-            None => {
-                // every sample meets an obstacle within the horizon: brake hard
-                let bv = if v > 0.0 {
-                    (v - s.max_accel_m_per_s2 * dt).max(0.0)
-                } else {
-                    (v + s.max_accel_m_per_s2 * dt).min(0.0)
-                };
-                let bw = if w > 0.0 {
-                    (w - s.max_turn_accel_rad_per_s2 * dt).max(0.0)
-                } else {
-                    (w + s.max_turn_accel_rad_per_s2 * dt).min(0.0)
-                };
-                if collides(&step(pose, bv, bw, dt)) {
-                    leg.status = LegStatus::Stuck;
-                    break;
+            progress_idx = best.0;
+            let target_arc = (arc[progress_idx] + s.lookahead_m).min(total);
+            let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
+            match window_command(&pose, v, w, pts[carrot_idx], dt, s, &collides) {
+                Some(c) => c,
+                None => {
+                    // every sample meets an obstacle within the horizon: brake hard
+                    let bv = v.signum() * (v.abs() - s.max_accel_m_per_s2 * dt).max(0.0);
+                    let bw = w.signum() * (w.abs() - s.max_turn_accel_rad_per_s2 * dt).max(0.0);
+                    (bv, bw)
                 }
-                (bv, bw)
             }
         };
+        // the one place the true state moves: checked on the real footprint
         let next = step(pose, cv, cw, dt);
-        leg.poses_checked += 1;
         if collides(&next) {
-            // cannot happen: the sample's first step was checked
             leg.status = LegStatus::Stuck;
             break;
         }
@@ -397,9 +305,17 @@ pub fn drive(
         t += dt;
         leg.trajectory.push(pose);
         let dg = pose.distance(&goal);
-        let yaw_progress = final_approach && cw.abs() > 1e-3;
-        if dg < best_goal_dist - 0.02 || yaw_progress {
+        let ye = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
+        let (dist_step, yaw_step) = if parking {
+            (0.005, 0.01)
+        } else {
+            (0.02, f64::INFINITY)
+        };
+        if dg < best_goal_dist - dist_step || ye < best_yaw_err - yaw_step {
             best_goal_dist = best_goal_dist.min(dg);
+            if parking {
+                best_yaw_err = best_yaw_err.min(ye);
+            }
             last_progress_t = t;
         }
     }
@@ -478,39 +394,63 @@ fn park(pose: &Pose2, goal: &Pose2, v: f64, w: f64, dt: f64, s: &DwaSettings) ->
     limited(v, w, tv, tw, dt, s)
 }
 
-/// The controller's objective for a sampled command (lower is better).
-#[allow(clippy::too_many_arguments)]
-fn cost(
-    end: &Pose2,
+/// The best command of the dynamic window: every `(v, ω)` sample reachable
+/// within one control step is held for the horizon; samples whose arc meets
+/// an obstacle are dropped; the rest are scored by how close the arc ends to
+/// the followed path point, how well it faces it, and speed.
+fn window_command(
+    pose: &Pose2,
     v: f64,
     w: f64,
     carrot: [f64; 2],
-    goal: &Pose2,
-    final_approach: bool,
-    d_goal: f64,
+    dt: f64,
     s: &DwaSettings,
-) -> f64 {
-    if final_approach {
-        // park: position first, then heading; drive slowly, stop at the goal
-        let dx = goal.x_m - end.x_m;
-        let dy = goal.y_m - end.y_m;
-        let d = dx.hypot(dy);
-        let yaw_err = wrap_angle(goal.yaw_rad - end.yaw_rad).abs();
-        let speed_cap = (0.8 * d_goal).clamp(0.03, s.max_speed_m_per_s);
-        let over = (v.abs() - speed_cap).max(0.0);
-        let bearing = if d > 0.5 * s.goal_tolerance_m {
-            let b = wrap_angle(dy.atan2(dx) - end.yaw_rad).abs();
-            b.min(std::f64::consts::PI - b) // forwards or backwards
-        } else {
-            0.0
-        };
-        let _ = w;
-        10.0 * d + 0.5 * bearing * (d / (d + 0.05)) + yaw_err * (0.05 / (d + 0.05)) + 5.0 * over
-    } else {
-        let dx = carrot[0] - end.x_m;
-        let dy = carrot[1] - end.y_m;
-        let d = dx.hypot(dy);
-        let heading = wrap_angle(dy.atan2(dx) - end.yaw_rad).abs();
-        d + 0.4 * heading - 0.2 * v
+    collides: &dyn Fn(&Pose2) -> bool,
+) -> Option<(f64, f64)> {
+    let steps = (s.horizon_s / dt).round().max(1.0) as usize;
+    let samples = |lo: f64, hi: f64, n: usize| {
+        let n = n.max(2);
+        let mut xs: Vec<f64> = (0..n)
+            .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+            .collect();
+        if lo < 0.0 && hi > 0.0 {
+            xs.push(0.0);
+        }
+        xs
+    };
+    let vs = samples(
+        (v - s.max_accel_m_per_s2 * dt).max(-s.max_reverse_m_per_s),
+        (v + s.max_accel_m_per_s2 * dt).min(s.max_speed_m_per_s),
+        s.speed_samples,
+    );
+    let ws = samples(
+        (w - s.max_turn_accel_rad_per_s2 * dt).max(-s.max_turn_rad_per_s),
+        (w + s.max_turn_accel_rad_per_s2 * dt).min(s.max_turn_rad_per_s),
+        s.turn_samples,
+    );
+    let mut choice: Option<(f64, f64, f64)> = None;
+    for &cv in &vs {
+        for &cw in &ws {
+            let mut end = *pose;
+            let mut free = true;
+            for _ in 0..steps {
+                end = step(end, cv, cw, dt);
+                if collides(&end) {
+                    free = false;
+                    break;
+                }
+            }
+            if !free {
+                continue;
+            }
+            let dx = carrot[0] - end.x_m;
+            let dy = carrot[1] - end.y_m;
+            let heading = wrap_angle(dy.atan2(dx) - end.yaw_rad).abs();
+            let score = dx.hypot(dy) + 0.4 * heading - 0.2 * cv;
+            if choice.is_none_or(|(_, _, b)| score < b) {
+                choice = Some((cv, cw, score));
+            }
+        }
     }
+    choice.map(|(cv, cw, _)| (cv, cw))
 }

@@ -246,7 +246,6 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
                     "collision at {p:?}"
                 );
             }
-            assert!(leg.poses_checked + 1 >= leg.trajectory.len());
             match leg.status {
                 LegStatus::Reached => {
                     reached += 1;
