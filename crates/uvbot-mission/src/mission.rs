@@ -20,7 +20,7 @@ use uvbot_arm::BasePose;
 use uvbot_core::{Point3, Vector3};
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter, LampSpec, Tube};
 use uvbot_map::{DistanceField, Footprint, GridMap, RasterSettings};
-use uvbot_nav::astar::{astar, NavGrid};
+use uvbot_nav::astar::{astar, cost_field, NavGrid};
 use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
 use uvbot_nav::tour::{self, TourSettings};
 use uvbot_nav::Pose2;
@@ -355,17 +355,33 @@ fn drive_tour(
     let mut nodes = vec![room.start];
     nodes.extend_from_slice(stops);
     let n = nodes.len();
+    // each node hands over to the grid at its nearest traversable cell; one
+    // Dijkstra per node fills its row of the cost matrix
+    let reach = room.footprint.circumscribed_radius_m();
+    let entry: Vec<Option<[f64; 2]>> = nodes
+        .iter()
+        .map(|p| grid.nearest_traversable([p.x_m, p.y_m], reach))
+        .collect();
     let mut cost = vec![vec![0.0; n]; n];
     for a in 0..n {
-        for b in a + 1..n {
-            let c = astar(
-                &grid,
-                [nodes[a].x_m, nodes[a].y_m],
-                [nodes[b].x_m, nodes[b].y_m],
-            )
-            .map_or_else(|_| nodes[a].distance(&nodes[b]) * 10.0 + 100.0, |p| p.cost);
-            cost[a][b] = c;
-            cost[b][a] = c;
+        let field = entry[a].and_then(|e| cost_field(&grid, e).ok());
+        for b in 0..n {
+            if a == b {
+                continue;
+            }
+            let via_grid = match (&field, entry[a], entry[b]) {
+                (Some(f), Some(ea), Some(eb)) => {
+                    room.map.cell_of(eb[0], eb[1]).and_then(|(i, j)| {
+                        let c = f[j * room.map.width + i];
+                        let hand_over = (nodes[a].x_m - ea[0]).hypot(nodes[a].y_m - ea[1])
+                            + (nodes[b].x_m - eb[0]).hypot(nodes[b].y_m - eb[1]);
+                        c.is_finite().then_some(c + hand_over)
+                    })
+                }
+                _ => None,
+            };
+            // no path: a large cost keeps the leg last; driving reports NoPath
+            cost[a][b] = via_grid.unwrap_or(100.0 + 10.0 * nodes[a].distance(&nodes[b]));
         }
     }
     let t = tour::solve(&cost, &settings.tour);

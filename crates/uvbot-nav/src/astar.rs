@@ -150,49 +150,58 @@ fn octile(a: (usize, usize), b: (usize, usize), r: f64) -> f64 {
     r * ((dx - dy).abs() + std::f64::consts::SQRT_2 * dx.min(dy))
 }
 
-fn search(
-    grid: &NavGrid,
-    start: [f64; 2],
-    goal: [f64; 2],
-    heuristic: bool,
-) -> Result<GridPath, PathFailure> {
-    let (s, g) = grid.endpoints(start, goal)?;
+/// Costs, parents and the expansion count of a best-first search from
+/// cell `s`, stopped when `goal` is closed (never, with `None`: a full
+/// Dijkstra); the octile heuristic toward the goal when `heuristic`.
+struct Search {
+    best: Vec<f64>,
+    parent: Vec<usize>,
+    closed: Vec<bool>,
+    expanded: usize,
+}
+
+fn expand(grid: &NavGrid, s: Cell, goal: Option<Cell>, heuristic: bool) -> Search {
     let w = grid.map.width;
     let r = grid.map.resolution_m;
     let n = w * grid.map.height;
-    let mut best = vec![f64::INFINITY; n];
-    let mut parent = vec![usize::MAX; n];
-    let mut closed = vec![false; n];
+    let mut out = Search {
+        best: vec![f64::INFINITY; n],
+        parent: vec![usize::MAX; n],
+        closed: vec![false; n],
+        expanded: 0,
+    };
     let mut heap = BinaryHeap::new();
-    let h = |c: (usize, usize)| if heuristic { octile(c, g, r) } else { 0.0 };
+    let h = |c: Cell| match goal {
+        Some(g) if heuristic => octile(c, g, r),
+        _ => 0.0,
+    };
     let si = s.1 * w + s.0;
-    best[si] = 0.0;
+    let gi = goal.map(|g| g.1 * w + g.0);
+    out.best[si] = 0.0;
     heap.push(Entry {
         f: h(s),
         g: 0.0,
         cell: si,
     });
-    let gi = g.1 * w + g.0;
-    let mut expanded = 0;
     while let Some(Entry { g: cost, cell, .. }) = heap.pop() {
-        if closed[cell] {
+        if out.closed[cell] {
             continue;
         }
-        closed[cell] = true;
-        expanded += 1;
-        if cell == gi {
+        out.closed[cell] = true;
+        out.expanded += 1;
+        if Some(cell) == gi {
             break;
         }
         let (i, j) = (cell % w, cell / w);
         for (ni, nj, len) in grid.neighbours(i, j) {
             let k = nj * w + ni;
-            if closed[k] {
+            if out.closed[k] {
                 continue;
             }
             let c = cost + len * grid.factor(ni, nj);
-            if c < best[k] {
-                best[k] = c;
-                parent[k] = cell;
+            if c < out.best[k] {
+                out.best[k] = c;
+                out.parent[k] = cell;
                 heap.push(Entry {
                     f: c + h((ni, nj)),
                     g: c,
@@ -201,13 +210,26 @@ fn search(
             }
         }
     }
-    if !closed[gi] {
+    out
+}
+
+fn search(
+    grid: &NavGrid,
+    start: [f64; 2],
+    goal: [f64; 2],
+    heuristic: bool,
+) -> Result<GridPath, PathFailure> {
+    let (s, g) = grid.endpoints(start, goal)?;
+    let w = grid.map.width;
+    let found = expand(grid, s, Some(g), heuristic);
+    let (si, gi) = (s.1 * w + s.0, g.1 * w + g.0);
+    if !found.closed[gi] {
         return Err(PathFailure::NoPath);
     }
-    let mut cells = vec![(g.0, g.1)];
+    let mut cells = vec![g];
     let mut k = gi;
     while k != si {
-        k = parent[k];
+        k = found.parent[k];
         cells.push((k % w, k / w));
     }
     cells.reverse();
@@ -220,8 +242,8 @@ fn search(
         cells,
         points_m,
         length_m,
-        cost: best[gi],
-        expanded,
+        cost: found.best[gi],
+        expanded: found.expanded,
     })
 }
 
@@ -233,4 +255,42 @@ pub fn astar(grid: &NavGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath
 /// The same search without the heuristic: the reference for [`astar`].
 pub fn dijkstra(grid: &NavGrid, start: [f64; 2], goal: [f64; 2]) -> Result<GridPath, PathFailure> {
     search(grid, start, goal, false)
+}
+
+/// Costs from the cell under `from` to every cell (∞ where unconnected):
+/// one Dijkstra for a whole row of a tour's cost matrix.
+pub fn cost_field(grid: &NavGrid, from: [f64; 2]) -> Result<Vec<f64>, PathFailure> {
+    let s = grid
+        .map
+        .cell_of(from[0], from[1])
+        .filter(|&(i, j)| grid.traversable(i, j))
+        .ok_or(PathFailure::StartOccupied)?;
+    Ok(expand(grid, s, None, false).best)
+}
+
+impl NavGrid<'_> {
+    /// The nearest traversable cell centre within `radius_m` of a point
+    /// (where a stop beside furniture hands over to the grid).
+    pub fn nearest_traversable(&self, p: [f64; 2], radius_m: f64) -> Option<[f64; 2]> {
+        let (ci, cj) = self.map.cell_of(p[0], p[1])?;
+        let k = (radius_m / self.map.resolution_m).ceil() as isize;
+        let mut best: Option<([f64; 2], f64)> = None;
+        for dj in -k..=k {
+            for di in -k..=k {
+                let (Some(i), Some(j)) = (ci.checked_add_signed(di), cj.checked_add_signed(dj))
+                else {
+                    continue;
+                };
+                if i >= self.map.width || j >= self.map.height || !self.traversable(i, j) {
+                    continue;
+                }
+                let c = self.map.center(i, j);
+                let d = (c[0] - p[0]).hypot(c[1] - p[1]);
+                if d <= radius_m && best.is_none_or(|(_, b)| d < b) {
+                    best = Some((c, d));
+                }
+            }
+        }
+        best.map(|(c, _)| c)
+    }
 }

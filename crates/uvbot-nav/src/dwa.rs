@@ -115,29 +115,6 @@ pub fn step(p: Pose2, v: f64, w: f64, dt: f64) -> Pose2 {
     }
 }
 
-/// The nearest traversable cell centre within `radius_m` of a point.
-fn snap(grid: &NavGrid, p: [f64; 2], radius_m: f64) -> Option<[f64; 2]> {
-    let (ci, cj) = grid.map.cell_of(p[0], p[1])?;
-    let k = (radius_m / grid.map.resolution_m).ceil() as isize;
-    let mut best: Option<([f64; 2], f64)> = None;
-    for dj in -k..=k {
-        for di in -k..=k {
-            let (Some(i), Some(j)) = (ci.checked_add_signed(di), cj.checked_add_signed(dj)) else {
-                continue;
-            };
-            if i >= grid.map.width || j >= grid.map.height || !grid.traversable(i, j) {
-                continue;
-            }
-            let c = grid.map.center(i, j);
-            let d = (c[0] - p[0]).hypot(c[1] - p[1]);
-            if d <= radius_m && best.is_none_or(|(_, b)| d < b) {
-                best = Some((c, d));
-            }
-        }
-    }
-    best.map(|(c, _)| c)
-}
-
 /// Plans and drives one leg from `start` to `goal`.
 pub fn drive(
     grid: &NavGrid,
@@ -169,8 +146,8 @@ pub fn drive(
     // not fit although the rectangle does: plan from the nearest cell that
     // fits and let the controller cover the last few centimetres
     let reach = footprint.circumscribed_radius_m();
-    let a = snap(grid, [start.x_m, start.y_m], reach);
-    let b = snap(grid, [goal.x_m, goal.y_m], reach);
+    let a = grid.nearest_traversable([start.x_m, start.y_m], reach);
+    let b = grid.nearest_traversable([goal.x_m, goal.y_m], reach);
     let path = match (a, b) {
         (None, _) => Err(PathFailure::StartOccupied),
         (_, None) => Err(PathFailure::GoalOccupied),

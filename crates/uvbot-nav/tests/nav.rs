@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use uvbot_map::{DistanceField, Footprint, GridMap, Occupancy};
-use uvbot_nav::astar::{astar, dijkstra, NavGrid, PathFailure};
+use uvbot_nav::astar::{astar, cost_field, dijkstra, NavGrid, PathFailure};
 use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
 use uvbot_nav::tour::{held_karp, improve, solve, tour_cost, TourSettings};
 use uvbot_nav::Pose2;
@@ -76,6 +76,10 @@ fn astar_equals_dijkstra_on_random_queries() {
                     if grid.penalty_weight == 0.0 {
                         assert!((x.length_m - y.length_m).abs() < 1e-9);
                     }
+                    // one full Dijkstra gives the same cost to the goal cell
+                    let field = cost_field(&grid, a).unwrap();
+                    let (gi, gj) = m.cell_of(b[0], b[1]).unwrap();
+                    assert!((field[gj * m.width + gi] - y.cost).abs() < 1e-9);
                 }
                 (Err(x), Err(y)) => assert_eq!(x, y),
                 (x, y) => panic!("A* {x:?} vs Dijkstra {y:?}"),
