@@ -20,7 +20,7 @@ use uvbot_arm::BasePose;
 use uvbot_core::{Point3, Vector3};
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter, LampSpec, Tube};
 use uvbot_map::{DistanceField, Footprint, GridMap, RasterSettings};
-use uvbot_nav::astar::{astar, cost_field, NavGrid};
+use uvbot_nav::astar::{cost_field, NavGrid};
 use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
 use uvbot_nav::tour::{self, TourSettings};
 use uvbot_nav::Pose2;
@@ -539,7 +539,7 @@ pub fn run(
 
 /// The tower's stops: spread over the free floor by farthest-point sampling
 /// from the start, among poses where the chassis can turn.
-fn tower_stops(room: &Room, scene: &Scene, t: &TowerSettings) -> Vec<Pose2> {
+fn tower_stops(room: &Room, t: &TowerSettings) -> Vec<Pose2> {
     let g = room.grid();
     let mut cand: Vec<[f64; 2]> = Vec::new();
     let mut free = 0usize;
@@ -562,7 +562,11 @@ fn tower_stops(room: &Room, scene: &Scene, t: &TowerSettings) -> Vec<Pose2> {
     let reachable: Vec<[f64; 2]> = cand
         .into_iter()
         .step_by(3)
-        .filter(|c| astar(&g, [room.start.x_m, room.start.y_m], *c).is_ok())
+        .filter(|c| {
+            room.map
+                .cell_of(c[0], c[1])
+                .is_some_and(|(i, j)| room.connected[j * room.map.width + i])
+        })
         .collect();
     let mut chosen: Vec<[f64; 2]> = Vec::new();
     let mut d: Vec<f64> = reachable
@@ -579,7 +583,6 @@ fn tower_stops(room: &Room, scene: &Scene, t: &TowerSettings) -> Vec<Pose2> {
             *dq = dq.min((q[0] - c[0]).hypot(q[1] - c[1]));
         }
     }
-    let _ = scene;
     chosen
         .into_iter()
         .map(|c| Pose2::new(c[0], c[1], room.start.yaw_rad))
@@ -593,7 +596,7 @@ fn run_tower(
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
-    let stops = tower_stops(room, scene, t);
+    let stops = tower_stops(room, t);
     let (visited, exact, legs, drive_s) = drive_tour(room, &stops, settings);
     let tubes = tower_tubes(t);
     let emitters: Vec<Emitter> = visited

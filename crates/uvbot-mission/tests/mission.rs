@@ -51,3 +51,51 @@ fn three_robots_on_the_clinic_room() {
         }
     }
 }
+
+#[test]
+fn built_in_rooms_leave_every_free_stop_reachable() {
+    // a stop the arm planner may choose (chassis free by the exact test) must
+    // be one the base can drive to: no enclosed pockets in the built-in rooms
+    for name in uvbot_scene::BUILTIN_NAMES {
+        let scene = uvbot_scene::builtin(name).unwrap().unwrap();
+        let room = Room::new(&scene).unwrap();
+        let footprints: Vec<_> = scene
+            .objects
+            .iter()
+            .map(|o| uvbot_arm::stops::object_footprint(o, scene.robot.chassis_size_m.z))
+            .collect();
+        let (mut free, mut grid_free, mut reachable) = (0, 0, 0);
+        for i in 0..60 {
+            for j in 0..60 {
+                for h in 0..8 {
+                    let p = uvbot_arm::BasePose {
+                        x_m: 0.1 * i as f64,
+                        y_m: 0.1 * j as f64,
+                        yaw_rad: h as f64 * std::f64::consts::FRAC_PI_4,
+                    };
+                    if !uvbot_arm::stops::chassis_is_free(&scene, &footprints, &p, 0.05) {
+                        continue;
+                    }
+                    free += 1;
+                    grid_free += usize::from(!room.footprint.collides(
+                        &room.map,
+                        &room.field,
+                        p.x_m,
+                        p.y_m,
+                        p.yaw_rad,
+                    ));
+                    reachable += usize::from(room.admissible(&p));
+                }
+            }
+        }
+        assert!(free > 500, "{name}: {free}");
+        assert_eq!(
+            grid_free, free,
+            "{name}: the grid refuses poses the exact test accepts"
+        );
+        assert_eq!(
+            reachable, free,
+            "{name}: free stops the base cannot drive to"
+        );
+    }
+}
