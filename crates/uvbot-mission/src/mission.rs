@@ -264,34 +264,40 @@ impl Room {
     }
 
     /// Whether the base can stand at `pose` and drive there from the start:
-    /// the real footprint is free and a traversable cell connected to the
-    /// start lies within reach of the controller.
+    /// the real footprint is free, the pose can be turned on or reached
+    /// straight along its heading from a spot that can
+    /// ([`uvbot_nav::dwa::line_exit`]), and a traversable cell connected to
+    /// the start lies within reach of the controller.
     pub fn admissible(&self, pose: &BasePose) -> bool {
-        if self
-            .footprint
-            .collides(&self.map, &self.field, pose.x_m, pose.y_m, pose.yaw_rad)
-        {
-            return false;
-        }
-        let Some((ci, cj)) = self.map.cell_of(pose.x_m, pose.y_m) else {
+        let collides = |p: &Pose2| {
+            self.footprint
+                .collides(&self.map, &self.field, p.x_m, p.y_m, p.yaw_rad)
+        };
+        let p = pose2(pose);
+        !collides(&p)
+            && uvbot_nav::dwa::line_exit(&p, &collides)
+                .is_some_and(|e| self.near_connected(e.x_m, e.y_m))
+    }
+
+    /// Whether a traversable cell connected to the start lies within the
+    /// controller's hand-over distance (the circumscribed radius) of a point.
+    pub fn near_connected(&self, x_m: f64, y_m: f64) -> bool {
+        let Some((ci, cj)) = self.map.cell_of(x_m, y_m) else {
             return false;
         };
         let k = (self.footprint.circumscribed_radius_m() / self.map.resolution_m).ceil() as isize;
-        for dj in -k..=k {
-            for di in -k..=k {
-                let (Some(i), Some(j)) = (ci.checked_add_signed(di), cj.checked_add_signed(dj))
-                else {
-                    continue;
-                };
-                if i < self.map.width
-                    && j < self.map.height
-                    && self.connected[j * self.map.width + i]
-                {
-                    return true;
-                }
-            }
-        }
-        false
+        (-k..=k).any(|dj| {
+            (-k..=k).any(
+                |di| match (ci.checked_add_signed(di), cj.checked_add_signed(dj)) {
+                    (Some(i), Some(j)) => {
+                        i < self.map.width
+                            && j < self.map.height
+                            && self.connected[j * self.map.width + i]
+                    }
+                    _ => false,
+                },
+            )
+        })
     }
 }
 

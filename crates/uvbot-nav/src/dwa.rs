@@ -9,7 +9,7 @@
 use serde::Serialize;
 use uvbot_map::Footprint;
 
-use crate::astar::{astar, NavGrid, PathFailure};
+use crate::astar::{astar, NavGrid};
 use crate::{wrap_angle, Pose2};
 
 /// Limits and tuning of the controller; every field has a documented default.
@@ -142,52 +142,33 @@ pub fn drive(
         leg.status = LegStatus::GoalOccupied;
         return leg;
     }
+    // where the goal is too tight to turn on, park through a pre-goal on
+    // the goal's heading line where turning is possible, and drive the last
+    // stretch straight; leave a tight start the same way
+    let mut waypoints = vec![goal];
+    if let Some(pre) = line_exit(&goal, &collides) {
+        if pre != goal {
+            waypoints.insert(0, pre);
+        }
+    }
+    let exit = line_exit(&start, &collides).filter(|e| *e != start);
     // a stop close to furniture may sit where the inscribed circle does
     // not fit although the rectangle does: plan from the nearest cell that
     // fits and let the controller cover the last few centimetres
     let reach = footprint.circumscribed_radius_m();
-    let a = grid.nearest_traversable([start.x_m, start.y_m], reach);
-    let b = grid.nearest_traversable([goal.x_m, goal.y_m], reach);
+    let first = waypoints[0];
+    let from = exit.unwrap_or(start);
+    let a = grid.nearest_traversable([from.x_m, from.y_m], reach);
+    let b = grid.nearest_traversable([first.x_m, first.y_m], reach);
     let path = match (a, b) {
-        (None, _) => Err(PathFailure::StartOccupied),
-        (_, None) => Err(PathFailure::GoalOccupied),
-        (Some(a), Some(b)) => astar(grid, a, b),
+        (Some(a), Some(b)) => astar(grid, a, b).ok(),
+        _ => None,
     };
-    let path = match path {
-        Ok(p) => p,
-        Err(PathFailure::NoPath) | Err(_) => {
-            leg.status = LegStatus::NoPath;
-            return leg;
-        }
+    let Some(path) = path else {
+        leg.status = LegStatus::NoPath;
+        return leg;
     };
-    // where the goal is too tight to turn on, park through a pre-goal on
-    // the goal's heading line where turning is possible, and drive the last
-    // stretch straight
-    let turnable = |x: f64, y: f64| {
-        (0..16).all(|k| !collides(&Pose2::new(x, y, k as f64 * std::f64::consts::TAU / 16.0)))
-    };
-    let mut waypoints = vec![goal];
-    if !turnable(goal.x_m, goal.y_m) {
-        let (c, sn) = (goal.yaw_rad.cos(), goal.yaw_rad.sin());
-        let pre = (1..=8)
-            .flat_map(|k| [-(k as f64), k as f64].map(|sign| 0.1 * sign))
-            .map(|d| Pose2::new(goal.x_m + d * c, goal.y_m + d * sn, goal.yaw_rad))
-            .find(|p| {
-                turnable(p.x_m, p.y_m)
-                    && (1..10).all(|k| {
-                        let f = k as f64 / 10.0;
-                        !collides(&Pose2::new(
-                            p.x_m + f * (goal.x_m - p.x_m),
-                            p.y_m + f * (goal.y_m - p.y_m),
-                            goal.yaw_rad,
-                        ))
-                    })
-            });
-        if let Some(pre) = pre {
-            waypoints.insert(0, pre);
-        }
-    }
-    let mut pts = vec![[start.x_m, start.y_m]];
+    let mut pts = vec![[from.x_m, from.y_m]];
     pts.extend_from_slice(&path.points_m);
     for wp in &waypoints {
         pts.push([wp.x_m, wp.y_m]);
@@ -213,6 +194,8 @@ pub fn drive(
     let mut last_progress_t = 0.0;
     let mut t = 0.0;
     let mut parking = false;
+    let mut leaving = exit;
+    let mut best_exit_dist = f64::INFINITY;
     let mut best_yaw_err = f64::INFINITY;
     let mut wp = 0usize;
     loop {
@@ -229,9 +212,19 @@ pub fn drive(
             leg.status = LegStatus::Stuck;
             break;
         }
-        let first = &waypoints[0];
-        parking |= pose.distance(first) < PARK_RADIUS_M;
-        let (cv, cw) = if parking {
+        if leaving.is_some_and(|e| pose.distance(&e) <= s.goal_tolerance_m) {
+            leaving = None;
+        }
+        parking |= leaving.is_none() && pose.distance(&first) < PARK_RADIUS_M;
+        let (cv, cw) = if let Some(e) = leaving {
+            // out of a tight start: straight along its heading line
+            let de = pose.distance(&e);
+            if de < best_exit_dist - 0.005 {
+                best_exit_dist = de;
+                last_progress_t = t;
+            }
+            park(&pose, &e, v, w, dt, s)
+        } else if parking {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
             if wp + 1 < waypoints.len()
@@ -240,7 +233,15 @@ pub fn drive(
             {
                 wp += 1;
             }
-            park(&pose, &waypoints[wp], v, w, dt, s)
+            let cmd = park(&pose, &waypoints[wp], v, w, dt, s);
+            if collides(&step(pose, cmd.0, cmd.1, dt)) {
+                // no room for the manoeuvre: let the window find a way
+                let t = &waypoints[wp];
+                window_command(&pose, v, w, [t.x_m, t.y_m], dt, s, &collides)
+                    .unwrap_or_else(|| brake(v, w, dt, s))
+            } else {
+                cmd
+            }
         } else {
             // where on the path we are: the nearest point ahead of the last one
             let window_end = (progress_idx + 40).min(pts.len() - 1);
@@ -261,12 +262,8 @@ pub fn drive(
             let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
             match window_command(&pose, v, w, pts[carrot_idx], dt, s, &collides) {
                 Some(c) => c,
-                None => {
-                    // every sample meets an obstacle within the horizon: brake hard
-                    let bv = v.signum() * (v.abs() - s.max_accel_m_per_s2 * dt).max(0.0);
-                    let bw = w.signum() * (w.abs() - s.max_turn_accel_rad_per_s2 * dt).max(0.0);
-                    (bv, bw)
-                }
+                // every sample meets an obstacle within the horizon
+                None => brake(v, w, dt, s),
             }
         };
         // the one place the true state moves: checked on the real footprint
@@ -305,6 +302,54 @@ pub fn drive(
         leg.status = LegStatus::Stuck;
     }
     leg
+}
+
+/// The nearest pose on `pose`'s heading line (up to 3 m ahead or behind,
+/// same heading) where the chassis can turn on the spot and that is
+/// reached from `pose` by a straight, collision-free move; `pose` itself
+/// if it is turnable. Tight stops are approached and left through it.
+pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose2> {
+    let turnable = |p: &Pose2| {
+        (0..16).all(|k| {
+            !collides(&Pose2::new(
+                p.x_m,
+                p.y_m,
+                k as f64 * std::f64::consts::TAU / 16.0,
+            ))
+        })
+    };
+    if turnable(pose) {
+        return Some(*pose);
+    }
+    let (c, sn) = (pose.yaw_rad.cos(), pose.yaw_rad.sin());
+    let on_line = |d: f64| Pose2::new(pose.x_m + d * c, pose.y_m + d * sn, pose.yaw_rad);
+    const STEP_M: f64 = 0.025;
+    let mut open = [true, true];
+    for k in 1..=120 {
+        for (side, sign) in [-1.0f64, 1.0].into_iter().enumerate() {
+            if !open[side] {
+                continue;
+            }
+            let p = on_line(sign * STEP_M * k as f64);
+            if collides(&p) {
+                open[side] = false;
+            } else if turnable(&p) {
+                return Some(p);
+            }
+        }
+        if !open[0] && !open[1] {
+            return None;
+        }
+    }
+    None
+}
+
+/// Full braking for one control step.
+fn brake(v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
+    (
+        v.signum() * (v.abs() - s.max_accel_m_per_s2 * dt).max(0.0),
+        w.signum() * (w.abs() - s.max_turn_accel_rad_per_s2 * dt).max(0.0),
+    )
 }
 
 /// Within this distance of the goal the controller parks.
