@@ -103,6 +103,8 @@ pub struct LegSummary {
     pub from: usize,
     /// Tour node it ends at.
     pub to: usize,
+    /// The pose it drives to, `[x, y, yaw]`.
+    pub goal: [f64; 3],
     /// Outcome.
     pub status: LegStatus,
     /// Simulated time, s.
@@ -407,6 +409,7 @@ fn drive_tour(
         legs.push(LegSummary {
             from: w[0],
             to: w[1],
+            goal: [nodes[w[1]].x_m, nodes[w[1]].y_m, nodes[w[1]].yaw_rad],
             status: leg.status,
             time_s: leg.time_s,
             path_length_m: leg.path_length_m,

@@ -170,13 +170,14 @@ pub fn drive(
     };
     let mut pts = vec![[from.x_m, from.y_m]];
     pts.extend_from_slice(&path.points_m);
-    for wp in &waypoints {
-        pts.push([wp.x_m, wp.y_m]);
-    }
-    leg.path_length_m = pts
-        .windows(2)
-        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-        .sum();
+    // the path ends where parking begins; the straight stretch to the goal
+    // is parking's
+    pts.push([first.x_m, first.y_m]);
+    leg.path_length_m = first.distance(&goal)
+        + pts
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum::<f64>();
     // arc length along the path
     let mut arc = vec![0.0];
     for w in pts.windows(2) {
@@ -324,6 +325,7 @@ pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose
     let (c, sn) = (pose.yaw_rad.cos(), pose.yaw_rad.sin());
     let on_line = |d: f64| Pose2::new(pose.x_m + d * c, pose.y_m + d * sn, pose.yaw_rad);
     const STEP_M: f64 = 0.025;
+    const MARGIN_STEPS: usize = 6;
     let mut open = [true, true];
     for k in 1..=120 {
         for (side, sign) in [-1.0f64, 1.0].into_iter().enumerate() {
@@ -334,7 +336,17 @@ pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose
             if collides(&p) {
                 open[side] = false;
             } else if turnable(&p) {
-                return Some(p);
+                // the first turnable pose is at the edge of turnability:
+                // go on for a margin where the line allows
+                let mut best = p;
+                for q in 1..=MARGIN_STEPS {
+                    let r = on_line(sign * STEP_M * (k + q) as f64);
+                    if collides(&r) || !turnable(&r) {
+                        break;
+                    }
+                    best = r;
+                }
+                return Some(best);
             }
         }
         if !open[0] && !open[1] {
@@ -345,11 +357,17 @@ pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose
 }
 
 /// Full braking for one control step.
+/// Both speeds scaled by one factor, so that the robot stays on the arc it
+/// is on (an arc a sample checked for the whole horizon).
 fn brake(v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
-    (
-        v.signum() * (v.abs() - s.max_accel_m_per_s2 * dt).max(0.0),
-        w.signum() * (w.abs() - s.max_turn_accel_rad_per_s2 * dt).max(0.0),
-    )
+    let mut f: f64 = 1.0;
+    if v.abs() > 0.0 {
+        f = f.min((v.abs() - s.max_accel_m_per_s2 * dt).max(0.0) / v.abs());
+    }
+    if w.abs() > 0.0 {
+        f = f.min((w.abs() - s.max_turn_accel_rad_per_s2 * dt).max(0.0) / w.abs());
+    }
+    (f * v, f * w)
 }
 
 /// Within this distance of the goal the controller parks.
@@ -389,6 +407,10 @@ fn park(pose: &Pose2, goal: &Pose2, v: f64, w: f64, dt: f64, s: &DwaSettings) ->
             dir = -1.0;
         }
         if bearing.abs() > 0.15 {
+            if v.abs() > 1e-3 {
+                // stop on the current arc before turning
+                return brake(v, w, dt, s);
+            }
             (0.0, braking_rate(bearing, s))
         } else {
             let cap = if dir > 0.0 {
