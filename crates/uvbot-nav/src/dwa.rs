@@ -188,15 +188,19 @@ pub fn drive(
     leg.path_m = pts.clone();
 
     let dt = 1.0 / s.control_rate_hz;
-    let time_limit = 60.0 + 6.0 * total / s.max_speed_m_per_s;
+    // straight stretches (out of the start, into the goal) may be driven
+    // backwards at the reverse limit
+    let straight = first.distance(&goal) + exit.map_or(0.0, |e| e.distance(&start));
+    let time_limit =
+        60.0 + 6.0 * total / s.max_speed_m_per_s + 3.0 * straight / s.max_reverse_m_per_s;
     let (mut pose, mut v, mut w) = (start, 0.0f64, 0.0f64);
     let mut progress_idx = 0usize;
-    let mut best_goal_dist = start.distance(&goal);
+    let mut phase = usize::MAX;
+    let mut best_d = f64::INFINITY;
     let mut last_progress_t = 0.0;
     let mut t = 0.0;
     let mut parking = false;
     let mut leaving = exit;
-    let mut best_exit_dist = f64::INFINITY;
     let mut best_yaw_err = f64::INFINITY;
     let mut wp = 0usize;
     loop {
@@ -219,11 +223,6 @@ pub fn drive(
         parking |= leaving.is_none() && pose.distance(&first) < PARK_RADIUS_M;
         let (cv, cw) = if let Some(e) = leaving {
             // out of a tight start: straight along its heading line
-            let de = pose.distance(&e);
-            if de < best_exit_dist - 0.005 {
-                best_exit_dist = de;
-                last_progress_t = t;
-            }
             park(&pose, &e, v, w, dt, s)
         } else if parking {
             // the last centimetres: turn to the waypoint, drive straight
@@ -235,7 +234,7 @@ pub fn drive(
                 wp += 1;
             }
             let cmd = park(&pose, &waypoints[wp], v, w, dt, s);
-            if collides(&step(pose, cmd.0, cmd.1, dt)) {
+            if !stops_safely(&pose, cmd, dt, s, &collides) {
                 // no room for the manoeuvre: let the window find a way
                 let t = &waypoints[wp];
                 window_command(&pose, v, w, [t.x_m, t.y_m], dt, s, &collides)
@@ -279,18 +278,29 @@ pub fn drive(
         w = cw;
         t += dt;
         leg.trajectory.push(pose);
-        let dg = pose.distance(&goal);
-        let ye = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
-        let (dist_step, yaw_step) = if parking {
-            (0.005, 0.01)
-        } else {
-            (0.02, f64::INFINITY)
+        // progress toward the current phase's target: the exit, the path's
+        // end (by index along it), or the parking waypoint (position or heading)
+        let (key, d, yaw) = match (leaving, parking) {
+            (Some(e), _) => (0, pose.distance(&e), 0.0),
+            (None, false) => (
+                1,
+                -(progress_idx as f64) * 0.01 + pose.distance(&first) * 1e-3,
+                0.0,
+            ),
+            (None, true) => (
+                2 + wp,
+                pose.distance(&waypoints[wp]),
+                wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs(),
+            ),
         };
-        if dg < best_goal_dist - dist_step || ye < best_yaw_err - yaw_step {
-            best_goal_dist = best_goal_dist.min(dg);
-            if parking {
-                best_yaw_err = best_yaw_err.min(ye);
-            }
+        if key != phase {
+            phase = key;
+            best_d = d;
+            best_yaw_err = yaw;
+            last_progress_t = t;
+        } else if d < best_d - 0.005 || yaw < best_yaw_err - 0.01 {
+            best_d = best_d.min(d);
+            best_yaw_err = best_yaw_err.min(yaw);
             last_progress_t = t;
         }
     }
@@ -357,6 +367,29 @@ pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose
 }
 
 /// Full braking for one control step.
+/// Whether `cmd` for one step, then full braking on its arc, stays free.
+fn stops_safely(
+    pose: &Pose2,
+    cmd: (f64, f64),
+    dt: f64,
+    s: &DwaSettings,
+    collides: &dyn Fn(&Pose2) -> bool,
+) -> bool {
+    let (mut v, mut w) = cmd;
+    let mut p = *pose;
+    for _ in 0..100 {
+        p = step(p, v, w, dt);
+        if collides(&p) {
+            return false;
+        }
+        if v.abs() < 1e-9 && w.abs() < 1e-9 {
+            return true;
+        }
+        (v, w) = brake(v, w, dt, s);
+    }
+    true
+}
+
 /// Both speeds scaled by one factor, so that the robot stays on the arc it
 /// is on (an arc a sample checked for the whole horizon).
 fn brake(v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
