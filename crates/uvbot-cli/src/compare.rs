@@ -112,8 +112,11 @@ pub fn run(
     let path = out.join("compare.json");
     let text = serde_json::to_string_pretty(&missions)?;
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    let html = uvbot_report::render(scene, &missions)?;
+    let path = out.join("report.html");
+    std::fs::write(&path, html).with_context(|| format!("writing {}", path.display()))?;
     println!(
-        "wrote {}/{{compare.json, map.yaml, map.pgm}}",
+        "wrote {}/{{report.html, compare.json, map.yaml, map.pgm}}",
         out.display()
     );
     Ok(missions)

@@ -156,6 +156,8 @@ pub struct Mission {
     pub start: Pose2,
     /// Stops in visiting order.
     pub stops: Vec<Pose2>,
+    /// Lamps-on time at each stop, in visiting order, s.
+    pub stop_uv_s: Vec<f64>,
     /// Whether the order is provably optimal.
     pub tour_exact: bool,
     /// The legs, start → stops → start.
@@ -353,12 +355,13 @@ pub fn tower_tubes(t: &TowerSettings) -> Vec<Tube> {
         .collect()
 }
 
-/// Orders the stops and drives the loop start → stops → start.
+/// Orders the stops and drives the loop start → stops → start; gives the
+/// visiting order (indices into `stops`).
 fn drive_tour(
     room: &Room,
     stops: &[Pose2],
     settings: &MissionSettings,
-) -> (Vec<Pose2>, bool, Vec<LegSummary>, f64) {
+) -> (Vec<usize>, bool, Vec<LegSummary>, f64) {
     let grid = room.grid();
     let mut nodes = vec![room.start];
     nodes.extend_from_slice(stops);
@@ -423,7 +426,7 @@ fn drive_tour(
                 .collect(),
         });
     }
-    let visited: Vec<Pose2> = t.order[1..].iter().map(|&k| nodes[k]).collect();
+    let visited: Vec<usize> = t.order[1..].iter().map(|&k| k - 1).collect();
     (visited, t.exact, legs, total)
 }
 
@@ -496,7 +499,15 @@ pub fn run(
             };
             let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
             let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
-            let (visited, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+            let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+            let mut at_stop = vec![0.0; stops.len()];
+            for (c, col) in plan.columns.iter().enumerate() {
+                let k = match *col {
+                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
+                    crate::Column::BackLamps(k) => k,
+                };
+                at_stop[k] += plan.solution.dwell_s[c];
+            }
             // arm transit: between consecutive segments at the same stop
             let v = scene.robot.max_head_speed_m_per_s;
             let mut transit = 0.0;
@@ -522,7 +533,8 @@ pub fn run(
             Ok(Mission {
                 robot,
                 start: room.start,
-                stops: visited,
+                stops: order.iter().map(|&k| stops[k]).collect(),
+                stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
                 tour_exact: exact,
                 legs,
                 uv_time_s: uv,
@@ -606,7 +618,8 @@ fn run_tower(
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
     let stops = tower_stops(room, t);
-    let (visited, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+    let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+    let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
     let tubes = tower_tubes(t);
     let emitters: Vec<Emitter> = visited
         .iter()
@@ -647,6 +660,7 @@ fn run_tower(
     Ok(Mission {
         robot: RobotKind::Towerbot,
         start: room.start,
+        stop_uv_s: vec![t.stop_time_s; visited.len()],
         stops: visited,
         tour_exact: exact,
         legs,

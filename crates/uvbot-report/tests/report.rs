@@ -1,0 +1,85 @@
+#![allow(clippy::unwrap_used)]
+//! The report of the three robots on the clinic room: a complete,
+//! self-contained page whose every plot has axes, units and a legend.
+
+use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+
+#[test]
+fn report_is_self_contained_with_labelled_plots() {
+    let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+    scene.points_per_m2 = 40.0;
+    let room = Room::new(&scene).unwrap();
+    let settings = MissionSettings::default();
+    let missions: Vec<_> = RobotKind::ALL
+        .iter()
+        .map(|&r| run(&scene, &room, r, &settings, &()).unwrap())
+        .collect();
+    let html = uvbot_report::render(&scene, &missions).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>"));
+    assert!(html.trim_end().ends_with("</html>"));
+    // nothing fetched from elsewhere
+    for bad in [
+        "href=\"http",
+        "url(http",
+        "<script",
+        "<link",
+        "src=",
+        "<img",
+    ] {
+        assert!(!html.contains(bad), "report refers to {bad}");
+    }
+    for id in ["table", "maps", "cards", "objects", "timeline"] {
+        assert!(
+            html.contains(&format!("<section id=\"{id}\">")),
+            "section {id}"
+        );
+    }
+    let svgs: Vec<&str> = html
+        .split("<svg")
+        .skip(1)
+        .map(|s| s.split("</svg>").next().unwrap())
+        .collect();
+    assert_eq!(
+        svgs.len(),
+        missions.len() + 3,
+        "one top view per robot + cards, objects, timeline"
+    );
+    // axes with units, and a legend naming what is drawn
+    let expect: Vec<(&str, Vec<&str>)> = vec![
+        (
+            "top view",
+            vec!["x (m)", "y (m)", "driven path", "stops", "cards"],
+        ),
+        (
+            "cards",
+            vec![
+                "dose (mJ/cm²)",
+                "HCR threshold",
+                "OCR threshold",
+                "Armbot-H",
+            ],
+        ),
+        ("objects", vec!["time (min)", "object", "Armbot-F"]),
+        (
+            "timeline",
+            vec!["time (min)", "driving", "lamps on", "Towerbot"],
+        ),
+    ];
+    for (k, svg) in svgs.iter().enumerate() {
+        let (name, words) = &expect[k.saturating_sub(missions.len() - 1).min(3)];
+        for w in words {
+            assert!(svg.contains(w), "{name} plot {k} lacks `{w}`");
+        }
+        assert!(
+            svg.contains("<line") || svg.contains("<polyline") || svg.contains("<rect"),
+            "{name} draws nothing"
+        );
+    }
+    // one table row per robot with its ET
+    for m in &missions {
+        assert!(html.contains(&format!("<tr><td>{}</td>", m.robot.name())));
+        assert!(html.contains(&uvbot_core::format_mm_ss(m.execution_time_s)));
+    }
+    // deterministic
+    assert_eq!(html, uvbot_report::render(&scene, &missions).unwrap());
+}
