@@ -12,11 +12,15 @@ use uvbot_nav::dwa::LegStatus;
 /// Runs the three robots and prints the table.
 pub fn run(
     scene: &uvbot_scene::Scene,
+    map: Option<&Path>,
     settings: &MissionSettings,
     out: &Path,
     progress: &dyn Progress,
 ) -> Result<Vec<Mission>> {
-    let room = Room::new(scene)?;
+    let room = match map {
+        None => Room::new(scene)?,
+        Some(yaml) => Room::with_map(scene, uvbot_map::ros::read(yaml)?)?,
+    };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     uvbot_map::ros::write(&room.map, out, "map")?;
     let mut missions = Vec::new();
@@ -60,6 +64,11 @@ pub fn run(
             m.legs.len(),
             if failed.is_empty() { String::new() } else { format!(" ({})", failed.join(", ")) }
         );
+    }
+    for (id, access) in room.hotspot_access(scene) {
+        if access != mission::Access::Reachable {
+            println!("hotspot `{id}`: {access:?} — the base cannot get to it on this map");
+        }
     }
     let et = |k: RobotKind| {
         missions

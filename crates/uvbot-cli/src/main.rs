@@ -52,6 +52,10 @@ enum Command {
         /// Output folder.
         #[arg(long, short, default_value = "out")]
         output: PathBuf,
+        /// Drive on this ROS map (map_server YAML + PGM) instead of the map
+        /// rasterized from the scene.
+        #[arg(long)]
+        map: Option<PathBuf>,
         #[command(flatten)]
         opts: PlanOpts,
     },
@@ -190,7 +194,7 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     Ok(())
 }
 
-fn run_compare(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
+fn run_compare(scene_name: &str, map: Option<&Path>, out: &Path, opts: &PlanOpts) -> Result<()> {
     let scene = load(scene_name, opts)?;
     let settings = uvbot_mission::mission::MissionSettings {
         plan: settings(opts),
@@ -200,7 +204,7 @@ fn run_compare(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         bar: Mutex::new(None),
         quiet: opts.quiet,
     };
-    compare::run(&scene, &settings, out, &bars)?;
+    compare::run(&scene, map, &settings, out, &bars)?;
     Ok(())
 }
 
@@ -318,11 +322,12 @@ fn main() -> std::process::ExitCode {
         Command::Compare {
             scene,
             output,
+            map,
             opts,
-        } => run_compare(&scene, &output, &opts),
+        } => run_compare(&scene, map.as_deref(), &output, &opts),
         Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
             run_plan(name, &output.join(name), &opts)?;
-            run_compare(name, &output.join(name), &opts)
+            run_compare(name, None, &output.join(name), &opts)
         }),
         Command::ExportLp {
             scene,

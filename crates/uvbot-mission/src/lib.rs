@@ -136,6 +136,18 @@ pub enum MissionError {
     /// The room could not be rasterized.
     #[error(transparent)]
     Map(#[from] uvbot_map::MapError),
+    /// The scene's start pose puts the chassis into an obstacle.
+    #[error("scene `{scene}`: the start pose ({x_m:.2} m, {y_m:.2} m, {yaw_deg:.0}°) puts the 60 × 80 cm chassis into an object or a wall; move [room].start_pose")]
+    StartOccupied {
+        /// Scene name.
+        scene: String,
+        /// m.
+        x_m: f64,
+        /// m.
+        y_m: f64,
+        /// deg.
+        yaw_deg: f64,
+    },
     /// No free spot for the robot to start from.
     #[error("scene `{0}`: no free floor where the chassis can turn, so no start pose")]
     NoStart(String),

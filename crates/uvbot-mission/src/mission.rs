@@ -180,6 +180,8 @@ pub struct Mission {
     pub status: String,
     /// Points no column can dose to target.
     pub unreachable_points: usize,
+    /// Hotspot objects the base cannot get to, with why.
+    pub inaccessible_hotspots: Vec<(String, Access)>,
     /// Sampled points.
     pub points: usize,
 }
@@ -199,11 +201,18 @@ pub struct Room {
 }
 
 impl Room {
-    /// Rasterizes the scene and finds the start pose: the pose nearest the
+    /// Rasterizes the scene and takes its start pose (an error if the
+    /// chassis does not fit there), or finds one: the pose nearest the
     /// door (an object of class `door`; else the room's most open spot)
     /// where the chassis can turn on the spot, facing into the room.
     pub fn new(scene: &Scene) -> Result<Room, MissionError> {
         let map = GridMap::from_scene(scene, &RasterSettings::for_scene(scene))?;
+        Room::with_map(scene, map)
+    }
+
+    /// As [`Room::new`], driving on a given map (e.g. one recorded by a real
+    /// robot, read with [`uvbot_map::ros::read`]).
+    pub fn with_map(scene: &Scene, map: GridMap) -> Result<Room, MissionError> {
         let field = DistanceField::new(&map);
         let footprint = Footprint {
             length_m: scene.robot.chassis_size_m.x,
@@ -223,6 +232,25 @@ impl Room {
                 !footprint.collides(&map, &field, x, y, k as f64 * std::f64::consts::TAU / 16.0)
             })
         };
+        if let Some([x, y, yaw]) = scene.start_pose {
+            if footprint.collides(&map, &field, x, y, yaw) {
+                return Err(MissionError::StartOccupied {
+                    scene: scene.name.clone(),
+                    x_m: x,
+                    y_m: y,
+                    yaw_deg: yaw.to_degrees(),
+                });
+            }
+            let mut room = Room {
+                map,
+                field,
+                footprint,
+                start: Pose2::new(x, y, yaw),
+                connected: Vec::new(),
+            };
+            room.connected = connected_cells(&room.grid(), &room.start);
+            return Ok(room);
+        }
         let mut best: Option<([f64; 2], f64)> = None;
         for j in 0..map.height {
             for i in 0..map.width {
@@ -305,6 +333,67 @@ impl Room {
     }
 }
 
+/// Whether the base can get to a hotspot object at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Access {
+    /// Connected free floor lies within reach of the object.
+    Reachable,
+    /// The object lies (partly) outside the map.
+    OffMap,
+    /// No floor connected to the start lies within reach: the object is
+    /// walled in or inside an obstacle of the map.
+    Enclosed,
+}
+
+impl Room {
+    /// The access of every hotspot object, by id: the object's footprint
+    /// must be on the map, and a connected traversable cell must lie within
+    /// the arm's reach plus the chassis' half length of it.
+    pub fn hotspot_access(&self, scene: &Scene) -> Vec<(String, Access)> {
+        let reach = scene.robot.reach_m + 0.5 * scene.robot.chassis_size_m.x;
+        let r = self.map.resolution_m;
+        scene
+            .objects
+            .iter()
+            .filter(|o| o.hotspot)
+            .map(|o| {
+                let (lo, hi) = o.bounds();
+                let on_map = self.map.cell_of(lo.x, lo.y).is_some()
+                    && self.map.cell_of(hi.x, hi.y).is_some();
+                let access = if !on_map {
+                    Access::OffMap
+                } else {
+                    let (i0, j0) = self
+                        .map
+                        .cell_of(
+                            (lo.x - reach).max(self.map.origin_m[0]),
+                            (lo.y - reach).max(self.map.origin_m[1]),
+                        )
+                        .unwrap_or((0, 0));
+                    let (i1, j1) = self
+                        .map
+                        .cell_of(hi.x + reach, hi.y + reach)
+                        .unwrap_or((self.map.width - 1, self.map.height - 1));
+                    let near = (j0..=j1).any(|j| {
+                        (i0..=i1).any(|i| {
+                            let [x, y] = self.map.center(i, j);
+                            let dx = (lo.x - x).max(x - hi.x).max(0.0);
+                            let dy = (lo.y - y).max(y - hi.y).max(0.0);
+                            self.connected[j * self.map.width + i] && dx.hypot(dy) <= reach + r
+                        })
+                    });
+                    if near {
+                        Access::Reachable
+                    } else {
+                        Access::Enclosed
+                    }
+                };
+                (o.id.clone(), access)
+            })
+            .collect()
+    }
+}
+
 /// Traversable cells connected to the start's (8-connected flood fill).
 fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
     let (w, h) = (grid.map.width, grid.map.height);
@@ -332,6 +421,13 @@ fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
         }
     }
     seen
+}
+
+fn inaccessible(scene: &Scene, room: &Room) -> Vec<(String, Access)> {
+    room.hotspot_access(scene)
+        .into_iter()
+        .filter(|(_, a)| *a != Access::Reachable)
+        .collect()
 }
 
 fn pose2(p: &BasePose) -> Pose2 {
@@ -552,6 +648,7 @@ pub fn run(
                 coverage: cov,
                 status: format!("{:?}", plan.solution.status),
                 unreachable_points: plan.solution.unreachable_rows.len(),
+                inaccessible_hotspots: inaccessible(scene, room),
                 points: plan.points.points.len(),
             })
         }
@@ -673,6 +770,7 @@ fn run_tower(
         coverage: cov,
         status: "fixed".into(),
         unreachable_points: 0,
+        inaccessible_hotspots: inaccessible(scene, room),
         points: points.points.len(),
     })
 }

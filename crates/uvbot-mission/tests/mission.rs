@@ -106,3 +106,79 @@ fn built_in_rooms_leave_every_free_stop_reachable() {
         );
     }
 }
+
+fn clinic_with_room_lines(extra: &str) -> Result<uvbot_scene::Scene, uvbot_scene::SceneError> {
+    let src = uvbot_scene::builtin_source("clinic-room").unwrap();
+    let src = src.replacen("height_m = 2.7\n", &format!("height_m = 2.7\n{extra}"), 1);
+    uvbot_scene::parse_scene(&src, "clinic-test.toml", std::path::Path::new("."))
+}
+
+#[test]
+fn start_pose_in_collision_or_off_the_floor_is_a_clear_error() {
+    // on the exam table (x 2.35–3.0, y 1.7–3.5)
+    let scene =
+        clinic_with_room_lines("start_pose = { position_m = [2.6, 2.6], yaw_deg = 90 }\n").unwrap();
+    let e = Room::new(&scene)
+        .err()
+        .expect("start in collision must be refused");
+    let msg = e.to_string();
+    assert!(msg.contains("start pose") && msg.contains("2.60"), "{msg}");
+    // off the floor: refused by the scene, with file, line and field
+    let e = clinic_with_room_lines("start_pose = { position_m = [5.0, 1.0] }\n").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("clinic-test.toml:11:") && msg.contains("start_pose"),
+        "{msg}"
+    );
+    // a free one is used as given
+    let scene =
+        clinic_with_room_lines("start_pose = { position_m = [1.3, 1.0], yaw_deg = 90 }\n").unwrap();
+    let room = Room::new(&scene).unwrap();
+    assert!(
+        (room.start.x_m - 1.3).abs() < 1e-12
+            && (room.start.yaw_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+    );
+}
+
+#[test]
+fn hotspots_off_the_map_or_walled_in_are_named() {
+    use uvbot_map::{GridMap, Occupancy, RasterSettings};
+    use uvbot_mission::mission::Access;
+    let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+    let full = GridMap::from_scene(&scene, &RasterSettings::for_scene(&scene)).unwrap();
+    let room = Room::with_map(&scene, full.clone()).unwrap();
+    assert!(room
+        .hotspot_access(&scene)
+        .iter()
+        .all(|(_, a)| *a == Access::Reachable));
+    // a map cut off at y = 2 m: the desk and the device lie beyond it
+    let mut cut = full.clone();
+    cut.height = (2.0 / cut.resolution_m) as usize;
+    cut.cells.truncate(cut.width * cut.height);
+    let room = Room::with_map(&scene, cut).unwrap();
+    let access = room.hotspot_access(&scene);
+    let of = |id: &str| access.iter().find(|(o, _)| o == id).unwrap().1;
+    assert_eq!(of("device"), Access::OffMap);
+    assert_eq!(of("sink"), Access::Reachable);
+    // the device walled in by an obstacle 1.3 m around it on the map
+    let mut walled = full;
+    let (lo, hi) = scene.objects[scene.object_index("device").unwrap()].bounds();
+    for j in 0..walled.height {
+        for i in 0..walled.width {
+            let [x, y] = walled.center(i, j);
+            let d = (lo.x - x)
+                .max(x - hi.x)
+                .max(0.0)
+                .hypot((lo.y - y).max(y - hi.y).max(0.0));
+            if d < 1.3 {
+                walled.cells[j * walled.width + i] = Occupancy::Occupied;
+            }
+        }
+    }
+    let room = Room::with_map(&scene, walled).unwrap();
+    let access = room.hotspot_access(&scene);
+    assert_eq!(
+        access.iter().find(|(o, _)| o == "device").unwrap().1,
+        Access::Enclosed
+    );
+}

@@ -40,6 +40,21 @@ pub struct RoomFile {
     pub floor_polygon_m: Vec<[f64; 2]>,
     /// Ceiling height, m.
     pub height_m: f64,
+    /// Where missions start and end (default: beside the door, where the
+    /// chassis can turn).
+    #[serde(default)]
+    pub start_pose: Option<StartPoseFile>,
+}
+
+/// A base pose on the floor.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPoseFile {
+    /// Chassis centre `[x, y]`, m.
+    pub position_m: [f64; 2],
+    /// Heading, degrees from +x.
+    #[serde(default)]
+    pub yaw_deg: f64,
 }
 
 /// One object.

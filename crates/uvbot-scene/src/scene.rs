@@ -213,6 +213,8 @@ pub struct Scene {
     pub points_per_m2: f64,
     /// Sampling seed.
     pub seed: u64,
+    /// Start pose `[x, y, yaw]` (m, rad), if the scene fixes one.
+    pub start_pose: Option<[f64; 3]>,
     bvh: Option<TriMesh>,
 }
 
@@ -402,6 +404,23 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         floor.reverse(); // same polygon, counter-clockwise inside
     }
     let height_m = c.positive(root().key("room").key("height_m"), raw.room.height_m)?;
+    let start_pose = match raw.room.start_pose {
+        None => None,
+        Some(sp) => {
+            let path = root().key("room").key("start_pose");
+            let x = c.finite(path.clone().key("position_m").index(0), sp.position_m[0])?;
+            let y = c.finite(path.clone().key("position_m").index(1), sp.position_m[1])?;
+            let yaw = c.finite(path.clone().key("yaw_deg"), sp.yaw_deg)?;
+            if !point_in_polygon(&floor, x, y) {
+                return Err(c.invalid(
+                    path.key("position_m"),
+                    "a point on the floor polygon",
+                    format!("[{x}, {y}]"),
+                ));
+            }
+            Some([x, y, yaw.to_radians()])
+        }
+    };
 
     // risk table
     let hotspot_classes = &raw.risk.hotspot_classes;
@@ -650,6 +669,7 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         standards,
         points_per_m2,
         seed: raw.sampling.seed,
+        start_pose,
         bvh,
     })
 }
