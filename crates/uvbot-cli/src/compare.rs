@@ -110,11 +110,16 @@ pub fn run(
         }
         if m.unreachable_points > 0 {
             println!(
-                "{:<10} {} of {} points no column can dose to target ({})",
+                "{:<10} {} of {} points no column can dose to target ({}): {}",
                 m.robot.name(),
                 m.unreachable_points,
                 m.points,
-                m.status
+                m.status,
+                m.unreachable_by_object
+                    .iter()
+                    .map(|(o, k)| format!("{o} {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         }
     }

@@ -180,6 +180,8 @@ pub struct Mission {
     pub status: String,
     /// Points no column can dose to target.
     pub unreachable_points: usize,
+    /// Points no column can dose to target, per object id (objects with any).
+    pub unreachable_by_object: Vec<(String, usize)>,
     /// Hotspot objects the base cannot get to, with why.
     pub inaccessible_hotspots: Vec<(String, Access)>,
     /// Sampled points.
@@ -648,6 +650,19 @@ pub fn run(
                 coverage: cov,
                 status: format!("{:?}", plan.solution.status),
                 unreachable_points: plan.solution.unreachable_rows.len(),
+                unreachable_by_object: {
+                    let mut n = vec![0usize; scene.objects.len()];
+                    for &r in &plan.solution.unreachable_rows {
+                        n[plan.points.points[r].object as usize] += 1;
+                    }
+                    scene
+                        .objects
+                        .iter()
+                        .zip(n)
+                        .filter(|(_, k)| *k > 0)
+                        .map(|(o, k)| (o.id.clone(), k))
+                        .collect()
+                },
                 inaccessible_hotspots: inaccessible(scene, room),
                 points: plan.points.points.len(),
             })
@@ -770,6 +785,7 @@ fn run_tower(
         coverage: cov,
         status: "fixed".into(),
         unreachable_points: 0,
+        unreachable_by_object: Vec::new(),
         inaccessible_hotspots: inaccessible(scene, room),
         points: points.points.len(),
     })
