@@ -282,6 +282,8 @@ pub fn plan_where(
         target_j_per_m2: &target_j_per_m2,
         lower_bound_s: &lower_bound_s,
         upper_bound_s: &upper_bound_s,
+        cost: &[],
+        couplings: &[],
     };
     let solution = match settings.dosing {
         Dosing::Tiered => uvbot_optimize::solve(&problem, &settings.lp)?,
@@ -376,6 +378,8 @@ pub fn solve_grouped(
         target_j_per_m2: problem.target_j_per_m2,
         lower_bound_s: &lb,
         upper_bound_s: &ub,
+        cost: &[],
+        couplings: &[],
     };
     let mut sol = uvbot_optimize::solve(&sub, lp)?;
     let dwell_s: Vec<f64> = groups
@@ -403,6 +407,8 @@ impl Plan {
             target_j_per_m2: &self.target_j_per_m2,
             lower_bound_s: &self.lower_bound_s,
             upper_bound_s: &self.upper_bound_s,
+            cost: &[],
+            couplings: &[],
         }
     }
 }

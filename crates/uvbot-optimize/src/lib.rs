@@ -1,8 +1,11 @@
 //! The dwell-time LP of Algorithm 1:
 //!
 //! ```text
-//! minimise Σ Δt_j   subject to   A·Δt ≥ D_min,   lb_j ≤ Δt_j ≤ ub_j
+//! minimise Σ c_j Δt_j   subject to   A·Δt ≥ D_min,   lb_j ≤ Δt_j ≤ ub_j,
+//!                                     Δt_t ≥ Σ w_k Δt_k  (couplings)
 //! ```
+//!
+//! (`c_j = 1` unless given: the total dwell.)
 //!
 //! with `A` the dose matrix (W/m²), `D_min` the per-point targets (J/m²),
 //! `lb_j` the per-segment lower bounds (0.1 s, or longer where the head
@@ -38,6 +41,16 @@ use uvbot_dose::DoseMatrix;
 
 pub use mps::write_mps;
 
+/// A linking constraint `x_total ≥ Σ weight · x_part` (e.g. a stop's time
+/// covers the arm's dwell at it, so lamps on the chassis burn throughout).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Coupling {
+    /// The covering column.
+    pub total: usize,
+    /// The covered columns with their weights (≥ 0).
+    pub parts: Vec<(usize, f64)>,
+}
+
 /// The LP's data.
 #[derive(Debug, Clone, Copy)]
 pub struct DwellProblem<'a> {
@@ -49,6 +62,19 @@ pub struct DwellProblem<'a> {
     pub lower_bound_s: &'a [f64],
     /// Upper bound of each column, s (`f64::INFINITY` for none).
     pub upper_bound_s: &'a [f64],
+    /// Objective weight of each column (empty: all 1, i.e. Σ dwell).
+    pub cost: &'a [f64],
+    /// Linking constraints; each must hold at the lower bounds and at the
+    /// upper bounds (`lb_total ≥ Σ w·lb_part`, `ub_total ≥ Σ w·ub_part`),
+    /// which keeps the screening and the feasibility test exact.
+    pub couplings: &'a [Coupling],
+}
+
+impl DwellProblem<'_> {
+    /// The objective weight of column `j`.
+    pub fn cost_of(&self, j: usize) -> f64 {
+        self.cost.get(j).copied().unwrap_or(1.0)
+    }
 }
 
 /// How to solve.
@@ -244,6 +270,41 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
     {
         return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
     }
+    if !problem.cost.is_empty() && problem.cost.len() != m.cols {
+        return Err(OptimizeError::Malformed(format!(
+            "{} costs for {} columns",
+            problem.cost.len(),
+            m.cols
+        )));
+    }
+    if let Some(c) = problem.cost.iter().find(|c| !(c.is_finite() && **c >= 0.0)) {
+        return Err(OptimizeError::Malformed(format!("column cost {c}")));
+    }
+    let lb = problem.lower_bound_s;
+    let ub = problem.upper_bound_s;
+    for (k, c) in problem.couplings.iter().enumerate() {
+        if c.total >= m.cols
+            || c.parts
+                .iter()
+                .any(|&(j, w)| j >= m.cols || !(w.is_finite() && w >= 0.0))
+        {
+            return Err(OptimizeError::Malformed(format!(
+                "coupling {k} refers to a missing column or has a bad weight"
+            )));
+        }
+        let at = |b: &[f64]| c.parts.iter().map(|&(j, w)| w * b[j]).sum::<f64>();
+        let tol = 1e-9 * (1.0 + at(lb).abs());
+        if lb[c.total] + tol < at(lb) || ub[c.total] * (1.0 + 1e-12) + tol < at(ub) {
+            return Err(OptimizeError::Malformed(format!(
+                "coupling {k}: column {}'s bounds [{}, {}] do not cover its parts' [{}, {}]",
+                c.total,
+                lb[c.total],
+                ub[c.total],
+                at(lb),
+                at(ub)
+            )));
+        }
+    }
     Ok(())
 }
 
@@ -308,7 +369,7 @@ pub fn solve(
         loop {
             rounds += 1;
             rows_in_lp = working.len();
-            match solve_subset(m, &active, &working, &room, settings) {
+            match solve_subset(problem, &active, &working, &room, settings) {
                 Ok((sol, iters)) => {
                     iterations += iters;
                     y = sol;
@@ -362,10 +423,25 @@ pub fn solve(
             for (v, r) in y.iter_mut().zip(&room) {
                 *v = (*v * scale).min(*r);
             }
+            // a covering column rises to cover its parts exactly (more dose,
+            // never less; its bounds cover its parts' by the input check)
+            for c in problem.couplings {
+                let need: f64 = c
+                    .parts
+                    .iter()
+                    .map(|&(j, w)| w * (lb[j] + y[j]))
+                    .sum::<f64>()
+                    - lb[c.total];
+                y[c.total] = y[c.total].max(need).min(room[c.total]);
+            }
         }
     }
     let dwell_s: Vec<f64> = lb.iter().zip(&y).map(|(l, v)| l + v).collect();
-    let total_s = dwell_s.iter().sum();
+    let total_s = dwell_s
+        .iter()
+        .enumerate()
+        .map(|(j, x)| problem.cost_of(j) * x)
+        .sum();
     let verification = if matches!(status, DwellStatus::SolverFailed(_)) {
         Verification {
             rows_checked: 0,
@@ -399,27 +475,49 @@ enum Failure {
     Setup(String),
 }
 
-/// One clarabel solve of `min Σy  s.t.  A_W y ≥ b'_W, 0 ≤ y ≤ room`.
+/// One clarabel solve of `min c·y  s.t.  A_W y ≥ b'_W, couplings, 0 ≤ y ≤ room`.
 fn solve_subset(
-    m: &DoseMatrix,
+    problem: &DwellProblem,
     active: &[(usize, f64)],
     working: &[usize],
     room: &[f64],
     lp: &LpSettings,
 ) -> Result<(Vec<f64>, u32), Failure> {
+    let m = problem.matrix;
     let n = room.len();
-    let rows = working.len();
+    // coupling rows come right after the dose rows: y_t − Σ w y_k ≥ Σ w lb_k − lb_t
+    let rows = working.len() + problem.couplings.len();
     let bounded: Vec<usize> = (0..n).filter(|&j| room[j].is_finite()).collect();
     let mut upper_row = vec![usize::MAX; n];
     for (k, &j) in bounded.iter().enumerate() {
         upper_row[j] = rows + n + k;
     }
-    // constraint matrix [−A_W; −I] in CSC, built column by column
+    // constraint matrix [−A_W; −C; −I; I_bounded] in CSC, built column by column
     let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
     for (r, &k) in working.iter().enumerate() {
         for (j, v) in m.row(active[k].0) {
             cols[j].push((r, -v));
         }
+    }
+    let lb = problem.lower_bound_s;
+    let mut coupling_rhs = Vec::with_capacity(problem.couplings.len());
+    for (q, c) in problem.couplings.iter().enumerate() {
+        let r = working.len() + q;
+        let mut entries: Vec<(usize, f64)> = vec![(c.total, 1.0)];
+        entries.extend(c.parts.iter().map(|&(j, w)| (j, -w)));
+        entries.sort_by_key(|e| e.0);
+        let mut merged: Vec<(usize, f64)> = Vec::new();
+        for (j, v) in entries {
+            match merged.last_mut() {
+                Some(last) if last.0 == j => last.1 += v,
+                _ => merged.push((j, v)),
+            }
+        }
+        for (j, v) in merged {
+            cols[j].push((r, -v));
+        }
+        let need: f64 = c.parts.iter().map(|&(j, w)| w * lb[j]).sum::<f64>() - lb[c.total];
+        coupling_rhs.push(-need);
     }
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::new();
@@ -441,10 +539,11 @@ fn solve_subset(
     let total_rows = rows + n + bounded.len();
     let a = CscMatrix::new(total_rows, n, colptr, rowval, nzval);
     let mut b: Vec<f64> = working.iter().map(|&k| -active[k].1).collect();
+    b.extend(coupling_rhs);
     b.extend(std::iter::repeat_n(0.0, n));
     b.extend(bounded.iter().map(|&j| room[j]));
     let p = CscMatrix::<f64>::zeros((n, n));
-    let q = vec![1.0; n];
+    let q: Vec<f64> = (0..n).map(|j| problem.cost_of(j)).collect();
     let cones = [NonnegativeConeT(total_rows)];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
@@ -493,6 +592,18 @@ pub fn verify(
                 index: j,
                 got: ub,
                 needed: x,
+            });
+        }
+    }
+    for (k, c) in problem.couplings.iter().enumerate() {
+        let need: f64 = c.parts.iter().map(|&(j, w)| w * dwell_s[j]).sum();
+        let got = dwell_s[c.total];
+        if got < need * (1.0 - rel_tol) - 1e-12 {
+            return Err(OptimizeError::VerificationFailed {
+                what: "coupling",
+                index: k,
+                got,
+                needed: need,
             });
         }
     }

@@ -5,9 +5,22 @@ use rand_chacha::ChaCha8Rng;
 /// Exhaustive vertex enumeration: the optimum of a feasible bounded LP in
 /// `n` variables lies at a vertex where `n` of the constraints are tight.
 fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64], ub: &[f64]) -> f64 {
+    brute_force_general(a, b, lb, ub, &[], &vec![1.0; lb.len()])
+}
+
+/// The same with extra constraints `g·x ≥ h` and objective `cost·x`.
+fn brute_force_general(
+    a: &[Vec<f64>],
+    b: &[f64],
+    lb: &[f64],
+    ub: &[f64],
+    extra: &[(Vec<f64>, f64)],
+    cost: &[f64],
+) -> f64 {
     let n = lb.len();
     // all constraints as g·x ≥ h
     let mut cons: Vec<(Vec<f64>, f64)> = a.iter().cloned().zip(b.iter().copied()).collect();
+    cons.extend_from_slice(extra);
     for j in 0..n {
         let mut e = vec![0.0; n];
         e[j] = 1.0;
@@ -28,7 +41,7 @@ fn brute_force(a: &[Vec<f64>], b: &[f64], lb: &[f64], ub: &[f64]) -> f64 {
                     >= h - 1e-9 * h.abs().max(1.0)
             });
             if feasible {
-                best = best.min(x.sum());
+                best = best.min(x.iter().zip(cost).map(|(p, q)| p * q).sum());
             }
         }
         // next combination
@@ -83,6 +96,8 @@ fn matches_brute_force_on_small_random_instances() {
             target_j_per_m2: &b,
             lower_bound_s: &lb,
             upper_bound_s: &ub,
+            cost: &[],
+            couplings: &[],
         };
         for strategy in [Strategy::Direct, Strategy::ConstraintGeneration] {
             let settings = LpSettings {
@@ -120,6 +135,8 @@ fn infeasible_rows_are_named_and_the_rest_is_solved() {
         target_j_per_m2: &b,
         lower_bound_s: &lb,
         upper_bound_s: &ub,
+        cost: &[],
+        couplings: &[],
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
     assert_eq!(sol.status, DwellStatus::Infeasible);
@@ -160,6 +177,8 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         target_j_per_m2: &b,
         lower_bound_s: &lb,
         upper_bound_s: &ub,
+        cost: &[],
+        couplings: &[],
     };
     let direct = solve(
         &problem,
@@ -198,6 +217,8 @@ fn verification_catches_a_short_dose() {
         target_j_per_m2: &[10.0],
         lower_bound_s: &[0.1, 0.1],
         upper_bound_s: &[f64::INFINITY; 2],
+        cost: &[],
+        couplings: &[],
     };
     assert!(matches!(
         verify(&problem, &[4.0, 5.0], &[], 1e-6),
@@ -222,6 +243,8 @@ fn mps_lists_every_row_column_and_bound() {
         target_j_per_m2: &[10.0, 5.0, 10.0],
         lower_bound_s: &[0.1, 0.0],
         upper_bound_s: &[f64::INFINITY, 3.0],
+        cost: &[],
+        couplings: &[],
     };
     let mut buf = Vec::new();
     write_mps(&problem, "t", &mut buf).unwrap();
@@ -243,6 +266,8 @@ fn upper_bounds_bind_and_starved_rows_are_unreachable() {
         target_j_per_m2: &[10.0, 10.0, 10.0],
         lower_bound_s: &[0.1, 0.1],
         upper_bound_s: &[5.0, 60.0],
+        cost: &[],
+        couplings: &[],
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
     assert_eq!(sol.status, DwellStatus::Infeasible);
@@ -255,4 +280,108 @@ fn upper_bounds_bind_and_starved_rows_are_unreachable() {
         sol.total_s
     );
     assert!((sol.dwell_s[0] - 5.0).abs() < 1e-6 && (sol.dwell_s[1] - 50.0).abs() < 1e-5);
+}
+
+#[test]
+fn couplings_and_costs_match_brute_force() {
+    // a "stop" column covering its "segment" columns, as the mission uses
+    // it: lamps on the chassis burn for the whole stop, the objective is
+    // the stop time
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut checked = 0;
+    for case in 0..200 {
+        let parts = rng.random_range(1..=3);
+        let n = parts + 1;
+        let m = rng.random_range(1..=6);
+        let dense: Vec<Vec<f64>> = (0..m)
+            .map(|_| {
+                (0..n)
+                    .map(|_| {
+                        if rng.random::<f64>() < 0.3 {
+                            0.0
+                        } else {
+                            rng.random_range(0.01..2.0)
+                        }
+                    })
+                    .collect()
+            })
+            .filter(|r: &Vec<f64>| r.iter().any(|v| *v > 0.0))
+            .collect();
+        if dense.is_empty() {
+            continue;
+        }
+        let b: Vec<f64> = (0..dense.len())
+            .map(|_| rng.random_range(0.5..20.0))
+            .collect();
+        let mut lb: Vec<f64> = (0..parts)
+            .map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 })
+            .collect();
+        let mut ub: Vec<f64> = (0..parts).map(|_| rng.random_range(5.0..40.0)).collect();
+        let w: Vec<f64> = (0..parts).map(|_| rng.random_range(0.5..1.5)).collect();
+        lb.push(lb.iter().zip(&w).map(|(l, w)| l * w).sum());
+        ub.push(ub.iter().zip(&w).map(|(u, w)| u * w).sum::<f64>() + 30.0);
+        let mut cost = vec![1e-3; parts];
+        cost.push(1.0);
+        let couplings = [Coupling {
+            total: parts,
+            parts: (0..parts).map(|j| (j, w[j])).collect(),
+        }];
+        let matrix = DoseMatrix::from_dense(&dense);
+        let problem = DwellProblem {
+            matrix: &matrix,
+            target_j_per_m2: &b,
+            lower_bound_s: &lb,
+            upper_bound_s: &ub,
+            cost: &cost,
+            couplings: &couplings,
+        };
+        for strategy in [Strategy::Direct, Strategy::ConstraintGeneration] {
+            let sol = solve(
+                &problem,
+                &LpSettings {
+                    strategy,
+                    initial_rows: 1,
+                    rows_per_round: 1,
+                    ..LpSettings::default()
+                },
+            )
+            .unwrap();
+            if sol.status != DwellStatus::Optimal {
+                continue;
+            }
+            let mut g = vec![0.0; n];
+            g[parts] = 1.0;
+            for j in 0..parts {
+                g[j] = -w[j];
+            }
+            let want = brute_force_general(&dense, &b, &lb, &ub, &[(g, 0.0)], &cost);
+            assert!(
+                (sol.total_s - want).abs() <= 1e-6 * want.max(1.0),
+                "case {case} {strategy:?}: {} vs {want}",
+                sol.total_s
+            );
+            let covered: f64 = (0..parts).map(|j| w[j] * sol.dwell_s[j]).sum();
+            assert!(sol.dwell_s[parts] >= covered * (1.0 - 1e-9));
+            checked += 1;
+        }
+    }
+    assert!(checked > 200, "{checked}");
+    // a coupling whose bounds do not cover its parts is refused
+    let matrix = DoseMatrix::from_dense(&[vec![1.0, 1.0]]);
+    let bad = [Coupling {
+        total: 1,
+        parts: vec![(0, 1.0)],
+    }];
+    let problem = DwellProblem {
+        matrix: &matrix,
+        target_j_per_m2: &[1.0],
+        lower_bound_s: &[0.5, 0.0],
+        upper_bound_s: &[10.0, 10.0],
+        cost: &[],
+        couplings: &bad,
+    };
+    assert!(matches!(
+        solve(&problem, &LpSettings::default()),
+        Err(OptimizeError::Malformed(_))
+    ));
 }
