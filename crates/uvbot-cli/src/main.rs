@@ -242,16 +242,15 @@ fn print_summary(
         s.verified_min_relative_slack
     );
     println!(
-        "total dwell    {} ({:.1} s: arm {:.1} s, back lamps {:.1} s); dropped-entry bound {:.3} mJ/cm²",
+        "UV time        {} ({:.1} s at the stops with the back lamps on; the arm sweeps {:.1} s inside them); dropped-entry bound {:.3} mJ/cm²",
         format_mm_ss(s.total_dwell_s),
         s.total_dwell_s,
         s.arm_dwell_s,
-        s.back_lamp_dwell_s,
         s.dropped_dose_bound_mj_per_cm2
     );
     println!(
         "{:<20} {:>3} {:>6} {:>6} {:>6} {:>9} {:>8} {:>8} {:>9}",
-        "object", "hot", "target", "points", "unrch", "min dose", "segments", "arm s", "back s"
+        "object", "hot", "target", "points", "unrch", "min dose", "segments", "arm s", "stop s"
     );
     for o in &s.objects {
         if o.points == 0 && o.segments == 0 {
@@ -274,7 +273,7 @@ fn print_summary(
             o.min_dose_mj_per_cm2,
             o.segments,
             o.arm_time_s,
-            o.back_lamp_time_s,
+            o.stop_time_s,
             note
         );
     }

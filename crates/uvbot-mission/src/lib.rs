@@ -76,8 +76,10 @@ pub struct PlanSettings {
 pub enum Column {
     /// Arm segment (index into `arm.segments`).
     Segment(usize),
-    /// The back lamps at a stop (index into `arm.stops`), the base standing.
-    BackLamps(usize),
+    /// The whole time at a stop (index into `arm.stops`): the base stands,
+    /// the back lamps burn throughout, the arm's sweeps there fit inside it
+    /// (a coupling of the LP).
+    Stop(usize),
 }
 
 /// Wall times of the stages, s (printed, never written to files).
@@ -110,6 +112,10 @@ pub struct Plan {
     pub upper_bound_s: Vec<f64>,
     /// Dose target of each point (row), J/m².
     pub target_j_per_m2: Vec<f64>,
+    /// Objective weight of each column (empty: all 1).
+    pub cost: Vec<f64>,
+    /// Stop columns covering their segments.
+    pub couplings: Vec<uvbot_optimize::Coupling>,
     /// The dose matrix.
     pub matrix: DoseMatrix,
     /// Its assembly counters.
@@ -239,12 +245,32 @@ pub fn plan_where(
         lower_bound_s.push(lb);
         upper_bound_s.push(scene.standards.max_segment_dwell_s.max(lb));
     }
+    // with back lamps, each stop is a column of its own: its time covers the
+    // arm's dwell there (lamps on throughout) plus any extra standing time,
+    // and the objective is the stops' total time
+    let mut couplings = Vec::new();
+    let mut cost = Vec::new();
     if !back.is_empty() {
+        cost = vec![SWEEP_COST; columns.len()];
         for (k, s) in arm.stops.iter().enumerate() {
+            let parts: Vec<(usize, f64)> = arm
+                .segments
+                .iter()
+                .enumerate()
+                .filter(|(_, seg)| seg.stop == k)
+                .map(|(j, _)| (j, 1.0))
+                .collect();
+            let lb: f64 = parts.iter().map(|&(j, _)| lower_bound_s[j]).sum();
+            let ub: f64 = parts.iter().map(|&(j, _)| upper_bound_s[j]).sum();
+            couplings.push(uvbot_optimize::Coupling {
+                total: columns.len(),
+                parts,
+            });
             emitters.push(Emitter::standing(back.clone(), s.pose.world_from_chassis()));
-            columns.push(Column::BackLamps(k));
-            lower_bound_s.push(0.0);
-            upper_bound_s.push(scene.standards.max_stop_dwell_s);
+            columns.push(Column::Stop(k));
+            cost.push(1.0);
+            lower_bound_s.push(lb);
+            upper_bound_s.push(ub + scene.standards.max_stop_dwell_s);
         }
     }
 
@@ -282,8 +308,8 @@ pub fn plan_where(
         target_j_per_m2: &target_j_per_m2,
         lower_bound_s: &lower_bound_s,
         upper_bound_s: &upper_bound_s,
-        cost: &[],
-        couplings: &[],
+        cost: &cost,
+        couplings: &couplings,
     };
     let solution = match settings.dosing {
         Dosing::Tiered => uvbot_optimize::solve(&problem, &settings.lp)?,
@@ -292,7 +318,7 @@ pub fn plan_where(
                 .iter()
                 .map(|c| match *c {
                     Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
-                    Column::BackLamps(k) => (scene.objects.len() + k, 1.0),
+                    Column::Stop(k) => (scene.objects.len() + k, 1.0),
                 })
                 .collect();
             solve_grouped(&problem, &groups, &settings.lp)?
@@ -312,6 +338,8 @@ pub fn plan_where(
         lower_bound_s,
         upper_bound_s,
         target_j_per_m2,
+        cost,
+        couplings,
         matrix,
         matrix_stats,
         solution,
@@ -344,8 +372,31 @@ pub fn solve_grouped(
         lb[g] = lb[g].max(problem.lower_bound_s[j] / w);
         ub[g] = ub[g].min(problem.upper_bound_s[j] / w);
     }
+    // couplings in the group variables: total group ≥ Σ (Σ w_j) · part group
+    let mut couplings = Vec::new();
+    for c in problem.couplings {
+        let gt = g_of[c.total];
+        let wt = groups[c.total].1;
+        let mut parts: Vec<(usize, f64)> = Vec::new();
+        for &(j, w) in &c.parts {
+            let (g, coeff) = (g_of[j], w * groups[j].1 / wt);
+            match parts.iter_mut().find(|p| p.0 == g) {
+                Some(p) => p.1 += coeff,
+                None => parts.push((g, coeff)),
+            }
+        }
+        // the tied parts may need more than the parts' own lower bounds
+        let at_lb: f64 = parts.iter().map(|&(g, w)| w * lb[g]).sum();
+        lb[gt] = lb[gt].max(at_lb);
+        couplings.push(uvbot_optimize::Coupling { total: gt, parts });
+    }
     for g in 0..n {
         ub[g] = ub[g].max(lb[g]);
+    }
+    let mut cost = vec![0.0f64; n];
+    for (j, &(_, w)) in groups.iter().enumerate() {
+        // a group's cost per unit of its variable
+        cost[g_of[j]] += problem.cost_of(j) * w;
     }
     let mut grouped = DoseMatrix {
         rows: m.rows,
@@ -378,8 +429,8 @@ pub fn solve_grouped(
         target_j_per_m2: problem.target_j_per_m2,
         lower_bound_s: &lb,
         upper_bound_s: &ub,
-        cost: &[],
-        couplings: &[],
+        cost: &cost,
+        couplings: &couplings,
     };
     let mut sol = uvbot_optimize::solve(&sub, lp)?;
     let dwell_s: Vec<f64> = groups
@@ -394,7 +445,11 @@ pub fn solve_grouped(
         sol.verification =
             uvbot_optimize::verify(problem, &dwell_s, &sol.unreachable_rows, lp.verify_rel_tol)?;
     }
-    sol.total_s = dwell_s.iter().sum();
+    sol.total_s = dwell_s
+        .iter()
+        .enumerate()
+        .map(|(j, x)| problem.cost_of(j) * x)
+        .sum();
     sol.dwell_s = dwell_s;
     Ok(sol)
 }
@@ -407,11 +462,32 @@ impl Plan {
             target_j_per_m2: &self.target_j_per_m2,
             lower_bound_s: &self.lower_bound_s,
             upper_bound_s: &self.upper_bound_s,
-            cost: &[],
-            couplings: &[],
+            cost: &self.cost,
+            couplings: &self.couplings,
+        }
+    }
+
+    /// Time with the lamps on: the stops' total time where stops are
+    /// columns (the arm sweeps inside them), else the sum of all dwell.
+    pub fn uv_time_s(&self) -> f64 {
+        let stops: Vec<f64> = self
+            .columns
+            .iter()
+            .zip(&self.solution.dwell_s)
+            .filter(|(c, _)| matches!(c, Column::Stop(_)))
+            .map(|(_, t)| *t)
+            .collect();
+        if stops.is_empty() {
+            self.solution.dwell_s.iter().sum()
+        } else {
+            stops.iter().sum()
         }
     }
 }
+
+/// Objective weight of an arm segment's dwell when stops carry the time: a
+/// nudge toward the fastest sweep that fits, not a cost of its own.
+pub const SWEEP_COST: f64 = 1e-3;
 
 /// Dose of every card under the given dwell times, with shadows and no
 /// entry dropped.
@@ -435,7 +511,7 @@ pub fn card_doses(
 pub fn segment_speed_m_per_s(plan: &Plan, column: usize) -> Option<f64> {
     match plan.columns[column] {
         Column::Segment(k) => Some(plan.arm.segments[k].length_m() / plan.solution.dwell_s[column]),
-        Column::BackLamps(_) => None,
+        Column::Stop(_) => None,
     }
 }
 

@@ -598,13 +598,21 @@ pub fn run(
             let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
             let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
             let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+            // lamps-on time per stop: the stop column where there is one
+            // (the arm sweeps inside it), else the arm's dwell there
             let mut at_stop = vec![0.0; stops.len()];
+            let has_stops = plan
+                .columns
+                .iter()
+                .any(|c| matches!(c, crate::Column::Stop(_)));
             for (c, col) in plan.columns.iter().enumerate() {
-                let k = match *col {
-                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
-                    crate::Column::BackLamps(k) => k,
-                };
-                at_stop[k] += plan.solution.dwell_s[c];
+                match *col {
+                    crate::Column::Stop(k) => at_stop[k] = plan.solution.dwell_s[c],
+                    crate::Column::Segment(j) if !has_stops => {
+                        at_stop[plan.arm.segments[j].stop] += plan.solution.dwell_s[c]
+                    }
+                    crate::Column::Segment(_) => {}
+                }
             }
             // arm transit: between consecutive segments at the same stop
             let v = scene.robot.max_head_speed_m_per_s;
@@ -621,7 +629,7 @@ pub fn run(
                     per_object[plan.arm.segments[*k].object] += plan.solution.dwell_s[c];
                 }
             }
-            let uv = plan.solution.total_s;
+            let uv = plan.uv_time_s();
             let cov = coverage(
                 scene,
                 &plan.points,

@@ -45,8 +45,8 @@ pub struct ObjectSummary {
     pub stops: usize,
     /// Arm dwell on it, s.
     pub arm_time_s: f64,
-    /// Back-lamp dwell at its stops, s.
-    pub back_lamp_time_s: f64,
+    /// Time at its stops (back lamps on throughout, the arm's sweeps inside), s.
+    pub stop_time_s: f64,
 }
 
 /// The whole-plan summary.
@@ -77,12 +77,12 @@ pub struct Summary {
     /// Upper bound of the dose any point's planned figure leaves out, mJ/cm²
     /// (`relative_drop × largest entry × total time`).
     pub dropped_dose_bound_mj_per_cm2: f64,
-    /// Σ dwell, s.
+    /// Lamps-on time: the stops' total time (the arm sweeps inside them), s.
     pub total_dwell_s: f64,
-    /// Arm dwell, s.
+    /// Arm dwell, s (inside the stops' time).
     pub arm_dwell_s: f64,
-    /// Back-lamp dwell, s.
-    pub back_lamp_dwell_s: f64,
+    /// Time the base stands with its back lamps on, s.
+    pub stop_time_s: f64,
     /// Verification: smallest dose/target − 1.
     pub verified_min_relative_slack: f64,
     /// Per object.
@@ -114,7 +114,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             segments_out_of_reach: 0,
             stops: plan.arm.stops.iter().filter(|s| s.object == i).count(),
             arm_time_s: 0.0,
-            back_lamp_time_s: 0.0,
+            stop_time_s: 0.0,
         })
         .collect();
     let mut unreachable = vec![false; plan.points.points.len()];
@@ -152,8 +152,8 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
                 o.arm_time_s += dt;
                 arm += dt;
             }
-            Column::BackLamps(k) => {
-                objects[plan.arm.stops[k].object].back_lamp_time_s += dt;
+            Column::Stop(k) => {
+                objects[plan.arm.stops[k].object].stop_time_s += dt;
                 back += dt;
             }
         }
@@ -181,10 +181,12 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         lp_rows_solved: sol.rows_in_lp,
         lp_rounds: sol.rounds,
         relative_drop,
-        dropped_dose_bound_mj_per_cm2: dose_mj_per_cm2(relative_drop * max_entry * sol.total_s),
-        total_dwell_s: sol.total_s,
+        dropped_dose_bound_mj_per_cm2: dose_mj_per_cm2(
+            relative_drop * max_entry * sol.dwell_s.iter().sum::<f64>(),
+        ),
+        total_dwell_s: plan.uv_time_s(),
         arm_dwell_s: arm,
-        back_lamp_dwell_s: back,
+        stop_time_s: back,
         verified_min_relative_slack: sol.verification.min_relative_slack,
         objects,
     }
@@ -196,7 +198,7 @@ struct StopOut {
     x_m: f64,
     y_m: f64,
     yaw_rad: f64,
-    back_lamp_dwell_s: f64,
+    stop_time_s: f64,
 }
 
 #[derive(Serialize)]
@@ -232,7 +234,7 @@ pub fn write_plan(
     let mut segments = Vec::new();
     for (c, col) in plan.columns.iter().enumerate() {
         match *col {
-            Column::BackLamps(k) => stop_dwell[k] = sol.dwell_s[c],
+            Column::Stop(k) => stop_dwell[k] = sol.dwell_s[c],
             Column::Segment(k) => {
                 let s = &plan.arm.segments[k];
                 let (start, facing, axis) = pose_summary(&s.start);
@@ -261,7 +263,7 @@ pub fn write_plan(
             x_m: s.pose.x_m,
             y_m: s.pose.y_m,
             yaw_rad: s.pose.yaw_rad,
-            back_lamp_dwell_s: stop_dwell[k],
+            stop_time_s: stop_dwell[k],
         })
         .collect();
     let file = PlanFile {

@@ -47,6 +47,25 @@ fn both_rooms_meet_every_reachable_target() {
                 dt >= p.lower_bound_s[j] * (1.0 - 1e-9) && dt <= p.upper_bound_s[j] * (1.0 + 1e-9)
             );
         }
+        // every stop lasts at least as long as the arm sweeps there (the back
+        // lamps burn throughout), and the UV time is the stops' time
+        let mut arm_at = vec![0.0; p.arm.stops.len()];
+        let mut stop_t = vec![f64::NAN; p.arm.stops.len()];
+        for (c, col) in p.columns.iter().enumerate() {
+            match *col {
+                uvbot_mission::Column::Segment(k) => {
+                    arm_at[p.arm.segments[k].stop] += p.solution.dwell_s[c]
+                }
+                uvbot_mission::Column::Stop(k) => stop_t[k] = p.solution.dwell_s[c],
+            }
+        }
+        for (k, (a, t)) in arm_at.iter().zip(&stop_t).enumerate() {
+            assert!(
+                *t >= a * (1.0 - 1e-6),
+                "{name}: stop {k} lasts {t} s < its sweeps' {a} s"
+            );
+        }
+        assert!((p.uv_time_s() - stop_t.iter().sum::<f64>()).abs() < 1e-6);
         let s = output::summarize(&scene, &p, 1e-3);
         let named: usize = s.objects.iter().map(|o| o.unreachable_points).sum();
         assert_eq!(
