@@ -49,6 +49,12 @@ fn three_robots_on_the_clinic_room() {
         if robot == RobotKind::Towerbot {
             assert!((m.uv_time_s - settings.tower.stop_time_s * m.stops.len() as f64).abs() < 1e-9);
         }
+        // same seed, same mission, byte for byte
+        let again = run(&scene, &room, robot, &settings, &()).unwrap();
+        assert_eq!(
+            serde_json::to_string(&m).unwrap(),
+            serde_json::to_string(&again).unwrap()
+        );
     }
 }
 
