@@ -1,0 +1,211 @@
+//! The Techman TM5-700 as a kinematic chain ([`Chain::tm5_700`]): six
+//! revolute joints, each rotating about its local z axis after a fixed
+//! origin transform in its parent link (URDF convention: translate by
+//! `xyz`, then rotate by `Rz(yaw)·Ry(pitch)·Rx(roll)`), with joint and
+//! speed limits; the UV head as a tool transform on the flange; the arm's
+//! base mounted on the chassis.
+//!
+//! The figures are the manufacturer's nominal URDF's
+//! (`../shared/data/robots/tm5-700-nominal.urdf`), written out here as the
+//! project's own description; a test holds the chain to that file read by
+//! an independent URDF reader. (The README table beside the file rounds
+//! three offsets differently — 0.1451 / −0.1222 / −0.1144 m against the
+//! file's 0.1452 / −0.1223 / −0.11315 m; the file is the source.)
+//!
+//! Units: metres, radians, seconds.
+#![warn(missing_docs)]
+
+use serde::Serialize;
+use uvbot_core::{Isometry3, Point3, Vector3};
+
+/// One revolute joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Joint {
+    /// Name, as in the URDF.
+    pub name: &'static str,
+    /// Origin translation in the parent link, m.
+    pub xyz_m: [f64; 3],
+    /// Origin rotation (roll, pitch, yaw), rad.
+    pub rpy_rad: [f64; 3],
+    /// Lower limit, rad.
+    pub lower_rad: f64,
+    /// Upper limit, rad.
+    pub upper_rad: f64,
+    /// Speed limit, rad/s.
+    pub max_speed_rad_per_s: f64,
+}
+
+impl Joint {
+    /// The fixed origin transform.
+    pub fn origin(&self) -> Isometry3 {
+        let [r, p, y] = self.rpy_rad;
+        Isometry3::from_parts(
+            Vector3::new(self.xyz_m[0], self.xyz_m[1], self.xyz_m[2]).into(),
+            nalgebra::UnitQuaternion::from_euler_angles(r, p, y),
+        )
+    }
+}
+
+/// Bad chains, bad joint vectors.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KinematicsError {
+    /// A joint's limits are inconsistent.
+    #[error("joint `{joint}`: limits [{lower}, {upper}] rad are not an interval (or speed {speed} rad/s is not positive)")]
+    Limits {
+        /// Joint name.
+        joint: &'static str,
+        /// rad.
+        lower: f64,
+        /// rad.
+        upper: f64,
+        /// rad/s.
+        speed: f64,
+    },
+    /// A joint vector has the wrong length or a non-finite value.
+    #[error("joint vector {0:?} is not 6 finite angles")]
+    BadJoints(Vec<f64>),
+    /// A transform setting is not finite.
+    #[error("{0} is not a finite transform")]
+    BadTransform(&'static str),
+}
+
+/// The arm: its joints, where its base sits on the chassis, and the UV
+/// head on its flange.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Chain {
+    /// The six joints, base to flange.
+    pub joints: [Joint; 6],
+    /// The arm's base frame in the chassis frame.
+    pub chassis_from_base: Isometry3,
+    /// The UV head frame (tubes along x, facing +z) in the flange frame.
+    pub flange_from_head: Isometry3,
+}
+
+/// Link frames of a configuration: `[link_0 (base), link_1, …, link_6 (flange)]`.
+pub type LinkFrames = [Isometry3; 7];
+
+impl Chain {
+    /// The TM5-700 with its base on the chassis top (0.9 m, 0.25 m ahead of
+    /// the chassis centre) and the UV head 0.12 m out along the flange's z,
+    /// facing along it.
+    pub fn tm5_700() -> Chain {
+        use std::f64::consts::PI;
+        // the URDF writes its right angles to six decimals (3.3e-7 rad short
+        // of π/2, 1e-7 m at the flange); so do we, to be the same chain
+        #[allow(clippy::approx_constant)]
+        const RIGHT: f64 = 1.570796;
+        let j = |name, xyz_m, rpy_rad, limit: f64, speed| Joint {
+            name,
+            xyz_m,
+            rpy_rad,
+            lower_rad: -limit,
+            upper_rad: limit,
+            max_speed_rad_per_s: speed,
+        };
+        Chain {
+            joints: [
+                j("joint_1", [0.0, 0.0, 0.1452], [0.0, 0.0, 0.0], 1.5 * PI, PI),
+                j("joint_2", [0.0, 0.0, 0.0], [-RIGHT, -RIGHT, 0.0], PI, PI),
+                j(
+                    "joint_3",
+                    [0.329, 0.0, 0.0],
+                    [0.0, 0.0, 0.0],
+                    2.705260340591211,
+                    PI,
+                ),
+                j(
+                    "joint_4",
+                    [0.3115, 0.0, -0.1223],
+                    [0.0, 0.0, RIGHT],
+                    PI,
+                    1.25 * PI,
+                ),
+                j(
+                    "joint_5",
+                    [0.0, -0.106, 0.0],
+                    [RIGHT, 0.0, 0.0],
+                    PI,
+                    1.25 * PI,
+                ),
+                j(
+                    "joint_6",
+                    [0.0, -0.11315, 0.0],
+                    [RIGHT, 0.0, 0.0],
+                    1.5 * PI,
+                    1.25 * PI,
+                ),
+            ],
+            chassis_from_base: Isometry3::translation(0.25, 0.0, 0.9),
+            flange_from_head: Isometry3::translation(0.0, 0.0, 0.12),
+        }
+    }
+
+    /// Checks limits and transforms.
+    pub fn validate(&self) -> Result<(), KinematicsError> {
+        for j in &self.joints {
+            let limits_ok =
+                j.lower_rad.is_finite() && j.upper_rad.is_finite() && j.lower_rad < j.upper_rad;
+            let speed_ok = j.max_speed_rad_per_s.is_finite() && j.max_speed_rad_per_s > 0.0;
+            if !(limits_ok && speed_ok) {
+                return Err(KinematicsError::Limits {
+                    joint: j.name,
+                    lower: j.lower_rad,
+                    upper: j.upper_rad,
+                    speed: j.max_speed_rad_per_s,
+                });
+            }
+            let finite = j.xyz_m.iter().chain(&j.rpy_rad).all(|v| v.is_finite());
+            if !finite {
+                return Err(KinematicsError::BadTransform(j.name));
+            }
+        }
+        let finite = |t: &Isometry3| {
+            t.translation.vector.iter().all(|v| v.is_finite())
+                && t.rotation.coords.iter().all(|v| v.is_finite())
+        };
+        if !finite(&self.chassis_from_base) {
+            return Err(KinematicsError::BadTransform("the arm's mount"));
+        }
+        if !finite(&self.flange_from_head) {
+            return Err(KinematicsError::BadTransform("the tool transform"));
+        }
+        Ok(())
+    }
+
+    /// Whether every joint is within its limits.
+    pub fn within_limits(&self, q: &[f64; 6]) -> bool {
+        self.joints
+            .iter()
+            .zip(q)
+            .all(|(j, v)| *v >= j.lower_rad && *v <= j.upper_rad)
+    }
+
+    /// Every link frame in the arm's base frame.
+    pub fn link_frames(&self, q: &[f64]) -> Result<LinkFrames, KinematicsError> {
+        if q.len() != 6 || q.iter().any(|v| !v.is_finite()) {
+            return Err(KinematicsError::BadJoints(q.to_vec()));
+        }
+        let mut frames = [Isometry3::identity(); 7];
+        let mut t = Isometry3::identity();
+        for (k, (j, &v)) in self.joints.iter().zip(q).enumerate() {
+            t = t * j.origin() * Isometry3::rotation(Vector3::z() * v);
+            frames[k + 1] = t;
+        }
+        Ok(frames)
+    }
+
+    /// The flange in the arm's base frame.
+    pub fn flange(&self, q: &[f64]) -> Result<Isometry3, KinematicsError> {
+        Ok(self.link_frames(q)?[6])
+    }
+
+    /// The UV head in the chassis frame.
+    pub fn head_in_chassis(&self, q: &[f64]) -> Result<Isometry3, KinematicsError> {
+        Ok(self.chassis_from_base * self.flange(q)? * self.flange_from_head)
+    }
+
+    /// The shoulder (joint 2's axis point) in the chassis frame.
+    pub fn shoulder_in_chassis(&self) -> Point3 {
+        self.chassis_from_base * self.joints[0].origin() * Point3::origin()
+    }
+}
