@@ -100,8 +100,41 @@ fn navigation(quick: bool) -> Result<()> {
     Ok(())
 }
 
+/// TM5-700 IK: time per solve on poses made by FK from seeded joints.
+fn kinematics() -> Result<()> {
+    use rand::{Rng, SeedableRng};
+    let chain = uvbot_kinematics::Chain::tm5_700();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let poses: Vec<_> = (0..2000)
+        .map(|_| {
+            let q: [f64; 6] = std::array::from_fn(|k| {
+                rng.random_range(chain.joints[k].lower_rad..chain.joints[k].upper_rad)
+            });
+            chain.flange(&q)
+        })
+        .collect::<Result<_, _>>()?;
+    for (label, max_solutions) in [("first solution", 1), ("up to 8 branches", 8)] {
+        let s = uvbot_kinematics::IkSettings {
+            max_solutions,
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let mut solved = 0;
+        for p in &poses {
+            solved += usize::from(!chain.ik_flange(p, &s)?.is_empty());
+        }
+        println!(
+            "IK TM5-700 ({label}): {:.1} µs per solve, {solved} of {} solved",
+            1e6 * t.elapsed().as_secs_f64() / poses.len() as f64,
+            poses.len()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(quick: bool) -> Result<()> {
     println!("uvbot bench — {} threads", rayon_threads());
+    kinematics()?;
     navigation(quick)?;
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;

@@ -15,6 +15,10 @@
 //! Units: metres, radians, seconds.
 #![warn(missing_docs)]
 
+mod ik;
+
+pub use ik::IkSettings;
+
 use serde::Serialize;
 use uvbot_core::{Isometry3, Point3, Vector3};
 
