@@ -186,7 +186,9 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         bar: Mutex::new(None),
         quiet: opts.quiet,
     };
-    let plan = uvbot_mission::plan(&scene, &settings, &bars)?;
+    // only stops the base can drive to and park on, as in `compare`
+    let room = uvbot_mission::mission::Room::new(&scene)?;
+    let plan = uvbot_mission::plan_where(&scene, &settings, &|p| room.admissible(p), &bars)?;
     let summary = output::summarize(&scene, &plan, settings.dose.relative_drop);
     output::write_plan(&scene, &plan, &summary, out)
         .with_context(|| format!("writing the plan into {}", out.display()))?;
