@@ -2,21 +2,26 @@
 //! poses at the standoff (see [`sweep`]), the base stops that reach them
 //! (see [`stops`]), and the segments the LP will give dwell times to.
 //!
-//! Reach is, for now, an envelope (a spherical shell around the shoulder,
-//! outside the chassis); the TM5-700 kinematics replace it in a later issue.
-//! Segments that no free stop reaches, or whose head pose would collide,
-//! are reported as [`Unswept`] with the reason.
+//! Reach is the TM5-700's ([`joints::Arm`]): a stop covers a segment when
+//! the reachability map says both ends are reached, well-conditioned, and
+//! then a joint motion on one IK branch carries the head along the whole
+//! segment (checked every 2 cm). Segments that no free stop reaches, or
+//! whose head pose would collide, are reported as [`Unswept`] with the
+//! reason.
 //!
 //! Units: metres, radians.
 #![warn(missing_docs)]
 
+pub mod joints;
 pub mod stops;
 pub mod sweep;
 
+use rayon::prelude::*;
 use serde::Serialize;
 use uvbot_core::Isometry3;
 use uvbot_scene::Scene;
 
+pub use joints::{Arm, ArmError, JointMotion};
 pub use stops::BasePose;
 
 /// Spacing of candidate base positions, m.
@@ -48,6 +53,8 @@ pub struct Segment {
     pub start: Isometry3,
     /// Head pose at the end.
     pub end: Isometry3,
+    /// The arm's joints along it.
+    pub joints: JointMotion,
 }
 
 impl Segment {
@@ -62,7 +69,13 @@ impl Segment {
 pub enum UnsweptReason {
     /// The head would be inside or too close to an object, a wall, the floor or the ceiling.
     HeadCollision,
-    /// No free base stop brings it into the arm's reach.
+    /// Higher than the arm reaches from the chassis top.
+    TooHigh,
+    /// Lower than the arm reaches (facing this way).
+    TooLow,
+    /// Within the arm's height range, but no free base stop brings it into
+    /// reach (obstacles or walls keep the chassis too far away, or the
+    /// facing cannot be taken from where the chassis fits).
     OutOfReach,
 }
 
@@ -89,14 +102,15 @@ pub struct ArmPlan {
 }
 
 /// Plans stops and sweep segments for each object in `objects` (scene indices).
-pub fn plan_sweeps(scene: &Scene, objects: &[usize]) -> ArmPlan {
-    plan_sweeps_where(scene, objects, &|_| true)
+pub fn plan_sweeps(scene: &Scene, arm: &Arm, objects: &[usize]) -> ArmPlan {
+    plan_sweeps_where(scene, arm, objects, &|_| true)
 }
 
 /// [`plan_sweeps`] with base stops restricted to the poses `admissible`
 /// accepts (e.g. those the base can drive to on the map).
 pub fn plan_sweeps_where(
     scene: &Scene,
+    arm: &Arm,
     objects: &[usize],
     admissible: &dyn Fn(&BasePose) -> bool,
 ) -> ArmPlan {
@@ -156,16 +170,24 @@ pub fn plan_sweeps_where(
                 segments: collided,
             });
         }
-        // coverage of each candidate: the pending segments whose both ends it reaches
-        let cover: Vec<Vec<u32>> = candidates
-            .iter()
+        // coverage of each candidate by the map: the pending segments whose
+        // both ends it reaches (the joint motion is checked when chosen)
+        let reach = arm.horizontal_reach_m();
+        let mut cover: Vec<Vec<u32>> = candidates
+            .par_iter()
             .map(|c| {
+                let base_from_world = arm.world_from_base(c).inverse();
+                let centre = uvbot_core::Point3::new(c.x_m, c.y_m, 0.0);
                 pending
                     .iter()
                     .enumerate()
                     .filter(|(_, (_, a, b))| {
-                        stops::reaches(robot, c, &a.translation.vector.into())
-                            && stops::reaches(robot, c, &b.translation.vector.into())
+                        [a, b].iter().all(|h| {
+                            let p: uvbot_core::Point3 = h.translation.vector.into();
+                            (p.xy() - centre.xy()).norm() < reach
+                                && stops::head_clear_of_chassis(robot, c, &p)
+                                && arm.map_reaches(&base_from_world, h)
+                        })
                     })
                     .map(|(k, _)| k as u32)
                     .collect()
@@ -182,32 +204,71 @@ pub fn plan_sweeps_where(
             if gain == 0 {
                 break;
             }
+            // the joint motions, in sweep order, continuing from the last
+            let base_from_world = arm.world_from_base(&candidates[ci]).inverse();
+            let mut previous: Option<[f64; 6]> = None;
+            let mut done = Vec::new();
+            for &s in &cover[ci] {
+                if covered[s as usize] {
+                    continue;
+                }
+                let (patch, start, end) = pending[s as usize];
+                if let Some(m) = arm.follow(&base_from_world, &start, &end, previous.as_ref()) {
+                    previous = Some(m.q_end);
+                    done.push((s, patch, start, end, m));
+                }
+            }
+            // what the joints could not carry is not this stop's
+            cover[ci].clear();
+            if done.is_empty() {
+                continue;
+            }
             let stop = plan.stops.len();
             plan.stops.push(Stop {
                 object: oi,
                 pose: candidates[ci],
             });
-            for &s in &cover[ci] {
-                if !covered[s as usize] {
-                    covered[s as usize] = true;
-                    let (patch, start, end) = pending[s as usize];
-                    plan.segments.push(Segment {
-                        object: oi,
-                        stop,
-                        patch,
-                        start,
-                        end,
-                    });
-                }
+            for (s, patch, start, end, joints) in done {
+                covered[s as usize] = true;
+                plan.segments.push(Segment {
+                    object: oi,
+                    stop,
+                    patch,
+                    start,
+                    end,
+                    joints,
+                });
             }
         }
-        let out_of_reach = covered.iter().filter(|c| !**c).count();
-        if out_of_reach > 0 {
-            plan.unswept.push(Unswept {
-                object: oi,
-                reason: UnsweptReason::OutOfReach,
-                segments: out_of_reach,
-            });
+        // what is left, by why
+        let (z_lo, z_hi) = arm.height_range_m(robot);
+        let mut left = [0usize; 3];
+        for (k, (_, a, b)) in pending.iter().enumerate() {
+            if covered[k] {
+                continue;
+            }
+            let z = a.translation.z.max(b.translation.z);
+            let zl = a.translation.z.min(b.translation.z);
+            left[if z > z_hi {
+                0
+            } else if zl < z_lo {
+                1
+            } else {
+                2
+            }] += 1;
+        }
+        for (n, reason) in left.into_iter().zip([
+            UnsweptReason::TooHigh,
+            UnsweptReason::TooLow,
+            UnsweptReason::OutOfReach,
+        ]) {
+            if n > 0 {
+                plan.unswept.push(Unswept {
+                    object: oi,
+                    reason,
+                    segments: n,
+                });
+            }
         }
     }
     plan
@@ -219,11 +280,12 @@ mod tests {
     use uvbot_core::Point3;
 
     #[test]
-    fn every_planned_segment_is_reachable_clear_and_at_standoff() {
+    fn every_planned_segment_is_reached_by_the_joints_clear_and_at_standoff() {
         let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+        let arm = Arm::for_robot(&scene.robot).unwrap();
         let objects: Vec<usize> = (0..scene.objects.len()).collect();
-        let plan = plan_sweeps(&scene, &objects);
-        assert!(plan.segments.len() > 100);
+        let plan = plan_sweeps(&scene, &arm, &objects);
+        assert!(plan.segments.len() > 100, "{}", plan.segments.len());
         let footprints: Vec<_> = scene
             .objects
             .iter()
@@ -237,18 +299,39 @@ mod tests {
                 CHASSIS_MARGIN_M
             ));
         }
+        let thr = arm.map.settings.min_manipulability;
         for seg in &plan.segments {
             let stop = &plan.stops[seg.stop];
             assert_eq!(stop.object, seg.object);
-            for pose in [seg.start, seg.end] {
+            let world_from_base = arm.world_from_base(&stop.pose);
+            for (pose, q) in [(seg.start, seg.joints.q_start), (seg.end, seg.joints.q_end)] {
+                // the joints put the head on the pose: position, facing, tubes' axis (either way)
+                assert!(arm.chain.within_limits(&q));
+                assert!(arm.chain.manipulability(&q).unwrap() >= thr);
+                let head =
+                    world_from_base * arm.chain.flange(&q).unwrap() * arm.chain.flange_from_head;
+                assert!((head.translation.vector - pose.translation.vector).norm() < 1e-6);
+                let (z, x) = (uvbot_core::Vector3::z(), uvbot_core::Vector3::x());
+                assert!((head.rotation * z).angle(&(pose.rotation * z)) < 1e-6);
+                assert!((head.rotation * x).dot(&(pose.rotation * x)).abs() > 1.0 - 1e-9);
                 let p: Point3 = pose.translation.vector.into();
-                assert!(stops::reaches(&scene.robot, &stop.pose, &p));
+                assert!(stops::head_clear_of_chassis(&scene.robot, &stop.pose, &p));
                 assert!(scene.is_clear_of_everything(&p, scene.robot.clearance_m));
                 // the head looks along its +z at the surface 30 cm away
                 let facing = pose.rotation * uvbot_core::Vector3::z();
                 let hit = p + facing * scene.robot.standoff_m;
                 let obj = &scene.objects[seg.object];
                 assert!(obj.contains_inflated(&hit, 1e-6), "{} at {hit}", obj.id);
+            }
+            // the speed limits: no joint faster than its limit at the minimum dwell
+            let dq = seg
+                .joints
+                .q_end
+                .iter()
+                .zip(&seg.joints.q_start)
+                .map(|(a, b)| (a - b).abs());
+            for (d, j) in dq.zip(&arm.chain.joints) {
+                assert!(d <= j.max_speed_rad_per_s * seg.joints.min_dwell_s + 1e-12);
             }
         }
     }

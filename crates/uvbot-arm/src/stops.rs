@@ -1,6 +1,5 @@
-//! Base stops: chassis poses in free space from which the arm's reach
-//! envelope covers an object's sweep segments. A greedy set cover keeps the
-//! stops few.
+//! Base stops: chassis poses in free space, and the geometry the stop
+//! choice needs (footprints, overlap, the head kept off the chassis).
 
 use serde::Serialize;
 use uvbot_core::{Isometry3, Point3, Vector3};
@@ -24,12 +23,6 @@ impl BasePose {
             Vector3::new(self.x_m, self.y_m, 0.0),
             Vector3::z() * self.yaw_rad,
         )
-    }
-
-    /// Where the arm's shoulder is.
-    pub fn shoulder(&self, robot: &Robot) -> Point3 {
-        self.world_from_chassis()
-            * Point3::new(robot.arm_mount_forward_m, 0.0, robot.shoulder_height_m)
     }
 
     /// Corners of the chassis footprint.
@@ -152,13 +145,9 @@ pub fn chassis_is_free(
             .all(|f| !convex_overlap(&fp, f, margin_m))
 }
 
-/// Whether the head at `head` is inside the arm's reach envelope from a
-/// stop and outside the chassis (inflated by the clearance).
-pub fn reaches(robot: &Robot, pose: &BasePose, head: &Point3) -> bool {
-    let d = (head - pose.shoulder(robot)).norm();
-    if d > robot.reach_m || d < robot.min_reach_m {
-        return false;
-    }
+/// Whether the head at `head` is outside the chassis at `pose` (inflated
+/// by the clearance).
+pub fn head_clear_of_chassis(robot: &Robot, pose: &BasePose, head: &Point3) -> bool {
     let local = pose.world_from_chassis().inverse_transform_point(head);
     let c = robot.clearance_m;
     !(local.x.abs() < 0.5 * robot.chassis_size_m.x + c

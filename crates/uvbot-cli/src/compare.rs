@@ -65,7 +65,7 @@ pub fn run(
             if failed.is_empty() { String::new() } else { format!(" ({})", failed.join(", ")) }
         );
     }
-    for (id, access) in room.hotspot_access(scene) {
+    for (id, access) in room.hotspot_access(scene, &uvbot_arm::Arm::for_robot(&scene.robot)?) {
         if access != mission::Access::Reachable {
             println!("hotspot `{id}`: {access:?} — the base cannot get to it on this map");
         }

@@ -16,8 +16,10 @@
 #![warn(missing_docs)]
 
 mod ik;
+pub mod reach;
 
-pub use ik::IkSettings;
+pub use ik::{Facing, IkSettings};
+pub use reach::{ReachAnswer, ReachMap, ReachSettings};
 
 use serde::Serialize;
 use uvbot_core::{Isometry3, Point3, Vector3};

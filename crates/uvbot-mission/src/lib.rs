@@ -142,6 +142,9 @@ pub enum MissionError {
     /// The room could not be rasterized.
     #[error(transparent)]
     Map(#[from] uvbot_map::MapError),
+    /// The arm's chain or reachability map could not be set up.
+    #[error(transparent)]
+    Arm(#[from] uvbot_arm::ArmError),
     /// The scene's start pose puts the chassis into an obstacle.
     #[error("scene `{scene}`: the start pose ({x_m:.2} m, {y_m:.2} m, {yaw_deg:.0}°) puts the 60 × 80 cm chassis into an object or a wall; move [room].start_pose")]
     StartOccupied {
@@ -220,7 +223,8 @@ pub fn plan_where(
         .filter(|&i| settings.arm_objects == ArmObjects::All || scene.objects[i].hotspot)
         .collect();
     progress.stage("planning sweeps and stops", targets.len() as u64);
-    let arm = uvbot_arm::plan_sweeps_where(scene, &targets, admissible);
+    let kinematics = uvbot_arm::Arm::for_robot(robot)?;
+    let arm = uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible);
     progress.finish();
     timings.sweeps_s = t.elapsed().as_secs_f64();
 
@@ -237,11 +241,13 @@ pub fn plan_where(
             world_from_body_end: s.end,
         });
         columns.push(Column::Segment(k));
-        // the head-speed cap is a lower bound on the dwell, not a clamp afterwards
+        // the head-speed cap and the joint speed limits are lower bounds on
+        // the dwell, not clamps afterwards
         let lb = scene
             .standards
             .min_segment_dwell_s
-            .max(s.length_m() / robot.max_head_speed_m_per_s);
+            .max(s.length_m() / robot.max_head_speed_m_per_s)
+            .max(s.joints.min_dwell_s);
         lower_bound_s.push(lb);
         upper_bound_s.push(scene.standards.max_segment_dwell_s.max(lb));
     }

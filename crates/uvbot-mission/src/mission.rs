@@ -350,9 +350,9 @@ pub enum Access {
 impl Room {
     /// The access of every hotspot object, by id: the object's footprint
     /// must be on the map, and a connected traversable cell must lie within
-    /// the arm's reach plus the chassis' half length of it.
-    pub fn hotspot_access(&self, scene: &Scene) -> Vec<(String, Access)> {
-        let reach = scene.robot.reach_m + 0.5 * scene.robot.chassis_size_m.x;
+    /// the arm's horizontal reach from the chassis centre of it.
+    pub fn hotspot_access(&self, scene: &Scene, arm: &uvbot_arm::Arm) -> Vec<(String, Access)> {
+        let reach = arm.horizontal_reach_m();
         let r = self.map.resolution_m;
         scene
             .objects
@@ -425,8 +425,8 @@ fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
     seen
 }
 
-fn inaccessible(scene: &Scene, room: &Room) -> Vec<(String, Access)> {
-    room.hotspot_access(scene)
+fn inaccessible(scene: &Scene, room: &Room, arm: &uvbot_arm::Arm) -> Vec<(String, Access)> {
+    room.hotspot_access(scene, arm)
         .into_iter()
         .filter(|(_, a)| *a != Access::Reachable)
         .collect()
@@ -596,6 +596,7 @@ pub fn run(
                 ..settings.plan.clone()
             };
             let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
+            let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
             let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
             let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
             // lamps-on time per stop: the stop column where there is one
@@ -614,13 +615,16 @@ pub fn run(
                     crate::Column::Segment(_) => {}
                 }
             }
-            // arm transit: between consecutive segments at the same stop
+            // arm transit: between consecutive segments at the same stop, in
+            // joint space with every joint at most at its speed limit (and
+            // the head no faster than its cap)
             let v = scene.robot.max_head_speed_m_per_s;
             let mut transit = 0.0;
             for w in plan.arm.segments.windows(2) {
                 if w[0].stop == w[1].stop {
                     let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
-                    transit += gap / v;
+                    transit += (gap / v)
+                        .max(kinematics.transit_s(&w[0].joints.q_end, &w[1].joints.q_start));
                 }
             }
             let mut per_object = vec![0.0; scene.objects.len()];
@@ -671,7 +675,7 @@ pub fn run(
                         .map(|(o, k)| (o.id.clone(), k))
                         .collect()
                 },
-                inaccessible_hotspots: inaccessible(scene, room),
+                inaccessible_hotspots: inaccessible(scene, room, &kinematics),
                 points: plan.points.points.len(),
             })
         }
@@ -794,7 +798,7 @@ fn run_tower(
         status: "fixed".into(),
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
-        inaccessible_hotspots: inaccessible(scene, room),
+        inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
     })
 }

@@ -137,7 +137,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             uvbot_arm::UnsweptReason::HeadCollision => {
                 objects[u.object].segments_head_collision += u.segments
             }
-            uvbot_arm::UnsweptReason::OutOfReach => {
+            uvbot_arm::UnsweptReason::OutOfReach
+            | uvbot_arm::UnsweptReason::TooHigh
+            | uvbot_arm::UnsweptReason::TooLow => {
                 objects[u.object].segments_out_of_reach += u.segments
             }
         }

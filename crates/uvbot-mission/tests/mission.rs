@@ -153,8 +153,9 @@ fn hotspots_off_the_map_or_walled_in_are_named() {
     let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
     let full = GridMap::from_scene(&scene, &RasterSettings::for_scene(&scene)).unwrap();
     let room = Room::with_map(&scene, full.clone()).unwrap();
+    let arm = uvbot_arm::Arm::for_robot(&scene.robot).unwrap();
     assert!(room
-        .hotspot_access(&scene)
+        .hotspot_access(&scene, &arm)
         .iter()
         .all(|(_, a)| *a == Access::Reachable));
     // a map cut off at y = 2 m: the desk and the device lie beyond it
@@ -162,11 +163,12 @@ fn hotspots_off_the_map_or_walled_in_are_named() {
     cut.height = (2.0 / cut.resolution_m) as usize;
     cut.cells.truncate(cut.width * cut.height);
     let room = Room::with_map(&scene, cut).unwrap();
-    let access = room.hotspot_access(&scene);
+    let access = room.hotspot_access(&scene, &arm);
     let of = |id: &str| access.iter().find(|(o, _)| o == id).unwrap().1;
     assert_eq!(of("device"), Access::OffMap);
     assert_eq!(of("sink"), Access::Reachable);
-    // the device walled in by an obstacle 1.3 m around it on the map
+    // the device walled in by an obstacle 1.6 m around it on the map (the
+    // arm reaches ≈ 1.25 m from the chassis centre)
     let mut walled = full;
     let (lo, hi) = scene.objects[scene.object_index("device").unwrap()].bounds();
     for j in 0..walled.height {
@@ -176,13 +178,13 @@ fn hotspots_off_the_map_or_walled_in_are_named() {
                 .max(x - hi.x)
                 .max(0.0)
                 .hypot((lo.y - y).max(y - hi.y).max(0.0));
-            if d < 1.3 {
+            if d < 1.6 {
                 walled.cells[j * walled.width + i] = Occupancy::Occupied;
             }
         }
     }
     let room = Room::with_map(&scene, walled).unwrap();
-    let access = room.hotspot_access(&scene);
+    let access = room.hotspot_access(&scene, &arm);
     assert_eq!(
         access.iter().find(|(o, _)| o == "device").unwrap().1,
         Access::Enclosed

@@ -158,15 +158,9 @@ pub struct RobotFile {
     pub max_head_speed_m_per_s: f64,
     /// Chassis `[length, width, height]`, m. Default 0.8 × 0.6 × 0.9 (paper IV).
     pub chassis_size_m: [f64; 3],
-    /// Arm reach envelope: the head stays within this distance of the
-    /// shoulder, m. Default 0.70 (TM5-700 nominal reach).
-    pub reach_m: f64,
-    /// The head stays at least this far from the shoulder, m. Default 0.25.
-    pub min_reach_m: f64,
-    /// Height of the arm's shoulder above the floor, m. Default 1.045
-    /// (chassis top 0.9 m + joint 1 offset 0.1451 m).
-    pub shoulder_height_m: f64,
-    /// The arm's base sits this far ahead of the chassis centre, m. Default 0.25.
+    /// The arm's base sits on the chassis top this far ahead of its centre,
+    /// m. Default 0.25. (The arm's reach is the TM5-700's kinematics, see
+    /// `uvbot-kinematics`.)
     pub arm_mount_forward_m: f64,
     /// Height of the back tubes' centres above the floor, m. Default 0.35.
     pub back_lamp_height_m: f64,
@@ -194,9 +188,6 @@ impl Default for RobotFile {
             standoff_m: 0.30,
             max_head_speed_m_per_s: 0.25,
             chassis_size_m: [0.8, 0.6, 0.9],
-            reach_m: 0.70,
-            min_reach_m: 0.25,
-            shoulder_height_m: 1.045,
             arm_mount_forward_m: 0.25,
             back_lamp_height_m: 0.35,
             row_spacing_m: 0.15,

@@ -154,13 +154,7 @@ pub struct Robot {
     pub max_head_speed_m_per_s: f64,
     /// Chassis `[length, width, height]`, m.
     pub chassis_size_m: Vector3,
-    /// Reach envelope outer radius from the shoulder, m.
-    pub reach_m: f64,
-    /// Reach envelope inner radius, m.
-    pub min_reach_m: f64,
-    /// Shoulder height above the floor, m.
-    pub shoulder_height_m: f64,
-    /// Arm base ahead of the chassis centre, m.
+    /// Arm base ahead of the chassis centre, on the chassis top, m.
     pub arm_mount_forward_m: f64,
     /// Back tube centre height, m.
     pub back_lamp_height_m: f64,
@@ -561,16 +555,19 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
             }
             s
         },
-        reach_m: c.positive(rp().key("reach_m"), r.reach_m)?,
-        min_reach_m: {
-            let v = c.finite(rp().key("min_reach_m"), r.min_reach_m)?;
-            if v < 0.0 || v >= r.reach_m {
-                return Err(c.invalid(rp().key("min_reach_m"), "a number in [0, reach_m)", v));
+        arm_mount_forward_m: {
+            let v = c.finite(rp().key("arm_mount_forward_m"), r.arm_mount_forward_m)?;
+            // the arm's base (TM5-700 flange Ø 0.19 m) stands on the chassis top
+            let half = 0.5 * r.chassis_size_m[0] - 0.095;
+            if v.abs() > half {
+                return Err(c.invalid(
+                    rp().key("arm_mount_forward_m"),
+                    &format!("a mount on the chassis top, within ±{half:.3} m of its centre"),
+                    v,
+                ));
             }
             v
         },
-        shoulder_height_m: c.positive(rp().key("shoulder_height_m"), r.shoulder_height_m)?,
-        arm_mount_forward_m: c.finite(rp().key("arm_mount_forward_m"), r.arm_mount_forward_m)?,
         back_lamp_height_m: c.positive(rp().key("back_lamp_height_m"), r.back_lamp_height_m)?,
         row_spacing_m: c.positive(rp().key("row_spacing_m"), r.row_spacing_m)?,
         segment_length_m: c.positive(rp().key("segment_length_m"), r.segment_length_m)?,

@@ -1,0 +1,58 @@
+#![allow(clippy::unwrap_used)]
+//! The roll-free IK: round trips on FK-generated facing targets, and the
+//! roll set by joint 6.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use uvbot_core::Vector3;
+use uvbot_kinematics::{Chain, IkSettings};
+
+fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> [f64; 6] {
+    std::array::from_fn(|k| rng.random_range(chain.joints[k].lower_rad..chain.joints[k].upper_rad))
+}
+
+#[test]
+fn facing_ik_round_trips_and_rolls_freely() {
+    let chain = Chain::tm5_700();
+    assert!(chain.tool_is_axial());
+    let s = IkSettings {
+        max_solutions: 4,
+        seeds: 8,
+        ..IkSettings::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut solved, total) = (0, 10_000);
+    let t0 = std::time::Instant::now();
+    for _ in 0..total {
+        let q = random_q(&chain, &mut rng);
+        let target = chain.facing_of(&q).unwrap();
+        let sols = chain.ik_facing(&target, &[], &s).unwrap();
+        if !sols.is_empty() {
+            solved += 1;
+        }
+        let want_x = Vector3::new(rng.random_range(-1.0..1.0), 1.0, 0.3);
+        for sol in &sols {
+            assert!(chain.within_limits(sol));
+            let got = chain.facing_of(sol).unwrap();
+            let dp = (got.position_m - target.position_m).norm();
+            let dr = got.facing.angle(&target.facing);
+            assert!(dp < 1e-6 && dr < 1e-6, "{dp} m {dr} rad");
+            // any roll: joint 6 turns the head's x onto the wanted axis, nothing else moves
+            if let Some(r) = chain.with_roll(sol, &want_x, 0.0) {
+                let h = chain.flange(&r).unwrap() * chain.flange_from_head;
+                let x = h.rotation * Vector3::x();
+                let want = (want_x - target.facing * want_x.dot(&target.facing)).normalize();
+                assert!((x - want).norm() < 1e-6, "{}", (x - want).norm());
+                assert!((h.translation.vector - target.position_m).norm() < 1e-6);
+                assert!(chain.within_limits(&r));
+            } else {
+                panic!("joint 6 spans more than a turn, so every roll is available");
+            }
+        }
+    }
+    eprintln!(
+        "facing IK: {solved} of {total} solved, {:.0} µs per solve",
+        t0.elapsed().as_secs_f64() * 1e6 / total as f64
+    );
+    assert!(solved as f64 >= 0.995 * total as f64, "{solved} of {total}");
+}
