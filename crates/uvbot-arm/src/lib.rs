@@ -79,6 +79,18 @@ pub enum UnsweptReason {
     OutOfReach,
 }
 
+impl UnsweptReason {
+    /// A few words for reports.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            UnsweptReason::HeadCollision => "segments where the head would collide",
+            UnsweptReason::TooHigh => "segments too high for the arm",
+            UnsweptReason::TooLow => "segments too low for the arm",
+            UnsweptReason::OutOfReach => "segments no free stop reaches",
+        }
+    }
+}
+
 /// Segments of an object left out, by reason.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Unswept {

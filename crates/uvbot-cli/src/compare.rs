@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
+use uvbot_core::format_mm_ss;
 use uvbot_mission::mission::{self, Mission, MissionSettings, RobotKind, Room};
 use uvbot_mission::Progress;
 use uvbot_nav::dwa::LegStatus;
@@ -80,32 +80,15 @@ pub fn run(
         println!("Armbot-H vs Armbot-F: ET {:+.1} %", 100.0 * (h / f - 1.0));
     }
     for m in &missions {
-        let low: Vec<String> = scene
-            .cards
-            .iter()
-            .zip(&m.card_dose_j_per_m2)
-            .filter(|(c, d)| {
-                let need = if scene.objects[c.object].hotspot {
-                    scene.standards.hcr_threshold_j_per_m2
-                } else {
-                    scene.standards.ocr_threshold_j_per_m2
-                };
-                **d < need
-            })
-            .map(|(c, d)| {
-                format!(
-                    "card {} on {} {:.1}",
-                    c.id,
-                    scene.objects[c.object].id,
-                    dose_mj_per_cm2(d.max(0.0)) + 0.0
-                )
-            })
-            .collect();
-        if !low.is_empty() {
+        for n in &m.card_notes {
             println!(
-                "{:<10} cards below threshold (mJ/cm²): {}",
+                "{:<10} card {} on {}: {:.1} < {:.0} mJ/cm² — {}",
                 m.robot.name(),
-                low.join("; ")
+                n.card,
+                n.object,
+                n.dose_mj_per_cm2.max(0.0) + 0.0,
+                n.threshold_mj_per_cm2,
+                n.why
             );
         }
         if m.unreachable_points > 0 {

@@ -186,6 +186,141 @@ pub struct Mission {
     pub inaccessible_hotspots: Vec<(String, Access)>,
     /// Sampled points.
     pub points: usize,
+    /// Each card below its threshold (25 mJ/cm² on hotspots, else 5), and why.
+    pub card_notes: Vec<CardNote>,
+}
+
+/// A card below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub struct CardNote {
+    /// Card id.
+    pub card: String,
+    /// Object id.
+    pub object: String,
+    /// Its dose, mJ/cm².
+    pub dose_mj_per_cm2: f64,
+    /// Its threshold, mJ/cm².
+    pub threshold_mj_per_cm2: f64,
+    /// Why.
+    pub why: CardWhy,
+}
+
+/// Why a card is below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub enum CardWhy {
+    /// The robot runs a fixed path and time, not a plan (Towerbot).
+    FixedTime,
+    /// The surface under the card is one no column can dose to its target:
+    /// the arm's sweep of the object leaves it out (the object's unswept
+    /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do
+    /// not make up for it.
+    NotReached {
+        /// The object's unswept segments, by reason.
+        unswept: String,
+    },
+    /// Dosed to its planning target, which is below the card threshold
+    /// (hotspots are planned to 22 mJ/cm² and judged at 25, as in the paper).
+    PlannedBelowThreshold {
+        /// The planning target, mJ/cm².
+        target_mj_per_cm2: f64,
+    },
+    /// Below its planning target: the card lies between sampled points
+    /// (the nearest one is this far away).
+    BetweenSamples {
+        /// m.
+        nearest_point_m: f64,
+    },
+}
+
+/// The notes of the cards below threshold. `plan` is `None` for a robot
+/// that runs no plan.
+fn card_notes(scene: &Scene, cards: &[f64], plan: Option<&crate::Plan>) -> Vec<CardNote> {
+    let mut out = Vec::new();
+    for (card, &d) in scene.cards.iter().zip(cards) {
+        let obj = &scene.objects[card.object];
+        let thr = if obj.hotspot {
+            scene.standards.hcr_threshold_j_per_m2
+        } else {
+            scene.standards.ocr_threshold_j_per_m2
+        };
+        if d >= thr {
+            continue;
+        }
+        let why = match plan {
+            None => CardWhy::FixedTime,
+            Some(plan) => {
+                let nearest = plan
+                    .points
+                    .points
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.object as usize == card.object)
+                    .map(|(k, p)| (k, (p.position_m - card.position_m).norm()))
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                match nearest {
+                    Some((k, _)) if plan.solution.unreachable_rows.binary_search(&k).is_ok() => {
+                        let unswept: Vec<String> = plan
+                            .arm
+                            .unswept
+                            .iter()
+                            .filter(|u| u.object == card.object)
+                            .map(|u| format!("{} {}", u.segments, u.reason.describe()))
+                            .collect();
+                        CardWhy::NotReached {
+                            unswept: if unswept.is_empty() {
+                                "not swept by the arm".into()
+                            } else {
+                                unswept.join(", ")
+                            },
+                        }
+                    }
+                    Some((k, dist)) => {
+                        let target = plan.target_j_per_m2[k];
+                        if d >= target * (1.0 - 1e-6) {
+                            CardWhy::PlannedBelowThreshold {
+                                target_mj_per_cm2: uvbot_core::dose_mj_per_cm2(target),
+                            }
+                        } else {
+                            CardWhy::BetweenSamples {
+                                nearest_point_m: dist,
+                            }
+                        }
+                    }
+                    None => CardWhy::NotReached {
+                        unswept: "no sampled surface".into(),
+                    },
+                }
+            }
+        };
+        out.push(CardNote {
+            card: card.id.clone(),
+            object: obj.id.clone(),
+            dose_mj_per_cm2: uvbot_core::dose_mj_per_cm2(d),
+            threshold_mj_per_cm2: uvbot_core::dose_mj_per_cm2(thr),
+            why,
+        });
+    }
+    out
+}
+
+impl std::fmt::Display for CardWhy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CardWhy::FixedTime => write!(f, "fixed path and time, shadowed or too far"),
+            CardWhy::NotReached { unswept } => {
+                write!(f, "the surface under it cannot reach its target even with every column at its dwell cap (the object's sweep leaves out: {unswept})")
+            }
+            CardWhy::PlannedBelowThreshold { target_mj_per_cm2 } => write!(
+                f,
+                "dosed to its {target_mj_per_cm2:.0} mJ/cm² planning target, below the card threshold"
+            ),
+            CardWhy::BetweenSamples { nearest_point_m } => write!(
+                f,
+                "between sampled points (nearest {:.1} cm away)",
+                100.0 * nearest_point_m
+            ),
+        }
+    }
 }
 
 /// The room's map, its distance field, and what they are for.
@@ -677,6 +812,7 @@ pub fn run(
                 },
                 inaccessible_hotspots: inaccessible(scene, room, &kinematics),
                 points: plan.points.points.len(),
+                card_notes: card_notes(scene, &plan.card_dose_j_per_m2, Some(&plan)),
             })
         }
     }
@@ -793,12 +929,13 @@ fn run_tower(
         arm_transit_s: 0.0,
         execution_time_s: uv + drive_s,
         object_time_s: Vec::new(),
-        card_dose_j_per_m2: cards,
+        card_dose_j_per_m2: cards.clone(),
         coverage: cov,
         status: "fixed".into(),
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
         inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
+        card_notes: card_notes(scene, &cards, None),
     })
 }

@@ -527,7 +527,22 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     }
     html.push_str("</section>\n<section id=\"cards\"><h2>Cards</h2>\n");
     html.push_str(&card_bars(scene, missions)?);
-    html.push_str("\n</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
+    html.push_str("\n<h3>Cards below threshold, and why</h3>\n<table id=\"card-notes\">\n<tr><th>robot</th><th>card</th><th>object</th><th>dose, mJ/cm²</th><th>threshold, mJ/cm²</th><th>why</th></tr>\n");
+    for m in missions {
+        for n in &m.card_notes {
+            let _ = writeln!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.0}</td><td style=\"text-align:left\">{}</td></tr>",
+                m.robot.name(),
+                escape(&n.card),
+                escape(&n.object),
+                n.dose_mj_per_cm2.max(0.0) + 0.0,
+                n.threshold_mj_per_cm2,
+                escape(&n.why.to_string()),
+            );
+        }
+    }
+    html.push_str("</table>\n</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
     html.push_str(&object_bars(missions)?);
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
     html.push_str(&timeline(missions)?);

@@ -80,6 +80,36 @@ fn report_is_self_contained_with_labelled_plots() {
         assert!(html.contains(&format!("<tr><td>{}</td>", m.robot.name())));
         assert!(html.contains(&uvbot_core::format_mm_ss(m.execution_time_s)));
     }
+    // every card below its threshold is named with its reason, and only those
+    let notes = html
+        .split("<table id=\"card-notes\">")
+        .nth(1)
+        .unwrap()
+        .split("</table>")
+        .next()
+        .unwrap();
+    let rows = notes.matches("<tr><td>").count();
+    let mut below = 0;
+    for m in &missions {
+        for (card, d) in scene.cards.iter().zip(&m.card_dose_j_per_m2) {
+            let thr = if scene.objects[card.object].hotspot {
+                scene.standards.hcr_threshold_j_per_m2
+            } else {
+                scene.standards.ocr_threshold_j_per_m2
+            };
+            if *d < thr {
+                below += 1;
+                assert!(notes.contains(&format!(
+                    "<td>{}</td><td>{}</td><td>{}</td>",
+                    m.robot.name(),
+                    card.id,
+                    scene.objects[card.object].id
+                )));
+            }
+        }
+    }
+    assert_eq!(rows, below);
+    assert!(below > 0, "the Towerbot leaves cards in shadow");
     // deterministic
     assert_eq!(html, uvbot_report::render(&scene, &missions).unwrap());
 }

@@ -186,3 +186,27 @@ fn meshes_load_from_obj_stl_and_ply() {
     ));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_arm_mounted_off_the_chassis_top_and_the_old_reach_envelope_are_refused() {
+    let with_robot = |robot: &str| format!("{GOOD}\n[robot]\n{robot}\n");
+    let e = err(&with_robot("arm_mount_forward_m = 0.5"));
+    match &e {
+        SceneError::Invalid { line, field, .. } => {
+            assert_eq!(field, "robot.arm_mount_forward_m");
+            assert_eq!(*line, Some(19), "{e}");
+        }
+        other => panic!("wrong error {other}"),
+    }
+    assert!(e.to_string().contains("chassis top"), "{e}");
+    // the chassis is 0.8 m long: 0.3 m ahead still stands on it
+    parse_scene(
+        &with_robot("arm_mount_forward_m = 0.3"),
+        "room.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    // the reach is the TM5-700's now, not a setting: named, not ignored
+    let e = err(&with_robot("reach_m = 0.9"));
+    assert!(e.to_string().contains("reach_m"), "{e}");
+}
