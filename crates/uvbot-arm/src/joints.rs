@@ -167,17 +167,18 @@ impl Arm {
     }
 
     /// The joint motion carrying the head from `start` to `end` (world
-    /// poses) on one IK branch, every 2 cm well-conditioned and within
-    /// limits. Starts from `previous` (the configuration the arm is in)
-    /// when that continues onto the segment, else from the solution at
-    /// `start` nearest it in joint time. `None` if no branch carries it.
+    /// poses) on one IK branch, every 2 cm well-conditioned, within limits
+    /// and `clear` (e.g. no link in collision). Starts from `previous` (the
+    /// configuration the arm is in) when that continues onto the segment,
+    /// else from the solution at `start` nearest it in joint time.
     pub fn follow(
         &self,
         base_from_world: &Isometry3,
         start: &Isometry3,
         end: &Isometry3,
         previous: Option<&[f64; 6]>,
-    ) -> Option<JointMotion> {
+        clear: &dyn Fn(&[f64; 6]) -> bool,
+    ) -> Result<JointMotion, FollowFailure> {
         let len = (end.translation.vector - start.translation.vector).norm();
         let steps = ((len / FOLLOW_STEP_M).ceil() as usize).max(1);
         let poses: Vec<Isometry3> = (0..=steps)
@@ -192,40 +193,94 @@ impl Arm {
             fresh.sort_by(|a, b| self.transit_s(p, a).total_cmp(&self.transit_s(p, b)));
         }
         starts.extend(fresh);
+        let mut collided = false;
         'start: for q0 in starts {
-            let mut q = q0;
-            // the head moves at a constant speed along the segment, so the
-            // fastest joint step sets the pace
-            let mut peak = [0.0f64; 6];
+            if !clear(&q0) {
+                collided = true;
+                continue;
+            }
+            let mut q = vec![q0];
             for pose in &poses[1..] {
+                let last = q[q.len() - 1];
                 let Some(next) = self
-                    .solve(base_from_world, pose, Some(&q), false)
+                    .solve(base_from_world, pose, Some(&last), false)
                     .first()
                     .copied()
                 else {
                     continue 'start;
                 };
-                for k in 0..6 {
-                    let d = (next[k] - q[k]).abs();
-                    if d > MAX_JOINT_STEP_RAD {
-                        continue 'start;
-                    }
-                    peak[k] = peak[k].max(d);
+                if (0..6).any(|k| (next[k] - last[k]).abs() > MAX_JOINT_STEP_RAD) {
+                    continue 'start;
                 }
-                q = next;
+                if !clear(&next) {
+                    collided = true;
+                    continue 'start;
+                }
+                q.push(next);
             }
-            let min_dwell_s = peak
-                .iter()
-                .zip(&self.chain.joints)
-                .map(|(d, j)| d * steps as f64 / j.max_speed_rad_per_s)
-                .fold(0.0, f64::max);
-            return Some(JointMotion {
-                q_start: q0,
-                q_end: q,
-                min_dwell_s,
-            });
+            // the head moves at a constant speed along the segment and the
+            // joints move linearly between checkpoints, so the fastest
+            // joint step sets the pace
+            let min_dwell_s = q
+                .windows(2)
+                .flat_map(|w| {
+                    (0..6)
+                        .map(move |k| (w[1][k] - w[0][k]).abs())
+                        .zip(&self.chain.joints)
+                        .map(|(d, j)| d / j.max_speed_rad_per_s)
+                })
+                .fold(0.0, f64::max)
+                * steps as f64;
+            return Ok(JointMotion { q, min_dwell_s });
         }
-        None
+        Err(if collided {
+            FollowFailure::ArmCollision
+        } else {
+            FollowFailure::NoBranch
+        })
+    }
+
+    /// Whether the arm's links and head body at `q` keep clear of the
+    /// scene (objects, walls, floor, ceiling, by `radius + clearance`) and
+    /// of the chassis (the links beyond the shoulder; the chassis box
+    /// inflated by each capsule's radius). Capsules are checked by spheres
+    /// along their axes, spaced a third of the radius apart (the gap between
+    /// spheres is then under 1.5 % of the radius).
+    pub fn is_clear(
+        &self,
+        scene: &uvbot_scene::Scene,
+        world_from_base: &Isometry3,
+        pose: &BasePose,
+        q: &[f64; 6],
+    ) -> bool {
+        let Ok(caps) = self.chain.link_capsules(q) else {
+            return false;
+        };
+        let robot = &scene.robot;
+        let chassis_from_world = pose.world_from_chassis().inverse();
+        let half = robot.chassis_size_m * 0.5;
+        for (k, c) in caps.iter().enumerate() {
+            let (a, b) = (world_from_base * c.a, world_from_base * c.b);
+            let n = (((b - a).norm() / (c.radius_m / 3.0)).ceil() as usize).max(1);
+            for i in 0..=n {
+                let p = a + (b - a) * (i as f64 / n as f64);
+                if !scene.is_clear_of_everything(&p, c.radius_m + robot.clearance_m.min(0.02)) {
+                    return false;
+                }
+                // the first capsule (joint 1's housing) stands on the chassis
+                if k > 0 {
+                    let l = chassis_from_world * p;
+                    let r = c.radius_m;
+                    if l.x.abs() < half.x + r
+                        && l.y.abs() < half.y + r
+                        && l.z < robot.chassis_size_m.z + r - 1e-9
+                    {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
     }
 
     /// Time to move between two configurations in joint space, every joint
@@ -239,14 +294,44 @@ impl Arm {
     }
 }
 
-/// The joints along one segment.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// Why no joint motion carries a segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FollowFailure {
+    /// No IK branch carries the head along it, well-conditioned.
+    NoBranch,
+    /// Branches do, but the arm's links would collide on each.
+    ArmCollision,
+}
+
+/// The joints along one segment: checkpoints evenly spaced along the head's
+/// straight path (at most 2 cm apart), joined linearly in joint space.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JointMotion {
-    /// Joints at the segment's start.
-    pub q_start: [f64; 6],
-    /// Joints at its end.
-    pub q_end: [f64; 6],
+    /// Joints at each checkpoint, start to end.
+    pub q: Vec<[f64; 6]>,
     /// The shortest time the segment can take without a joint exceeding
     /// its speed limit, s.
     pub min_dwell_s: f64,
+}
+
+impl JointMotion {
+    /// Joints at the start.
+    pub fn q_start(&self) -> [f64; 6] {
+        self.q[0]
+    }
+
+    /// Joints at the end.
+    pub fn q_end(&self) -> [f64; 6] {
+        self.q[self.q.len() - 1]
+    }
+
+    /// The timed trajectory at dwell `dwell_s`: `(t, q)` at each checkpoint.
+    pub fn timed(&self, dwell_s: f64) -> Vec<(f64, [f64; 6])> {
+        let n = (self.q.len() - 1).max(1) as f64;
+        self.q
+            .iter()
+            .enumerate()
+            .map(|(i, q)| (dwell_s * i as f64 / n, *q))
+            .collect()
+    }
 }

@@ -21,7 +21,7 @@ use serde::Serialize;
 use uvbot_core::Isometry3;
 use uvbot_scene::Scene;
 
-pub use joints::{Arm, ArmError, JointMotion};
+pub use joints::{Arm, ArmError, FollowFailure, JointMotion};
 pub use stops::BasePose;
 
 /// Spacing of candidate base positions, m.
@@ -41,7 +41,7 @@ pub struct Stop {
 }
 
 /// One segment of the head's path: a straight move between two waypoints of a row.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Segment {
     /// The object swept.
     pub object: usize,
@@ -69,6 +69,9 @@ impl Segment {
 pub enum UnsweptReason {
     /// The head would be inside or too close to an object, a wall, the floor or the ceiling.
     HeadCollision,
+    /// The arm reaches it, but its links would hit an object, a wall or
+    /// the chassis from every stop that reaches it.
+    ArmCollision,
     /// Higher than the arm reaches from the chassis top.
     TooHigh,
     /// Lower than the arm reaches (facing this way).
@@ -84,6 +87,7 @@ impl UnsweptReason {
     pub fn describe(&self) -> &'static str {
         match self {
             UnsweptReason::HeadCollision => "segments where the head would collide",
+            UnsweptReason::ArmCollision => "segments where the arm's links would collide",
             UnsweptReason::TooHigh => "segments too high for the arm",
             UnsweptReason::TooLow => "segments too low for the arm",
             UnsweptReason::OutOfReach => "segments no free stop reaches",
@@ -206,6 +210,7 @@ pub fn plan_sweeps_where(
             })
             .collect();
         let mut covered = vec![false; pending.len()];
+        let mut arm_collided = vec![false; pending.len()];
         loop {
             let best = cover
                 .iter()
@@ -217,7 +222,10 @@ pub fn plan_sweeps_where(
                 break;
             }
             // the joint motions, in sweep order, continuing from the last
-            let base_from_world = arm.world_from_base(&candidates[ci]).inverse();
+            let pose = candidates[ci];
+            let world_from_base = arm.world_from_base(&pose);
+            let base_from_world = world_from_base.inverse();
+            let clear = |q: &[f64; 6]| arm.is_clear(scene, &world_from_base, &pose, q);
             let mut previous: Option<[f64; 6]> = None;
             let mut done = Vec::new();
             for &s in &cover[ci] {
@@ -225,9 +233,13 @@ pub fn plan_sweeps_where(
                     continue;
                 }
                 let (patch, start, end) = pending[s as usize];
-                if let Some(m) = arm.follow(&base_from_world, &start, &end, previous.as_ref()) {
-                    previous = Some(m.q_end);
-                    done.push((s, patch, start, end, m));
+                match arm.follow(&base_from_world, &start, &end, previous.as_ref(), &clear) {
+                    Ok(m) => {
+                        previous = Some(m.q_end());
+                        done.push((s, patch, start, end, m));
+                    }
+                    Err(FollowFailure::ArmCollision) => arm_collided[s as usize] = true,
+                    Err(FollowFailure::NoBranch) => {}
                 }
             }
             // what the joints could not carry is not this stop's
@@ -254,14 +266,16 @@ pub fn plan_sweeps_where(
         }
         // what is left, by why
         let (z_lo, z_hi) = arm.height_range_m(robot);
-        let mut left = [0usize; 3];
+        let mut left = [0usize; 4];
         for (k, (_, a, b)) in pending.iter().enumerate() {
             if covered[k] {
                 continue;
             }
             let z = a.translation.z.max(b.translation.z);
             let zl = a.translation.z.min(b.translation.z);
-            left[if z > z_hi {
+            left[if arm_collided[k] {
+                3
+            } else if z > z_hi {
                 0
             } else if zl < z_lo {
                 1
@@ -273,6 +287,7 @@ pub fn plan_sweeps_where(
             UnsweptReason::TooHigh,
             UnsweptReason::TooLow,
             UnsweptReason::OutOfReach,
+            UnsweptReason::ArmCollision,
         ]) {
             if n > 0 {
                 plan.unswept.push(Unswept {
@@ -312,11 +327,18 @@ mod tests {
             ));
         }
         let thr = arm.map.settings.min_manipulability;
+        let mut worst_off: f64 = 0.0;
         for seg in &plan.segments {
             let stop = &plan.stops[seg.stop];
             assert_eq!(stop.object, seg.object);
             let world_from_base = arm.world_from_base(&stop.pose);
-            for (pose, q) in [(seg.start, seg.joints.q_start), (seg.end, seg.joints.q_end)] {
+            for q in &seg.joints.q {
+                assert!(arm.is_clear(&scene, &world_from_base, &stop.pose, q));
+            }
+            for (pose, q) in [
+                (seg.start, seg.joints.q_start()),
+                (seg.end, seg.joints.q_end()),
+            ] {
                 // the joints put the head on the pose: position, facing, tubes' axis (either way)
                 assert!(arm.chain.within_limits(&q));
                 assert!(arm.chain.manipulability(&q).unwrap() >= thr);
@@ -335,17 +357,35 @@ mod tests {
                 let obj = &scene.objects[seg.object];
                 assert!(obj.contains_inflated(&hit, 1e-6), "{} at {hit}", obj.id);
             }
-            // the speed limits: no joint faster than its limit at the minimum dwell
-            let dq = seg
-                .joints
-                .q_end
-                .iter()
-                .zip(&seg.joints.q_start)
-                .map(|(a, b)| (a - b).abs());
-            for (d, j) in dq.zip(&arm.chain.joints) {
-                assert!(d <= j.max_speed_rad_per_s * seg.joints.min_dwell_s + 1e-12);
+            // the speed limits: no joint faster than its limit along the
+            // trajectory timed at the minimum dwell
+            let timed = seg.joints.timed(seg.joints.min_dwell_s);
+            for w in timed.windows(2) {
+                let dt = w[1].0 - w[0].0;
+                for (k, j) in arm.chain.joints.iter().enumerate() {
+                    let speed = (w[1].1[k] - w[0].1[k]).abs() / dt;
+                    assert!(speed <= j.max_speed_rad_per_s * (1.0 + 1e-9));
+                }
+            }
+            // between checkpoints the joints move linearly: the head stays on its line
+            for w in seg.joints.q.windows(2) {
+                let mid: Vec<f64> = (0..6).map(|k| 0.5 * (w[0][k] + w[1][k])).collect();
+                let h = (world_from_base
+                    * arm.chain.flange(&mid).unwrap()
+                    * arm.chain.flange_from_head)
+                    .translation
+                    .vector;
+                let (a, b) = (seg.start.translation.vector, seg.end.translation.vector);
+                let u = (b - a).normalize();
+                let off = (h - a) - u * (h - a).dot(&u);
+                worst_off = worst_off.max(off.norm());
             }
         }
+        eprintln!(
+            "head off its line between checkpoints: at most {:.2} mm",
+            1e3 * worst_off
+        );
+        assert!(worst_off < 2e-3);
     }
 
     #[test]

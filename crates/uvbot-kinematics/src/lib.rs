@@ -85,6 +85,21 @@ pub struct Chain {
     pub chassis_from_base: Isometry3,
     /// The UV head frame (tubes along x, facing +z) in the flange frame.
     pub flange_from_head: Isometry3,
+    /// Radius of the capsules that stand in for the links: one per joint,
+    /// around the offsets from that joint's parent frame to its origin, and
+    /// last the head's body from the flange to the head, m.
+    pub link_radius_m: [f64; 7],
+}
+
+/// A capsule: the points within `radius_m` of the segment `a`–`b`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Capsule {
+    /// One end of the axis.
+    pub a: Point3,
+    /// The other.
+    pub b: Point3,
+    /// m.
+    pub radius_m: f64,
 }
 
 /// Link frames of a configuration: `[link_0 (base), link_1, …, link_6 (flange)]`.
@@ -143,6 +158,10 @@ impl Chain {
             ],
             chassis_from_base: Isometry3::translation(0.25, 0.0, 0.9),
             flange_from_head: Isometry3::translation(0.0, 0.0, 0.12),
+            // the TM5-700's housings: Ø ≈ 0.15 m at the shoulder and the
+            // elbow, ≈ 0.12 m along the arm, ≈ 0.10 m at the wrist; the UV
+            // head's body ≈ 0.12 m across
+            link_radius_m: [0.075, 0.075, 0.065, 0.06, 0.05, 0.05, 0.06],
         }
     }
 
@@ -174,6 +193,13 @@ impl Chain {
         }
         if !finite(&self.flange_from_head) {
             return Err(KinematicsError::BadTransform("the tool transform"));
+        }
+        if self
+            .link_radius_m
+            .iter()
+            .any(|r| !(r.is_finite() && *r >= 0.0))
+        {
+            return Err(KinematicsError::BadTransform("a link radius"));
         }
         Ok(())
     }
@@ -208,6 +234,35 @@ impl Chain {
     /// The UV head in the chassis frame.
     pub fn head_in_chassis(&self, q: &[f64]) -> Result<Isometry3, KinematicsError> {
         Ok(self.chassis_from_base * self.flange(q)? * self.flange_from_head)
+    }
+
+    /// The capsules standing in for the links and the head body at `q`, in
+    /// the base frame, base to head. Each joint's origin offset is walked
+    /// along its parent's x, then y, then z, one capsule per non-zero leg.
+    pub fn link_capsules(&self, q: &[f64]) -> Result<Vec<Capsule>, KinematicsError> {
+        let f = self.link_frames(q)?;
+        let mut out = Vec::with_capacity(9);
+        let mut walk = |frame: &Isometry3, xyz: [f64; 3], radius_m: f64| {
+            let mut local = Vector3::zeros();
+            for k in 0..3 {
+                if xyz[k].abs() < 1e-9 {
+                    continue;
+                }
+                let a = frame * Point3::from(local);
+                local[k] = xyz[k];
+                out.push(Capsule {
+                    a,
+                    b: frame * Point3::from(local),
+                    radius_m,
+                });
+            }
+        };
+        for (k, j) in self.joints.iter().enumerate() {
+            walk(&f[k], j.xyz_m, self.link_radius_m[k]);
+        }
+        let t = self.flange_from_head.translation.vector;
+        walk(&f[6], [t.x, t.y, t.z], self.link_radius_m[6]);
+        Ok(out)
     }
 
     /// The shoulder (joint 2's axis point) in the chassis frame.

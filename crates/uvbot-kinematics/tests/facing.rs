@@ -56,3 +56,31 @@ fn facing_ik_round_trips_and_rolls_freely() {
     );
     assert!(solved as f64 >= 0.995 * total as f64, "{solved} of {total}");
 }
+
+#[test]
+fn link_capsules_run_unbroken_from_the_base_to_the_head() {
+    let chain = Chain::tm5_700();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for _ in 0..1_000 {
+        let q = random_q(&chain, &mut rng);
+        let caps = chain.link_capsules(&q).unwrap();
+        // 7 non-zero offsets in the chain, plus the head's body
+        assert_eq!(caps.len(), 7);
+        assert!(caps[0].a.coords.norm() < 1e-12);
+        for w in caps.windows(2) {
+            assert!((w[0].b - w[1].a).norm() < 1e-12);
+        }
+        let head = chain.facing_of(&q).unwrap().position_m;
+        assert!((caps.last().unwrap().b.coords - head).norm() < 1e-12);
+        // the legs add up to the chain's offsets
+        let total: f64 = caps.iter().map(|c| (c.b - c.a).norm()).sum();
+        let want: f64 = chain
+            .joints
+            .iter()
+            .flat_map(|j| j.xyz_m)
+            .map(f64::abs)
+            .sum::<f64>()
+            + 0.12;
+        assert!((total - want).abs() < 1e-9);
+    }
+}

@@ -759,7 +759,7 @@ pub fn run(
                 if w[0].stop == w[1].stop {
                     let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
                     transit += (gap / v)
-                        .max(kinematics.transit_s(&w[0].joints.q_end, &w[1].joints.q_start));
+                        .max(kinematics.transit_s(&w[0].joints.q_end(), &w[1].joints.q_start()));
                 }
             }
             let mut per_object = vec![0.0; scene.objects.len()];

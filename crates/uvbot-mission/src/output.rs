@@ -134,7 +134,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
     }
     for u in &plan.arm.unswept {
         match u.reason {
-            uvbot_arm::UnsweptReason::HeadCollision => {
+            uvbot_arm::UnsweptReason::HeadCollision | uvbot_arm::UnsweptReason::ArmCollision => {
                 objects[u.object].segments_head_collision += u.segments
             }
             uvbot_arm::UnsweptReason::OutOfReach
