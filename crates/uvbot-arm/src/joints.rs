@@ -33,6 +33,8 @@ pub struct Arm {
     pub chain: Chain,
     /// Its reachability map (shared between plans of the same arm).
     pub map: Arc<ReachMap>,
+    /// The link-capsule pairs checked for self-collision.
+    pub self_pairs: Vec<(usize, usize)>,
 }
 
 /// Where reachability maps are cached: `$UVBOT_CACHE_DIR`, else
@@ -68,6 +70,7 @@ impl Arm {
         let mut maps = MAPS.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((_, m)) = maps.iter().find(|(k, _)| *k == key) {
             return Ok(Arm {
+                self_pairs: chain.self_collision_pairs(),
                 chain,
                 map: m.clone(),
             });
@@ -82,7 +85,11 @@ impl Arm {
         };
         let map = Arc::new(map);
         maps.push((key, map.clone()));
-        Ok(Arm { chain, map })
+        Ok(Arm {
+            self_pairs: chain.self_collision_pairs(),
+            chain,
+            map,
+        })
     }
 
     /// How far from the chassis centre, horizontally, the map reaches the
@@ -240,8 +247,8 @@ impl Arm {
         })
     }
 
-    /// Whether the arm's links and head body at `q` keep clear of the
-    /// scene (objects, walls, floor, ceiling, by `radius + clearance`) and
+    /// Whether the arm's links and head body at `q` keep clear of each
+    /// other ([`Chain::self_collides`]), of the scene (objects, walls, floor, ceiling, by `radius + clearance`) and
     /// of the chassis (the links beyond the shoulder; the chassis box
     /// inflated by each capsule's radius). Capsules are checked by spheres
     /// along their axes, spaced a third of the radius apart (the gap between
@@ -256,6 +263,9 @@ impl Arm {
         let Ok(caps) = self.chain.link_capsules(q) else {
             return false;
         };
+        if self.chain.self_collides(q, &self.self_pairs) {
+            return false;
+        }
         let robot = &scene.robot;
         let chassis_from_world = pose.world_from_chassis().inverse();
         let half = robot.chassis_size_m * 0.5;

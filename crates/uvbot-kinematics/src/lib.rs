@@ -102,6 +102,25 @@ pub struct Capsule {
     pub radius_m: f64,
 }
 
+/// The gap between two capsules (negative when they overlap), m; the
+/// closest points of the axes are parry's.
+pub fn capsule_gap_m(a: &Capsule, b: &Capsule) -> f64 {
+    use parry3d_f64::math::{Pose, Vector as V};
+    use parry3d_f64::shape::Segment;
+    let v = |p: &Point3| V::new(p.x, p.y, p.z);
+    let (s1, s2) = (
+        Segment::new(v(&a.a), v(&a.b)),
+        Segment::new(v(&b.a), v(&b.b)),
+    );
+    let (l1, l2) =
+        parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations(
+            &Pose::IDENTITY,
+            &s1,
+            &s2,
+        );
+    (s1.point_at(&l1) - s2.point_at(&l2)).length() - a.radius_m - b.radius_m
+}
+
 /// Link frames of a configuration: `[link_0 (base), link_1, …, link_6 (flange)]`.
 pub type LinkFrames = [Isometry3; 7];
 
@@ -263,6 +282,35 @@ impl Chain {
         let t = self.flange_from_head.translation.vector;
         walk(&f[6], [t.x, t.y, t.z], self.link_radius_m[6]);
         Ok(out)
+    }
+
+    /// The pairs of [`Chain::link_capsules`] checked for self-collision:
+    /// two or more apart in the chain, and apart in the zero configuration
+    /// (pairs that touch there are neighbours by construction, like the
+    /// legs of one wrist housing; MoveIt's default allowed-collision rule).
+    pub fn self_collision_pairs(&self) -> Vec<(usize, usize)> {
+        let Ok(caps) = self.link_capsules(&[0.0; 6]) else {
+            return Vec::new();
+        };
+        let mut pairs = Vec::new();
+        for i in 0..caps.len() {
+            for j in i + 2..caps.len() {
+                if capsule_gap_m(&caps[i], &caps[j]) > 0.0 {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        pairs
+    }
+
+    /// Whether two checked link capsules overlap at `q`.
+    pub fn self_collides(&self, q: &[f64], pairs: &[(usize, usize)]) -> bool {
+        let Ok(caps) = self.link_capsules(q) else {
+            return true;
+        };
+        pairs
+            .iter()
+            .any(|&(i, j)| capsule_gap_m(&caps[i], &caps[j]) <= 0.0)
     }
 
     /// The shoulder (joint 2's axis point) in the chassis frame.

@@ -84,3 +84,58 @@ fn link_capsules_run_unbroken_from_the_base_to_the_head() {
         assert!((total - want).abs() < 1e-9);
     }
 }
+
+#[test]
+fn capsule_gaps_equal_brute_force_and_self_collision_is_caught() {
+    use uvbot_core::Point3;
+    use uvbot_kinematics::{capsule_gap_m, Capsule};
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let p = |rng: &mut ChaCha8Rng| {
+        Point3::new(
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-0.5..0.5),
+        )
+    };
+    for _ in 0..2_000 {
+        let a = Capsule {
+            a: p(&mut rng),
+            b: p(&mut rng),
+            radius_m: 0.05,
+        };
+        let b = Capsule {
+            a: p(&mut rng),
+            b: p(&mut rng),
+            radius_m: 0.07,
+        };
+        let n = 400;
+        let mut best = f64::INFINITY;
+        for i in 0..=n {
+            let x = a.a + (a.b - a.a) * (i as f64 / n as f64);
+            // the closest point on b's axis to x, in closed form
+            let d = b.b - b.a;
+            let t = ((x - b.a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            best = best.min((x - (b.a + d * t)).norm());
+        }
+        let brute = best - 0.12;
+        let gap = capsule_gap_m(&a, &b);
+        assert!(
+            gap <= brute + 1e-12 && gap > brute - 2e-3,
+            "{gap} vs {brute}"
+        );
+    }
+    let chain = Chain::tm5_700();
+    let pairs = chain.self_collision_pairs();
+    assert!(pairs.len() >= 10, "{pairs:?}");
+    assert!(!chain.self_collides(&[0.0; 6], &pairs));
+    let mut hits = 0;
+    for _ in 0..10_000 {
+        let q = random_q(&chain, &mut rng);
+        hits += chain.self_collides(&q, &pairs) as usize;
+    }
+    eprintln!(
+        "self-collision: {} checked pairs, {hits} of 10 000 random configurations collide",
+        pairs.len()
+    );
+    assert!(hits > 0 && hits < 5_000);
+}

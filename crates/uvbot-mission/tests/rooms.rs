@@ -66,6 +66,43 @@ fn both_rooms_meet_every_reachable_target() {
             );
         }
         assert!((p.uv_time_s() - stop_t.iter().sum::<f64>()).abs() < 1e-6);
+        // the arm: at every checkpoint of every segment the joints put the
+        // head on its path, within limits, well-conditioned, clear of the
+        // scene, the chassis and itself; timed at the LP's dwell, no joint
+        // exceeds its speed limit
+        let arm = uvbot_arm::Arm::for_robot(&scene.robot).unwrap();
+        let thr = arm.map.settings.min_manipulability;
+        for (c, col) in p.columns.iter().enumerate() {
+            let uvbot_mission::Column::Segment(k) = *col else {
+                continue;
+            };
+            let seg = &p.arm.segments[k];
+            let stop = p.arm.stops[seg.stop].pose;
+            let world_from_base = arm.world_from_base(&stop);
+            let n = seg.joints.q.len() - 1;
+            for (i, q) in seg.joints.q.iter().enumerate() {
+                let want = seg.start.lerp_slerp(&seg.end, i as f64 / n as f64);
+                let head =
+                    world_from_base * arm.chain.flange(q).unwrap() * arm.chain.flange_from_head;
+                assert!((head.translation.vector - want.translation.vector).norm() < 1e-6);
+                let z = uvbot_core::Vector3::z();
+                assert!((head.rotation * z).angle(&(want.rotation * z)) < 1e-6);
+                assert!(arm.chain.within_limits(q));
+                assert!(arm.chain.manipulability(q).unwrap() >= thr);
+                assert!(arm.is_clear(&scene, &world_from_base, &stop, q));
+            }
+            let dwell = p.solution.dwell_s[c];
+            assert!(dwell >= seg.joints.min_dwell_s * (1.0 - 1e-9));
+            for w in seg.joints.timed(dwell).windows(2) {
+                for (j, joint) in arm.chain.joints.iter().enumerate() {
+                    let speed = (w[1].1[j] - w[0].1[j]).abs() / (w[1].0 - w[0].0);
+                    assert!(
+                        speed <= joint.max_speed_rad_per_s * (1.0 + 1e-9),
+                        "{name}: joint {j} at {speed} rad/s"
+                    );
+                }
+            }
+        }
         let s = output::summarize(&scene, &p, 1e-3);
         let named: usize = s.objects.iter().map(|o| o.unreachable_points).sum();
         assert_eq!(
