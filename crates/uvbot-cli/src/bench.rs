@@ -129,6 +129,55 @@ fn kinematics() -> Result<()> {
             poses.len()
         );
     }
+    // the roll-free IK the planner uses, and the reachability map
+    let facings: Vec<_> = poses
+        .iter()
+        .map(|p| {
+            let h = p * chain.flange_from_head;
+            uvbot_kinematics::Facing {
+                position_m: h.translation.vector,
+                facing: h.rotation * uvbot_core::Vector3::z(),
+            }
+        })
+        .collect();
+    let s = uvbot_kinematics::IkSettings::default();
+    let t = Instant::now();
+    let mut solved = 0;
+    for f in &facings {
+        solved += usize::from(!chain.ik_facing(f, &[], &s)?.is_empty());
+    }
+    let ik_s = t.elapsed().as_secs_f64() / facings.len() as f64;
+    println!(
+        "IK TM5-700 roll-free (up to 8 branches): {:.1} µs per solve, {solved} of {} solved",
+        1e6 * ik_s,
+        facings.len()
+    );
+    let settings = uvbot_kinematics::ReachSettings::default();
+    let t = Instant::now();
+    let map = uvbot_kinematics::ReachMap::build(&chain, &settings)?;
+    let build_s = t.elapsed().as_secs_f64();
+    let bytes = serde_json::to_string(&map)?.len();
+    let t = Instant::now();
+    let mut reached = 0;
+    let reps = 100;
+    for _ in 0..reps {
+        for f in &facings {
+            reached += usize::from(map.lookup(f).0 >= settings.min_manipulability);
+        }
+    }
+    let lookup_s = t.elapsed().as_secs_f64() / (reps * facings.len()) as f64;
+    println!(
+        "reach map ({} cm, {}°): {} nodes built in {:.1} s, {:.1} MB as JSON; lookup {:.2} µs ({:.0}× faster than IK), {} of {} reached",
+        100.0 * settings.cell_m,
+        settings.direction_step_deg,
+        map.len(),
+        build_s,
+        bytes as f64 / 1e6,
+        1e6 * lookup_s,
+        ik_s / lookup_s,
+        reached / reps,
+        facings.len()
+    );
     Ok(())
 }
 

@@ -254,7 +254,10 @@ fn card_notes(scene: &Scene, cards: &[f64], plan: Option<&crate::Plan>) -> Vec<C
                     .points
                     .iter()
                     .enumerate()
-                    .filter(|(_, p)| p.object as usize == card.object)
+                    // on the card's object, on the card's side of it
+                    .filter(|(_, p)| {
+                        p.object as usize == card.object && p.normal.dot(&card.normal) > 0.7
+                    })
                     .map(|(k, p)| (k, (p.position_m - card.position_m).norm()))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 match nearest {

@@ -211,7 +211,10 @@ pub struct DoseFile {
     pub ocr_threshold_mj_per_cm2: f64,
     /// Shortest dwell per arm segment, s. Default 0.1 (Algorithm 1).
     pub min_segment_dwell_s: f64,
-    /// Longest dwell per arm segment, s (the slowest useful sweep, 1 cm/s over 10 cm). Default 10.
+    /// Longest dwell per arm segment, s. Default 30 (3.3 mm/s over 10 cm):
+    /// a narrow face swept by a single row, such as the top of a bed rail,
+    /// needs ≈ 70 s of the head near each point to reach 22 mJ/cm², more
+    /// than a 10 s cap allows over the few segments that light it.
     pub max_segment_dwell_s: f64,
     /// Longest back-lamp dwell at one stop, s. Default 300.
     pub max_stop_dwell_s: f64,
@@ -225,7 +228,7 @@ impl Default for DoseFile {
             hcr_threshold_mj_per_cm2: 25.0,
             ocr_threshold_mj_per_cm2: 5.0,
             min_segment_dwell_s: 0.1,
-            max_segment_dwell_s: 10.0,
+            max_segment_dwell_s: 30.0,
             max_stop_dwell_s: 300.0,
         }
     }
