@@ -46,7 +46,7 @@ pub fn run(
             .legs
             .iter()
             .filter(|l| l.status != LegStatus::Reached)
-            .map(|l| format!("{}→{} {:?}", l.from, l.to, l.status))
+            .map(|l| format!("{}→{} {:?} after {}", l.from, l.to, l.status, l.attempts))
             .collect();
         println!(
             "{:<10} {:>6.1}% {:>6.1}% {:>8}   {:>8} {:>8} {:>8} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
@@ -62,7 +62,11 @@ pub fn run(
             100.0 * c.area_share,
             reached,
             m.legs.len(),
-            if failed.is_empty() { String::new() } else { format!(" ({})", failed.join(", ")) }
+            if failed.is_empty() {
+                String::new()
+            } else {
+                format!(" ({}; {} stops missed, not dosed)", failed.join(", "), m.missed_stops)
+            }
         );
     }
     for (id, access) in room.hotspot_access(scene, &uvbot_arm::Arm::for_robot(&scene.robot)?) {

@@ -105,18 +105,26 @@ pub struct LegSummary {
     pub to: usize,
     /// The pose it drives to, `[x, y, yaw]`.
     pub goal: [f64; 3],
-    /// Outcome.
+    /// Outcome (of the last attempt).
     pub status: LegStatus,
-    /// Simulated time, s.
+    /// Times it was driven ([`LEG_ATTEMPTS`] at most).
+    pub attempts: usize,
+    /// Whether, having failed, the robot drove back along its track to
+    /// where the leg began (its time is in `time_s`).
+    pub retraced: bool,
+    /// Simulated time, all attempts, s.
     pub time_s: f64,
-    /// A* path length, m.
+    /// A* path length (of the last attempt), m.
     pub path_length_m: f64,
     /// Final position error, m.
     pub final_error_m: f64,
     /// Final heading error, rad.
     pub final_error_rad: f64,
-    /// The driven poses, every 5th control step.
+    /// The driven poses (backing out of the last stop, the attempts, any
+    /// retrace), every 5th control step, starting where the last leg ended.
     pub trajectory: Vec<[f64; 3]>,
+    /// Where the robot came to rest, `[x, y, yaw]`.
+    pub end: [f64; 3],
 }
 
 /// Coverage on cards and surface points.
@@ -160,6 +168,9 @@ pub struct Mission {
     pub stop_uv_s: Vec<f64>,
     /// Whether the order is provably optimal.
     pub tour_exact: bool,
+    /// Stops the robot never reached within tolerance (after its retries):
+    /// nothing is disinfected there.
+    pub missed_stops: usize,
     /// The legs, start → stops → start.
     pub legs: Vec<LegSummary>,
     /// Lamps on, s.
@@ -210,6 +221,12 @@ pub struct CardNote {
 pub enum CardWhy {
     /// The robot runs a fixed path and time, not a plan (Towerbot).
     FixedTime,
+    /// The plan doses it, but the robot did not get to some of its stops
+    /// (driving failed after its retries), so it was not.
+    StopsMissed {
+        /// Stops missed in the mission.
+        missed: usize,
+    },
     /// The surface under the card is one no column can dose to its target:
     /// the arm's sweep of the object leaves it out (the object's unswept
     /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do
@@ -233,10 +250,15 @@ pub enum CardWhy {
 }
 
 /// The notes of the cards below threshold. `plan` is `None` for a robot
-/// that runs no plan.
-fn card_notes(scene: &Scene, cards: &[f64], plan: Option<&crate::Plan>) -> Vec<CardNote> {
+/// that runs no plan; `missed` is how many of its stops were not reached.
+fn card_notes(
+    scene: &Scene,
+    cards: &[f64],
+    plan: Option<&crate::Plan>,
+    missed: usize,
+) -> Vec<CardNote> {
     let mut out = Vec::new();
-    for (card, &d) in scene.cards.iter().zip(cards) {
+    for (k, (card, &d)) in scene.cards.iter().zip(cards).enumerate() {
         let obj = &scene.objects[card.object];
         let thr = if obj.hotspot {
             scene.standards.hcr_threshold_j_per_m2
@@ -248,6 +270,9 @@ fn card_notes(scene: &Scene, cards: &[f64], plan: Option<&crate::Plan>) -> Vec<C
         }
         let why = match plan {
             None => CardWhy::FixedTime,
+            Some(plan) if missed > 0 && plan.card_dose_j_per_m2[k] >= thr => {
+                CardWhy::StopsMissed { missed }
+            }
             Some(plan) => {
                 let nearest = plan
                     .points
@@ -310,6 +335,10 @@ impl std::fmt::Display for CardWhy {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             CardWhy::FixedTime => write!(f, "fixed path and time, shadowed or too far"),
+            CardWhy::StopsMissed { missed } => write!(
+                f,
+                "planned above it, but {missed} stops the robot could not drive to were not dosed"
+            ),
             CardWhy::NotReached { unswept } => {
                 write!(f, "the surface under it cannot reach its target even with every column at its dwell cap (the object's sweep leaves out: {unswept})")
             }
@@ -591,13 +620,30 @@ pub fn tower_tubes(t: &TowerSettings) -> Vec<Tube> {
         .collect()
 }
 
-/// Orders the stops and drives the loop start → stops → start; gives the
-/// visiting order (indices into `stops`).
-fn drive_tour(
-    room: &Room,
-    stops: &[Pose2],
-    settings: &MissionSettings,
-) -> (Vec<usize>, bool, Vec<LegSummary>, f64) {
+/// How many times a leg is driven before its stop counts as missed: the
+/// first attempt, then retries from wherever the robot came to rest (as a
+/// navigation stack's recovery would).
+pub const LEG_ATTEMPTS: usize = 3;
+
+/// The tour as driven.
+struct Driven {
+    /// Visiting order (indices into the stops).
+    order: Vec<usize>,
+    /// Whether the order is provably optimal.
+    exact: bool,
+    /// The legs, each with its retries folded in.
+    legs: Vec<LegSummary>,
+    /// Driving time, s.
+    drive_s: f64,
+    /// Per stop (indices into the stops): the robot never got there within
+    /// tolerance, so it does not disinfect there.
+    missed: Vec<bool>,
+}
+
+/// Orders the stops and drives the loop start → stops → start on the true
+/// robot state: each leg starts where the last one ended; a leg that ends
+/// off its goal is driven again from there, up to [`LEG_ATTEMPTS`] times.
+fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSettings) -> Driven {
     let grid = room.grid();
     let mut nodes = vec![room.start];
     nodes.extend_from_slice(stops);
@@ -636,34 +682,94 @@ fn drive_tour(
     let mut total = 0.0;
     let mut order = t.order.clone();
     order.push(0);
+    let mut missed = vec![false; stops.len()];
+    let mut at = nodes[order[0]];
+    // how to leave the stop the robot is parked at: back out along the way
+    // it came (collision-free, the same time) to the nearest pose where it
+    // can turn on the spot
+    let mut undock: Option<(Vec<Pose2>, f64)> = None;
+    let dt = 1.0 / settings.dwa.control_rate_hz;
     for w in order.windows(2) {
-        let leg = drive(
-            &grid,
-            &room.footprint,
-            nodes[w[0]],
-            nodes[w[1]],
-            &settings.dwa,
-        );
-        total += leg.time_s;
+        let goal = nodes[w[1]];
+        let mut time_s = 0.0;
+        let mut trajectory = Vec::new();
+        if let Some((back, t)) = undock.take() {
+            time_s += t;
+            trajectory.extend(back.iter().step_by(5).map(|p| [p.x_m, p.y_m, p.yaw_rad]));
+            at = back[back.len() - 1];
+        }
+        let undock_s = time_s;
+        let leg_traj_from = trajectory.len();
+        let leg_start = at;
+        let mut attempts = 0;
+        let leg = loop {
+            attempts += 1;
+            let leg = drive(&grid, &room.footprint, at, goal, &settings.dwa);
+            time_s += leg.time_s;
+            trajectory.extend(
+                leg.trajectory
+                    .iter()
+                    .step_by(5)
+                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+            );
+            if let Some(end) = leg.trajectory.last() {
+                at = *end;
+            }
+            if leg.status == LegStatus::Reached {
+                let collides = |p: &Pose2| {
+                    room.footprint
+                        .collides(&room.map, &room.field, p.x_m, p.y_m, p.yaw_rad)
+                };
+                let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &collides);
+                let back: Vec<Pose2> = leg.trajectory[i..].iter().rev().copied().collect();
+                let t = (back.len() - 1) as f64 * dt;
+                undock = Some((back, t));
+            }
+            let retry = matches!(leg.status, LegStatus::Stuck);
+            if leg.status == LegStatus::Reached || !retry || attempts >= LEG_ATTEMPTS {
+                break leg;
+            }
+        };
+        let mut retraced = false;
+        if leg.status != LegStatus::Reached {
+            if w[1] > 0 {
+                missed[w[1] - 1] = true;
+            }
+            // recovery: drive back along the poses just driven (collision-free
+            // by construction, the controls reversed, the same time) to where
+            // the leg began, and go on from there
+            if leg_start.distance(&at) > 1e-9 || (leg_start.yaw_rad - at.yaw_rad).abs() > 1e-9 {
+                time_s += time_s - undock_s;
+                let back: Vec<[f64; 3]> =
+                    trajectory[leg_traj_from..].iter().rev().copied().collect();
+                trajectory.extend(back);
+                at = leg_start;
+                retraced = true;
+            }
+        }
+        total += time_s;
         legs.push(LegSummary {
             from: w[0],
             to: w[1],
-            goal: [nodes[w[1]].x_m, nodes[w[1]].y_m, nodes[w[1]].yaw_rad],
+            goal: [goal.x_m, goal.y_m, goal.yaw_rad],
             status: leg.status,
-            time_s: leg.time_s,
+            attempts,
+            retraced,
+            time_s,
             path_length_m: leg.path_length_m,
             final_error_m: leg.final_error_m,
             final_error_rad: leg.final_error_rad,
-            trajectory: leg
-                .trajectory
-                .iter()
-                .step_by(5)
-                .map(|p| [p.x_m, p.y_m, p.yaw_rad])
-                .collect(),
+            trajectory,
+            end: [at.x_m, at.y_m, at.yaw_rad],
         });
     }
-    let visited: Vec<usize> = t.order[1..].iter().map(|&k| k - 1).collect();
-    (visited, t.exact, legs, total)
+    Driven {
+        order: t.order[1..].iter().map(|&k| k - 1).collect(),
+        exact: t.exact,
+        legs,
+        drive_s: total,
+        missed,
+    }
 }
 
 fn coverage(
@@ -736,7 +842,32 @@ pub fn run(
             let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
             let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
             let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
-            let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+            let driven = drive_tour(room, &stops, settings);
+            let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
+            // a stop the robot never reached disinfects nothing: its columns
+            // are off in what is evaluated
+            let mut dwell = plan.solution.dwell_s.clone();
+            for (c, col) in plan.columns.iter().enumerate() {
+                let stop = match *col {
+                    crate::Column::Stop(k) => k,
+                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
+                };
+                if driven.missed[stop] {
+                    dwell[c] = 0.0;
+                }
+            }
+            let any_missed = driven.missed.iter().any(|m| *m);
+            let (point_dose, card_dose) = if any_missed {
+                (
+                    plan.matrix.mul(&dwell),
+                    crate::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
+                )
+            } else {
+                (
+                    plan.point_dose_j_per_m2.clone(),
+                    plan.card_dose_j_per_m2.clone(),
+                )
+            };
             // lamps-on time per stop: the stop column where there is one
             // (the arm sweeps inside it), else the arm's dwell there
             let mut at_stop = vec![0.0; stops.len()];
@@ -746,9 +877,9 @@ pub fn run(
                 .any(|c| matches!(c, crate::Column::Stop(_)));
             for (c, col) in plan.columns.iter().enumerate() {
                 match *col {
-                    crate::Column::Stop(k) => at_stop[k] = plan.solution.dwell_s[c],
+                    crate::Column::Stop(k) => at_stop[k] = dwell[c],
                     crate::Column::Segment(j) if !has_stops => {
-                        at_stop[plan.arm.segments[j].stop] += plan.solution.dwell_s[c]
+                        at_stop[plan.arm.segments[j].stop] += dwell[c]
                     }
                     crate::Column::Segment(_) => {}
                 }
@@ -759,7 +890,7 @@ pub fn run(
             let v = scene.robot.max_head_speed_m_per_s;
             let mut transit = 0.0;
             for w in plan.arm.segments.windows(2) {
-                if w[0].stop == w[1].stop {
+                if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
                     let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
                     transit += (gap / v)
                         .max(kinematics.transit_s(&w[0].joints.q_end(), &w[1].joints.q_start()));
@@ -768,23 +899,19 @@ pub fn run(
             let mut per_object = vec![0.0; scene.objects.len()];
             for (c, col) in plan.columns.iter().enumerate() {
                 if let crate::Column::Segment(k) = col {
-                    per_object[plan.arm.segments[*k].object] += plan.solution.dwell_s[c];
+                    per_object[plan.arm.segments[*k].object] += dwell[c];
                 }
             }
-            let uv = plan.uv_time_s();
-            let cov = coverage(
-                scene,
-                &plan.points,
-                &plan.point_dose_j_per_m2,
-                &plan.card_dose_j_per_m2,
-            );
+            let uv: f64 = at_stop.iter().sum();
+            let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
             Ok(Mission {
                 robot,
                 start: room.start,
                 stops: order.iter().map(|&k| stops[k]).collect(),
                 stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
                 tour_exact: exact,
-                legs,
+                missed_stops: order.iter().filter(|&&k| driven.missed[k]).count(),
+                legs: driven.legs,
                 uv_time_s: uv,
                 drive_time_s: drive_s,
                 arm_transit_s: transit,
@@ -796,7 +923,7 @@ pub fn run(
                     .filter(|(_, t)| **t > 0.0)
                     .map(|(o, t)| (o.id.clone(), *t))
                     .collect(),
-                card_dose_j_per_m2: plan.card_dose_j_per_m2.clone(),
+                card_dose_j_per_m2: card_dose.clone(),
                 coverage: cov,
                 status: format!("{:?}", plan.solution.status),
                 unreachable_points: plan.solution.unreachable_rows.len(),
@@ -815,7 +942,12 @@ pub fn run(
                 },
                 inaccessible_hotspots: inaccessible(scene, room, &kinematics),
                 points: plan.points.points.len(),
-                card_notes: card_notes(scene, &plan.card_dose_j_per_m2, Some(&plan)),
+                card_notes: card_notes(
+                    scene,
+                    &card_dose,
+                    Some(&plan),
+                    driven.missed.iter().filter(|m| **m).count(),
+                ),
             })
         }
     }
@@ -881,7 +1013,8 @@ fn run_tower(
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
     let stops = tower_stops(room, t);
-    let (order, exact, legs, drive_s) = drive_tour(room, &stops, settings);
+    let driven = drive_tour(room, &stops, settings);
+    let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
     let tubes = tower_tubes(t);
     let emitters: Vec<Emitter> = visited
@@ -898,7 +1031,11 @@ fn run_tower(
             )
         })
         .collect();
-    let dwell = vec![t.stop_time_s; emitters.len()];
+    // a stop never reached is not lit
+    let dwell: Vec<f64> = order
+        .iter()
+        .map(|&k| if driven.missed[k] { 0.0 } else { t.stop_time_s })
+        .collect();
     progress.stage("sampling surfaces", 1);
     let points = uvbot_surface::sample_scene(scene);
     progress.finish();
@@ -923,10 +1060,11 @@ fn run_tower(
     Ok(Mission {
         robot: RobotKind::Towerbot,
         start: room.start,
-        stop_uv_s: vec![t.stop_time_s; visited.len()],
+        stop_uv_s: dwell.clone(),
         stops: visited,
         tour_exact: exact,
-        legs,
+        missed_stops: driven.missed.iter().filter(|m| **m).count(),
+        legs: driven.legs,
         uv_time_s: uv,
         drive_time_s: drive_s,
         arm_transit_s: 0.0,
@@ -939,6 +1077,6 @@ fn run_tower(
         unreachable_by_object: Vec::new(),
         inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
-        card_notes: card_notes(scene, &cards, None),
+        card_notes: card_notes(scene, &cards, None, 0),
     })
 }

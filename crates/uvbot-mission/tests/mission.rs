@@ -47,8 +47,23 @@ fn three_robots_on_the_clinic_room() {
         assert!(c.hotspot_cards_ok <= c.hotspot_cards && c.cards_ok <= c.cards);
         assert!((0.0..=1.0).contains(&c.area_share) && (0.0..=1.0).contains(&c.hotspot_area_share));
         if robot == RobotKind::Towerbot {
-            assert!((m.uv_time_s - settings.tower.stop_time_s * m.stops.len() as f64).abs() < 1e-9);
+            let lit = (m.stops.len() - m.missed_stops) as f64;
+            assert!((m.uv_time_s - settings.tower.stop_time_s * lit).abs() < 1e-9);
         }
+        // the true state carries over: each leg starts where the last ended
+        assert_eq!(
+            m.legs[0].trajectory[0],
+            [room.start.x_m, room.start.y_m, room.start.yaw_rad]
+        );
+        for w in m.legs.windows(2) {
+            assert_eq!(w[1].trajectory[0], w[0].end);
+        }
+        let missed = m
+            .legs
+            .iter()
+            .filter(|l| l.status != LegStatus::Reached && l.to != 0)
+            .count();
+        assert_eq!(missed, m.missed_stops);
         // same seed, same mission, byte for byte
         let again = run(&scene, &room, robot, &settings, &()).unwrap();
         assert_eq!(

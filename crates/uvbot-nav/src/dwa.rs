@@ -97,6 +97,10 @@ pub struct Leg {
     pub final_error_m: f64,
     /// Heading error at the end, rad.
     pub final_error_rad: f64,
+    /// Index into `trajectory` where the parking manoeuvre began, if it
+    /// did: backing out along the poses from there is how the robot leaves
+    /// the stop again.
+    pub parking_from: Option<usize>,
 }
 
 /// Advances a pose along the arc of `(v, w)` for `dt`.
@@ -133,6 +137,7 @@ pub fn drive(
         trajectory: vec![start],
         final_error_m: start.distance(&goal),
         final_error_rad: wrap_angle(goal.yaw_rad - start.yaw_rad).abs(),
+        parking_from: None,
     };
     if collides(&start) {
         leg.status = LegStatus::StartOccupied;
@@ -141,6 +146,23 @@ pub fn drive(
     if collides(&goal) {
         leg.status = LegStatus::GoalOccupied;
         return leg;
+    }
+    // a goal a short straight move away (e.g. the next stop along the same
+    // wall): turn, drive straight, turn, if every step of that is clear
+    if start.distance(&goal) <= DIRECT_M {
+        if let Some(direct) = park_directly(start, goal, s, &collides) {
+            leg.final_error_m = direct.last().map_or(0.0, |p| p.distance(&goal));
+            leg.final_error_rad = direct
+                .last()
+                .map_or(0.0, |p| wrap_angle(goal.yaw_rad - p.yaw_rad).abs());
+            leg.time_s = (direct.len() - 1) as f64 / s.control_rate_hz;
+            leg.driven_m = direct.windows(2).map(|w| w[0].distance(&w[1])).sum();
+            leg.path_length_m = start.distance(&goal);
+            leg.path_m = vec![[start.x_m, start.y_m], [goal.x_m, goal.y_m]];
+            leg.parking_from = Some(0);
+            leg.trajectory = direct;
+            return leg;
+        }
     }
     // where the goal is too tight to turn on, park through a pre-goal on
     // the goal's heading line where turning is possible, and drive the last
@@ -221,6 +243,9 @@ pub fn drive(
             leaving = None;
         }
         parking |= leaving.is_none() && pose.distance(&first) < PARK_RADIUS_M;
+        if parking && leg.parking_from.is_none() {
+            leg.parking_from = Some(leg.trajectory.len() - 1);
+        }
         let (cv, cw) = if let Some(e) = leaving {
             // out of a tight start: straight along its heading line
             park(&pose, &e, v, w, dt, s)
@@ -315,20 +340,45 @@ pub fn drive(
     leg
 }
 
+/// Whether the chassis can turn on the spot at `p`: free at 16 headings.
+pub fn turnable(p: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> bool {
+    (0..16).all(|k| {
+        !collides(&Pose2::new(
+            p.x_m,
+            p.y_m,
+            k as f64 * std::f64::consts::TAU / 16.0,
+        ))
+    })
+}
+
+/// Where to back out to from the end of a driven trajectory: the pose
+/// nearest its end (a few steps further back, for a margin, where they are
+/// also turnable) at which the chassis can turn on the spot; its start if
+/// none is. Driving the trajectory backwards to it is collision-free.
+pub fn backout_index(trajectory: &[Pose2], collides: &dyn Fn(&Pose2) -> bool) -> usize {
+    const MARGIN_STEPS: usize = 5;
+    let Some(last) = (0..trajectory.len())
+        .rev()
+        .find(|&i| turnable(&trajectory[i], collides))
+    else {
+        return 0;
+    };
+    let mut best = last;
+    for i in (last.saturating_sub(MARGIN_STEPS)..last).rev() {
+        if !turnable(&trajectory[i], collides) {
+            break;
+        }
+        best = i;
+    }
+    best
+}
+
 /// The nearest pose on `pose`'s heading line (up to 3 m ahead or behind,
 /// same heading) where the chassis can turn on the spot and that is
 /// reached from `pose` by a straight, collision-free move; `pose` itself
 /// if it is turnable. Tight stops are approached and left through it.
 pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose2> {
-    let turnable = |p: &Pose2| {
-        (0..16).all(|k| {
-            !collides(&Pose2::new(
-                p.x_m,
-                p.y_m,
-                k as f64 * std::f64::consts::TAU / 16.0,
-            ))
-        })
-    };
+    let turnable = |p: &Pose2| turnable(p, collides);
     if turnable(pose) {
         return Some(*pose);
     }
@@ -405,6 +455,47 @@ fn brake(v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
 
 /// Within this distance of the goal the controller parks.
 const PARK_RADIUS_M: f64 = 0.25;
+
+/// Goals at most this far away are first tried by parking alone, m.
+const DIRECT_M: f64 = 1.0;
+
+/// The parking manoeuvre alone from `start` to `goal`, simulated on the
+/// true state; `None` if any step (or braking from it) would collide or it
+/// does not arrive within tolerance in time.
+fn park_directly(
+    start: Pose2,
+    goal: Pose2,
+    s: &DwaSettings,
+    collides: &dyn Fn(&Pose2) -> bool,
+) -> Option<Vec<Pose2>> {
+    let dt = 1.0 / s.control_rate_hz;
+    let limit = 20.0 + 4.0 * start.distance(&goal) / s.max_reverse_m_per_s.min(s.max_speed_m_per_s);
+    let (mut pose, mut v, mut w, mut t) = (start, 0.0f64, 0.0f64, 0.0);
+    let mut out = vec![start];
+    loop {
+        if pose.distance(&goal) <= s.goal_tolerance_m
+            && wrap_angle(goal.yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
+            && v.abs() < 1e-9
+            && w.abs() < 1e-9
+        {
+            return Some(out);
+        }
+        if t > limit {
+            return None;
+        }
+        let cmd = park(&pose, &goal, v, w, dt, s);
+        if !stops_safely(&pose, cmd, dt, s, collides) {
+            return None;
+        }
+        let next = step(pose, cmd.0, cmd.1, dt);
+        if collides(&next) {
+            return None;
+        }
+        (pose, v, w) = (next, cmd.0, cmd.1);
+        t += dt;
+        out.push(pose);
+    }
+}
 
 /// A command toward `target` within the acceleration limits.
 fn limited(v: f64, w: f64, tv: f64, tw: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {

@@ -250,6 +250,17 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
                     "collision at {p:?}"
                 );
             }
+            // backing out: to a turnable pose of the trajectory, the nearest
+            // one to its end (within the margin), or to its start
+            let collides = |p: &Pose2| fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad);
+            let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &collides);
+            if i > 0 || uvbot_nav::dwa::turnable(&leg.trajectory[0], &collides) {
+                assert!(uvbot_nav::dwa::turnable(&leg.trajectory[i], &collides));
+            }
+            let later = (i + 6..leg.trajectory.len())
+                .filter(|&k| uvbot_nav::dwa::turnable(&leg.trajectory[k], &collides))
+                .count();
+            assert_eq!(later, 0, "a turnable pose nearer the end was skipped");
             match leg.status {
                 LegStatus::Reached => {
                     reached += 1;

@@ -488,7 +488,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     let _ = write!(
         html,
         "<section id=\"table\"><h2>Coverage and execution time</h2>\n<table>\n<tr><th>robot</th><th>HCR</th><th>OCR</th><th>ET</th>\
-         <th>UV</th><th>driving</th><th>arm transit</th><th>stops</th><th>legs reached</th><th>hotspot area ≥ 25</th><th>area ≥ 5</th><th>LP status</th></tr>\n"
+         <th>UV</th><th>driving</th><th>arm transit</th><th>stops</th><th>stops missed</th><th>legs reached</th><th>hotspot area ≥ 25</th><th>area ≥ 5</th><th>LP status</th></tr>\n"
     );
     for m in missions {
         let c = &m.coverage;
@@ -499,7 +499,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             .count();
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td>{:.1} % ({}/{})</td><td>{:.1} % ({}/{})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}/{}</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{:.1} % ({}/{})</td><td>{:.1} % ({}/{})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}/{}</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td></tr>",
             m.robot.name(),
             c.hcr_percent(),
             c.hotspot_cards_ok,
@@ -512,6 +512,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             format_mm_ss(m.drive_time_s),
             format_mm_ss(m.arm_transit_s),
             m.stops.len(),
+            m.missed_stops,
             reached,
             m.legs.len(),
             100.0 * c.hotspot_area_share,
