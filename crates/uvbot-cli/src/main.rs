@@ -224,6 +224,10 @@ fn print_summary(
         s.points, s.segments, s.stops, s.lp_columns
     );
     println!(
+        "arm            {} segments from {} stops: reach map, then IK along each segment, {:.2} s",
+        s.segments, s.stops, t.sweeps_s
+    );
+    println!(
         "dose matrix    {:>8} nonzeros, {} pairs, {} shadow rays, {:.2} s",
         s.lp_nonzeros, st.pairs_evaluated, st.rays_cast, t.matrix_s
     );
