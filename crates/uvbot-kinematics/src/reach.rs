@@ -97,12 +97,16 @@ pub struct ReachMap {
     pub values: Vec<f32>,
 }
 
+/// Version of the map's build and layout: bump it when either changes, so
+/// caches written by an older uvbot are rebuilt, not trusted.
+pub const MAP_FORMAT: u32 = 1;
+
 /// A stable key of what the map depends on: the joints, the tool and the
 /// settings (FNV-1a over their serialized form; the mount does not matter,
 /// the map is in the arm's base frame).
 pub fn chain_key(chain: &Chain, settings: &ReachSettings) -> u64 {
     let text = format!(
-        "{}|{}|{}",
+        "v{MAP_FORMAT}|{}|{}|{}",
         serde_json::to_string(&chain.joints).unwrap_or_default(),
         serde_json::to_string(&chain.flange_from_head).unwrap_or_default(),
         serde_json::to_string(settings).unwrap_or_default()
