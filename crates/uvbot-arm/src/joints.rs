@@ -17,6 +17,12 @@ pub const FOLLOW_STEP_M: f64 = 0.02;
 /// Largest joint change between two check points 2 cm apart: more is a
 /// branch flip (or a pass near a singularity), rad.
 pub const MAX_JOINT_STEP_RAD: f64 = 0.25;
+/// Collision checks along a joint-space move: one per this much travel of
+/// the joint that moves most, rad (≤ 4 cm at the arm's full reach).
+pub const MOVE_CHECK_RAD: f64 = 0.05;
+/// The arm's home: upright (the TM5-700's zero pose), the way out of a
+/// move that would otherwise sweep through something.
+pub const HOME: [f64; 6] = [0.0; 6];
 
 /// Why the arm could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -206,6 +212,21 @@ impl Arm {
                 collided = true;
                 continue;
             }
+            // the arm gets there from where it is: straight in joint space,
+            // else by way of the upright home pose
+            let approach = match previous {
+                None => Vec::new(),
+                Some(p) if self.moves_clear(p, &q0, clear) => Vec::new(),
+                Some(p)
+                    if self.moves_clear(p, &HOME, clear) && self.moves_clear(&HOME, &q0, clear) =>
+                {
+                    vec![HOME]
+                }
+                Some(_) => {
+                    collided = true;
+                    continue;
+                }
+            };
             let mut q = vec![q0];
             for pose in &poses[1..] {
                 let last = q[q.len() - 1];
@@ -219,7 +240,7 @@ impl Arm {
                 if (0..6).any(|k| (next[k] - last[k]).abs() > MAX_JOINT_STEP_RAD) {
                     continue 'start;
                 }
-                if !clear(&next) {
+                if !self.moves_clear(&last, &next, clear) {
                     collided = true;
                     continue 'start;
                 }
@@ -238,7 +259,11 @@ impl Arm {
                 })
                 .fold(0.0, f64::max)
                 * steps as f64;
-            return Ok(JointMotion { q, min_dwell_s });
+            return Ok(JointMotion {
+                approach,
+                q,
+                min_dwell_s,
+            });
         }
         Err(if collided {
             FollowFailure::ArmCollision
@@ -293,6 +318,35 @@ impl Arm {
         true
     }
 
+    /// Whether the straight joint-space move from `a` to `b` is clear at
+    /// `b` and at every [`MOVE_CHECK_RAD`] of the largest joint's travel
+    /// in between (`a` itself is taken as checked).
+    pub fn moves_clear(
+        &self,
+        a: &[f64; 6],
+        b: &[f64; 6],
+        clear: &dyn Fn(&[f64; 6]) -> bool,
+    ) -> bool {
+        let span = (0..6).map(|k| (b[k] - a[k]).abs()).fold(0.0, f64::max);
+        let n = ((span / MOVE_CHECK_RAD).ceil() as usize).max(1);
+        (1..=n).all(|i| {
+            let t = i as f64 / n as f64;
+            clear(&std::array::from_fn(|k| a[k] + t * (b[k] - a[k])))
+        })
+    }
+
+    /// The arm's moves from `from` through `via` to `to`, in joint space at
+    /// the speed limits, s.
+    pub fn path_transit_s(&self, from: &[f64; 6], via: &[[f64; 6]], to: &[f64; 6]) -> f64 {
+        let mut at = *from;
+        let mut t = 0.0;
+        for q in via.iter().chain(std::iter::once(to)) {
+            t += self.transit_s(&at, q);
+            at = *q;
+        }
+        t
+    }
+
     /// Time to move between two configurations in joint space, every joint
     /// at most at its speed limit, s.
     pub fn transit_s(&self, a: &[f64; 6], b: &[f64; 6]) -> f64 {
@@ -317,6 +371,9 @@ pub enum FollowFailure {
 /// straight path (at most 2 cm apart), joined linearly in joint space.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JointMotion {
+    /// Configurations the arm passes through on its way from the previous
+    /// segment's end to this one's start (empty: straight in joint space).
+    pub approach: Vec<[f64; 6]>,
     /// Joints at each checkpoint, start to end.
     pub q: Vec<[f64; 6]>,
     /// The shortest time the segment can take without a joint exceeding

@@ -892,8 +892,11 @@ pub fn run(
             for w in plan.arm.segments.windows(2) {
                 if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
                     let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
-                    transit += (gap / v)
-                        .max(kinematics.transit_s(&w[0].joints.q_end(), &w[1].joints.q_start()));
+                    transit += (gap / v).max(kinematics.path_transit_s(
+                        &w[0].joints.q_end(),
+                        &w[1].joints.approach,
+                        &w[1].joints.q_start(),
+                    ));
                 }
             }
             let mut per_object = vec![0.0; scene.objects.len()];

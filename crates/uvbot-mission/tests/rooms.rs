@@ -91,6 +91,18 @@ fn both_rooms_meet_every_reachable_target() {
                 assert!(arm.chain.manipulability(q).unwrap() >= thr);
                 assert!(arm.is_clear(&scene, &world_from_base, &stop, q));
             }
+            // the arm's move onto the segment, from the last one at this stop
+            if k > 0 && p.arm.segments[k - 1].stop == seg.stop {
+                let mut at = p.arm.segments[k - 1].joints.q_end();
+                let clear = |q: &[f64; 6]| arm.is_clear(&scene, &world_from_base, &stop, q);
+                for q in seg.joints.approach.iter().chain([&seg.joints.q_start()]) {
+                    assert!(
+                        arm.moves_clear(&at, q, &clear),
+                        "{name}: transit into segment {k} collides"
+                    );
+                    at = *q;
+                }
+            }
             let dwell = p.solution.dwell_s[c];
             assert!(dwell >= seg.joints.min_dwell_s * (1.0 - 1e-9));
             for w in seg.joints.timed(dwell).windows(2) {
