@@ -43,6 +43,8 @@ pub struct SurfacePoints {
     pub points: Vec<SurfacePoint>,
     /// Per object: points dropped by the contact filter.
     pub dropped_contact: Vec<usize>,
+    /// Per object: the area those points stood for, m².
+    pub dropped_contact_m2: Vec<f64>,
 }
 
 impl SurfacePoints {
@@ -58,12 +60,19 @@ impl SurfacePoints {
 
 /// Samples every target object of the scene at `scene.points_per_m2`.
 ///
-/// Each object gets `round(area × density)` points (at least one), drawn from
-/// its own seeded stream, so one object's sampling does not depend on the others.
+/// Boxes and cylinders are sampled *stratified*: each face is cut into
+/// cells of equal area, about one per `1 / density` m², and each cell gets
+/// one point at a seeded random place in it, so no part of a face is
+/// farther from a point than about a cell's diameter (random sampling
+/// leaves holes several times the mean spacing). Meshes get
+/// `round(area × density)` area-weighted random points. Each object draws
+/// from its own seeded stream, so one object's sampling does not depend on
+/// the others.
 pub fn sample_scene(scene: &Scene) -> SurfacePoints {
     let mut out = SurfacePoints {
         points: Vec::new(),
         dropped_contact: vec![0; scene.objects.len()],
+        dropped_contact_m2: vec![0.0; scene.objects.len()],
     };
     for (i, obj) in scene.objects.iter().enumerate() {
         if !obj.target {
@@ -72,18 +81,15 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
         let mut rng = ChaCha8Rng::seed_from_u64(
             scene.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)),
         );
-        let area = surface_area(obj);
-        let n = ((area * scene.points_per_m2).round() as usize).max(1);
-        let share = area / n as f64;
         let target = if obj.hotspot {
             scene.standards.hotspot_target_j_per_m2
         } else {
             scene.standards.other_target_j_per_m2
         };
-        for _ in 0..n {
-            let (p, normal) = sample_object(obj, &mut rng);
+        for (p, normal, share) in sample_stratified(obj, scene.points_per_m2, &mut rng) {
             if is_contact(scene, i, &p, &normal) {
                 out.dropped_contact[i] += 1;
+                out.dropped_contact_m2[i] += share;
                 continue;
             }
             out.points.push(SurfacePoint {
@@ -124,36 +130,113 @@ pub fn is_contact(scene: &Scene, own: usize, p: &Point3, n: &UnitVector3) -> boo
             .any(|(k, o)| k != own && o.contains(&probe))
 }
 
-fn sample_object(obj: &Object, rng: &mut ChaCha8Rng) -> (Point3, UnitVector3) {
+/// Points of one object with their area shares (see [`sample_scene`]).
+fn sample_stratified(
+    obj: &Object,
+    density_per_m2: f64,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(Point3, UnitVector3, f64)> {
+    let mut out = Vec::new();
     match &obj.shape {
+        Shape::Box { .. } => {
+            for t in &obj.triangles {
+                let area = triangle_area(t);
+                let k = ((area * density_per_m2).sqrt().round() as usize).max(1);
+                let share = area / (k * k) as f64;
+                let [a, b, c] = *t;
+                let normal = UnitVector3::new_normalize((b - a).cross(&(c - a)));
+                let at = |i: usize, j: usize| {
+                    a + (b - a) * (i as f64 / k as f64) + (c - a) * (j as f64 / k as f64)
+                };
+                // the k² congruent sub-triangles: k(k+1)/2 upright, k(k-1)/2 inverted
+                for i in 0..k {
+                    for j in 0..k - i {
+                        out.push((
+                            uniform_in(&[at(i, j), at(i + 1, j), at(i, j + 1)], rng),
+                            normal,
+                            share,
+                        ));
+                        if i + j + 2 <= k {
+                            out.push((
+                                uniform_in(&[at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)], rng),
+                                normal,
+                                share,
+                            ));
+                        }
+                    }
+                }
+            }
+        }
         Shape::Cylinder { radius_m, height_m } => {
             let (r, h) = (*radius_m, *height_m);
-            let side = std::f64::consts::TAU * r * h;
-            let cap = std::f64::consts::PI * r * r;
-            let pick = rng.random::<f64>() * (side + 2.0 * cap);
-            let (local, normal) = if pick < side {
-                let a = rng.random::<f64>() * std::f64::consts::TAU;
-                let z = rng.random::<f64>() * h;
-                (
-                    Point3::new(r * a.cos(), r * a.sin(), z),
-                    Vector3::new(a.cos(), a.sin(), 0.0),
-                )
-            } else {
-                let a = rng.random::<f64>() * std::f64::consts::TAU;
-                let rr = r * rng.random::<f64>().sqrt();
-                let top = pick < side + cap;
-                (
-                    Point3::new(rr * a.cos(), rr * a.sin(), if top { h } else { 0.0 }),
-                    Vector3::new(0.0, 0.0, if top { 1.0 } else { -1.0 }),
-                )
+            let tau = std::f64::consts::TAU;
+            let pose = obj.world_from_object;
+            let push = |local: Point3, n: Vector3, share: f64, out: &mut Vec<_>| {
+                out.push((
+                    pose * local,
+                    UnitVector3::new_normalize(pose.rotation * n),
+                    share,
+                ));
             };
-            (
-                obj.world_from_object * local,
-                UnitVector3::new_normalize(obj.world_from_object.rotation * normal),
-            )
+            // the side: a grid over (angle, height) with square-ish cells
+            let side = tau * r * h;
+            let n = (side * density_per_m2).max(1.0);
+            let na = ((n * tau * r / h).sqrt().round() as usize).max(3);
+            let nz = ((n / na as f64).round() as usize).max(1);
+            let share = side / (na * nz) as f64;
+            for ia in 0..na {
+                for iz in 0..nz {
+                    let a = tau * (ia as f64 + rng.random::<f64>()) / na as f64;
+                    let z = h * (iz as f64 + rng.random::<f64>()) / nz as f64;
+                    push(
+                        Point3::new(r * a.cos(), r * a.sin(), z),
+                        Vector3::new(a.cos(), a.sin(), 0.0),
+                        share,
+                        &mut out,
+                    );
+                }
+            }
+            // the caps: rings of equal area, each cut into sectors
+            let cap = std::f64::consts::PI * r * r;
+            let n = (cap * density_per_m2).max(1.0);
+            let rings = ((n / std::f64::consts::PI).sqrt().round() as usize).max(1);
+            for (z, nz) in [(h, 1.0), (0.0, -1.0)] {
+                for ir in 0..rings {
+                    // ring ir spans r² in [ir, ir+1] / rings; sectors keep cells square-ish
+                    let sectors = (((2 * ir + 1) as f64 * n / (rings * rings) as f64).round()
+                        as usize)
+                        .max(1);
+                    let share = cap / rings as f64 / sectors as f64;
+                    for is in 0..sectors {
+                        let rr = r * ((ir as f64 + rng.random::<f64>()) / rings as f64).sqrt();
+                        let a = tau * (is as f64 + rng.random::<f64>()) / sectors as f64;
+                        push(
+                            Point3::new(rr * a.cos(), rr * a.sin(), z),
+                            Vector3::new(0.0, 0.0, nz),
+                            share,
+                            &mut out,
+                        );
+                    }
+                }
+            }
         }
-        _ => sample_triangles(&obj.triangles, rng),
+        Shape::Mesh { .. } => {
+            let area = surface_area(obj);
+            let n = ((area * density_per_m2).round() as usize).max(1);
+            for _ in 0..n {
+                let (p, normal) = sample_triangles(&obj.triangles, rng);
+                out.push((p, normal, area / n as f64));
+            }
+        }
     }
+    out
+}
+
+/// A uniform point in a triangle.
+fn uniform_in(t: &[Point3; 3], rng: &mut ChaCha8Rng) -> Point3 {
+    let (r1, r2): (f64, f64) = (rng.random::<f64>().sqrt(), rng.random());
+    let [a, b, c] = *t;
+    Point3::from(a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2))
 }
 
 fn sample_triangles(tris: &[[Point3; 3]], rng: &mut ChaCha8Rng) -> (Point3, UnitVector3) {
@@ -190,8 +273,7 @@ mod tests {
         for (i, obj) in scene.objects.iter().enumerate() {
             let pts: Vec<_> = a.points.iter().filter(|p| p.object as usize == i).collect();
             let kept_area: f64 = pts.iter().map(|p| p.area_m2).sum();
-            let dropped = a.dropped_contact[i] as f64 * surface_area(obj)
-                / (pts.len() + a.dropped_contact[i]) as f64;
+            let dropped = a.dropped_contact_m2[i];
             // area shares add up to the true surface area
             assert!((kept_area + dropped - surface_area(obj)).abs() < 1e-9 * surface_area(obj));
             for p in pts {
@@ -207,6 +289,57 @@ mod tests {
         // boxes standing on the floor lose their bottom face
         let base = scene.object_index("exam-table-base").unwrap();
         assert!(a.dropped_contact[base] > 0);
+    }
+
+    #[test]
+    fn stratified_faces_have_no_large_holes() {
+        // a 1 × 1 × 1 box at 400 points/m²: the largest distance from any
+        // spot of its top to the nearest point, against random sampling of
+        // the same count
+        let src = "name = \"t\"\n[room]\nfloor_polygon_m = [[-5,-5],[5,-5],[5,5],[-5,5]]\nheight_m = 10\n[sampling]\npoints_per_m2 = 400\nseed = 3\n[[objects]]\nid = \"b\"\nclass = \"x\"\nposition_m = [0,0,1]\ngeometry = { type = \"box\", size_m = [1, 1, 1] }\n";
+        let scene = uvbot_scene::parse_scene(src, "t", std::path::Path::new(".")).unwrap();
+        let top: Vec<Point3> = sample_scene(&scene)
+            .points
+            .iter()
+            .filter(|p| p.normal.z > 0.9)
+            .map(|p| p.position_m)
+            .collect();
+        let obj = &scene.objects[0];
+        let top_tris: Vec<[Point3; 3]> = obj
+            .triangles
+            .iter()
+            .filter(|t| (t[1] - t[0]).cross(&(t[2] - t[0])).z > 0.0 && t[0].z > 1.9)
+            .copied()
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let random: Vec<Point3> = (0..top.len())
+            .map(|_| sample_triangles(&top_tris, &mut rng).0)
+            .collect();
+        let hole = |pts: &[Point3]| {
+            let mut worst: f64 = 0.0;
+            for i in 0..=100 {
+                for j in 0..=100 {
+                    let q = Point3::new(-0.5 + i as f64 / 100.0, -0.5 + j as f64 / 100.0, 2.0);
+                    let d = pts
+                        .iter()
+                        .map(|p| (p - q).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    worst = worst.max(d);
+                }
+            }
+            worst
+        };
+        let (strat, rand) = (hole(&top), hole(&random));
+        eprintln!(
+            "largest hole: stratified {:.1} cm, random {:.1} cm ({} points)",
+            100.0 * strat,
+            100.0 * rand,
+            top.len()
+        );
+        assert!((top.len() as f64 - 400.0).abs() <= 40.0, "{}", top.len());
+        // one cell is ≈ 5 cm across (7 cm on its long side)
+        assert!(strat < 0.075, "stratified hole {strat}");
+        assert!(strat < 0.7 * rand, "stratified {strat} vs random {rand}");
     }
 
     #[test]
