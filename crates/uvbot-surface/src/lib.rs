@@ -1,5 +1,6 @@
-//! Surface points: every target object's surface sampled area-uniformly
-//! (seeded), each point with its outward normal, its share of the area,
+//! Surface points: every target object's surface sampled (seeded;
+//! stratified on box and cylinder faces, see [`sample_scene`]), each point
+//! with its outward normal, its share of the area,
 //! its object, its hotspot tag and its dose target.
 //!
 //! Owns: sampling of primitive and mesh surfaces, the contact filter (faces
