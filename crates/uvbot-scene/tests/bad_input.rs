@@ -210,3 +210,22 @@ fn an_arm_mounted_off_the_chassis_top_and_the_old_reach_envelope_are_refused() {
     let e = err(&with_robot("reach_m = 0.9"));
     assert!(e.to_string().contains("reach_m"), "{e}");
 }
+
+#[test]
+fn the_documented_example_scene_parses() {
+    let readme = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/README.md"
+    ))
+    .unwrap();
+    let block = readme
+        .split("```toml\n")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    let s = parse_scene(block, "scenes/README.md", Path::new(".")).unwrap();
+    assert_eq!(s.name, "my-room");
+    assert_eq!(s.standards.max_segment_dwell_s, 30.0);
+}
