@@ -46,6 +46,23 @@ impl Default for IkSettings {
     }
 }
 
+/// Adds `q` to `found` unless one there is within 1e-4 rad of it in the
+/// first `joints` joints; whether `found` now holds `max` solutions.
+fn push_distinct(found: &mut Vec<[f64; 6]>, q: [f64; 6], joints: usize, max: usize) -> bool {
+    let new = found.iter().all(|f| {
+        f[..joints]
+            .iter()
+            .zip(&q[..joints])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            > 1e-4
+    });
+    if new {
+        found.push(q);
+    }
+    found.len() >= max
+}
+
 /// Pose error `[position; rotation vector]` from `current` to `target`, in the base frame.
 fn pose_error(current: &Isometry3, target: &Isometry3) -> Vector6<f64> {
     let dp = target.translation.vector - current.translation.vector;
@@ -75,6 +92,16 @@ impl Chain {
     pub fn manipulability(&self, q: &[f64; 6]) -> Result<f64, KinematicsError> {
         let j = self.jacobian(q)?;
         Ok((j * j.transpose()).determinant().max(0.0).sqrt())
+    }
+
+    /// The solutions sorted by manipulability, best first.
+    fn best_conditioned_first(&self, found: Vec<[f64; 6]>) -> Vec<[f64; 6]> {
+        let mut scored: Vec<(f64, [f64; 6])> = found
+            .into_iter()
+            .map(|q| (self.manipulability(&q).unwrap_or(0.0), q))
+            .collect();
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+        scored.into_iter().map(|(_, q)| q).collect()
     }
 
     /// Brings each joint into its limits by whole turns where it can.
@@ -147,27 +174,12 @@ impl Chain {
                 })
             };
             if let Some(q) = self.descend(target, q0, s) {
-                let new = found.iter().all(|f| {
-                    f.iter()
-                        .zip(&q)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f64::max)
-                        > 1e-4
-                });
-                if new {
-                    found.push(q);
-                    if found.len() >= s.max_solutions {
-                        break;
-                    }
+                if push_distinct(&mut found, q, 6, s.max_solutions) {
+                    break;
                 }
             }
         }
-        let mut scored: Vec<(f64, [f64; 6])> = found
-            .into_iter()
-            .map(|q| (self.manipulability(&q).unwrap_or(0.0), q))
-            .collect();
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-        Ok(scored.into_iter().map(|(_, q)| q).collect())
+        Ok(self.best_conditioned_first(found))
     }
 
     /// The same for the UV head's pose in the chassis frame.
@@ -333,28 +345,12 @@ impl Chain {
                 q
             };
             if let Some(q) = self.descend_facing(&target, q0, s) {
-                let new = found.iter().all(|f| {
-                    f[..5]
-                        .iter()
-                        .zip(&q[..5])
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f64::max)
-                        > 1e-4
-                });
-                if new {
-                    found.push(q);
-                    if found.len() >= s.max_solutions {
-                        break;
-                    }
+                if push_distinct(&mut found, q, 5, s.max_solutions) {
+                    break;
                 }
             }
         }
-        let mut scored: Vec<(f64, [f64; 6])> = found
-            .into_iter()
-            .map(|q| (self.manipulability(&q).unwrap_or(0.0), q))
-            .collect();
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-        Ok(scored.into_iter().map(|(_, q)| q).collect())
+        Ok(self.best_conditioned_first(found))
     }
 
     /// `q` with joint 6 turned so the head's x axis lies along `x_axis`
