@@ -193,6 +193,9 @@ pub struct Mission {
     pub unreachable_points: usize,
     /// Points no column can dose to target, per object id (objects with any).
     pub unreachable_by_object: Vec<(String, usize)>,
+    /// What the arm's sweep leaves out, per object: `(object id, reason,
+    /// segments)`.
+    pub unswept: Vec<(String, String, usize)>,
     /// Hotspot objects the base cannot get to, with why.
     pub inaccessible_hotspots: Vec<(String, Access)>,
     /// Sampled points.
@@ -930,6 +933,18 @@ pub fn run(
                 coverage: cov,
                 status: format!("{:?}", plan.solution.status),
                 unreachable_points: plan.solution.unreachable_rows.len(),
+                unswept: plan
+                    .arm
+                    .unswept
+                    .iter()
+                    .map(|u| {
+                        (
+                            scene.objects[u.object].id.clone(),
+                            u.reason.describe().to_string(),
+                            u.segments,
+                        )
+                    })
+                    .collect(),
                 unreachable_by_object: {
                     let mut n = vec![0usize; scene.objects.len()];
                     for &r in &plan.solution.unreachable_rows {
@@ -1078,6 +1093,7 @@ fn run_tower(
         status: "fixed".into(),
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
+        unswept: Vec::new(),
         inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
         card_notes: card_notes(scene, &cards, None, 0),

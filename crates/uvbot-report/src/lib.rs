@@ -543,6 +543,25 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
+    html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments</th><th>why</th><th>surface points no column can dose</th></tr>\n");
+    for m in missions {
+        for (object, why, segments) in &m.unswept {
+            let points = m
+                .unreachable_by_object
+                .iter()
+                .find(|(o, _)| o == object)
+                .map_or(0, |(_, n)| *n);
+            let _ = writeln!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{}</td></tr>",
+                m.robot.name(),
+                escape(object),
+                segments,
+                escape(why),
+                points,
+            );
+        }
+    }
     html.push_str("</table>\n</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
     html.push_str(&object_bars(missions)?);
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");

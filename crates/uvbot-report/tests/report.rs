@@ -110,6 +110,17 @@ fn report_is_self_contained_with_labelled_plots() {
     }
     assert_eq!(rows, below);
     assert!(below > 0, "the Towerbot leaves cards in shadow");
+    // every unswept part of every arm robot's plan is listed
+    let unswept = html
+        .split("<table id=\"unswept\">")
+        .nth(1)
+        .unwrap()
+        .split("</table>")
+        .next()
+        .unwrap();
+    let listed: usize = missions.iter().map(|m| m.unswept.len()).sum();
+    assert!(listed > 0);
+    assert_eq!(unswept.matches("<tr><td>").count(), listed);
     // deterministic
     assert_eq!(html, uvbot_report::render(&scene, &missions).unwrap());
 }
