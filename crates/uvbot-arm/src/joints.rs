@@ -105,7 +105,7 @@ impl Arm {
     }
 
     /// The heights above the floor the map reaches the head at, m.
-    pub fn height_range_m(&self, _robot: &Robot) -> (f64, f64) {
+    pub fn height_range_m(&self) -> (f64, f64) {
         let (_, lo, hi) = self.map.reached_extent();
         let z0 = self.chain.chassis_from_base.translation.z;
         (z0 + lo, z0 + hi)
@@ -197,15 +197,21 @@ impl Arm {
         let poses: Vec<Isometry3> = (0..=steps)
             .map(|i| start.lerp_slerp(end, i as f64 / steps as f64))
             .collect();
-        let mut starts = Vec::new();
-        if let Some(p) = previous {
-            starts.extend(self.solve(base_from_world, &poses[0], Some(p), false));
-        }
-        let mut fresh = self.solve(base_from_world, &poses[0], previous, true);
-        if let Some(p) = previous {
-            fresh.sort_by(|a, b| self.transit_s(p, a).total_cmp(&self.transit_s(p, b)));
-        }
-        starts.extend(fresh);
+        // the continuation from where the arm is first; the full IK (the
+        // costly part) only if that does not carry the segment
+        let continued = previous
+            .map(|p| self.solve(base_from_world, &poses[0], Some(p), false))
+            .unwrap_or_default();
+        let fresh = || {
+            let mut f = self.solve(base_from_world, &poses[0], previous, true);
+            if let Some(p) = previous {
+                f.sort_by(|a, b| self.transit_s(p, a).total_cmp(&self.transit_s(p, b)));
+            }
+            f
+        };
+        let starts = continued
+            .into_iter()
+            .chain(std::iter::once_with(fresh).flatten());
         let mut collided = false;
         'start: for q0 in starts {
             if !clear(&q0) {

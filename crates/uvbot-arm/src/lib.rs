@@ -265,7 +265,7 @@ pub fn plan_sweeps_where(
             }
         }
         // what is left, by why
-        let (z_lo, z_hi) = arm.height_range_m(robot);
+        let (z_lo, z_hi) = arm.height_range_m();
         let mut left = [0usize; 4];
         for (k, (_, a, b)) in pending.iter().enumerate() {
             if covered[k] {

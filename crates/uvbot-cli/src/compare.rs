@@ -37,11 +37,7 @@ pub fn run(
     );
     for m in &missions {
         let c = &m.coverage;
-        let reached = m
-            .legs
-            .iter()
-            .filter(|l| l.status == LegStatus::Reached)
-            .count();
+        let reached = m.legs_reached();
         let failed: Vec<String> = m
             .legs
             .iter()

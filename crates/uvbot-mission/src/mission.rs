@@ -358,6 +358,16 @@ impl std::fmt::Display for CardWhy {
     }
 }
 
+impl Mission {
+    /// Legs that ended at their goal.
+    pub fn legs_reached(&self) -> usize {
+        self.legs
+            .iter()
+            .filter(|l| l.status == LegStatus::Reached)
+            .count()
+    }
+}
+
 /// The room's map, its distance field, and what they are for.
 pub struct Room {
     /// Planning map.

@@ -17,7 +17,6 @@ use std::fmt::Write as _;
 use plotters::prelude::*;
 use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
 use uvbot_mission::mission::Mission;
-use uvbot_nav::dwa::LegStatus;
 use uvbot_scene::Scene;
 
 /// Cards saturate here, mJ/cm².
@@ -45,6 +44,16 @@ const ROBOT_COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
 ];
+
+/// The label at an integer tick of a category axis, none between.
+fn index_label(labels: &[String], x: f64) -> String {
+    let k = x.round();
+    if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < labels.len() {
+        labels[k as usize].clone()
+    } else {
+        String::new()
+    }
+}
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -246,14 +255,7 @@ fn card_bars(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError>
             .x_desc("card (* on a hotspot)")
             .y_desc("dose (mJ/cm²)")
             .x_labels(n)
-            .x_label_formatter(&|x| {
-                let k = x.round();
-                if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < labels.len() {
-                    labels[k as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&|x| index_label(&labels, *x))
             .disable_x_mesh()
             .draw()
             .map_err(&e)?;
@@ -341,14 +343,7 @@ fn object_bars(missions: &[Mission]) -> Result<String, ReportError> {
             .x_desc("object")
             .y_desc("time (min)")
             .x_labels(n)
-            .x_label_formatter(&|x| {
-                let k = x.round();
-                if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
-                    names[k as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&|x| index_label(&names, *x))
             .disable_x_mesh()
             .draw()
             .map_err(&e)?;
@@ -492,11 +487,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     );
     for m in missions {
         let c = &m.coverage;
-        let reached = m
-            .legs
-            .iter()
-            .filter(|l| l.status == LegStatus::Reached)
-            .count();
+        let reached = m.legs_reached();
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td>{:.1} % ({}/{})</td><td>{:.1} % ({}/{})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}/{}</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td></tr>",
