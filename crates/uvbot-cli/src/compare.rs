@@ -19,9 +19,9 @@ pub fn run(
 ) -> Result<Vec<Mission>> {
     let room = match map {
         None => Room::new(scene)?,
-        Some(yaml) => Room::with_map(scene, uvbot_map::ros::read(yaml)?)?,
+        Some(yaml) => Room::with_map(scene, uvbot_map::ros::read(yaml)?)
+            .with_context(|| format!("driving on the map {}", yaml.display()))?,
     };
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     uvbot_map::ros::write(&room.map, out, "map")?;
     let mut missions = Vec::new();
     for robot in RobotKind::ALL {
@@ -77,7 +77,9 @@ pub fn run(
             .map(|m| m.execution_time_s)
     };
     if let (Some(h), Some(f)) = (et(RobotKind::ArmbotH), et(RobotKind::ArmbotF)) {
-        println!("Armbot-H vs Armbot-F: ET {:+.1} %", 100.0 * (h / f - 1.0));
+        if f > 0.0 {
+            println!("Armbot-H vs Armbot-F: ET {:+.1} %", 100.0 * (h / f - 1.0));
+        }
     }
     for m in &missions {
         for n in &m.card_notes {
@@ -108,10 +110,12 @@ pub fn run(
     }
     let path = out.join("compare.json");
     let text = serde_json::to_string_pretty(&missions)?;
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    uvbot_core::write_atomic(&path, text.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
     let html = uvbot_report::render(scene, &missions)?;
     let path = out.join("report.html");
-    std::fs::write(&path, html).with_context(|| format!("writing {}", path.display()))?;
+    uvbot_core::write_atomic(&path, html.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
     println!(
         "wrote {}/{{report.html, compare.json, map.yaml, map.pgm}}",
         out.display()

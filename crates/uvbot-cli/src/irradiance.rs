@@ -26,11 +26,19 @@ const COLUMNS: [&str; 14] = [
 
 /// Reads the CSV, writes the results (to `output` or stdout).
 pub fn run(input: &Path, output: Option<&Path>) -> Result<()> {
-    let text =
-        std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
+    let bytes = std::fs::read(input).with_context(|| format!("reading {}", input.display()))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        anyhow::anyhow!(
+            "{}:{line}: byte {good} is not valid UTF-8; expected CSV text",
+            input.display()
+        )
+    })?;
     let out = compute(&text, &input.display().to_string())?;
     match output {
-        Some(p) => std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?,
+        Some(p) => uvbot_core::write_atomic(p, out.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?,
         None => print!("{out}"),
     }
     Ok(())
@@ -63,6 +71,13 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
     for (ln, line) in lines {
         let line_no = ln + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() > names.len() {
+            bail!(
+                "{file}:{line_no}: {} cells, but the header names {} columns",
+                cells.len(),
+                names.len()
+            );
+        }
         let mut v = [0.0f64; 14];
         for (k, c) in COLUMNS.iter().enumerate() {
             let cell = cells
@@ -71,10 +86,10 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
             let x: f64 = cell
                 .parse()
                 .ok()
-                .filter(|x: &f64| x.is_finite())
+                .filter(|x: &f64| x.is_finite() && x.abs() <= 1e6)
                 .with_context(|| {
                     format!(
-                        "{file}:{line_no}: column `{c}`: expected a finite number, got `{cell}`"
+                        "{file}:{line_no}: column `{c}`: expected a number in [-1e6, 1e6], got `{cell}`"
                     )
                 })?;
             v[k] = x;
@@ -110,7 +125,7 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
         let exact = tube.irradiance_exact(&p, &n);
         let eq3 = tube.irradiance_eq3(&p, &n);
         if !exact.is_finite() || !eq3.is_finite() {
-            bail!("{file}:{line_no}: the point lies on the tube; irradiance is undefined there");
+            bail!("{file}:{line_no}: the point lies on the tube's axis segment; irradiance is undefined there");
         }
         let _ = writeln!(
             out,
@@ -125,6 +140,66 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Seeded mutations of a good CSV (cells replaced by NaN, ∞, 1e308,
+    /// text; cells and lines added or removed; bytes changed): every case
+    /// is a result or an error naming the file and the line.
+    #[test]
+    fn mutated_csv_ends_in_a_result_or_a_named_error() {
+        let good = "cx,cy,cz,ax,ay,az,length_m,uvc_flux_w,px,py,pz,nx,ny,nz\n0,0,0,1,0,0,0.136,0.9,0,0,-0.3,0,0,1\n0.1,0,0,0,1,0,0.4,4,1,1,1,-1,0,0\n";
+        let odd = [
+            "nan", "inf", "-inf", "1e308", "1e-300", "0", "x", "", "1,2", "-0", "1e6",
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let (mut ok, mut refused) = (0, 0);
+        for case in 0..1500 {
+            let mut lines: Vec<Vec<String>> = good
+                .lines()
+                .map(|l| l.split(',').map(str::to_string).collect())
+                .collect();
+            for _ in 0..rng.random_range(1..4) {
+                let r = rng.random_range(0..lines.len());
+                let c = rng.random_range(0..lines[r].len());
+                match rng.random_range(0..5) {
+                    0 | 1 => lines[r][c] = odd[rng.random_range(0..odd.len())].to_string(),
+                    2 => lines[r].push("7".into()),
+                    3 => {
+                        lines[r].remove(c);
+                    }
+                    _ => lines.insert(r, lines[r].clone()),
+                }
+            }
+            let mut text = lines
+                .iter()
+                .map(|l| l.join(","))
+                .collect::<Vec<_>>()
+                .join("\n");
+            if case % 5 == 0 {
+                let mut b = text.into_bytes();
+                let at = rng.random_range(0..b.len());
+                b[at] = rng.random();
+                text = String::from_utf8_lossy(&b).into_owned();
+            }
+            match compute(&text, "t.csv") {
+                Ok(_) => ok += 1,
+                Err(e) => {
+                    refused += 1;
+                    let msg = e.to_string();
+                    let named = msg.starts_with("t.csv:")
+                        && msg[6..].chars().next().is_some_and(|c| c.is_ascii_digit());
+                    assert!(
+                        named || msg.starts_with("t.csv: empty"),
+                        "case {case}: {msg}"
+                    );
+                }
+            }
+        }
+        assert!(
+            ok > 100 && refused > 500,
+            "{ok} accepted, {refused} refused"
+        );
+    }
 
     #[test]
     fn far_field_row_and_bad_rows() {

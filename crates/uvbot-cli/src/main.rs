@@ -21,6 +21,11 @@ use uvbot_optimize::DwellStatus;
 /// A scene is a TOML file (see scenes/README.md) or a built-in name:
 /// `patient-ward` or `clinic-room`. Doses are printed in mJ/cm²; hotspot
 /// surfaces are planned to 22 mJ/cm², all others to 5.
+///
+/// Exit codes: 0 = planned (a plan with surface the robot cannot dose says
+/// so on a line of its own, `PARTIAL COVERAGE`); 1 = nothing usable (bad
+/// input, named by file, line and field; an output folder that cannot be
+/// written; a plan that doses nothing); 2 = a wrong command line.
 #[derive(Parser)]
 #[command(name = "uvbot", version, about, long_about)]
 struct Cli {
@@ -179,20 +184,36 @@ fn settings(opts: &PlanOpts) -> PlanSettings {
     s
 }
 
-fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
-    let scene = load(scene_name, opts)?;
+/// The plan `uvbot plan` makes and `uvbot export-lp` exports: only stops
+/// the base can drive to and park on, as in `compare`.
+fn make_plan(
+    scene: &uvbot_scene::Scene,
+    opts: &PlanOpts,
+) -> Result<(uvbot_mission::Plan, PlanSettings)> {
     let settings = settings(opts);
     let bars = Bars {
         bar: Mutex::new(None),
         quiet: opts.quiet,
     };
-    // only stops the base can drive to and park on, as in `compare`
-    let room = uvbot_mission::mission::Room::new(&scene)?;
-    let plan = uvbot_mission::plan_where(&scene, &settings, &|p| room.admissible(p), &bars)?;
+    let room = uvbot_mission::mission::Room::new(scene)?;
+    let plan = uvbot_mission::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
+    Ok((plan, settings))
+}
+
+fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
+    let scene = load(scene_name, opts)?;
+    uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
+    let (plan, settings) = make_plan(&scene, opts)?;
     let summary = output::summarize(&scene, &plan, settings.dose.relative_drop);
     output::write_plan(&scene, &plan, &summary, out)
         .with_context(|| format!("writing the plan into {}", out.display()))?;
     print_summary(&scene, &plan, &summary, out);
+    if plan.columns.is_empty() {
+        anyhow::bail!(
+            "nothing planned for scene `{}`: the arm can sweep no segment of any object from a stop the base reaches (the reasons per object are above)",
+            scene.name
+        );
+    }
     Ok(())
 }
 
@@ -206,6 +227,7 @@ fn run_compare(scene_name: &str, map: Option<&Path>, out: &Path, opts: &PlanOpts
         bar: Mutex::new(None),
         quiet: opts.quiet,
     };
+    uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
     compare::run(&scene, map, &settings, out, &bars)?;
     Ok(())
 }
@@ -237,10 +259,7 @@ fn print_summary(
     );
     let status = match &s.status {
         DwellStatus::Optimal => "Optimal".to_string(),
-        DwellStatus::Infeasible => format!(
-            "Infeasible ({} points no segment can dose)",
-            plan.solution.unreachable_rows.len()
-        ),
+        DwellStatus::Infeasible => "Infeasible (the LP over the reachable points)".to_string(),
         DwellStatus::SolverFailed(m) => format!("SolverFailed: {m}"),
     };
     println!(
@@ -310,6 +329,20 @@ fn print_summary(
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );
+    let unreachable = plan.solution.unreachable_rows.len();
+    if unreachable > 0 {
+        println!(
+            "PARTIAL COVERAGE: {unreachable} of {} surface points ({:.1} %) cannot reach their target from any planned segment or stop; per object: {}",
+            s.points,
+            100.0 * unreachable as f64 / s.points.max(1) as f64,
+            s.objects
+                .iter()
+                .filter(|o| o.unreachable_points > 0)
+                .map(|o| format!("{} {}", o.id, o.unreachable_points))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     println!(
         "wrote          {}/{{plan.json, points.csv, cards.csv}}",
         out.display()
@@ -330,10 +363,14 @@ fn main() -> std::process::ExitCode {
             map,
             opts,
         } => run_compare(&scene, map.as_deref(), &output, &opts),
-        Command::Demo { output, opts } => uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
-            run_plan(name, &output.join(name), &opts)?;
-            run_compare(name, None, &output.join(name), &opts)
-        }),
+        Command::Demo { output, opts } => uvbot_core::check_output_dir(&output)
+            .map_err(anyhow::Error::msg)
+            .and_then(|()| {
+                uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
+                    run_plan(name, &output.join(name), &opts)?;
+                    run_compare(name, None, &output.join(name), &opts)
+                })
+            }),
         Command::ExportLp {
             scene,
             output,
@@ -353,22 +390,26 @@ fn main() -> std::process::ExitCode {
 
 fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     let scene = load(scene_name, opts)?;
-    let bars = Bars {
-        bar: Mutex::new(None),
-        quiet: opts.quiet,
-    };
-    let plan = uvbot_mission::plan(&scene, &settings(opts), &bars)?;
+    if out.is_dir() {
+        anyhow::bail!(
+            "{} is a folder; expected the MPS file to write",
+            out.display()
+        );
+    }
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty());
+    uvbot_core::check_output_dir(parent.unwrap_or(Path::new("."))).map_err(anyhow::Error::msg)?;
+    let (plan, _) = make_plan(&scene, opts)?;
     let problem = plan.dwell_problem();
-    let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut w = std::io::BufWriter::new(file);
-    uvbot_optimize::write_mps(&problem, &scene.name, &mut w)
-        .with_context(|| format!("writing {}", out.display()))?;
-    std::io::Write::flush(&mut w)?;
+    let unreachable = &plan.solution.unreachable_rows;
+    let mut bytes = Vec::new();
+    uvbot_optimize::write_mps(&problem, &scene.name, unreachable, &mut bytes)?;
+    uvbot_core::write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     println!(
-        "wrote {} ({} rows, {} columns; doses in J/m², times in s)",
+        "wrote {} ({} point rows, {} columns; doses in J/m², times in s; {} unreachable points left out, as in the solve)",
         out.display(),
-        plan.matrix.rows - plan.solution.unreachable_rows.len(),
-        plan.matrix.cols
+        plan.matrix.rows - unreachable.len(),
+        plan.matrix.cols,
+        unreachable.len()
     );
     println!("status: {:?}", plan.solution.status);
     println!("objective: {:.9}", plan.solution.total_s);

@@ -84,3 +84,36 @@ pub fn any_orthogonal(v: &Vector3) -> Vector3 {
     };
     v.cross(&helper).normalize()
 }
+
+/// Writes a file whole or not at all: the bytes go to a temporary file
+/// beside it, which is then renamed over `path`, so an interrupted run
+/// leaves no half-written file (at most a `.tmp` one beside it).
+pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Makes sure files can be written into `dir` (creating it), before any
+/// work is done: the error says which folder and why.
+pub fn check_output_dir(dir: &std::path::Path) -> Result<(), String> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(format!(
+            "output folder {} is a file, not a folder",
+            dir.display()
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("cannot create the output folder {}: {e}", dir.display()))?;
+    let probe = dir.join(format!(".uvbot-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| format!("cannot write into the output folder {}: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}

@@ -50,12 +50,12 @@ pub struct GridMap {
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
     /// A file could not be read or written.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Io {
         /// The file.
         file: String,
-        /// Why.
-        source: std::io::Error,
+        /// Why (printed once: not a `source`, so an error chain does not repeat it).
+        error: std::io::Error,
     },
     /// A YAML file is malformed or a field has a wrong value.
     #[error("{file}:{line}: {message}")]
@@ -86,6 +86,9 @@ pub enum MapError {
         expected: &'static str,
     },
 }
+
+/// Most cells of a grid map (rasterized or read).
+pub const MAX_CELLS: f64 = 1e8;
 
 /// How to rasterize a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -152,6 +155,18 @@ impl GridMap {
             y1 = y1.max(v[1]);
         }
         let origin = [x0 - r, y0 - r];
+        let cells = ((x1 - x0) / r + 2.0) * ((y1 - y0) / r + 2.0);
+        if cells > MAX_CELLS {
+            return Err(MapError::Setting {
+                field: "resolution_m",
+                value: format!(
+                    "{r} (a {:.1} × {:.1} m room gives {cells:.2e} cells)",
+                    x1 - x0,
+                    y1 - y0
+                ),
+                expected: "a grid of at most 1e8 cells",
+            });
+        }
         let width = ((x1 - x0) / r).ceil() as usize + 2;
         let height = ((y1 - y0) / r).ceil() as usize + 2;
         let mut map = GridMap::new(r, origin, width, height, Occupancy::Occupied);

@@ -20,6 +20,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::{GridMap, MapError, Occupancy};
 
+/// Coarsest map resolution read, m per cell.
+pub const MAX_RESOLUTION_M: f64 = 0.25;
+/// Largest map image side read, pixels.
+pub const MAX_IMAGE_SIDE_PX: u32 = 10_000;
+
 /// The YAML fields.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -59,9 +64,9 @@ fn key_line(text: &str, key: &str) -> usize {
 
 /// Reads a map from its YAML file.
 pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
-    let text = std::fs::read_to_string(yaml_path).map_err(|source| MapError::Io {
+    let text = std::fs::read_to_string(yaml_path).map_err(|error| MapError::Io {
         file: yaml_path.display().to_string(),
-        source,
+        error,
     })?;
     let y: MapYaml = serde_norway::from_str(&text).map_err(|e| {
         yaml_err(
@@ -73,11 +78,12 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
         )
     })?;
     let bad = |key: &str, msg: String| yaml_err(yaml_path, key_line(&text, key), msg);
-    if !(y.resolution.is_finite() && y.resolution > 0.0) {
+    if !(y.resolution.is_finite() && y.resolution > 0.0 && y.resolution <= MAX_RESOLUTION_M) {
         return Err(bad(
             "resolution",
             format!(
-                "resolution is {}; expected a cell edge > 0 in m",
+                "resolution is {}; expected a cell edge in (0, {MAX_RESOLUTION_M}] m \
+                 (a navigation map resolves the 60 cm chassis; ROS maps are typically 0.05)",
                 y.resolution
             ),
         ));
@@ -129,17 +135,37 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
         }
     }
     let image_path: PathBuf = yaml_path.parent().unwrap_or(Path::new(".")).join(&y.image);
+    if y.image.trim().is_empty() || image_path.is_dir() {
+        return Err(bad(
+            "image",
+            format!(
+                "image `{}` is {}; expected the map's image file (PGM), relative to the YAML",
+                y.image,
+                if y.image.trim().is_empty() {
+                    "empty"
+                } else {
+                    "a folder"
+                }
+            ),
+        ));
+    }
     let img_err = |message: String| MapError::Image {
         file: image_path.display().to_string(),
         message,
     };
     let img = image::ImageReader::open(&image_path)
-        .map_err(|source| MapError::Io {
+        .map_err(|error| MapError::Io {
             file: image_path.display().to_string(),
-            source,
+            error,
         })?
         .with_guessed_format()
-        .map_err(|e| img_err(e.to_string()))?
+        .map_err(|e| img_err(e.to_string()))?;
+    let mut img = img;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE_PX);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE_PX);
+    img.limits(limits);
+    let img = img
         .decode()
         .map_err(|e| img_err(format!("cannot decode: {e}")))?;
     if img.color().has_color() {
@@ -184,7 +210,7 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
 pub fn write(map: &GridMap, dir: &Path, stem: &str) -> Result<PathBuf, MapError> {
     let io = |file: &Path| {
         let file = file.display().to_string();
-        move |source| MapError::Io { file, source }
+        move |error| MapError::Io { file, error }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let pgm = dir.join(format!("{stem}.pgm"));
@@ -215,7 +241,7 @@ pub fn write(map: &GridMap, dir: &Path, stem: &str) -> Result<PathBuf, MapError>
             file: pgm.display().to_string(),
             message: e.to_string(),
         })?;
-    std::fs::write(&pgm, bytes).map_err(io(&pgm))?;
+    uvbot_core::write_atomic(&pgm, &bytes).map_err(io(&pgm))?;
     let y = MapYaml {
         image: format!("{stem}.pgm"),
         resolution: map.resolution_m,
@@ -229,6 +255,6 @@ pub fn write(map: &GridMap, dir: &Path, stem: &str) -> Result<PathBuf, MapError>
         file: yaml.display().to_string(),
         message: e.to_string(),
     })?;
-    std::fs::write(&yaml, text).map_err(io(&yaml))?;
+    uvbot_core::write_atomic(&yaml, text.as_bytes()).map_err(io(&yaml))?;
     Ok(yaml)
 }

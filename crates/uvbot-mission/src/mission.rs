@@ -395,6 +395,22 @@ impl Room {
     /// As [`Room::new`], driving on a given map (e.g. one recorded by a real
     /// robot, read with [`uvbot_map::ros::read`]).
     pub fn with_map(scene: &Scene, map: GridMap) -> Result<Room, MissionError> {
+        let (x0, y0) = (map.origin_m[0], map.origin_m[1]);
+        let (x1, y1) = (
+            x0 + map.width as f64 * map.resolution_m,
+            y0 + map.height as f64 * map.resolution_m,
+        );
+        if let Some(c) = scene
+            .floor_polygon_m
+            .iter()
+            .find(|c| !(c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1))
+        {
+            return Err(MissionError::MapDoesNotCover {
+                scene: scene.name.clone(),
+                corner: *c,
+                extent: [x0, y0, x1, y1],
+            });
+        }
         let field = DistanceField::new(&map);
         let footprint = Footprint {
             length_m: scene.robot.chassis_size_m.x,
@@ -418,6 +434,8 @@ impl Room {
             if footprint.collides(&map, &field, x, y, yaw) {
                 return Err(MissionError::StartOccupied {
                     scene: scene.name.clone(),
+                    length_m: footprint.length_m,
+                    width_m: footprint.width_m,
                     x_m: x,
                     y_m: y,
                     yaw_deg: yaw.to_degrees(),
@@ -452,7 +470,17 @@ impl Room {
             }
         }
         let Some((c, _)) = best else {
-            return Err(MissionError::NoStart(scene.name.clone()));
+            let widest = (0..map.height)
+                .flat_map(|j| (0..map.width).map(move |i| (i, j)))
+                .map(|(i, j)| field.at(i, j))
+                .fold(0.0f64, f64::max);
+            return Err(MissionError::NoStart {
+                scene: scene.name.clone(),
+                length_m: footprint.length_m,
+                width_m: footprint.width_m,
+                turn_radius_m: footprint.circumscribed_radius_m(),
+                widest_m: widest,
+            });
         };
         let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
         let mut room = Room {
@@ -983,13 +1011,14 @@ pub fn run(
 
 /// The tower's stops: spread over the free floor by farthest-point sampling
 /// from the start, among poses where the chassis can turn.
-fn tower_stops(room: &Room, t: &TowerSettings) -> Vec<Pose2> {
+fn tower_stops(scene: &Scene, room: &Room, t: &TowerSettings) -> Vec<Pose2> {
     let g = room.grid();
     let mut cand: Vec<[f64; 2]> = Vec::new();
     let mut free = 0usize;
     for j in 0..room.map.height {
         for i in 0..room.map.width {
-            if !room.map.is_free(i, j) {
+            let [x, y] = room.map.center(i, j);
+            if !room.map.is_free(i, j) || !scene.floor_contains(x, y) {
                 continue;
             }
             free += 1;
@@ -1002,7 +1031,7 @@ fn tower_stops(room: &Room, t: &TowerSettings) -> Vec<Pose2> {
         }
     }
     let area = free as f64 * room.map.resolution_m.powi(2);
-    let k = ((area / t.floor_per_stop_m2).round() as usize).max(1);
+    let k = ((area / t.floor_per_stop_m2).round() as usize).clamp(1, MAX_TOWER_STOPS);
     let reachable: Vec<[f64; 2]> = cand
         .into_iter()
         .step_by(3)
@@ -1033,6 +1062,9 @@ fn tower_stops(room: &Room, t: &TowerSettings) -> Vec<Pose2> {
         .collect()
 }
 
+/// Most stops of the Towerbot's loop (its fixed path; the paper's has 3–4).
+pub const MAX_TOWER_STOPS: usize = 64;
+
 fn run_tower(
     scene: &Scene,
     room: &Room,
@@ -1040,7 +1072,7 @@ fn run_tower(
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
-    let stops = tower_stops(room, t);
+    let stops = tower_stops(scene, room, t);
     let driven = drive_tour(room, &stops, settings);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();

@@ -274,7 +274,7 @@ pub fn write_plan(
         segments,
     };
     let json = serde_json::to_string_pretty(&file).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("plan.json"), json + "\n")?;
+    uvbot_core::write_atomic(&dir.join("plan.json"), (json + "\n").as_bytes())?;
 
     let mut unreachable = vec![false; plan.points.points.len()];
     for &r in &sol.unreachable_rows {
@@ -308,7 +308,7 @@ pub fn write_plan(
             status
         );
     }
-    std::fs::write(dir.join("points.csv"), csv)?;
+    uvbot_core::write_atomic(&dir.join("points.csv"), csv.as_bytes())?;
 
     let hcr = dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2);
     let ocr = dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2);
@@ -332,6 +332,6 @@ pub fn write_plan(
             dose >= ocr
         );
     }
-    std::fs::write(dir.join("cards.csv"), csv)?;
+    uvbot_core::write_atomic(&dir.join("cards.csv"), csv.as_bytes())?;
     Ok(())
 }

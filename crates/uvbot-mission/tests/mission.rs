@@ -177,11 +177,16 @@ fn hotspots_off_the_map_or_walled_in_are_named() {
     let mut cut = full.clone();
     cut.height = (2.0 / cut.resolution_m) as usize;
     cut.cells.truncate(cut.width * cut.height);
-    let room = Room::with_map(&scene, cut).unwrap();
-    let access = room.hotspot_access(&scene, &arm);
-    let of = |id: &str| access.iter().find(|(o, _)| o == id).unwrap().1;
-    assert_eq!(of("device"), Access::OffMap);
-    assert_eq!(of("sink"), Access::Reachable);
+    // is refused: a map must cover the floor it drives (the room is 4 m deep)
+    match Room::with_map(&scene, cut) {
+        Err(uvbot_mission::MissionError::MapDoesNotCover { corner, extent, .. }) => {
+            assert!(corner[1] > extent[3], "{corner:?} {extent:?}");
+        }
+        other => panic!(
+            "a map of half the room must be refused, got {:?}",
+            other.err()
+        ),
+    }
     // the device walled in by an obstacle 1.6 m around it on the map (the
     // arm reaches ≈ 1.25 m from the chassis centre)
     let mut walled = full;

@@ -59,7 +59,7 @@ pub fn solve(cost: &[Vec<f64>], settings: &TourSettings) -> Tour {
         held_karp(cost)
     } else {
         let mut order = nearest_neighbour(cost);
-        improve(cost, &mut order);
+        let _local_optimum = improve(cost, &mut order);
         Tour {
             cost: tour_cost(cost, &order),
             order,
@@ -161,14 +161,25 @@ fn nearest_neighbour(cost: &[Vec<f64>]) -> Vec<usize> {
     order
 }
 
+/// Work bound of [`improve`]: tour evaluations × nodes (each evaluation
+/// sums the tour's legs). Past it the best tour so far is kept; ≈ 1 s here.
+pub const IMPROVE_WORK_LIMIT: u64 = 400_000_000;
+
 /// 2-opt (segment reversal) and Or-opt (moving runs of 1–3 nodes) until no
-/// move improves by more than 1e-12 relative; the start stays first.
-pub fn improve(cost: &[Vec<f64>], order: &mut Vec<usize>) {
+/// move improves by more than 1e-12 relative, or [`IMPROVE_WORK_LIMIT`] is
+/// spent; the start stays first. Deterministic either way. Returns whether
+/// it stopped at a local optimum (`false`: at the work limit).
+pub fn improve(cost: &[Vec<f64>], order: &mut Vec<usize>) -> bool {
     let n = order.len();
     if n < 4 {
-        return;
+        return true;
     }
     let mut current = tour_cost(cost, order);
+    let work = std::cell::Cell::new(0u64);
+    let tour_cost = |cost: &[Vec<f64>], cand: &[usize]| {
+        work.set(work.get() + n as u64);
+        tour_cost(cost, cand)
+    };
     loop {
         let mut improved = false;
         // 2-opt: reverse order[i..=j]
@@ -220,7 +231,10 @@ pub fn improve(cost: &[Vec<f64>], order: &mut Vec<usize>) {
             }
         }
         if !improved {
-            return;
+            return true;
+        }
+        if work.get() > IMPROVE_WORK_LIMIT {
+            return false;
         }
     }
 }

@@ -22,9 +22,11 @@
 //!
 //! **Outcomes.** A row that cannot reach its target even with every column
 //! at its upper bound (`A_i·ub < D_i`: no segment can dose the point, or
-//! only at a grazing trickle) makes the status [`DwellStatus::Infeasible`];
-//! those rows are listed and the rest is solved. The rest is always
-//! feasible: `Δt = ub` meets every other row at once. Every solution is checked by [`verify`] before it is
+//! only at a grazing trickle) is *unreachable*: listed in
+//! [`DwellSolution::unreachable_rows`], left out of the LP that is solved,
+//! and a result of its own (the plan reports it per object). The LP over the
+//! rest is always feasible (`Δt = ub` meets every other row at once), so its
+//! status is [`DwellStatus::Optimal`] unless the solver fails. Every solution is checked by [`verify`] before it is
 //! returned; a failed check is an [`OptimizeError::VerificationFailed`] — a bug.
 #![warn(missing_docs)]
 
@@ -39,7 +41,7 @@ use clarabel::solver::{
 use serde::Serialize;
 use uvbot_dose::DoseMatrix;
 
-pub use mps::write_mps;
+pub use mps::{read_mps, solve_program, write_mps, MpsProgram, MpsRow};
 
 /// A linking constraint `x_total ≥ Σ weight · x_part` (e.g. a stop's time
 /// covers the arm's dwell at it, so lamps on the chassis burn throughout).
@@ -141,9 +143,11 @@ impl Default for LpSettings {
 /// Outcome of a solve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum DwellStatus {
-    /// Every point meets its target at minimum total time.
+    /// The LP over the reachable rows is solved: every reachable point meets
+    /// its target at minimum total time (unreachable rows are listed apart).
     Optimal,
-    /// Some points can be dosed by no column; the rest is optimal.
+    /// The solver proved the LP that was solved infeasible (not expected:
+    /// the upper bounds meet every reachable row; a sign of bad input).
     Infeasible,
     /// The interior-point solver stopped without a solution.
     SolverFailed(String),
@@ -340,11 +344,7 @@ pub fn solve(
     let mut rounds = 0;
     let mut iterations = 0;
     let mut rows_in_lp = 0;
-    let mut status = if unreachable_rows.is_empty() {
-        DwellStatus::Optimal
-    } else {
-        DwellStatus::Infeasible
-    };
+    let mut status = DwellStatus::Optimal;
     if !active.is_empty() {
         let mut working: Vec<usize> = match settings.strategy {
             Strategy::Direct => (0..active.len()).collect(),
@@ -375,7 +375,11 @@ pub fn solve(
                     y = sol;
                 }
                 Err(Failure::Status(s)) => {
-                    status = DwellStatus::SolverFailed(s);
+                    status = if s == "PrimalInfeasible" {
+                        DwellStatus::Infeasible
+                    } else {
+                        DwellStatus::SolverFailed(s)
+                    };
                     break;
                 }
                 Err(Failure::Setup(e)) => return Err(OptimizeError::Solver(e)),
@@ -412,7 +416,7 @@ pub fn solve(
         for v in &mut y {
             *v = v.max(0.0);
         }
-        if matches!(status, DwellStatus::Optimal | DwellStatus::Infeasible) {
+        if status == DwellStatus::Optimal {
             let mut scale = 1.0f64;
             for &(i, need) in &active {
                 let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
@@ -442,7 +446,7 @@ pub fn solve(
         .enumerate()
         .map(|(j, x)| problem.cost_of(j) * x)
         .sum();
-    let verification = if matches!(status, DwellStatus::SolverFailed(_)) {
+    let verification = if status != DwellStatus::Optimal {
         Verification {
             rows_checked: 0,
             min_relative_slack: f64::NAN,

@@ -139,7 +139,8 @@ fn infeasible_rows_are_named_and_the_rest_is_solved() {
         couplings: &[],
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
-    assert_eq!(sol.status, DwellStatus::Infeasible);
+    // the LP over the reachable rows is solved to optimality; the rest is its own result
+    assert_eq!(sol.status, DwellStatus::Optimal);
     assert_eq!(sol.unreachable_rows, vec![1, 3]);
     // row 0 forces x0 = 10, then row 2 is met: 5 + 2·x1 ≥ 10 → x1 = 2.5
     assert!((sol.dwell_s[0] - 10.0).abs() < 1e-6);
@@ -247,7 +248,7 @@ fn mps_lists_every_row_column_and_bound() {
         couplings: &[],
     };
     let mut buf = Vec::new();
-    write_mps(&problem, "t", &mut buf).unwrap();
+    write_mps(&problem, "t", &[1], &mut buf).unwrap();
     let text = String::from_utf8(buf).unwrap();
     assert!(text.contains(" G P0\n") && text.contains(" G P2\n") && !text.contains(" G P1\n"));
     assert_eq!(text.matches(" LO BND ").count(), 2);
@@ -270,7 +271,8 @@ fn upper_bounds_bind_and_starved_rows_are_unreachable() {
         couplings: &[],
     };
     let sol = solve(&problem, &LpSettings::default()).unwrap();
-    assert_eq!(sol.status, DwellStatus::Infeasible);
+    // the LP over the reachable rows is solved to optimality; the rest is its own result
+    assert_eq!(sol.status, DwellStatus::Optimal);
     assert_eq!(sol.unreachable_rows, vec![2]);
     // x0 capped at 5: row 0 needs 0.1·x1 ≥ 5 → x1 = 50; row 1: 1 + 50 ≥ 10
     let reference = brute_force(&dense[..2], &[10.0, 10.0], &[0.1, 0.1], &[5.0, 60.0]);
@@ -384,4 +386,72 @@ fn couplings_and_costs_match_brute_force() {
         solve(&problem, &LpSettings::default()),
         Err(OptimizeError::Malformed(_))
     ));
+}
+
+/// The exported LP is the one solved: on seeded dose-like problems with
+/// unreachable rows and couplings, the file read back and solved by one
+/// plain clarabel solve (no screening, no constraint generation) has the
+/// optimum `solve` printed, to 1e-6 relative.
+#[test]
+fn the_exported_lp_re_solved_from_the_file_has_the_same_optimum() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for case in 0..40 {
+        let (rows, cols) = (rng.random_range(5..40), rng.random_range(2..9));
+        let mut dense = vec![vec![0.0; cols + 1]; rows];
+        for row in dense.iter_mut() {
+            for v in row.iter_mut().take(cols) {
+                if rng.random::<f64>() < 0.6 {
+                    *v = rng.random_range(0.01..2.0);
+                }
+            }
+            // the stop column (last) doses every row a little
+            row[cols] = rng.random_range(0.0..0.05);
+        }
+        // some rows only a trickle reaches: unreachable at the bounds
+        for row in dense.iter_mut().take(rows / 5) {
+            for v in row.iter_mut() {
+                *v *= 1e-4;
+            }
+        }
+        let matrix = DoseMatrix::from_dense(&dense);
+        let target: Vec<f64> = (0..rows).map(|_| rng.random_range(1.0..10.0)).collect();
+        let mut lb: Vec<f64> = (0..cols).map(|_| rng.random_range(0.1..0.5)).collect();
+        let mut ub: Vec<f64> = (0..cols).map(|_| rng.random_range(20.0..30.0)).collect();
+        lb.push(lb.iter().sum());
+        ub.push(ub.iter().sum::<f64>() + 50.0);
+        let mut cost = vec![1e-3; cols];
+        cost.push(1.0);
+        let couplings = [Coupling {
+            total: cols,
+            parts: (0..cols).map(|j| (j, 1.0)).collect(),
+        }];
+        let problem = DwellProblem {
+            matrix: &matrix,
+            target_j_per_m2: &target,
+            lower_bound_s: &lb,
+            upper_bound_s: &ub,
+            cost: &cost,
+            couplings: &couplings,
+        };
+        let sol = solve(&problem, &LpSettings::default()).unwrap();
+        assert_eq!(sol.status, DwellStatus::Optimal, "case {case}");
+        let mut buf = Vec::new();
+        write_mps(&problem, "t", &sol.unreachable_rows, &mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let lp = read_mps(&text).unwrap();
+        assert_eq!(lp.columns.len(), cols + 1);
+        let (opt, _) = solve_program(&lp).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert!(
+            (opt - sol.total_s).abs() <= 1e-6 * sol.total_s.abs().max(1e-9),
+            "case {case}: file {opt} vs printed {}",
+            sol.total_s
+        );
+        // and the file holds every reachable row: without the exclusions it is infeasible
+        if !sol.unreachable_rows.is_empty() {
+            let mut all = Vec::new();
+            write_mps(&problem, "t", &[], &mut all).unwrap();
+            let lp = read_mps(&String::from_utf8(all).unwrap()).unwrap();
+            assert!(solve_program(&lp).is_err(), "case {case}");
+        }
+    }
 }

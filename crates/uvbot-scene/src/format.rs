@@ -37,6 +37,7 @@ pub struct SceneFile {
 #[serde(deny_unknown_fields)]
 pub struct RoomFile {
     /// Floor polygon, counter-clockwise `[x, y]` corners, m.
+    #[serde(deserialize_with = "exact::arrays")]
     pub floor_polygon_m: Vec<[f64; 2]>,
     /// Ceiling height, m.
     pub height_m: f64,
@@ -51,6 +52,7 @@ pub struct RoomFile {
 #[serde(deny_unknown_fields)]
 pub struct StartPoseFile {
     /// Chassis centre `[x, y]`, m.
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 2],
     /// Heading, degrees from +x.
     #[serde(default)]
@@ -74,6 +76,7 @@ pub struct ObjectFile {
     pub target: bool,
     /// Origin of the object's frame in the room, m. Boxes and cylinders
     /// stand on this point: centred in x and y, from z = 0 up.
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     /// Rotation about the vertical axis, degrees.
     #[serde(default)]
@@ -93,6 +96,7 @@ pub enum GeometryFile {
     /// A box `size_m = [x, y, z]`, standing on the origin.
     Box {
         /// Edge lengths, m.
+        #[serde(deserialize_with = "exact::array")]
         size_m: [f64; 3],
     },
     /// A vertical cylinder standing on the origin.
@@ -123,8 +127,10 @@ pub struct CardFile {
     /// Unique id.
     pub id: String,
     /// Position of the card's face, m.
+    #[serde(deserialize_with = "exact::array")]
     pub position_m: [f64; 3],
     /// Outward normal of the card's face (normalised on load).
+    #[serde(deserialize_with = "exact::array")]
     pub normal: [f64; 3],
     /// The object the card sits on.
     pub object: String,
@@ -157,6 +163,7 @@ pub struct RobotFile {
     /// Fastest head speed along a path, m/s. Default 0.25.
     pub max_head_speed_m_per_s: f64,
     /// Chassis `[length, width, height]`, m. Default 0.8 × 0.6 × 0.9 (paper IV).
+    #[serde(deserialize_with = "exact::array")]
     pub chassis_size_m: [f64; 3],
     /// The arm's base sits on the chassis top this far ahead of its centre,
     /// m. Default 0.25. (The arm's reach is the TM5-700's kinematics, see
@@ -216,7 +223,10 @@ pub struct DoseFile {
     /// needs ≈ 70 s of the head near each point to reach 22 mJ/cm², more
     /// than a 10 s cap allows over the few segments that light it.
     pub max_segment_dwell_s: f64,
-    /// Longest back-lamp dwell at one stop, s. Default 300.
+    /// Longest time the base may stand at one stop with only the back
+    /// lamps burning, beyond the arm's sweeps there, s. Default 300. A stop
+    /// lasts as long as its sweeps (the back lamps burn throughout) plus at
+    /// most this; 0 means the base leaves as soon as the arm is done.
     pub max_stop_dwell_s: f64,
 }
 
@@ -289,5 +299,57 @@ impl Default for RiskFile {
                 .map(|s| s.to_string())
                 .collect(),
         }
+    }
+}
+
+/// Fixed-length number arrays that refuse extra (or missing) elements:
+/// serde's own `[f64; N]` silently drops what follows the N-th element.
+pub mod exact {
+    use serde::de::{Deserializer, Error, IgnoredAny, SeqAccess, Visitor};
+    use serde::Deserialize;
+
+    /// `[f64; N]` read from an array of exactly N numbers.
+    #[derive(Debug, Clone, Copy)]
+    pub struct Exact<const N: usize>(pub [f64; N]);
+
+    impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V<const N: usize>;
+            impl<'de, const N: usize> Visitor<'de> for V<N> {
+                type Value = Exact<N>;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    write!(f, "an array of exactly {N} numbers")
+                }
+                fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Exact<N>, A::Error> {
+                    let mut out = [0.0; N];
+                    for (k, slot) in out.iter_mut().enumerate() {
+                        *slot = seq
+                            .next_element::<f64>()?
+                            .ok_or_else(|| A::Error::invalid_length(k, &self))?;
+                    }
+                    let mut n = N;
+                    while seq.next_element::<IgnoredAny>()?.is_some() {
+                        n += 1;
+                    }
+                    if n > N {
+                        return Err(A::Error::invalid_length(n, &self));
+                    }
+                    Ok(Exact(out))
+                }
+            }
+            d.deserialize_seq(V::<N>)
+        }
+    }
+
+    /// For `#[serde(deserialize_with = "exact::array")]` on `[f64; N]`.
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        Exact::<N>::deserialize(d).map(|e| e.0)
+    }
+
+    /// For `#[serde(deserialize_with = "exact::arrays")]` on `Vec<[f64; N]>`.
+    pub fn arrays<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Vec<[f64; N]>, D::Error> {
+        Vec::<Exact<N>>::deserialize(d).map(|v| v.into_iter().map(|e| e.0).collect())
     }
 }

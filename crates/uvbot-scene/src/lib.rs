@@ -13,14 +13,16 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod checks;
 pub mod format;
 pub mod locate;
 pub mod mesh;
 mod scene;
 
 pub use scene::{
-    box_triangles, cylinder_triangles, load_scene, parse_scene, point_in_polygon, triangle_area,
-    Card, Lamp, Object, Robot, Scene, Shape, Standards, CYLINDER_SIDES,
+    box_triangles, cylinder_triangles, load_scene, parse_scene, parse_scene_bytes,
+    point_in_polygon, triangle_area, Card, Lamp, Object, Robot, Scene, Shape, Standards,
+    CYLINDER_SIDES,
 };
 
 /// Names of the built-in scenes.
@@ -50,7 +52,19 @@ pub fn builtin(name: &str) -> Option<Result<Scene, SceneError>> {
 pub fn resolve(name_or_path: &str) -> Result<Scene, SceneError> {
     match builtin(name_or_path) {
         Some(r) => r,
-        None => load_scene(std::path::Path::new(name_or_path)),
+        None => {
+            let path = std::path::Path::new(name_or_path);
+            if !path.exists() {
+                return Err(SceneError::Io {
+                    file: name_or_path.to_string(),
+                    message: format!(
+                        "no such file, and not a built-in scene (those are: {})",
+                        BUILTIN_NAMES.join(", ")
+                    ),
+                });
+            }
+            load_scene(path)
+        }
     }
 }
 
@@ -112,5 +126,14 @@ fn at(line: Option<usize>, column: Option<usize>) -> String {
         (Some(l), Some(c)) => format!(":{l}:{c}"),
         (Some(l), None) => format!(":{l}"),
         _ => String::new(),
+    }
+}
+
+/// An I/O error as a sentence, without the OS error code repeated.
+pub fn io_message(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => e.to_string(),
     }
 }

@@ -75,6 +75,61 @@ pub fn locate(source: &str, path: &FieldPath) -> Option<usize> {
     best
 }
 
+/// The path of the innermost value written at byte `offset` (a key counts
+/// as its value), so that a parser error with a span can name its field;
+/// `None` when the document does not parse or no value is there.
+pub fn path_at(source: &str, offset: usize) -> Option<FieldPath> {
+    let root = DeTable::parse(source).ok()?;
+    let mut best: Option<(usize, FieldPath)> = None;
+    visit_table(root.get_ref(), &FieldPath::default(), offset, &mut best);
+    best.map(|(_, p)| p)
+}
+
+fn consider(
+    span: std::ops::Range<usize>,
+    path: &FieldPath,
+    offset: usize,
+    best: &mut Option<(usize, FieldPath)>,
+) {
+    if span.start <= offset && offset < span.end.max(span.start + 1) {
+        let width = span.end - span.start;
+        if best.as_ref().is_none_or(|(w, _)| width <= *w) {
+            *best = Some((width, path.clone()));
+        }
+    }
+}
+
+fn visit_table(
+    table: &DeTable,
+    path: &FieldPath,
+    offset: usize,
+    best: &mut Option<(usize, FieldPath)>,
+) {
+    for (k, v) in table.iter() {
+        let p = path.clone().key(k.get_ref());
+        consider(k.span(), &p, offset, best);
+        visit_value(v, &p, offset, best);
+    }
+}
+
+fn visit_value(
+    v: &toml::Spanned<DeValue>,
+    path: &FieldPath,
+    offset: usize,
+    best: &mut Option<(usize, FieldPath)>,
+) {
+    consider(v.span(), path, offset, best);
+    match v.get_ref() {
+        DeValue::Table(t) => visit_table(t, path, offset, best),
+        DeValue::Array(a) => {
+            for (i, e) in a.iter().enumerate() {
+                visit_value(e, &path.clone().index(i), offset, best);
+            }
+        }
+        _ => {}
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,5 +152,13 @@ mod tests {
         // a missing field falls back to its parent
         let q = FieldPath::default().key("objects").index(0).key("geometry");
         assert_eq!(locate(src, &q), Some(5)); // the `[[objects]]` header
+                                              // and back: the value at an offset names its field
+        let at = src.find("-3").unwrap();
+        assert_eq!(
+            path_at(src, at).unwrap().to_string(),
+            "objects[1].geometry.size_m[2]"
+        );
+        let at = src.find("\"b\"").unwrap();
+        assert_eq!(path_at(src, at).unwrap().to_string(), "objects[1].id");
     }
 }

@@ -14,6 +14,9 @@ pub struct RawMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// Most triangles one mesh file may hold.
+pub const MAX_TRIANGLES: usize = 5_000_000;
+
 /// Loads a mesh, choosing the reader by extension. The error is a sentence
 /// saying what is wrong with the file.
 pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
@@ -22,16 +25,36 @@ pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
+    if path.is_dir() {
+        return Err("is a folder; expected a mesh file".into());
+    }
+    let bytes = std::fs::read(path).map_err(|e| crate::io_message(&e))?;
+    load_mesh_bytes(&bytes, &ext)
+}
+
+/// Reads a mesh from the bytes of a file with extension `ext` (`obj`,
+/// `stl` or `ply`, any case). Materials of an OBJ are not read.
+pub fn load_mesh_bytes(bytes: &[u8], ext: &str) -> Result<RawMesh, String> {
+    let ext = ext.to_ascii_lowercase();
+    fn as_kind(kind: &'static str) -> impl Fn(String) -> String {
+        move |e| format!("not a readable {kind} file: {e}")
+    }
     let mesh = match ext.as_str() {
-        "obj" => load_obj(path)?,
-        "stl" => load_stl(path)?,
-        "ply" => load_ply(path)?,
+        "obj" => load_obj(bytes).map_err(as_kind("OBJ"))?,
+        "stl" => load_stl(bytes).map_err(as_kind("STL"))?,
+        "ply" => load_ply(bytes).map_err(as_kind("PLY"))?,
         other => {
             return Err(format!(
                 "unsupported mesh extension `.{other}` (expected .obj, .stl or .ply)"
             ))
         }
     };
+    if mesh.triangles.len() > MAX_TRIANGLES {
+        return Err(format!(
+            "{} triangles; at most {MAX_TRIANGLES} are read",
+            mesh.triangles.len()
+        ));
+    }
     if mesh.triangles.is_empty() {
         return Err("the mesh has no triangles".into());
     }
@@ -49,8 +72,12 @@ pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
     Ok(mesh)
 }
 
-fn load_obj(path: &Path) -> Result<RawMesh, String> {
-    let (models, _) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS).map_err(|e| e.to_string())?;
+fn load_obj(bytes: &[u8]) -> Result<RawMesh, String> {
+    let mut reader = std::io::Cursor::new(bytes);
+    let (models, _) = tobj::load_obj_buf(&mut reader, &tobj::GPU_LOAD_OPTIONS, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| e.to_string())?;
     let mut out = RawMesh::default();
     for m in models {
         let base = out.vertices.len() as u32;
@@ -70,8 +97,8 @@ fn load_obj(path: &Path) -> Result<RawMesh, String> {
     Ok(out)
 }
 
-fn load_stl(path: &Path) -> Result<RawMesh, String> {
-    let mut f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+fn load_stl(bytes: &[u8]) -> Result<RawMesh, String> {
+    let mut f = std::io::Cursor::new(bytes);
     let stl = stl_io::read_stl(&mut f).map_err(|e| e.to_string())?;
     Ok(RawMesh {
         vertices: stl
@@ -93,10 +120,19 @@ fn load_stl(path: &Path) -> Result<RawMesh, String> {
     })
 }
 
-fn load_ply(path: &Path) -> Result<RawMesh, String> {
+/// Vertex indices of PLY face `face`, refusing negative ones.
+fn non_negative<T: Copy + Into<i64>>(face: usize, l: &[T]) -> Result<Vec<u32>, String> {
+    l.iter()
+        .map(|&x| {
+            let x: i64 = x.into();
+            u32::try_from(x).map_err(|_| format!("face {face} has the vertex index {x}"))
+        })
+        .collect()
+}
+
+fn load_ply(bytes: &[u8]) -> Result<RawMesh, String> {
     use ply_rs_bw::{parser::Parser, ply::Property};
-    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mut reader = std::io::BufReader::new(f);
+    let mut reader = std::io::Cursor::new(bytes);
     let parser = Parser::<ply_rs_bw::ply::DefaultElement>::new();
     let ply = parser.read_ply(&mut reader).map_err(|e| e.to_string())?;
     let num = |p: Option<&Property>| -> Option<f64> {
@@ -122,11 +158,11 @@ fn load_ply(path: &Path) -> Result<RawMesh, String> {
     }
     for (i, f) in ply.payload.get("face").into_iter().flatten().enumerate() {
         let idx: Vec<u32> = match f.get("vertex_indices").or_else(|| f.get("vertex_index")) {
-            Some(Property::ListInt(l)) => l.iter().map(|&x| x.max(0) as u32).collect(),
+            Some(Property::ListInt(l)) => non_negative(i, l)?,
             Some(Property::ListUInt(l)) => l.clone(),
             Some(Property::ListUChar(l)) => l.iter().map(|&x| x as u32).collect(),
             Some(Property::ListUShort(l)) => l.iter().map(|&x| x as u32).collect(),
-            Some(Property::ListShort(l)) => l.iter().map(|&x| x.max(0) as u32).collect(),
+            Some(Property::ListShort(l)) => non_negative(i, l)?,
             _ => return Err(format!("face {i} lacks a vertex_indices list")),
         };
         if idx.len() < 3 {

@@ -164,10 +164,13 @@ fn meshes_load_from_obj_stl_and_ply() {
     std::fs::write(dir.join("bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     let area = 1.5 + 0.5 * 3f64.sqrt();
     for f in ["t.obj", "t.stl", "t.ply"] {
-        let src = GOOD.replace(
-            r#"geometry = { type = "box", size_m = [1.0, 0.6, 0.7] }"#,
-            &format!(r#"geometry = {{ type = "mesh", file = "{f}", scale = 0.5 }}"#),
-        );
+        let src = GOOD
+            .replace(
+                r#"geometry = { type = "box", size_m = [1.0, 0.6, 0.7] }"#,
+                &format!(r#"geometry = {{ type = "mesh", file = "{f}", scale = 0.5 }}"#),
+            )
+            // the card on the slanted face x + y + z = 0.5 of the tetrahedron
+            .replace("position_m = [2, 2, 0.7]", "position_m = [2.2, 2.2, 0.1]");
         let s = parse_scene(&src, "room.toml", &dir).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert_eq!(s.objects[0].triangles.len(), 4, "{f}");
         assert!(
