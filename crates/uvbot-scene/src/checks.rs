@@ -19,6 +19,8 @@ pub const MAX_SURFACE_POINTS: f64 = 2e7;
 /// Most sweep segments a scene may ask for (every target object's faces at
 /// the row spacing and segment length).
 pub const MAX_SWEEP_SEGMENTS: f64 = 2e5;
+/// Most corners of the floor polygon.
+pub const MAX_FLOOR_CORNERS: usize = 1000;
 /// Largest extent of the room along x or y, m.
 pub const MAX_ROOM_EXTENT_M: f64 = 100.0;
 
@@ -86,6 +88,13 @@ pub fn self_intersection(poly: &[[f64; 2]]) -> Option<(usize, usize)> {
 
 /// Checks the floor polygon: simple, and no larger than [`MAX_ROOM_EXTENT_M`].
 pub(crate) fn floor(c: &Checker, path: FieldPath, poly: &[[f64; 2]]) -> Result<(), SceneError> {
+    if poly.len() > MAX_FLOOR_CORNERS {
+        return Err(c.invalid(
+            path,
+            &format!("at most {MAX_FLOOR_CORNERS} corners"),
+            poly.len(),
+        ));
+    }
     for k in 0..2 {
         let lo = poly.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
         let hi = poly.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
@@ -216,6 +225,22 @@ pub(crate) fn card_on_object(
     objects: &[Object],
 ) -> Result<(), SceneError> {
     let d_own = distance_to_surface(&objects[own], position);
+    let nearest = objects
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != own)
+        .map(|(k, o)| (k, distance_to_surface(o, position)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((k, d)) = nearest.filter(|(_, d)| *d + 1e-9 < d_own && *d <= CARD_TOLERANCE_M) {
+        return Err(c.invalid(
+            path.key("object"),
+            "the object the card lies on (the nearest surface)",
+            format!(
+                "`{}`, but card `{card_id}` lies on `{}` ({d:.3} m from it, {d_own:.3} m from `{}`)",
+                objects[own].id, objects[k].id, objects[own].id
+            ),
+        ));
+    }
     if d_own > CARD_TOLERANCE_M {
         return Err(c.invalid(
             path.key("position_m"),
@@ -227,13 +252,7 @@ pub(crate) fn card_on_object(
             format!("card `{card_id}` {:.3} m from it", d_own),
         ));
     }
-    if let Some((k, d)) = objects
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| *k != own)
-        .map(|(k, o)| (k, distance_to_surface(o, position)))
-        .find(|(_, d)| *d + 1e-9 < d_own)
-    {
+    if let Some((k, d)) = nearest.filter(|(_, d)| *d + 1e-9 < d_own) {
         return Err(c.invalid(
             path.key("object"),
             "the object the card lies on (the nearest surface)",

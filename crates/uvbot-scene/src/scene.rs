@@ -378,7 +378,10 @@ fn parse_error(source: &str, file: &str, e: &toml::de::Error) -> SceneError {
         if message.starts_with("duplicate key") {
             message = format!("duplicate key `{written}`: each key may be given once");
         } else if let Some(path) = crate::locate::path_at(source, span.start) {
-            if message.contains("internally tagged enum") {
+            let geometry = path.0.last() == Some(&crate::locate::Step::Key("geometry".into()));
+            if message.contains("internally tagged enum")
+                || (geometry && message.contains("missing field `type`"))
+            {
                 message = "a geometry needs `type = \"box\"`, `\"cylinder\"` or `\"mesh\"`".into();
             }
             message = format!("field `{path}`: {message}");

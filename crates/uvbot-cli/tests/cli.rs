@@ -1,0 +1,97 @@
+//! The `uvbot` binary as a user runs it: exit codes, errors before work,
+//! and the exported LP re-solved from its file.
+#![allow(clippy::unwrap_used)]
+
+use std::process::Command;
+
+fn uvbot(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_uvbot"))
+        .args(args)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tempdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("uvbot-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn bad_input_exits_1_before_any_work() {
+    let dir = tempdir("bad");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let (code, _, err) = uvbot(&["plan", "clinic-room", "-o", file.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("is a file"), "{err}");
+    let (code, _, err) = uvbot(&["plan", "clinc-room", "-o", dir.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("patient-ward, clinic-room"), "{err}");
+    // a room with nothing to disinfect plans nothing: not a success
+    let scene = dir.join("empty.toml");
+    std::fs::write(
+        &scene,
+        "name = \"empty\"\n[room]\nfloor_polygon_m = [[0, 0], [4, 0], [4, 4], [0, 4]]\nheight_m = 2.5\n\n[[objects]]\nid = \"crate\"\nclass = \"box\"\ntarget = false\nposition_m = [3, 3, 0]\ngeometry = { type = \"box\", size_m = [0.5, 0.5, 0.5] }\n",
+    )
+    .unwrap();
+    let (code, out, err) = uvbot(&["plan", scene.to_str().unwrap(), "-o", dir.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(err.contains("nothing planned"), "{err}");
+    let (code, _, _) = uvbot(&["plan"]);
+    assert_eq!(code, 2, "a wrong command line");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `uvbot export-lp` writes the LP whose optimum it prints: read back and
+/// solved by one plain clarabel solve (every row, no screening), the same
+/// optimum. (On the patient ward that plain solve takes minutes in the
+/// test profile; the ward's file was checked with HiGHS, see the README.)
+#[test]
+fn the_exported_lp_has_the_printed_optimum() {
+    let dir = tempdir("lp");
+    let scene = dir.join("office.toml");
+    std::fs::write(
+        &scene,
+        "name = \"office\"\n[room]\nfloor_polygon_m = [[0, 0], [4, 0], [4, 3.5], [0, 3.5]]\nheight_m = 2.5\n\n\
+         [[objects]]\nid = \"table\"\nclass = \"table\"\nposition_m = [2.6, 1.8, 0]\ngeometry = { type = \"box\", size_m = [1.0, 0.6, 0.72] }\n\n\
+         [[objects]]\nid = \"cabinet\"\nclass = \"cabinet\"\nposition_m = [3.7, 3.2, 0]\ngeometry = { type = \"box\", size_m = [0.5, 0.5, 0.9] }\n\n\
+         [sampling]\npoints_per_m2 = 200\n",
+    )
+    .unwrap();
+    let mps = dir.join("office.mps");
+    let (code, out, err) = uvbot(&[
+        "export-lp",
+        scene.to_str().unwrap(),
+        "-o",
+        mps.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("status: Optimal"), "{out}");
+    let printed: f64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("objective: "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let text = std::fs::read_to_string(&mps).unwrap();
+    assert!(
+        text.starts_with("* uvbot dwell-time LP"),
+        "the header says what was left out"
+    );
+    let lp = uvbot_optimize::read_mps(&text).unwrap();
+    assert!(lp.rows.len() > 100, "{} rows", lp.rows.len());
+    let (optimum, _) = uvbot_optimize::solve_program(&lp).unwrap();
+    assert!(
+        (optimum - printed).abs() <= 1e-6 * printed,
+        "file {optimum} vs printed {printed}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
