@@ -293,9 +293,12 @@ pub fn plan_where(
                 .collect();
             let lb: f64 = parts.iter().map(|&(j, _)| lower_bound_s[j]).sum();
             let ub: f64 = parts.iter().map(|&(j, _)| upper_bound_s[j]).sum();
+            // a stop lasts as long as its sweeps, plus at most
+            // max_stop_dwell_s of the back lamps burning alone
             couplings.push(uvbot_optimize::Coupling {
                 total: columns.len(),
                 parts,
+                cap_s: Some(scene.standards.max_stop_dwell_s),
             });
             emitters.push(Emitter::standing(back.clone(), s.pose.world_from_chassis()));
             columns.push(Column::Stop(k));
@@ -419,7 +422,18 @@ pub fn solve_grouped(
         // the tied parts may need more than the parts' own lower bounds
         let at_lb: f64 = parts.iter().map(|&(g, w)| w * lb[g]).sum();
         lb[gt] = lb[gt].max(at_lb);
-        couplings.push(uvbot_optimize::Coupling { total: gt, parts });
+        let cap_s = c.cap_s.map(|m| m / wt);
+        if let Some(m) = cap_s {
+            // the tied parts' upper bounds are lower than their columns':
+            // the stop's own upper bound comes down to keep the cap feasible
+            let at_ub: f64 = parts.iter().map(|&(g, w)| w * ub[g]).sum();
+            ub[gt] = ub[gt].min(at_ub + m);
+        }
+        couplings.push(uvbot_optimize::Coupling {
+            total: gt,
+            parts,
+            cap_s,
+        });
     }
     for g in 0..n {
         ub[g] = ub[g].max(lb[g]);

@@ -64,6 +64,34 @@ fn both_rooms_meet_every_reachable_target() {
                 *t >= a * (1.0 - 1e-6),
                 "{name}: stop {k} lasts {t} s < its sweeps' {a} s"
             );
+            // and the back lamps burn alone at most max_stop_dwell_s there
+            let m = scene.standards.max_stop_dwell_s;
+            assert!(
+                *t <= (a + m) * (1.0 + 1e-6) + 1e-6,
+                "{name}: stop {k} lasts {t} s > its sweeps' {a} s + {m} s"
+            );
+        }
+        // with no standing time allowed, every stop is exactly its sweeps
+        if *name == "clinic-room" {
+            let mut tight = coarse(name, 1);
+            tight.standards.max_stop_dwell_s = 0.0;
+            let q = uvbot_mission::plan(&tight, &PlanSettings::default(), &()).unwrap();
+            let mut arm_at = vec![0.0; q.arm.stops.len()];
+            for (c, col) in q.columns.iter().enumerate() {
+                if let uvbot_mission::Column::Segment(k) = *col {
+                    arm_at[q.arm.segments[k].stop] += q.solution.dwell_s[c];
+                }
+            }
+            for (c, col) in q.columns.iter().enumerate() {
+                if let uvbot_mission::Column::Stop(k) = *col {
+                    let t = q.solution.dwell_s[c];
+                    assert!(
+                        (t - arm_at[k]).abs() <= 1e-6 * t.max(1.0),
+                        "stop {k}: {t} vs {}",
+                        arm_at[k]
+                    );
+                }
+            }
         }
         assert!((p.uv_time_s() - stop_t.iter().sum::<f64>()).abs() < 1e-6);
         // the arm: at every checkpoint of every segment the joints put the

@@ -3,6 +3,7 @@
 //! ```text
 //! minimise Σ c_j Δt_j   subject to   A·Δt ≥ D_min,   lb_j ≤ Δt_j ≤ ub_j,
 //!                                     Δt_t ≥ Σ w_k Δt_k  (couplings)
+//!                                     Δt_t ≤ Σ w_k Δt_k + M  (their caps)
 //! ```
 //!
 //! (`c_j = 1` unless given: the total dwell.)
@@ -51,6 +52,9 @@ pub struct Coupling {
     pub total: usize,
     /// The covered columns with their weights (≥ 0).
     pub parts: Vec<(usize, f64)>,
+    /// If set, also `x_total ≤ Σ weight · x_part + cap_s` (a stop lasts at
+    /// most this long beyond its sweeps), s, ≥ 0.
+    pub cap_s: Option<f64>,
 }
 
 /// The LP's data.
@@ -298,6 +302,21 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
         }
         let at = |b: &[f64]| c.parts.iter().map(|&(j, w)| w * b[j]).sum::<f64>();
         let tol = 1e-9 * (1.0 + at(lb).abs());
+        if let Some(m) = c.cap_s {
+            // both bound points stay feasible: the all-upper-bound point
+            // keeps the unreachability test exact
+            let ok_at = |b: &[f64]| b[c.total] <= (at(b) + m) * (1.0 + 1e-12) + tol;
+            if !(m.is_finite() && m >= 0.0) || !ok_at(lb) || !ok_at(ub) {
+                return Err(OptimizeError::Malformed(format!(
+                    "coupling {k}: cap {m} s does not admit column {}'s bounds [{}, {}] over its parts' [{}, {}]",
+                    c.total,
+                    lb[c.total],
+                    ub[c.total],
+                    at(lb),
+                    at(ub)
+                )));
+            }
+        }
         if lb[c.total] + tol < at(lb) || ub[c.total] * (1.0 + 1e-12) + tol < at(ub) {
             return Err(OptimizeError::Malformed(format!(
                 "coupling {k}: column {}'s bounds [{}, {}] do not cover its parts' [{}, {}]",
@@ -437,6 +456,9 @@ pub fn solve(
                     .sum::<f64>()
                     - lb[c.total];
                 y[c.total] = y[c.total].max(need).min(room[c.total]);
+                if let Some(m) = c.cap_s {
+                    y[c.total] = y[c.total].min(need + m).max(0.0);
+                }
             }
         }
     }
@@ -474,6 +496,19 @@ pub fn solve(
     })
 }
 
+/// Entries sorted by column, repeated columns summed.
+fn merge_entries(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
+    entries.sort_by_key(|e| e.0);
+    let mut merged: Vec<(usize, f64)> = Vec::new();
+    for (j, v) in entries {
+        match merged.last_mut() {
+            Some(last) if last.0 == j => last.1 += v,
+            _ => merged.push((j, v)),
+        }
+    }
+    merged
+}
+
 enum Failure {
     Status(String),
     Setup(String),
@@ -489,8 +524,25 @@ fn solve_subset(
 ) -> Result<(Vec<f64>, u32), Failure> {
     let m = problem.matrix;
     let n = room.len();
-    // coupling rows come right after the dose rows: y_t − Σ w y_k ≥ Σ w lb_k − lb_t
-    let rows = working.len() + problem.couplings.len();
+    // link rows come right after the dose rows: each coupling
+    // y_t − Σ w y_k ≥ Σ w lb_k − lb_t, then each cap Σ w y_k − y_t ≥ lb_t − Σ w lb_k − M
+    let lb = problem.lower_bound_s;
+    let mut links: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+    for c in problem.couplings {
+        let mut entries: Vec<(usize, f64)> = vec![(c.total, 1.0)];
+        entries.extend(c.parts.iter().map(|&(j, w)| (j, -w)));
+        let need: f64 = c.parts.iter().map(|&(j, w)| w * lb[j]).sum::<f64>() - lb[c.total];
+        links.push((merge_entries(entries), need));
+    }
+    for c in problem.couplings {
+        if let Some(cap) = c.cap_s {
+            let mut entries: Vec<(usize, f64)> = vec![(c.total, -1.0)];
+            entries.extend(c.parts.iter().map(|&(j, w)| (j, w)));
+            let at_lb: f64 = c.parts.iter().map(|&(j, w)| w * lb[j]).sum();
+            links.push((merge_entries(entries), lb[c.total] - at_lb - cap));
+        }
+    }
+    let rows = working.len() + links.len();
     let bounded: Vec<usize> = (0..n).filter(|&j| room[j].is_finite()).collect();
     let mut upper_row = vec![usize::MAX; n];
     for (k, &j) in bounded.iter().enumerate() {
@@ -503,24 +555,12 @@ fn solve_subset(
             cols[j].push((r, -v));
         }
     }
-    let lb = problem.lower_bound_s;
-    let mut coupling_rhs = Vec::with_capacity(problem.couplings.len());
-    for (q, c) in problem.couplings.iter().enumerate() {
+    let mut coupling_rhs = Vec::with_capacity(links.len());
+    for (q, (entries, need)) in links.iter().enumerate() {
         let r = working.len() + q;
-        let mut entries: Vec<(usize, f64)> = vec![(c.total, 1.0)];
-        entries.extend(c.parts.iter().map(|&(j, w)| (j, -w)));
-        entries.sort_by_key(|e| e.0);
-        let mut merged: Vec<(usize, f64)> = Vec::new();
-        for (j, v) in entries {
-            match merged.last_mut() {
-                Some(last) if last.0 == j => last.1 += v,
-                _ => merged.push((j, v)),
-            }
-        }
-        for (j, v) in merged {
+        for &(j, v) in entries {
             cols[j].push((r, -v));
         }
-        let need: f64 = c.parts.iter().map(|&(j, w)| w * lb[j]).sum::<f64>() - lb[c.total];
         coupling_rhs.push(-need);
     }
     let mut colptr = Vec::with_capacity(n + 1);
@@ -609,6 +649,16 @@ pub fn verify(
                 got,
                 needed: need,
             });
+        }
+        if let Some(cap) = c.cap_s {
+            if got > (need + cap) * (1.0 + rel_tol) + 1e-9 {
+                return Err(OptimizeError::VerificationFailed {
+                    what: "coupling cap",
+                    index: k,
+                    got: need + cap,
+                    needed: got,
+                });
+            }
         }
     }
     let mut skip = vec![false; m.rows];

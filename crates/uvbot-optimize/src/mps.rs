@@ -58,6 +58,11 @@ pub fn write_mps(
     for k in 0..problem.couplings.len() {
         writeln!(out, " G L{k}")?;
     }
+    for (k, c) in problem.couplings.iter().enumerate() {
+        if c.cap_s.is_some() {
+            writeln!(out, " G C{k}")?;
+        }
+    }
     // columns: gather the transpose
     let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
     for i in (0..m.rows).filter(|&i| keep[i]) {
@@ -65,11 +70,19 @@ pub fn write_mps(
             cols[j].push((i, v));
         }
     }
+    // link rows by number: coupling k is row k, its cap row n + k
+    let nc = problem.couplings.len();
     let mut links: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
     for (k, c) in problem.couplings.iter().enumerate() {
         links[c.total].push((k, 1.0));
         for &(j, w) in &c.parts {
             links[j].push((k, -w));
+        }
+        if c.cap_s.is_some() {
+            links[c.total].push((nc + k, -1.0));
+            for &(j, w) in &c.parts {
+                links[j].push((nc + k, w));
+            }
         }
     }
     writeln!(out, "COLUMNS")?;
@@ -91,7 +104,11 @@ pub fn write_mps(
                 k += 1;
                 v += l[k].1;
             }
-            writeln!(out, " S{j} L{row} {v:e}")?;
+            if row < nc {
+                writeln!(out, " S{j} L{row} {v:e}")?;
+            } else {
+                writeln!(out, " S{j} C{} {v:e}", row - nc)?;
+            }
             k += 1;
         }
     }
@@ -100,6 +117,11 @@ pub fn write_mps(
         let t = problem.target_j_per_m2[i];
         if t != 0.0 {
             writeln!(out, " RHS P{i} {t:e}")?;
+        }
+    }
+    for (k, c) in problem.couplings.iter().enumerate() {
+        if let Some(cap) = c.cap_s {
+            writeln!(out, " RHS C{k} {:e}", -cap)?;
         }
     }
     writeln!(out, "BOUNDS")?;

@@ -324,9 +324,12 @@ fn couplings_and_costs_match_brute_force() {
         ub.push(ub.iter().zip(&w).map(|(u, w)| u * w).sum::<f64>() + 30.0);
         let mut cost = vec![1e-3; parts];
         cost.push(1.0);
+        // every other case caps the stop at its parts + 30 s (its upper bound's margin)
+        let cap = (case % 2 == 1).then_some(30.0);
         let couplings = [Coupling {
             total: parts,
             parts: (0..parts).map(|j| (j, w[j])).collect(),
+            cap_s: cap,
         }];
         let matrix = DoseMatrix::from_dense(&dense);
         let problem = DwellProblem {
@@ -356,7 +359,25 @@ fn couplings_and_costs_match_brute_force() {
             for j in 0..parts {
                 g[j] = -w[j];
             }
-            let want = brute_force_general(&dense, &b, &lb, &ub, &[(g, 0.0)], &cost);
+            let mut extra = vec![(g.clone(), 0.0)];
+            if let Some(m) = cap {
+                extra.push((g.iter().map(|v| -v).collect(), -m));
+            }
+            // the brute force over the rows the solve kept (the rest is unreachable)
+            let kept: Vec<usize> = (0..dense.len())
+                .filter(|i| !sol.unreachable_rows.contains(i))
+                .collect();
+            let a_kept: Vec<Vec<f64>> = kept.iter().map(|&i| dense[i].clone()).collect();
+            let b_kept: Vec<f64> = kept.iter().map(|&i| b[i]).collect();
+            let want = brute_force_general(&a_kept, &b_kept, &lb, &ub, &extra, &cost);
+            assert!(
+                want.is_finite(),
+                "case {case}: the brute force finds no vertex"
+            );
+            if let Some(m) = cap {
+                let parts_s: f64 = (0..parts).map(|j| w[j] * sol.dwell_s[j]).sum();
+                assert!(sol.dwell_s[parts] <= parts_s + m + 1e-6, "case {case}: cap");
+            }
             assert!(
                 (sol.total_s - want).abs() <= 1e-6 * want.max(1.0),
                 "case {case} {strategy:?}: {} vs {want}",
@@ -373,6 +394,7 @@ fn couplings_and_costs_match_brute_force() {
     let bad = [Coupling {
         total: 1,
         parts: vec![(0, 1.0)],
+        cap_s: None,
     }];
     let problem = DwellProblem {
         matrix: &matrix,
@@ -417,13 +439,15 @@ fn the_exported_lp_re_solved_from_the_file_has_the_same_optimum() {
         let target: Vec<f64> = (0..rows).map(|_| rng.random_range(1.0..10.0)).collect();
         let mut lb: Vec<f64> = (0..cols).map(|_| rng.random_range(0.1..0.5)).collect();
         let mut ub: Vec<f64> = (0..cols).map(|_| rng.random_range(20.0..30.0)).collect();
+        let cap: f64 = rng.random_range(0.0..50.0);
         lb.push(lb.iter().sum());
-        ub.push(ub.iter().sum::<f64>() + 50.0);
+        ub.push(ub.iter().sum::<f64>() + cap);
         let mut cost = vec![1e-3; cols];
         cost.push(1.0);
         let couplings = [Coupling {
             total: cols,
             parts: (0..cols).map(|j| (j, 1.0)).collect(),
+            cap_s: Some(cap),
         }];
         let problem = DwellProblem {
             matrix: &matrix,
