@@ -306,7 +306,7 @@ fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             // both bound points stay feasible: the all-upper-bound point
             // keeps the unreachability test exact
             let ok_at = |b: &[f64]| b[c.total] <= (at(b) + m) * (1.0 + 1e-12) + tol;
-            if !(m.is_finite() && m >= 0.0) || !ok_at(lb) || !ok_at(ub) {
+            if !(m.is_finite() && m >= 0.0 && ok_at(lb) && ok_at(ub)) {
                 return Err(OptimizeError::Malformed(format!(
                     "coupling {k}: cap {m} s does not admit column {}'s bounds [{}, {}] over its parts' [{}, {}]",
                     c.total,
