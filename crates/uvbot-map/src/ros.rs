@@ -64,9 +64,18 @@ fn key_line(text: &str, key: &str) -> usize {
 
 /// Reads a map from its YAML file.
 pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
-    let text = std::fs::read_to_string(yaml_path).map_err(|error| MapError::Io {
+    let bytes = std::fs::read(yaml_path).map_err(|error| MapError::Io {
         file: yaml_path.display().to_string(),
         error,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        yaml_err(
+            yaml_path,
+            line,
+            format!("byte {good} is not valid UTF-8; a map YAML must be UTF-8 text"),
+        )
     })?;
     let y: MapYaml = serde_norway::from_str(&text).map_err(|e| {
         yaml_err(

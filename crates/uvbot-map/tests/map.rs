@@ -192,6 +192,15 @@ fn malformed_map_files_are_refused_with_file_and_line() {
             0,
             "resolution",
         ),
+        // a metre per cell: coarser than the chassis (it made the Towerbot's loop endless)
+        (
+            "coarse",
+            good.replace("resolution: 0.05", "resolution: 1.0"),
+            2,
+            "resolution",
+        ),
+        // the image is the folder the YAML is in
+        ("folder", good.replace("good.pgm", "."), 1, "a folder"),
     ];
     for (name, text, line, word) in cases {
         let e = bad_yaml(name, text);
@@ -205,6 +214,15 @@ fn malformed_map_files_are_refused_with_file_and_line() {
     // an image that is missing, or not an image
     let e = bad_yaml("noimage", &good.replace("good.pgm", "nothere.pgm"));
     assert!(e.to_string().contains("nothere.pgm"), "{e}");
+    // the OS error once, not twice
+    assert_eq!(e.to_string().matches("os error").count(), 1, "{e}");
+    // not UTF-8: the line of the bad byte
+    let dir = tempdir("utf8");
+    let mut bytes = good.as_bytes().to_vec();
+    bytes[good.find("negate").unwrap()] = 0xff;
+    std::fs::write(dir.join("map.yaml"), bytes).unwrap();
+    let e = ros::read(&dir.join("map.yaml")).unwrap_err().to_string();
+    assert!(e.contains("map.yaml:4:") && e.contains("UTF-8"), "{e}");
     let dir = tempdir("garbage");
     std::fs::write(dir.join("g.pgm"), b"P5\n10 10\n255\nshort").unwrap();
     std::fs::write(dir.join("map.yaml"), good.replace("good.pgm", "g.pgm")).unwrap();
