@@ -6,7 +6,8 @@
 use uvbot_core::Point3;
 
 use crate::locate::FieldPath;
-use crate::scene::{point_in_polygon, Checker, Object, Shape};
+use crate::parse::Checker;
+use crate::scene::{point_in_polygon, Object, Shape};
 use crate::SceneError;
 
 /// How far geometry may stick through a wall, the floor or the ceiling, m
@@ -231,15 +232,19 @@ pub(crate) fn card_on_object(
         .filter(|(k, _)| *k != own)
         .map(|(k, o)| (k, distance_to_surface(o, position)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
-    if let Some((k, d)) = nearest.filter(|(_, d)| *d + 1e-9 < d_own && *d <= CARD_TOLERANCE_M) {
-        return Err(c.invalid(
-            path.key("object"),
+    let wrong_object = |(k, d): (usize, f64)| {
+        c.invalid(
+            path.clone().key("object"),
             "the object the card lies on (the nearest surface)",
             format!(
-                "`{}`, but card `{card_id}` lies on `{}` ({d:.3} m from it, {d_own:.3} m from `{}`)",
+                "`{}`, but card `{card_id}` is {d:.3} m from `{}` and {d_own:.3} m from `{}`",
                 objects[own].id, objects[k].id, objects[own].id
             ),
-        ));
+        )
+    };
+    let nearer = nearest.filter(|(_, d)| *d + 1e-9 < d_own);
+    if let Some(other) = nearer.filter(|(_, d)| *d <= CARD_TOLERANCE_M) {
+        return Err(wrong_object(other));
     }
     if d_own > CARD_TOLERANCE_M {
         return Err(c.invalid(
@@ -252,17 +257,10 @@ pub(crate) fn card_on_object(
             format!("card `{card_id}` {:.3} m from it", d_own),
         ));
     }
-    if let Some((k, d)) = nearest.filter(|(_, d)| *d + 1e-9 < d_own) {
-        return Err(c.invalid(
-            path.key("object"),
-            "the object the card lies on (the nearest surface)",
-            format!(
-                "`{}`, but card `{card_id}` is {d:.3} m from `{}` and {d_own:.3} m from `{}`",
-                objects[own].id, objects[k].id, objects[own].id
-            ),
-        ));
+    match nearer {
+        Some(other) => Err(wrong_object(other)),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Estimated sweep segments of one object: every face of its bounding box

@@ -17,12 +17,13 @@ pub mod checks;
 pub mod format;
 pub mod locate;
 pub mod mesh;
+mod parse;
 mod scene;
 
+pub use parse::{load_scene, parse_scene, parse_scene_bytes, MAX_DOSE_MJ_PER_CM2};
 pub use scene::{
-    box_triangles, cylinder_triangles, load_scene, parse_scene, parse_scene_bytes,
-    point_in_polygon, triangle_area, Card, Lamp, Object, Robot, Scene, Shape, Standards,
-    CYLINDER_SIDES,
+    box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, Object, Robot,
+    Scene, Shape, Standards, CYLINDER_SIDES,
 };
 
 /// Names of the built-in scenes.

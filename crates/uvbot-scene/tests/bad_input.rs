@@ -5,23 +5,8 @@ use std::path::Path;
 
 use uvbot_scene::{parse_scene, SceneError};
 
-const GOOD: &str = r#"name = "t"
-[room]
-floor_polygon_m = [[0, 0], [4, 0], [4, 4], [0, 4]]
-height_m = 2.5
-
-[[objects]]
-id = "table"
-class = "table"
-position_m = [2, 2, 0]
-geometry = { type = "box", size_m = [1.0, 0.6, 0.7] }
-
-[[cards]]
-id = "1"
-object = "table"
-position_m = [2, 2, 0.7]
-normal = [0, 0, 1]
-"#;
+mod common;
+use common::GOOD;
 
 fn err(src: &str) -> SceneError {
     parse_scene(src, "room.toml", Path::new(".")).expect_err("must be rejected")

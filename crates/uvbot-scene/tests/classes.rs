@@ -6,29 +6,15 @@ use std::path::Path;
 
 use uvbot_scene::{parse_scene, parse_scene_bytes, SceneError};
 
-const GOOD: &str = r#"name = "t"
-[room]
-floor_polygon_m = [[0, 0], [4, 0], [4, 4], [0, 4]]
-height_m = 2.5
+mod common;
 
-[[objects]]
-id = "table"
-class = "table"
-position_m = [2, 2, 0]
-geometry = { type = "box", size_m = [1.0, 0.6, 0.7] }
-
-[[objects]]
-id = "chair"
-class = "chair"
-position_m = [1, 3, 0]
-geometry = { type = "box", size_m = [0.5, 0.5, 0.45] }
-
-[[cards]]
-id = "1"
-object = "table"
-position_m = [2, 2, 0.7]
-normal = [0, 0, 1]
-"#;
+/// The common scene plus a chair, for cards that name the wrong object.
+fn good() -> String {
+    common::GOOD.replace(
+        "[[cards]]",
+        "[[objects]]\nid = \"chair\"\nclass = \"chair\"\nposition_m = [1, 3, 0]\ngeometry = { type = \"box\", size_m = [0.5, 0.5, 0.45] }\n\n[[cards]]",
+    )
+}
 
 fn refused(src: &str) -> (String, Option<usize>, String) {
     match parse_scene(src, "room.toml", Path::new(".")) {
@@ -49,17 +35,19 @@ fn refused(src: &str) -> (String, Option<usize>, String) {
 }
 
 fn with(old: &str, new: &str) -> String {
-    assert!(GOOD.contains(old), "{old}");
-    GOOD.replacen(old, new, 1)
+    let good = good();
+    assert!(good.contains(old), "{old}");
+    good.replacen(old, new, 1)
 }
 
 #[test]
 fn the_good_scene_parses() {
-    parse_scene(GOOD, "room.toml", Path::new(".")).unwrap();
+    parse_scene(&good(), "room.toml", Path::new(".")).unwrap();
 }
 
 #[test]
 fn extra_array_elements_are_refused_with_their_field() {
+    let good = good();
     for (old, new, field) in [
         (
             "position_m = [2, 2, 0]",
@@ -91,7 +79,7 @@ fn extra_array_elements_are_refused_with_their_field() {
         assert!(msg.contains(field) && msg.contains("exactly"), "{msg}");
     }
     let (msg, _, _) = refused(&format!(
-        "{GOOD}[robot]\nchassis_size_m = [0.8, 0.6, 0.9, 1]\n"
+        "{good}[robot]\nchassis_size_m = [0.8, 0.6, 0.9, 1]\n"
     ));
     assert!(msg.contains("robot.chassis_size_m"), "{msg}");
     let (msg, _, _) = refused(&with(
@@ -103,6 +91,7 @@ fn extra_array_elements_are_refused_with_their_field() {
 
 #[test]
 fn geometry_outside_the_room_is_refused() {
+    let good = good();
     for (old, new, what) in [
         // half through the wall at x = 4
         ("position_m = [2, 2, 0]", "position_m = [3.8, 2, 0]", "outside the walls"),
@@ -124,7 +113,7 @@ fn geometry_outside_the_room_is_refused() {
     }
     let (msg, _, field) = refused(&with("height_m = 2.5", "height_m = 1e308"));
     assert_eq!(field, "room.height_m", "{msg}");
-    let (msg, _, field) = refused(&format!("{GOOD}[robot]\nback_lamp_height_m = 2.4\n"));
+    let (msg, _, field) = refused(&format!("{good}[robot]\nback_lamp_height_m = 2.4\n"));
     assert_eq!(field, "robot.back_lamp_height_m", "{msg}");
     // a bow tie
     let (msg, _, field) = refused(&with(
@@ -161,13 +150,14 @@ fn cards_must_sit_on_their_own_object() {
 
 #[test]
 fn work_is_bounded_before_anything_is_allocated() {
+    let good = good();
     let (msg, _, field) = refused(&with(
         "size_m = [1.0, 0.6, 0.7]",
         "size_m = [1e308, 1e308, 1e308]",
     ));
     assert_eq!(field, "objects[0].geometry.size_m[0]", "{msg}");
     // a huge object that fits a huge room: too many surface points
-    let big = GOOD
+    let big = good
         .replace(
             "[[0, 0], [4, 0], [4, 4], [0, 4]]",
             "[[0, 0], [99, 0], [99, 99], [0, 99]]",
@@ -183,7 +173,7 @@ fn work_is_bounded_before_anything_is_allocated() {
     assert_eq!(field, "objects[0].geometry.size_m", "{msg}");
     assert!(msg.contains("surface points"), "{msg}");
     for f in ["row_spacing_m", "segment_length_m"] {
-        let (msg, _, field) = refused(&format!("{GOOD}[robot]\n{f} = 1e-6\n"));
+        let (msg, _, field) = refused(&format!("{good}[robot]\n{f} = 1e-6\n"));
         assert_eq!(field, format!("robot.{f}"), "{msg}");
     }
     // the smallest allowed spacing on a room of furniture: the sweep estimate
@@ -197,6 +187,7 @@ fn work_is_bounded_before_anything_is_allocated() {
 
 #[test]
 fn degenerate_meshes_are_an_error_naming_the_object() {
+    let good = good();
     let dir = std::env::temp_dir().join(format!("uvbot-classes-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("flat.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
@@ -211,7 +202,7 @@ fn degenerate_meshes_are_an_error_naming_the_object() {
     )
     .unwrap();
     let mesh = |file: &str, scale: f64| {
-        GOOD.replace(
+        good.replace(
             "geometry = { type = \"box\", size_m = [1.0, 0.6, 0.7] }",
             &format!("geometry = {{ type = \"mesh\", file = \"{file}\", scale = {scale:e} }}"),
         )
@@ -245,10 +236,11 @@ fn degenerate_meshes_are_an_error_naming_the_object() {
 
 #[test]
 fn targets_are_ordered_and_ranged() {
-    let (msg, _, field) = refused(&format!("{GOOD}[dose]\nhotspot_target_mj_per_cm2 = 4\n"));
+    let good = good();
+    let (msg, _, field) = refused(&format!("{good}[dose]\nhotspot_target_mj_per_cm2 = 4\n"));
     assert_eq!(field, "dose.hotspot_target_mj_per_cm2", "{msg}");
     let (msg, _, field) = refused(&format!(
-        "{GOOD}[dose]\nhotspot_target_mj_per_cm2 = 1e308\n"
+        "{good}[dose]\nhotspot_target_mj_per_cm2 = 1e308\n"
     ));
     assert_eq!(field, "dose.hotspot_target_mj_per_cm2", "{msg}");
     assert!(msg.contains("1e308"), "{msg}");
@@ -256,6 +248,7 @@ fn targets_are_ordered_and_ranged() {
 
 #[test]
 fn parser_messages_name_the_field_and_the_line() {
+    let good = good();
     let (msg, line, _) = refused(&with("height_m = 2.5", "height_m = \"2.7\""));
     assert_eq!(line, Some(4));
     assert!(msg.contains("field `room.height_m`"), "{msg}");
@@ -272,8 +265,8 @@ fn parser_messages_name_the_field_and_the_line() {
     let (msg, _, field) = refused(&with("normal = [0, 0, 1]", "normal = [1e-12, 0, 0]"));
     assert_eq!(field, "cards[0].normal");
     assert!(msg.contains("1e-12"), "{msg}");
-    let mut bytes = GOOD.as_bytes().to_vec();
-    let at = GOOD.find("table").unwrap();
+    let mut bytes = good.as_bytes().to_vec();
+    let at = good.find("table").unwrap();
     bytes[at] = 0xff;
     let msg = parse_scene_bytes(&bytes, "room.toml", Path::new("."))
         .unwrap_err()

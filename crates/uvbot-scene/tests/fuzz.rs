@@ -269,15 +269,3 @@ fn mesh_readers_take_any_bytes_without_panic() {
     }
     assert!(refused > 300, "{refused}");
 }
-
-#[test]
-#[ignore = "prints sample messages"]
-fn print_samples() {
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for case in 0..60 {
-        let src = mutate(builtin_source(NAMES[case % 2]).unwrap(), &mut rng);
-        if let Err(e) = parse_scene(&src, "room.toml", Path::new(".")) {
-            println!("{e}");
-        }
-    }
-}

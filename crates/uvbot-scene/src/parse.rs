@@ -1,0 +1,613 @@
+//! Reading a scene: TOML into the file structs, then every field and the
+//! whole scene checked (file, line and field in every error), units turned
+//! into SI, shapes into world-space triangles, and the ray-cast BVH built.
+
+use std::path::Path;
+
+use uvbot_core::{dose_j_per_m2, Isometry3, Point3, UnitVector3, Vector3};
+
+use crate::format::{CardFile, GeometryFile, LampFile, ObjectFile, RoomFile, SceneFile};
+use crate::locate::{line_of, locate, FieldPath};
+use crate::mesh::load_mesh;
+use crate::scene::{
+    box_triangles, build_bvh, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp,
+    Object, Robot, Scene, Shape, Standards, CYLINDER_SIDES,
+};
+use crate::SceneError;
+
+/// A number as a user reads it: `1e308`, not 309 digits.
+pub(crate) fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+pub(crate) struct Checker<'a> {
+    file: &'a str,
+    source: &'a str,
+}
+
+impl Checker<'_> {
+    pub(crate) fn invalid(
+        &self,
+        path: FieldPath,
+        expected: &str,
+        value: impl std::fmt::Display,
+    ) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            line: locate(self.source, &path),
+            field: path.to_string(),
+            expected: expected.to_string(),
+            value: value.to_string(),
+        }
+    }
+
+    /// A number in `(0, max]`.
+    fn positive_upto(&self, path: FieldPath, v: f64, max: f64) -> Result<f64, SceneError> {
+        self.within(path, v, 0.0, false, max)
+    }
+
+    /// A number in `[min, max]` (or `(min, max]` when `!closed`).
+    fn within(
+        &self,
+        path: FieldPath,
+        v: f64,
+        min: f64,
+        closed: bool,
+        max: f64,
+    ) -> Result<f64, SceneError> {
+        let ok = v.is_finite() && (v > min || (closed && v == min)) && v <= max;
+        if ok {
+            Ok(v)
+        } else {
+            let open = if closed { "[" } else { "(" };
+            Err(self.invalid(path, &format!("a number in {open}{min}, {max}]"), num(v)))
+        }
+    }
+
+    fn finite(&self, path: FieldPath, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.invalid(path, "a finite number", num(v)))
+        }
+    }
+
+    fn finite3(&self, path: FieldPath, v: [f64; 3]) -> Result<Vector3, SceneError> {
+        for (i, c) in v.iter().enumerate() {
+            self.finite(path.clone().index(i), *c)?;
+        }
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    }
+
+    fn lamp(&self, path: FieldPath, l: &LampFile) -> Result<Lamp, SceneError> {
+        Ok(Lamp {
+            length_m: self.positive_upto(path.clone().key("length_m"), l.length_m, 2.0)?,
+            uvc_flux_w: self.positive_upto(path.key("uvc_flux_w"), l.uvc_flux_w, 1000.0)?,
+        })
+    }
+}
+
+/// Parses and validates a scene from TOML text. `file` names it in errors;
+/// mesh paths are resolved against `base_dir`.
+pub fn parse_scene(source: &str, file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+    let raw: SceneFile = toml::from_str(source).map_err(|e| parse_error(source, file, &e))?;
+    build(raw, source, file, base_dir)
+}
+
+/// A TOML or serde error as a [`SceneError::Parse`] with its line, column
+/// and the field it is about (the parser's own messages often name neither).
+fn parse_error(source: &str, file: &str, e: &toml::de::Error) -> SceneError {
+    let mut message = e.message().trim().to_string();
+    let (mut line, mut column) = (None, None);
+    if let Some(span) = e.span() {
+        line = Some(line_of(source, span.start));
+        let line_start = source[..span.start].rfind('\n').map_or(0, |i| i + 1);
+        column = Some(span.start - line_start + 1);
+        let written = source.get(span.clone()).unwrap_or("").trim();
+        if message.starts_with("duplicate key") {
+            message = format!("duplicate key `{written}`: each key may be given once");
+        } else if let Some(path) = crate::locate::path_at(source, span.start) {
+            let geometry = path.0.last() == Some(&crate::locate::Step::Key("geometry".into()));
+            if message.contains("internally tagged enum")
+                || (geometry && message.contains("missing field `type`"))
+            {
+                message = "a geometry needs `type = \"box\"`, `\"cylinder\"` or `\"mesh\"`".into();
+            }
+            message = format!("field `{path}`: {message}");
+        }
+    }
+    SceneError::Parse {
+        file: file.to_string(),
+        line,
+        column,
+        message,
+    }
+}
+
+/// Reads a scene file from disk.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let io = |message: String| SceneError::Io {
+        file: path.display().to_string(),
+        message,
+    };
+    if path.is_dir() {
+        return Err(io("is a folder; expected a scene file (.toml)".into()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| io(crate::io_message(&e)))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    parse_scene_bytes(&bytes, &path.display().to_string(), base)
+}
+
+/// [`parse_scene`] on raw bytes: text that is not UTF-8 is an error naming
+/// the line of the first bad byte.
+pub fn parse_scene_bytes(bytes: &[u8], file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+    let source = std::str::from_utf8(bytes).map_err(|e| {
+        let good = e.valid_up_to();
+        let text = String::from_utf8_lossy(&bytes[..good]);
+        SceneError::Parse {
+            file: file.to_string(),
+            line: Some(line_of(&text, good)),
+            column: Some(good - text.rfind('\n').map_or(0, |i| i + 1) + 1),
+            message: format!("byte {good} is not valid UTF-8; a scene file must be UTF-8 text"),
+        }
+    })?;
+    parse_scene(source, file, base_dir)
+}
+
+/// The room shell: floor polygon (made counter-clockwise), height, start pose.
+/// Floor polygon (counter-clockwise), height, start pose.
+type Shell = (Vec<[f64; 2]>, f64, Option<[f64; 3]>);
+
+fn room(c: &Checker, r: &RoomFile) -> Result<Shell, SceneError> {
+    let root = FieldPath::default;
+    let poly_path = root().key("room").key("floor_polygon_m");
+    if r.floor_polygon_m.len() < 3 {
+        return Err(c.invalid(poly_path, "at least 3 corners", r.floor_polygon_m.len()));
+    }
+    for (i, p) in r.floor_polygon_m.iter().enumerate() {
+        for (k, v) in p.iter().enumerate() {
+            c.finite(poly_path.clone().index(i).index(k), *v)?;
+        }
+    }
+    crate::checks::floor(c, poly_path.clone(), &r.floor_polygon_m)?;
+    let mut floor = r.floor_polygon_m.clone();
+    let area2: f64 = (0..floor.len())
+        .map(|i| {
+            let [x0, y0] = floor[i];
+            let [x1, y1] = floor[(i + 1) % floor.len()];
+            x0 * y1 - x1 * y0
+        })
+        .sum();
+    if area2.abs() < 1e-6 {
+        return Err(c.invalid(poly_path, "a polygon with non-zero area", "zero area"));
+    }
+    if area2 < 0.0 {
+        floor.reverse(); // same polygon, counter-clockwise inside
+    }
+    let height_m = c.positive_upto(root().key("room").key("height_m"), r.height_m, 20.0)?;
+    let start_pose = match r.start_pose {
+        None => None,
+        Some(sp) => {
+            let path = root().key("room").key("start_pose");
+            let x = c.finite(path.clone().key("position_m").index(0), sp.position_m[0])?;
+            let y = c.finite(path.clone().key("position_m").index(1), sp.position_m[1])?;
+            let yaw = c.finite(path.clone().key("yaw_deg"), sp.yaw_deg)?;
+            if !point_in_polygon(&floor, x, y) {
+                return Err(c.invalid(
+                    path.key("position_m"),
+                    "a point on the floor polygon",
+                    format!("[{x}, {y}]"),
+                ));
+            }
+            Some([x, y, yaw.to_radians()])
+        }
+    };
+
+    Ok((floor, height_m, start_pose))
+}
+
+/// One object: its pose, shape and world-space triangles, inside the room.
+fn object(
+    c: &Checker,
+    i: usize,
+    o: &ObjectFile,
+    objects: &[Object],
+    hotspot_classes: &[String],
+    base_dir: &Path,
+) -> Result<Object, SceneError> {
+    let root = FieldPath::default;
+    let path = root().key("objects").index(i);
+    if o.id.trim().is_empty() {
+        return Err(c.invalid(path.key("id"), "a non-empty id", "\"\""));
+    }
+    if objects.iter().any(|p| p.id == o.id) {
+        return Err(c.invalid(path.key("id"), "an id not used by another object", &o.id));
+    }
+    let pos = c.finite3(path.clone().key("position_m"), o.position_m)?;
+    let yaw = c
+        .finite(path.clone().key("yaw_deg"), o.yaw_deg)?
+        .to_radians();
+    let world_from_object = Isometry3::new(pos, Vector3::z() * yaw);
+    let gpath = path.clone().key("geometry");
+    let (shape, local): (Shape, Vec<[Point3; 3]>) = match &o.geometry {
+        GeometryFile::Box { size_m } => {
+            let mut s = Vector3::zeros();
+            for k in 0..3 {
+                s[k] = c.positive_upto(gpath.clone().key("size_m").index(k), size_m[k], 100.0)?;
+            }
+            (Shape::Box { size_m: s }, box_triangles(&s))
+        }
+        GeometryFile::Cylinder { radius_m, height_m } => {
+            let r = c.positive_upto(gpath.clone().key("radius_m"), *radius_m, 50.0)?;
+            let h = c.positive_upto(gpath.clone().key("height_m"), *height_m, 20.0)?;
+            (
+                Shape::Cylinder {
+                    radius_m: r,
+                    height_m: h,
+                },
+                cylinder_triangles(r, h, CYLINDER_SIDES),
+            )
+        }
+        GeometryFile::Mesh {
+            file: mesh_file,
+            scale,
+        } => {
+            let scale = c.positive_upto(gpath.clone().key("scale"), *scale, 1e6)?;
+            let full = base_dir.join(mesh_file);
+            let mesh = load_mesh(&full).map_err(|reason| SceneError::Mesh {
+                file: c.file.to_string(),
+                line: locate(c.source, &gpath.clone().key("file")),
+                field: gpath.clone().key("file").to_string(),
+                mesh_file: full.display().to_string(),
+                reason,
+            })?;
+            let tris = mesh
+                .triangles
+                .iter()
+                .map(|t| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale)))
+                .filter(|t| triangle_area(t) > 0.0)
+                .collect::<Vec<_>>();
+            if tris.is_empty() {
+                return Err(c.invalid(
+                    gpath.clone().key("file"),
+                    "a mesh with at least one triangle of non-zero area",
+                    format!(
+                        "{}: all {} triangles have zero area at scale {scale}",
+                        full.display(),
+                        mesh.triangles.len()
+                    ),
+                ));
+            }
+            (Shape::Mesh { file: full }, tris)
+        }
+    };
+    let triangles = local
+        .iter()
+        .map(|t| t.map(|v| world_from_object * v))
+        .collect();
+    let hotspot = o
+        .hotspot
+        .unwrap_or_else(|| hotspot_classes.iter().any(|h| h == &o.class));
+    let obj = Object {
+        id: o.id.clone(),
+        class: o.class.clone(),
+        hotspot,
+        target: o.target,
+        world_from_object,
+        shape,
+        triangles,
+    };
+    Ok(obj)
+}
+
+/// The dosimeter cards, each on its own object.
+fn cards(c: &Checker, raw: &[CardFile], objects: &[Object]) -> Result<Vec<Card>, SceneError> {
+    let root = FieldPath::default;
+    let mut cards: Vec<Card> = Vec::with_capacity(raw.len());
+    for (i, k) in raw.iter().enumerate() {
+        let path = root().key("cards").index(i);
+        if cards.iter().any(|p| p.id == k.id) {
+            return Err(c.invalid(path.key("id"), "an id not used by another card", &k.id));
+        }
+        let pos = c.finite3(path.clone().key("position_m"), k.position_m)?;
+        let n = c.finite3(path.clone().key("normal"), k.normal)?;
+        if n.norm() < 1e-6 {
+            return Err(c.invalid(
+                path.key("normal"),
+                "a normal of length ≥ 1e-6 (it is normalised on load)",
+                format!("{:?}", k.normal),
+            ));
+        }
+        let Some(object) = objects.iter().position(|o| o.id == k.object) else {
+            return Err(c.invalid(
+                path.key("object"),
+                "the id of an object in this scene",
+                &k.object,
+            ));
+        };
+        crate::checks::card_on_object(c, path.clone(), &k.id, &Point3::from(pos), object, objects)?;
+        cards.push(Card {
+            id: k.id.clone(),
+            position_m: Point3::from(pos),
+            normal: UnitVector3::new_normalize(n),
+            object,
+        });
+    }
+
+    Ok(cards)
+}
+
+fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+    let c = Checker { file, source };
+    let root = FieldPath::default;
+
+    let (floor, height_m, start_pose) = room(&c, &raw.room)?;
+    let mut objects: Vec<Object> = Vec::with_capacity(raw.objects.len());
+    for (i, o) in raw.objects.iter().enumerate() {
+        let obj = object(&c, i, o, &objects, &raw.risk.hotspot_classes, base_dir)?;
+        let path = root().key("objects").index(i);
+        crate::checks::inside_room(&c, path, &obj, &floor, height_m)?;
+        objects.push(obj);
+    }
+    let cards = cards(&c, &raw.cards, &objects)?;
+
+    let robot = robot(&c, &raw.robot, height_m)?;
+    let standards = standards(&c, &raw.dose)?;
+    let points_per_m2 = c.positive_upto(
+        root().key("sampling").key("points_per_m2"),
+        raw.sampling.points_per_m2,
+        1e6,
+    )?;
+    bounded_work(&c, &objects, &robot, points_per_m2)?;
+
+    // The ray-cast mesh: every object plus the walls (the floor and ceiling
+    // are not needed: no ray between two points in the room leaves it vertically).
+    let mut tris: Vec<[Point3; 3]> = objects
+        .iter()
+        .flat_map(|o| o.triangles.iter().copied())
+        .collect();
+    for i in 0..floor.len() {
+        let [x0, y0] = floor[i];
+        let [x1, y1] = floor[(i + 1) % floor.len()];
+        let a = Point3::new(x0, y0, 0.0);
+        let b = Point3::new(x1, y1, 0.0);
+        let cc = Point3::new(x1, y1, height_m);
+        let dd = Point3::new(x0, y0, height_m);
+        tris.push([a, b, cc]);
+        tris.push([a, cc, dd]);
+    }
+    let bvh = build_bvh(&tris).map_err(|message| SceneError::Io {
+        file: file.to_string(),
+        message,
+    })?;
+
+    Ok(Scene {
+        name: raw.name,
+        source: file.to_string(),
+        floor_polygon_m: floor,
+        height_m,
+        objects,
+        cards,
+        robot,
+        standards,
+        points_per_m2,
+        seed: raw.sampling.seed,
+        start_pose,
+        bvh,
+    })
+}
+
+fn robot(
+    c: &Checker,
+    r: &crate::format::RobotFile,
+    room_height_m: f64,
+) -> Result<Robot, SceneError> {
+    let rp = || FieldPath::default().key("robot");
+    let chassis_size_m = {
+        let mut s = Vector3::zeros();
+        for (k, max) in [2.0, 2.0, 2.0].into_iter().enumerate() {
+            s[k] = c.positive_upto(
+                rp().key("chassis_size_m").index(k),
+                r.chassis_size_m[k],
+                max,
+            )?;
+        }
+        s
+    };
+    let back_lamp = c.lamp(rp().key("back_lamp"), &r.back_lamp)?;
+    let back_lamp_height_m =
+        c.positive_upto(rp().key("back_lamp_height_m"), r.back_lamp_height_m, 20.0)?;
+    if r.back_lamp_count > 0 {
+        let (lo, hi) = (
+            back_lamp_height_m - 0.5 * back_lamp.length_m,
+            back_lamp_height_m + 0.5 * back_lamp.length_m,
+        );
+        if lo < 0.0 || hi > room_height_m {
+            return Err(c.invalid(
+                rp().key("back_lamp_height_m"),
+                &format!(
+                    "back tubes ({} m long) between the floor and the ceiling at {room_height_m} m",
+                    back_lamp.length_m
+                ),
+                format!("{back_lamp_height_m} (the tubes span {lo:.3} to {hi:.3} m)"),
+            ));
+        }
+    }
+    let arm_mount_forward_m = {
+        let v = c.finite(rp().key("arm_mount_forward_m"), r.arm_mount_forward_m)?;
+        // the arm's base (TM5-700 flange Ø 0.19 m) stands on the chassis top
+        let half = 0.5 * chassis_size_m.x - 0.095;
+        if v.abs() > half {
+            return Err(c.invalid(
+                rp().key("arm_mount_forward_m"),
+                &format!("a mount on the chassis top, within ±{half:.3} m of its centre"),
+                v,
+            ));
+        }
+        v
+    };
+    if r.back_lamp_count > 8 {
+        return Err(c.invalid(
+            rp().key("back_lamp_count"),
+            "an integer in 0..=8",
+            r.back_lamp_count,
+        ));
+    }
+    Ok(Robot {
+        head_lamp: c.lamp(rp().key("head_lamp"), &r.head_lamp)?,
+        head_spacing_m: c.positive_upto(rp().key("head_spacing_m"), r.head_spacing_m, 0.5)?,
+        back_lamp,
+        back_lamp_count: r.back_lamp_count,
+        standoff_m: c.within(rp().key("standoff_m"), r.standoff_m, 0.05, true, 1.0)?,
+        max_head_speed_m_per_s: c.positive_upto(
+            rp().key("max_head_speed_m_per_s"),
+            r.max_head_speed_m_per_s,
+            2.0,
+        )?,
+        chassis_size_m,
+        arm_mount_forward_m,
+        back_lamp_height_m,
+        row_spacing_m: c.within(rp().key("row_spacing_m"), r.row_spacing_m, 0.01, true, 1.0)?,
+        segment_length_m: c.within(
+            rp().key("segment_length_m"),
+            r.segment_length_m,
+            0.01,
+            true,
+            1.0,
+        )?,
+        clearance_m: c.within(rp().key("clearance_m"), r.clearance_m, 0.0, true, 0.5)?,
+    })
+}
+
+/// Largest dose target or threshold, mJ/cm² (200× the paper's 25).
+pub const MAX_DOSE_MJ_PER_CM2: f64 = 5000.0;
+
+fn standards(c: &Checker, d: &crate::format::DoseFile) -> Result<Standards, SceneError> {
+    let dp = || FieldPath::default().key("dose");
+    let dose = |key: &str, v: f64| -> Result<f64, SceneError> {
+        c.positive_upto(dp().key(key), v, MAX_DOSE_MJ_PER_CM2)
+    };
+    let hot = dose("hotspot_target_mj_per_cm2", d.hotspot_target_mj_per_cm2)?;
+    let other = dose("other_target_mj_per_cm2", d.other_target_mj_per_cm2)?;
+    let hcr = dose("hcr_threshold_mj_per_cm2", d.hcr_threshold_mj_per_cm2)?;
+    let ocr = dose("ocr_threshold_mj_per_cm2", d.ocr_threshold_mj_per_cm2)?;
+    if hot < other {
+        return Err(c.invalid(
+            dp().key("hotspot_target_mj_per_cm2"),
+            &format!("a hotspot target ≥ other_target_mj_per_cm2 ({other})"),
+            hot,
+        ));
+    }
+    if hcr < ocr {
+        return Err(c.invalid(
+            dp().key("hcr_threshold_mj_per_cm2"),
+            &format!("an HCR threshold ≥ ocr_threshold_mj_per_cm2 ({ocr})"),
+            hcr,
+        ));
+    }
+    let min_seg = c.within(
+        dp().key("min_segment_dwell_s"),
+        d.min_segment_dwell_s,
+        0.0,
+        true,
+        60.0,
+    )?;
+    let max_seg = c.within(
+        dp().key("max_segment_dwell_s"),
+        d.max_segment_dwell_s,
+        0.0,
+        false,
+        3600.0,
+    )?;
+    if max_seg < min_seg {
+        return Err(c.invalid(
+            dp().key("max_segment_dwell_s"),
+            &format!("a number ≥ min_segment_dwell_s ({min_seg})"),
+            max_seg,
+        ));
+    }
+    Ok(Standards {
+        hotspot_target_j_per_m2: dose_j_per_m2(hot),
+        other_target_j_per_m2: dose_j_per_m2(other),
+        hcr_threshold_j_per_m2: dose_j_per_m2(hcr),
+        ocr_threshold_j_per_m2: dose_j_per_m2(ocr),
+        min_segment_dwell_s: min_seg,
+        max_segment_dwell_s: max_seg,
+        max_stop_dwell_s: c.within(
+            dp().key("max_stop_dwell_s"),
+            d.max_stop_dwell_s,
+            0.0,
+            true,
+            36000.0,
+        )?,
+    })
+}
+
+/// The surface points and sweep segments the scene asks for, estimated
+/// before anything is sampled or swept, within
+/// [`crate::checks::MAX_SURFACE_POINTS`] and [`crate::checks::MAX_SWEEP_SEGMENTS`].
+fn bounded_work(
+    c: &Checker,
+    objects: &[Object],
+    robot: &Robot,
+    points_per_m2: f64,
+) -> Result<(), SceneError> {
+    use crate::checks::{estimated_segments, MAX_SURFACE_POINTS, MAX_SWEEP_SEGMENTS};
+    let geometry_field = |i: usize| {
+        let g = FieldPath::default().key("objects").index(i).key("geometry");
+        match objects[i].shape {
+            Shape::Box { .. } => g.key("size_m"),
+            Shape::Cylinder { .. } => g,
+            Shape::Mesh { .. } => g.key("scale"),
+        }
+    };
+    let (mut points, mut segments) = (0.0, 0.0);
+    for (i, o) in objects.iter().enumerate().filter(|(_, o)| o.target) {
+        let p = o.area_m2() * points_per_m2;
+        if p > MAX_SURFACE_POINTS {
+            return Err(c.invalid(
+                geometry_field(i),
+                &format!("an object of at most {MAX_SURFACE_POINTS:.0e} surface points"),
+                format!("`{}`: {p:.2e} surface points at {points_per_m2}/m²", o.id),
+            ));
+        }
+        let s = estimated_segments(o, robot.row_spacing_m, robot.segment_length_m);
+        if s > MAX_SWEEP_SEGMENTS {
+            return Err(c.invalid(
+                geometry_field(i),
+                &format!("an object of at most {MAX_SWEEP_SEGMENTS:.0e} sweep segments"),
+                format!(
+                    "`{}`: about {s:.2e} segments at row_spacing_m = {} and segment_length_m = {}",
+                    o.id, robot.row_spacing_m, robot.segment_length_m
+                ),
+            ));
+        }
+        points += p;
+        segments += s;
+    }
+    if points > MAX_SURFACE_POINTS {
+        return Err(c.invalid(
+            FieldPath::default().key("sampling").key("points_per_m2"),
+            &format!("a density giving at most {MAX_SURFACE_POINTS:.0e} surface points"),
+            format!("{points_per_m2}: {points:.2e} points over all objects"),
+        ));
+    }
+    if segments > MAX_SWEEP_SEGMENTS {
+        return Err(c.invalid(
+            FieldPath::default().key("robot").key("row_spacing_m"),
+            &format!(
+                "a row spacing and segment length giving at most {MAX_SWEEP_SEGMENTS:.0e} sweep segments"
+            ),
+            format!(
+                "{} (segment_length_m {}): about {segments:.2e} segments over all objects",
+                robot.row_spacing_m, robot.segment_length_m
+            ),
+        ));
+    }
+    Ok(())
+}
