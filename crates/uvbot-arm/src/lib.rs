@@ -357,15 +357,23 @@ mod tests {
                 let obj = &scene.objects[seg.object];
                 assert!(obj.contains_inflated(&hit, 1e-6), "{} at {hit}", obj.id);
             }
-            // the speed limits: no joint faster than its limit along the
-            // trajectory timed at the minimum dwell
-            let timed = seg.joints.timed(seg.joints.min_dwell_s);
-            for w in timed.windows(2) {
-                let dt = w[1].0 - w[0].0;
-                for (k, j) in arm.chain.joints.iter().enumerate() {
-                    let speed = (w[1].1[k] - w[0].1[k]).abs() / dt;
-                    assert!(speed <= j.max_speed_rad_per_s * (1.0 + 1e-9));
-                }
+            // the minimum dwell is the least one the joints allow: timed at
+            // it no joint exceeds its speed limit, timed 1 % faster one does
+            let fastest = |dwell: f64| {
+                let timed = seg.joints.timed(dwell);
+                timed
+                    .windows(2)
+                    .flat_map(|w| {
+                        let dt = w[1].0 - w[0].0;
+                        arm.chain.joints.iter().enumerate().map(move |(k, j)| {
+                            (w[1].1[k] - w[0].1[k]).abs() / dt / j.max_speed_rad_per_s
+                        })
+                    })
+                    .fold(0.0f64, f64::max)
+            };
+            if seg.joints.min_dwell_s > 0.0 {
+                assert!(fastest(seg.joints.min_dwell_s) <= 1.0 + 1e-9);
+                assert!(fastest(0.99 * seg.joints.min_dwell_s) > 1.0);
             }
             // between checkpoints the joints move linearly: the head stays on its line
             for w in seg.joints.q.windows(2) {
@@ -388,12 +396,88 @@ mod tests {
         assert!(worst_off < 2e-3);
     }
 
+    /// Distance between two convex polygons by their parts: 0 when a vertex
+    /// of one lies in the other or two edges cross, else the least
+    /// vertex-to-edge distance (written apart from the separating-axis test).
+    fn polygon_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+        let inside = |p: [f64; 2], poly: &[[f64; 2]]| {
+            (0..poly.len()).all(|i| {
+                let (u, v) = (poly[i], poly[(i + 1) % poly.len()]);
+                (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]) >= 0.0
+            })
+        };
+        let seg_dist = |p: [f64; 2], u: [f64; 2], v: [f64; 2]| {
+            let (dx, dy) = (v[0] - u[0], v[1] - u[1]);
+            let t =
+                (((p[0] - u[0]) * dx + (p[1] - u[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            (p[0] - u[0] - t * dx).hypot(p[1] - u[1] - t * dy)
+        };
+        let cross = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+            let o = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+                (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+            };
+            o(p, q, r) * o(p, q, s) < 0.0 && o(r, s, p) * o(r, s, q) < 0.0
+        };
+        if a.iter().any(|&p| inside(p, b)) || b.iter().any(|&p| inside(p, a)) {
+            return 0.0;
+        }
+        let mut d = f64::INFINITY;
+        for i in 0..a.len() {
+            for j in 0..b.len() {
+                let (p, q) = (a[i], a[(i + 1) % a.len()]);
+                let (r, s) = (b[j], b[(j + 1) % b.len()]);
+                if cross(p, q, r, s) {
+                    return 0.0;
+                }
+                d = d.min(seg_dist(p, r, s)).min(seg_dist(r, p, q));
+            }
+        }
+        d
+    }
+
     #[test]
-    fn convex_overlap_agrees_with_point_sampling() {
-        let a = stops::convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
-        let b = |dx: f64| vec![[dx, 0.2], [dx + 0.5, 0.2], [dx + 0.5, 0.6], [dx, 0.6]];
-        assert!(stops::convex_overlap(&a, &b(0.9), 0.0));
-        assert!(!stops::convex_overlap(&a, &b(1.01), 0.0));
-        assert!(stops::convex_overlap(&a, &b(1.01), 0.02));
+    fn convex_overlap_agrees_with_an_exact_polygon_distance() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let polygon = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let (cx, cy) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let pts = (0..rng.random_range(3..9))
+                .map(|_| {
+                    [
+                        cx + rng.random_range(-0.6..0.6),
+                        cy + rng.random_range(-0.6..0.6),
+                    ]
+                })
+                .collect();
+            stops::convex_hull(pts)
+        };
+        let (mut overlapping, mut apart) = (0, 0);
+        for case in 0..4000 {
+            let (a, b) = (polygon(&mut rng), polygon(&mut rng));
+            if a.len() < 3 || b.len() < 3 {
+                continue;
+            }
+            let d = polygon_distance(&a, &b);
+            // margin 0: exact
+            assert_eq!(
+                stops::convex_overlap(&a, &b, 0.0),
+                d == 0.0,
+                "case {case}: distance {d}"
+            );
+            if d == 0.0 {
+                overlapping += 1;
+            } else {
+                apart += 1;
+            }
+            // a margin never misses polygons nearer than it (conservative)
+            let m = rng.random_range(0.0..0.3);
+            if d <= m {
+                assert!(
+                    stops::convex_overlap(&a, &b, m),
+                    "case {case}: {d} ≤ margin {m}"
+                );
+            }
+        }
+        assert!(overlapping > 500 && apart > 500, "{overlapping} / {apart}");
     }
 }

@@ -322,7 +322,13 @@ mod tests {
                     "{got} vs {expected}"
                 );
             } else {
-                assert!(got <= expected + 1e-2 * tube.uvc_flux_w / (r * r));
+                // grazing: each source point's cosine differs from the
+                // centre's by at most (L/2)/r, so the error is below E₀·L/r
+                let e0 = tube.uvc_flux_w / (4.0 * std::f64::consts::PI * r * r);
+                assert!(
+                    (got - expected).abs() <= e0 * tube.length_m / r,
+                    "grazing: {got} vs {expected}"
+                );
             }
         }
     }
@@ -336,19 +342,45 @@ mod tests {
         }
     }
 
+    /// Both models by Simpson's rule over the tube (20 000 intervals), apart
+    /// from the closed forms: the exact one weighs each source point by its
+    /// own cosine, Eq. 3 by the cosine towards the centre.
+    fn by_quadrature(tube: &Tube, p: &Point3, n: &UnitVector3) -> (f64, f64) {
+        let k = 20_000;
+        let half = 0.5 * tube.length_m;
+        let c = tube.center_m - p;
+        let cos_c = (c.dot(n) / c.norm()).max(0.0);
+        let (mut exact, mut eq3) = (0.0, 0.0);
+        for i in 0..=k {
+            let l = -half + tube.length_m * i as f64 / k as f64;
+            let w = if i == 0 || i == k {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            let d = tube.center_m + tube.axis.into_inner() * l - p;
+            let r2 = d.norm_squared();
+            exact += w * (d.dot(n) / r2.sqrt()).max(0.0) / r2;
+            eq3 += w * cos_c / r2;
+        }
+        let h = tube.length_m / k as f64 / 3.0;
+        let scale = tube.uvc_flux_w / (4.0 * std::f64::consts::PI * tube.length_m);
+        (scale * exact * h, scale * eq3 * h)
+    }
+
     #[test]
     fn eq3_versus_exact_at_20_30_40_cm() {
-        // A point facing the tube straight on, beneath its centre and beneath a tube end,
-        // at the distances of the paper's meter validation (Fig. 6).
+        // A point facing the tube straight on, beneath its centre and 10 cm
+        // along the axis, at the distances of the paper's meter validation
+        // (Fig. 6); Eq. 3's excess over the exact model, in %, by quadrature.
         let tube = philips_4w();
         let n = UnitVector3::new_normalize(Vector3::new(0.0, 0.0, 1.0));
-        for (z, max_off) in [(0.2, 0.03), (0.3, 0.015), (0.4, 0.01)] {
-            // On the perpendicular through the centre the exact model weighs each source
-            // point by its own cosine z/r, Eq. 3 by the centre's cosine 1: Eq. 3 is higher.
+        for (z, centre_pct, off_pct) in [(0.2, 1.81, 0.45), (0.3, 0.83, 0.25), (0.4, 0.47, 0.27)] {
             let p = Point3::new(0.0, 0.0, -z);
             let exact = tube.irradiance_exact(&p, &n);
             let eq3 = tube.irradiance_eq3(&p, &n);
-            let rel = (eq3 - exact) / exact;
             // independent closed forms on the centre line:
             // exact = Φ/(4πL)·L/(z√(z²+L²/4)),  Eq. 3 = Φ/(4πL)·2·atan(L/2z)/z
             let half = 0.5 * tube.length_m;
@@ -358,16 +390,26 @@ mod tests {
                 * (2.0 * (half / z).atan() / z);
             assert!(((exact - exact_ref) / exact_ref).abs() < 1e-12);
             assert!(((eq3 - eq3_ref) / eq3_ref).abs() < 1e-12);
+            let rel = 100.0 * (eq3 / exact - 1.0);
             assert!(
-                rel > 0.0 && rel < 0.02,
-                "Eq. 3 over-estimates by {rel} at {z} m"
+                (rel - centre_pct).abs() < 0.005,
+                "on-centre at {z} m: {rel} %"
             );
-            // 10 cm sideways along the axis: Eq. 3's single cosine now differs more
+            // 10 cm sideways along the axis, against the quadrature of both models
             let p = Point3::new(0.1, 0.0, -z);
+            let (exact_q, eq3_q) = by_quadrature(&tube, &p, &n);
             let exact = tube.irradiance_exact(&p, &n);
             let eq3 = tube.irradiance_eq3(&p, &n);
-            let rel_off = ((eq3 - exact) / exact).abs();
-            assert!(rel_off < max_off, "off-axis at {z} m: {rel_off}");
+            assert!(
+                ((exact - exact_q) / exact_q).abs() < 1e-9,
+                "{exact} vs {exact_q}"
+            );
+            assert!(((eq3 - eq3_q) / eq3_q).abs() < 1e-9, "{eq3} vs {eq3_q}");
+            let rel_off = 100.0 * (eq3 / exact - 1.0).abs();
+            assert!(
+                (rel_off - off_pct).abs() < 0.005,
+                "off-axis at {z} m: {rel_off} %"
+            );
         }
     }
 

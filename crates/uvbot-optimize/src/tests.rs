@@ -108,7 +108,14 @@ fn matches_brute_force_on_small_random_instances() {
             };
             let sol = solve(&problem, &settings).unwrap();
             assert_eq!(sol.status, DwellStatus::Optimal);
-            let reference = brute_force(&dense, &b, &lb, &ub);
+            // the brute force over the rows the solve kept, and it must find a vertex
+            let kept: Vec<usize> = (0..dense.len())
+                .filter(|i| !sol.unreachable_rows.contains(i))
+                .collect();
+            let a_kept: Vec<Vec<f64>> = kept.iter().map(|&i| dense[i].clone()).collect();
+            let b_kept: Vec<f64> = kept.iter().map(|&i| b[i]).collect();
+            let reference = brute_force(&a_kept, &b_kept, &lb, &ub);
+            assert!(reference.is_finite(), "case {case}: no vertex");
             assert!(
                 (sol.total_s - reference).abs() <= 1e-6 * reference.max(1.0),
                 "case {case} {strategy:?}: {} vs brute force {reference}",
@@ -351,9 +358,7 @@ fn couplings_and_costs_match_brute_force() {
                 },
             )
             .unwrap();
-            if sol.status != DwellStatus::Optimal {
-                continue;
-            }
+            assert_eq!(sol.status, DwellStatus::Optimal, "case {case}");
             let mut g = vec![0.0; n];
             g[parts] = 1.0;
             for j in 0..parts {

@@ -265,31 +265,90 @@ fn sample_triangles(tris: &[[Point3; 3]], rng: &mut ChaCha8Rng) -> (Point3, Unit
 mod tests {
     use super::*;
 
-    #[test]
-    fn sampling_is_deterministic_area_weighted_and_outward() {
-        let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
-        let a = sample_scene(&scene);
-        let b = sample_scene(&scene);
-        assert_eq!(a.points, b.points);
-        for (i, obj) in scene.objects.iter().enumerate() {
-            let pts: Vec<_> = a.points.iter().filter(|p| p.object as usize == i).collect();
-            let kept_area: f64 = pts.iter().map(|p| p.area_m2).sum();
-            let dropped = a.dropped_contact_m2[i];
-            // area shares add up to the true surface area
-            assert!((kept_area + dropped - surface_area(obj)).abs() < 1e-9 * surface_area(obj));
-            for p in pts {
-                // outward: a step along the normal leaves the solid, a step against enters it
-                let out = p.position_m + p.normal.into_inner() * 1e-4;
-                let inn = p.position_m - p.normal.into_inner() * 1e-4;
-                assert!(!obj.contains(&out));
-                if matches!(obj.shape, Shape::Box { .. }) {
-                    assert!(obj.contains(&inn));
+    /// Where a point lies on a box or cylinder, in the object's frame, from
+    /// its shape parameters alone: the face it is on and that face's outward
+    /// normal, if it is on the surface (within 1e-9 m).
+    fn face_of(obj: &Object, p: &Point3) -> Option<(usize, Vector3)> {
+        let l = obj.world_from_object.inverse_transform_point(p);
+        let on = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        match &obj.shape {
+            Shape::Box { size_m } => {
+                let h = [0.5 * size_m.x, 0.5 * size_m.y];
+                let faces = [
+                    (on(l.x, h[0]), Vector3::x()),
+                    (on(l.x, -h[0]), -Vector3::x()),
+                    (on(l.y, h[1]), Vector3::y()),
+                    (on(l.y, -h[1]), -Vector3::y()),
+                    (on(l.z, size_m.z), Vector3::z()),
+                    (on(l.z, 0.0), -Vector3::z()),
+                ];
+                let inside = l.x.abs() <= h[0] + 1e-9
+                    && l.y.abs() <= h[1] + 1e-9
+                    && l.z >= -1e-9
+                    && l.z <= size_m.z + 1e-9;
+                faces
+                    .iter()
+                    .position(|f| f.0)
+                    .filter(|_| inside)
+                    .map(|k| (k, faces[k].1))
+            }
+            Shape::Cylinder { radius_m, height_m } => {
+                let rho = l.x.hypot(l.y);
+                if on(rho, *radius_m) && l.z >= -1e-9 && l.z <= height_m + 1e-9 {
+                    Some((0, Vector3::new(l.x / rho, l.y / rho, 0.0)))
+                } else if rho <= radius_m + 1e-9 && on(l.z, *height_m) {
+                    Some((1, Vector3::z()))
+                } else if rho <= radius_m + 1e-9 && on(l.z, 0.0) {
+                    Some((2, -Vector3::z()))
+                } else {
+                    None
                 }
             }
+            Shape::Mesh { .. } => None,
         }
-        // boxes standing on the floor lose their bottom face
-        let base = scene.object_index("exam-table-base").unwrap();
-        assert!(a.dropped_contact[base] > 0);
+    }
+
+    #[test]
+    fn points_lie_on_their_faces_facing_out_in_proportion_to_area() {
+        for name in uvbot_scene::BUILTIN_NAMES {
+            let scene = uvbot_scene::builtin(name).unwrap().unwrap();
+            let a = sample_scene(&scene);
+            assert_eq!(a.points, sample_scene(&scene).points, "deterministic");
+            for (i, obj) in scene.objects.iter().enumerate() {
+                let pts: Vec<_> = a.points.iter().filter(|p| p.object as usize == i).collect();
+                // the count: the object's area (from its parameters) at the density
+                let area = match &obj.shape {
+                    Shape::Box { size_m: s } => 2.0 * (s.x * s.y + s.y * s.z + s.x * s.z),
+                    Shape::Cylinder {
+                        radius_m: r,
+                        height_m: h,
+                    } => std::f64::consts::TAU * r * (r + h),
+                    Shape::Mesh { .. } => continue,
+                };
+                let n = (pts.len() + a.dropped_contact[i]) as f64;
+                let want = area * scene.points_per_m2;
+                assert!(
+                    (n - want).abs() <= 0.1 * want + 40.0,
+                    "{name}/{}: {n} points for {want:.0}",
+                    obj.id
+                );
+                for p in pts {
+                    let (_, normal) = face_of(obj, &p.position_m).unwrap_or_else(|| {
+                        panic!("{}: {} is off the surface", obj.id, p.position_m)
+                    });
+                    let world = obj.world_from_object.rotation * normal;
+                    assert!(
+                        (p.normal.into_inner() - world).norm() < 1e-9,
+                        "{}: normal",
+                        obj.id
+                    );
+                }
+            }
+            // boxes standing on the floor lose their bottom face
+            if let Some(base) = scene.object_index("exam-table-base") {
+                assert!(a.dropped_contact[base] > 0);
+            }
+        }
     }
 
     #[test]
