@@ -1,0 +1,129 @@
+//! The headline figures of the README and the notes, asserted on both
+//! built-in rooms at the default density with the margins they have today,
+//! so that a regression in the mission results fails here: HCR, OCR, the
+//! share of hotspot surface at 25 mJ/cm², ET, and Armbot-H's saving.
+#![allow(clippy::unwrap_used)]
+
+use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+
+struct Expect {
+    robot: RobotKind,
+    hcr_pct: f64,
+    ocr_pct: f64,
+    /// Hotspot area ≥ 25 mJ/cm², % (± 1.5 points).
+    hot_area_pct: f64,
+    /// ET, s (± 4 %).
+    et_s: f64,
+}
+
+fn check(room_name: &str, expect: &[Expect], min_saving_pct: f64) {
+    let scene = uvbot_scene::builtin(room_name).unwrap().unwrap();
+    let room = Room::new(&scene).unwrap();
+    let settings = MissionSettings::default();
+    let mut et = std::collections::HashMap::new();
+    for e in expect {
+        let m = run(&scene, &room, e.robot, &settings, &()).unwrap();
+        let c = &m.coverage;
+        eprintln!(
+            "{room_name} {:?}: HCR {:.1} OCR {:.1} hot area {:.1} % ET {:.0} s",
+            e.robot,
+            c.hcr_percent(),
+            c.ocr_percent(),
+            100.0 * c.hotspot_area_share,
+            m.execution_time_s
+        );
+        assert!(
+            (c.hcr_percent() - e.hcr_pct).abs() < 0.05,
+            "{room_name} {:?} HCR",
+            e.robot
+        );
+        assert!(
+            (c.ocr_percent() - e.ocr_pct).abs() < 0.05,
+            "{room_name} {:?} OCR",
+            e.robot
+        );
+        assert!(
+            (100.0 * c.hotspot_area_share - e.hot_area_pct).abs() <= 1.5,
+            "{room_name} {:?} hot area {}",
+            e.robot,
+            100.0 * c.hotspot_area_share
+        );
+        assert!(
+            (m.execution_time_s / e.et_s - 1.0).abs() <= 0.04,
+            "{room_name} {:?} ET {} s, expected {} s ± 4 %",
+            e.robot,
+            m.execution_time_s,
+            e.et_s
+        );
+        et.insert(format!("{:?}", e.robot), m.execution_time_s);
+    }
+    let saving = 100.0 * (1.0 - et["ArmbotH"] / et["ArmbotF"]);
+    assert!(
+        saving >= min_saving_pct,
+        "{room_name}: Armbot-H saves {saving:.1} % < {min_saving_pct} %"
+    );
+}
+
+#[test]
+fn clinic_room_headline_figures() {
+    check(
+        "clinic-room",
+        &[
+            // 5 of 8 hotspot cards, 11 of 14 cards: the fixed tower's shadows
+            Expect {
+                robot: RobotKind::Towerbot,
+                hcr_pct: 62.5,
+                ocr_pct: 78.6,
+                hot_area_pct: 37.5,
+                et_s: 1829.0,
+            },
+            Expect {
+                robot: RobotKind::ArmbotF,
+                hcr_pct: 100.0,
+                ocr_pct: 100.0,
+                hot_area_pct: 82.0,
+                et_s: 23225.0,
+            },
+            Expect {
+                robot: RobotKind::ArmbotH,
+                hcr_pct: 100.0,
+                ocr_pct: 100.0,
+                hot_area_pct: 79.3,
+                et_s: 13145.0,
+            },
+        ],
+        40.0,
+    );
+}
+
+#[test]
+fn patient_ward_headline_figures() {
+    check(
+        "patient-ward",
+        &[
+            // 4 of 11 hotspot cards, 13 of 20 cards
+            Expect {
+                robot: RobotKind::Towerbot,
+                hcr_pct: 36.4,
+                ocr_pct: 65.0,
+                hot_area_pct: 39.2,
+                et_s: 2746.0,
+            },
+            Expect {
+                robot: RobotKind::ArmbotF,
+                hcr_pct: 100.0,
+                ocr_pct: 100.0,
+                hot_area_pct: 91.6,
+                et_s: 37581.0,
+            },
+            Expect {
+                robot: RobotKind::ArmbotH,
+                hcr_pct: 100.0,
+                ocr_pct: 100.0,
+                hot_area_pct: 82.1,
+                et_s: 21983.0,
+            },
+        ],
+        38.0,
+    );
+}
