@@ -60,6 +60,19 @@ fn several_solutions_are_distinct_and_best_conditioned_first() {
             .map(|s| chain.manipulability(s).unwrap())
             .collect();
         assert!(m.windows(2).all(|w| w[0] >= w[1]));
+        // each reaches the pose, and no two are the same branch
+        let target = chain.flange(&q).unwrap();
+        for (a, sa) in sols.iter().enumerate() {
+            let got = chain.flange(sa).unwrap();
+            assert!((got.translation.vector - target.translation.vector).norm() < 1e-6);
+            for sb in &sols[a + 1..] {
+                let apart = (0..6).map(|k| (sa[k] - sb[k]).abs()).fold(0.0, f64::max);
+                assert!(
+                    apart > 1e-4,
+                    "two solutions {apart} rad apart: {sa:?} {sb:?}"
+                );
+            }
+        }
     }
     assert!(multi > 25, "{multi} of 50 poses with more than one branch");
 }
@@ -97,9 +110,27 @@ fn unreachable_and_nan_targets() {
         .is_empty());
     let nan = Isometry3::translation(f64::NAN, 0.0, 0.5);
     assert!(chain.ik_flange(&nan, &IkSettings::default()).is_err());
-    // manipulability vanishes at the stretched-out singularity
-    let q = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-    let m0 = chain.manipulability(&q).unwrap();
-    let q_bent = [0.3, -0.5, 1.2, 0.4, 1.0, 0.2];
-    assert!(chain.manipulability(&q_bent).unwrap() > m0);
+    // manipulability vanishes (below 1e-8, against ≈ 0.06 at best) at the singularities: the elbow stretched
+    // (q3 = 0) and the wrist's axes 4 and 6 aligned (q5 = 0), wherever the
+    // other joints are; and only there, on random configurations
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for _ in 0..500 {
+        let q = random_q(&chain, &mut rng);
+        let (mut elbow, mut wrist) = (q, q);
+        elbow[2] = 0.0;
+        wrist[4] = 0.0;
+        assert!(
+            chain.manipulability(&elbow).unwrap() < 1e-8,
+            "{elbow:?}: {}",
+            chain.manipulability(&elbow).unwrap()
+        );
+        assert!(
+            chain.manipulability(&wrist).unwrap() < 1e-8,
+            "{wrist:?}: {}",
+            chain.manipulability(&wrist).unwrap()
+        );
+        if q[2].abs() > 0.1 && q[4].abs() > 0.1 {
+            assert!(chain.manipulability(&q).unwrap() > 1e-6, "{q:?}");
+        }
+    }
 }

@@ -129,19 +129,38 @@ fn bad_joints_and_limits_are_refused() {
 }
 
 #[test]
-fn reach_is_the_datasheets() {
-    // the wrist centre's farthest distance from the shoulder axis point
-    // over many configurations is about the nominal 700 mm reach
+fn the_wrist_reaches_farthest_with_the_elbow_stretched() {
+    // the wrist centre's distance from the shoulder (joint 2's origin) is
+    // largest with the elbow straight (q3 = 0, the zero pose: links 2 and 3
+    // in line), whatever the other joints: sampled over the joint limits it
+    // never exceeds that and comes within 2 mm of it. (The datasheet's
+    // "700 mm reach" lies between this wrist distance, 652 mm, and the
+    // flange's.)
     let chain = Chain::tm5_700();
+    let zero = chain.link_frames(&[0.0; 6]).unwrap();
+    let shoulder = zero[2].translation.vector;
+    let stretched = (zero[4].translation.vector - shoulder).norm();
+    assert!((stretched - 0.652).abs() < 0.001, "{stretched}");
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let shoulder = chain.joints[0].origin() * uvbot_core::Point3::origin();
     let mut far: f64 = 0.0;
     for _ in 0..20_000 {
         let q: [f64; 6] = std::array::from_fn(|k| {
             rng.random_range(chain.joints[k].lower_rad..chain.joints[k].upper_rad)
         });
         let f = chain.link_frames(&q).unwrap();
-        far = far.max((f[4].translation.vector - shoulder.coords).norm());
+        // joint 2's origin does not move with joints 2 to 6
+        assert!(
+            (f[2].translation.vector
+                - chain.link_frames(&[q[0], 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap()[2]
+                    .translation
+                    .vector)
+                .norm()
+                < 1e-12
+        );
+        far = far.max((f[4].translation.vector - f[2].translation.vector).norm());
     }
-    assert!((0.60..0.80).contains(&far), "{far}");
+    assert!(
+        far <= stretched + 1e-9 && far > stretched - 0.002,
+        "{far} vs {stretched}"
+    );
 }
