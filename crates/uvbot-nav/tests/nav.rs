@@ -32,10 +32,62 @@ fn random_room(rng: &mut ChaCha8Rng, w: usize, h: usize, blocks: usize) -> GridM
     m
 }
 
+/// Least costs from `start` to every cell by Bellman–Ford relaxation
+/// (sweeps over all cells until nothing changes), written apart from the
+/// planner's best-first search: its own 8-neighbourhood and step lengths;
+/// the planner's cost factor and traversability are the definition.
+fn relaxed_costs(grid: &NavGrid, start: (usize, usize)) -> Vec<f64> {
+    let (w, h) = (grid.map.width, grid.map.height);
+    let r = grid.map.resolution_m;
+    let mut cost = vec![f64::INFINITY; w * h];
+    cost[start.1 * w + start.0] = 0.0;
+    loop {
+        let mut changed = false;
+        for j in 0..h {
+            for i in 0..w {
+                let c = cost[j * w + i];
+                if !c.is_finite() {
+                    continue;
+                }
+                for dj in -1i64..=1 {
+                    for di in -1i64..=1 {
+                        let (ni, nj) = (i as i64 + di, j as i64 + dj);
+                        if (di, dj) == (0, 0)
+                            || ni < 0
+                            || nj < 0
+                            || ni >= w as i64
+                            || nj >= h as i64
+                        {
+                            continue;
+                        }
+                        let (ni, nj) = (ni as usize, nj as usize);
+                        if !grid.traversable(ni, nj) {
+                            continue;
+                        }
+                        let len = if di != 0 && dj != 0 {
+                            r * 2f64.sqrt()
+                        } else {
+                            r
+                        };
+                        let via = c + len * grid.factor(ni, nj);
+                        if via < cost[nj * w + ni] - 1e-12 {
+                            cost[nj * w + ni] = via;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+        }
+        if !changed {
+            return cost;
+        }
+    }
+}
+
 #[test]
 fn astar_equals_dijkstra_on_random_queries() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let (mut found, mut queries) = (0, 0);
+    let (mut found, mut queries, mut relaxed_checked) = (0, 0, 0);
     for case in 0..50 {
         let m = random_room(&mut rng, 60, 50, 12);
         let f = DistanceField::new(&m);
@@ -80,6 +132,15 @@ fn astar_equals_dijkstra_on_random_queries() {
                     let field = cost_field(&grid, a).unwrap();
                     let (gi, gj) = m.cell_of(b[0], b[1]).unwrap();
                     assert!((field[gj * m.width + gi] - y.cost).abs() < 1e-9);
+                    // and so does a relaxation that shares no search code (every 4th query)
+                    if queries % 4 == 0 {
+                        let (s, g) = (x.cells[0], x.cells[x.cells.len() - 1]);
+                        let relaxed = relaxed_costs(&grid, s);
+                        assert!(
+                            (relaxed[g.1 * m.width + g.0] - x.cost).abs() < 1e-9 * x.cost.max(1.0)
+                        );
+                        relaxed_checked += 1;
+                    }
                 }
                 (Err(x), Err(y)) => assert_eq!(x, y),
                 (x, y) => panic!("A* {x:?} vs Dijkstra {y:?}"),
@@ -88,6 +149,7 @@ fn astar_equals_dijkstra_on_random_queries() {
     }
     assert!(queries >= 1000);
     assert!(found >= 300, "{found} of {queries} queries had a path");
+    assert!(relaxed_checked >= 75, "{relaxed_checked}");
 }
 
 #[test]
@@ -268,14 +330,24 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
                     assert!(leg.time_s * s.max_speed_m_per_s >= leg.driven_m - 1e-9);
                 }
                 LegStatus::NoPath => {}
-                other => eprintln!(
-                    "leg {a:?} → {b:?}: {other:?} after {:.1} s, {:.2} m off",
-                    leg.time_s, leg.final_error_m
-                ),
+                other => {
+                    assert!(
+                        leg.final_error_m <= 0.10,
+                        "{other:?} {:.2} m off",
+                        leg.final_error_m
+                    );
+                    eprintln!(
+                        "leg {a:?} → {b:?}: {other:?} after {:.1} s, {:.2} m off",
+                        leg.time_s, leg.final_error_m
+                    )
+                }
             }
         }
     }
     // random goals include spots wedged against furniture where a 60 × 80 cm
-    // chassis cannot turn; those end as a named `Stuck`, never in collision
-    assert!(reached * 10 >= legs * 7, "{reached} of {legs} legs reached");
+    // chassis cannot turn; those end as a named `Stuck`, never in collision.
+    // Today 21 of the 24 seeded legs arrive; the 3 others stop within 10 cm
+    // of their goal, on the last turn.
+    assert_eq!(legs, 24);
+    assert!(reached >= 21, "{reached} of {legs} legs reached");
 }
