@@ -27,40 +27,51 @@ fn random_map(rng: &mut ChaCha8Rng, w: usize, h: usize, p_occ: f64) -> GridMap {
 
 #[test]
 fn distance_field_matches_brute_force() {
+    // the map's outside counts as an obstacle: brute force over the blocked
+    // cells and a ring of blocked cells just outside the map
     let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut by_obstacle, mut cells) = (0usize, 0usize);
     for case in 0..60 {
-        let (w, h) = (rng.random_range(1..40), rng.random_range(1..40));
-        let p = [0.0, 0.01, 0.05, 0.3][case % 4];
+        let (w, h) = (rng.random_range(1..80), rng.random_range(1..80));
+        let p = [0.001, 0.003, 0.01, 0.05, 0.3][case % 5];
         let mut m = random_map(&mut rng, w, h, p);
-        if case % 4 == 0 {
+        if case % 5 == 0 {
             m.cells[0] = Occupancy::Occupied;
         }
         let f = DistanceField::new(&m);
-        let blocked: Vec<(usize, usize)> = (0..h)
-            .flat_map(|j| (0..w).map(move |i| (i, j)))
-            .filter(|&(i, j)| !m.is_free(i, j))
+        let (wi, hi) = (w as i64, h as i64);
+        let blocked: Vec<(i64, i64)> = (0..hi)
+            .flat_map(|j| (0..wi).map(move |i| (i, j)))
+            .filter(|&(i, j)| !m.is_free(i as usize, j as usize))
             .collect();
-        for j in 0..h {
-            for i in 0..w {
-                let want = blocked
-                    .iter()
-                    .map(|&(a, b)| {
-                        ((a as f64 - i as f64).powi(2) + (b as f64 - j as f64).powi(2)).sqrt()
-                    })
-                    .fold(f64::INFINITY, f64::min)
-                    * m.resolution_m;
-                let edge = (i + 1).min(w - i).min(j + 1).min(h - j) as f64 * m.resolution_m;
-                let want = want.min(edge);
-                {
-                    assert!(
-                        (f.at(i, j) - want).abs() < 1e-9,
-                        "case {case} cell ({i},{j}): {} vs {want}",
-                        f.at(i, j)
-                    );
+        let ring: Vec<(i64, i64)> = (-1..=wi)
+            .flat_map(|i| [(i, -1), (i, hi)])
+            .chain((0..hi).flat_map(|j| [(-1, j), (wi, j)]))
+            .collect();
+        let nearest = |set: &[(i64, i64)], i: i64, j: i64| {
+            set.iter()
+                .map(|&(a, b)| (((a - i).pow(2) + (b - j).pow(2)) as f64).sqrt())
+                .fold(f64::INFINITY, f64::min)
+                * m.resolution_m
+        };
+        for j in 0..hi {
+            for i in 0..wi {
+                let (inner, outer) = (nearest(&blocked, i, j), nearest(&ring, i, j));
+                let want = inner.min(outer);
+                let got = f.at(i as usize, j as usize);
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "case {case} cell ({i},{j}): {got} vs {want}"
+                );
+                cells += 1;
+                if inner < outer {
+                    by_obstacle += 1;
                 }
             }
         }
     }
+    // most cells are decided by an obstacle inside the map, not by its edge
+    assert!(by_obstacle * 2 > cells, "{by_obstacle} of {cells}");
 }
 
 /// The footprint test without the distance-field shortcuts.

@@ -84,7 +84,7 @@ impl Default for TowerSettings {
 }
 
 /// Settings of a mission.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct MissionSettings {
     /// The plan (dose matrix, LP); `arm_objects` and `dosing` are set per robot.
     pub plan: PlanSettings,
@@ -94,6 +94,21 @@ pub struct MissionSettings {
     pub tour: TourSettings,
     /// The Towerbot.
     pub tower: TowerSettings,
+    /// Every how many control steps a leg's trajectory records a pose.
+    /// Default 5 (every 0.5 s at the default 10 Hz); 1 records every step.
+    pub trajectory_every: usize,
+}
+
+impl Default for MissionSettings {
+    fn default() -> Self {
+        MissionSettings {
+            plan: PlanSettings::default(),
+            dwa: DwaSettings::default(),
+            tour: TourSettings::default(),
+            tower: TowerSettings::default(),
+            trajectory_every: 5,
+        }
+    }
 }
 
 /// One driven leg, for the report.
@@ -121,7 +136,8 @@ pub struct LegSummary {
     /// Final heading error, rad.
     pub final_error_rad: f64,
     /// The driven poses (backing out of the last stop, the attempts, any
-    /// retrace), every 5th control step, starting where the last leg ended.
+    /// retrace), every [`MissionSettings::trajectory_every`]-th control
+    /// step, starting where the last leg ended.
     pub trajectory: Vec<[f64; 3]>,
     /// Where the robot came to rest, `[x, y, yaw]`.
     pub end: [f64; 3],
@@ -736,7 +752,11 @@ fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSettings) -> Drive
         let mut trajectory = Vec::new();
         if let Some((back, t)) = undock.take() {
             time_s += t;
-            trajectory.extend(back.iter().step_by(5).map(|p| [p.x_m, p.y_m, p.yaw_rad]));
+            trajectory.extend(
+                back.iter()
+                    .step_by(settings.trajectory_every.max(1))
+                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+            );
             at = back[back.len() - 1];
         }
         let undock_s = time_s;
@@ -750,7 +770,7 @@ fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSettings) -> Drive
             trajectory.extend(
                 leg.trajectory
                     .iter()
-                    .step_by(5)
+                    .step_by(settings.trajectory_every.max(1))
                     .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
             );
             if let Some(end) = leg.trajectory.last() {

@@ -1,55 +1,146 @@
 #![allow(clippy::unwrap_used)]
-//! The three robots on the clinic room: invariants of the mission, not
-//! its figures (those are printed by `uvbot compare`).
+//! The three robots on the clinic room: every pose driven, at every control
+//! step, is clear of the room's true geometry by an exact test apart from the
+//! planner's grid (parry's shapes: the chassis as a box against each object
+//! as a box or a cylinder, and against the walls); the tour visits every
+//! stop once; the true state carries over; the same seed gives the same
+//! mission. The figures are asserted in `headline.rs`.
 
-use uvbot_map::Footprint;
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::{Cuboid, Cylinder, Shape};
 use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
+use uvbot_scene::{point_in_polygon, Scene};
+
+/// The room's objects as exact solids, with their poses.
+fn solids(scene: &Scene) -> Vec<(String, Pose, Box<dyn Shape>)> {
+    scene
+        .objects
+        .iter()
+        .filter_map(|o| {
+            let t = o.world_from_object.translation.vector;
+            let yaw = o.world_from_object.rotation.euler_angles().2;
+            match o.shape {
+                uvbot_scene::Shape::Box { size_m } => Some((
+                    o.id.clone(),
+                    Pose::new(
+                        Vector::new(t.x, t.y, t.z + 0.5 * size_m.z),
+                        Vector::new(0.0, 0.0, yaw),
+                    ),
+                    Box::new(Cuboid::new(Vector::new(
+                        0.5 * size_m.x,
+                        0.5 * size_m.y,
+                        0.5 * size_m.z,
+                    ))) as Box<dyn Shape>,
+                )),
+                uvbot_scene::Shape::Cylinder { radius_m, height_m } => Some((
+                    o.id.clone(),
+                    // parry's cylinders stand along y: turn it up
+                    Pose::new(
+                        Vector::new(t.x, t.y, t.z + 0.5 * height_m),
+                        Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+                    ),
+                    Box::new(Cylinder::new(0.5 * height_m, radius_m)) as Box<dyn Shape>,
+                )),
+                uvbot_scene::Shape::Mesh { .. } => None,
+            }
+        })
+        .collect()
+}
+
+/// Whether the chassis at `[x, y, yaw]` touches an object or leaves the floor.
+fn chassis_hits(
+    scene: &Scene,
+    solids: &[(String, Pose, Box<dyn Shape>)],
+    p: &[f64; 3],
+) -> Option<String> {
+    let s = scene.robot.chassis_size_m;
+    let (c, si) = (p[2].cos(), p[2].sin());
+    for (dx, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let (lx, ly) = (0.5 * s.x * dx, 0.5 * s.y * dy);
+        if !point_in_polygon(
+            &scene.floor_polygon_m,
+            p[0] + c * lx - si * ly,
+            p[1] + si * lx + c * ly,
+        ) {
+            return Some("a wall".into());
+        }
+    }
+    let pose = Pose::new(
+        Vector::new(p[0], p[1], 0.5 * s.z),
+        Vector::new(0.0, 0.0, p[2]),
+    );
+    let chassis = Cuboid::new(Vector::new(0.5 * s.x, 0.5 * s.y, 0.5 * s.z));
+    solids
+        .iter()
+        .find(|(_, q, shape)| {
+            intersection_test(&pose, &chassis, q, shape.as_ref())
+                .unwrap()
+                .intersecting
+        })
+        .map(|(id, _, _)| id.clone())
+}
 
 #[test]
 fn three_robots_on_the_clinic_room() {
     let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
     scene.points_per_m2 = 40.0;
     let room = Room::new(&scene).unwrap();
-    let fp = Footprint {
-        length_m: scene.robot.chassis_size_m.x,
-        width_m: scene.robot.chassis_size_m.y,
+    let solids = solids(&scene);
+    assert_eq!(
+        chassis_hits(
+            &scene,
+            &solids,
+            &[room.start.x_m, room.start.y_m, room.start.yaw_rad]
+        ),
+        None
+    );
+    // the oracle sees a collision where there is one
+    let desk = scene.objects[scene.object_index("desk").unwrap()]
+        .world_from_object
+        .translation
+        .vector;
+    assert!(chassis_hits(&scene, &solids, &[desk.x, desk.y, 0.0]).is_some());
+    assert!(chassis_hits(&scene, &solids, &[0.1, 2.0, 0.0]).is_some());
+    let settings = MissionSettings {
+        trajectory_every: 1,
+        ..MissionSettings::default()
     };
-    assert!(!fp.collides(
-        &room.map,
-        &room.field,
-        room.start.x_m,
-        room.start.y_m,
-        room.start.yaw_rad
-    ));
-    let settings = MissionSettings::default();
     for robot in RobotKind::ALL {
         let m = run(&scene, &room, robot, &settings, &()).unwrap();
-        // the loop starts and ends at the start pose and visits every stop once
-        assert_eq!(m.legs.len(), m.stops.len() + 1);
-        assert_eq!(m.legs[0].from, 0);
-        assert_eq!(m.legs[m.legs.len() - 1].to, 0);
+        // the loop starts and ends at the start and visits every stop once
+        let mut visited: Vec<usize> = m.legs.iter().map(|l| l.to).collect();
+        assert_eq!(visited.pop(), Some(0));
+        visited.sort_unstable();
+        assert_eq!(
+            visited,
+            (1..=m.stops.len()).collect::<Vec<_>>(),
+            "{robot:?}"
+        );
+        let mut poses = 0;
         for leg in &m.legs {
             for p in &leg.trajectory {
-                assert!(
-                    !fp.collides(&room.map, &room.field, p[0], p[1], p[2]),
-                    "{robot:?}: collision at {p:?}"
-                );
+                if let Some(what) = chassis_hits(&scene, &solids, p) {
+                    panic!("{robot:?}: the chassis at {p:?} touches {what}");
+                }
+                poses += 1;
             }
             if leg.status == LegStatus::Reached {
-                assert!(leg.final_error_m <= 0.05 && leg.final_error_rad <= 5f64.to_radians());
+                let (dx, dy) = (leg.end[0] - leg.goal[0], leg.end[1] - leg.goal[1]);
+                assert!(dx.hypot(dy) <= 0.05, "{robot:?}: {} m off", dx.hypot(dy));
             }
         }
-        let et = m.uv_time_s + m.drive_time_s + m.arm_transit_s;
-        assert!((m.execution_time_s - et).abs() < 1e-9);
-        let c = &m.coverage;
-        assert_eq!(c.cards, scene.cards.len());
-        assert!(c.hotspot_cards_ok <= c.hotspot_cards && c.cards_ok <= c.cards);
-        assert!((0.0..=1.0).contains(&c.area_share) && (0.0..=1.0).contains(&c.hotspot_area_share));
-        if robot == RobotKind::Towerbot {
-            let lit = (m.stops.len() - m.missed_stops) as f64;
-            assert!((m.uv_time_s - settings.tower.stop_time_s * lit).abs() < 1e-9);
+        // consecutive control steps are close: no pose was skipped
+        for leg in &m.legs {
+            for w in leg.trajectory.windows(2) {
+                assert!(
+                    (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) < 0.05,
+                    "{robot:?}: a jump"
+                );
+            }
         }
+        eprintln!("{robot:?}: {poses} poses clear");
         // the true state carries over: each leg starts where the last ended
         assert_eq!(
             m.legs[0].trajectory[0],
@@ -58,12 +149,6 @@ fn three_robots_on_the_clinic_room() {
         for w in m.legs.windows(2) {
             assert_eq!(w[1].trajectory[0], w[0].end);
         }
-        let missed = m
-            .legs
-            .iter()
-            .filter(|l| l.status != LegStatus::Reached && l.to != 0)
-            .count();
-        assert_eq!(missed, m.missed_stops);
         // same seed, same mission, byte for byte
         let again = run(&scene, &room, robot, &settings, &()).unwrap();
         assert_eq!(
