@@ -6,81 +6,11 @@
 //! stop once; the true state carries over; the same seed gives the same
 //! mission. The figures are asserted in `headline.rs`.
 
-use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::query::intersection_test;
-use parry3d_f64::shape::{Cuboid, Cylinder, Shape};
+mod common;
+
+use common::{chassis_hits, solids};
 use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
-use uvbot_scene::{point_in_polygon, Scene};
-
-/// The room's objects as exact solids, with their poses.
-fn solids(scene: &Scene) -> Vec<(String, Pose, Box<dyn Shape>)> {
-    scene
-        .objects
-        .iter()
-        .filter_map(|o| {
-            let t = o.world_from_object.translation.vector;
-            let yaw = o.world_from_object.rotation.euler_angles().2;
-            match o.shape {
-                uvbot_scene::Shape::Box { size_m } => Some((
-                    o.id.clone(),
-                    Pose::new(
-                        Vector::new(t.x, t.y, t.z + 0.5 * size_m.z),
-                        Vector::new(0.0, 0.0, yaw),
-                    ),
-                    Box::new(Cuboid::new(Vector::new(
-                        0.5 * size_m.x,
-                        0.5 * size_m.y,
-                        0.5 * size_m.z,
-                    ))) as Box<dyn Shape>,
-                )),
-                uvbot_scene::Shape::Cylinder { radius_m, height_m } => Some((
-                    o.id.clone(),
-                    // parry's cylinders stand along y: turn it up
-                    Pose::new(
-                        Vector::new(t.x, t.y, t.z + 0.5 * height_m),
-                        Vector::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
-                    ),
-                    Box::new(Cylinder::new(0.5 * height_m, radius_m)) as Box<dyn Shape>,
-                )),
-                uvbot_scene::Shape::Mesh { .. } => None,
-            }
-        })
-        .collect()
-}
-
-/// Whether the chassis at `[x, y, yaw]` touches an object or leaves the floor.
-fn chassis_hits(
-    scene: &Scene,
-    solids: &[(String, Pose, Box<dyn Shape>)],
-    p: &[f64; 3],
-) -> Option<String> {
-    let s = scene.robot.chassis_size_m;
-    let (c, si) = (p[2].cos(), p[2].sin());
-    for (dx, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-        let (lx, ly) = (0.5 * s.x * dx, 0.5 * s.y * dy);
-        if !point_in_polygon(
-            &scene.floor_polygon_m,
-            p[0] + c * lx - si * ly,
-            p[1] + si * lx + c * ly,
-        ) {
-            return Some("a wall".into());
-        }
-    }
-    let pose = Pose::new(
-        Vector::new(p[0], p[1], 0.5 * s.z),
-        Vector::new(0.0, 0.0, p[2]),
-    );
-    let chassis = Cuboid::new(Vector::new(0.5 * s.x, 0.5 * s.y, 0.5 * s.z));
-    solids
-        .iter()
-        .find(|(_, q, shape)| {
-            intersection_test(&pose, &chassis, q, shape.as_ref())
-                .unwrap()
-                .intersecting
-        })
-        .map(|(id, _, _)| id.clone())
-}
 
 #[test]
 fn three_robots_on_the_clinic_room() {
