@@ -133,6 +133,7 @@ impl Emitter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use uvbot_core::UnitQuaternion;
 
     #[test]
     fn moving_mean_matches_fine_riemann_average() {
@@ -168,5 +169,61 @@ mod tests {
             ((mean - riemann) / riemann).abs() < 1e-5,
             "{mean} vs {riemann}"
         );
+    }
+
+    #[test]
+    fn a_turning_head_is_averaged_over_its_turn() {
+        // the head faces down and turns 30° about its facing while it moves
+        // 10 cm: the pose at t is built here by hand (translation linear, the
+        // turn's angle linear), the tubes placed from it, and the mean
+        // irradiance compared with a fine Riemann average over that motion
+        let lamp = LampSpec::PHILIPS_4W;
+        let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let turn = 30f64.to_radians();
+        let (a, b) = (Vector3::new(-0.05, 0.0, 0.3), Vector3::new(0.05, 0.02, 0.3));
+        let by_hand = |t: f64| {
+            let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn * t) * down;
+            Isometry3::from_parts((a + (b - a) * t).into(), r)
+        };
+        let e = Emitter {
+            tubes_in_body: head_tubes(lamp, 0.035),
+            world_from_body_start: by_hand(0.0),
+            world_from_body_end: by_hand(1.0),
+        };
+        for t in [0.0, 0.25, 0.5, 0.9, 1.0] {
+            let (got, want) = (e.pose_at(t), by_hand(t));
+            assert!((got.translation.vector - want.translation.vector).norm() < 1e-12);
+            assert!(got.rotation.angle_to(&want.rotation) < 1e-12, "t = {t}");
+        }
+        let n = Vector3::z_axis();
+        for p in [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.06, -0.04, 0.0),
+            Point3::new(-0.1, 0.1, 0.1),
+        ] {
+            let k = 20_000;
+            let riemann: f64 = (0..k)
+                .map(|i| {
+                    let pose = by_hand((i as f64 + 0.5) / k as f64);
+                    [0.035, 0.0, -0.035]
+                        .iter()
+                        .map(|&y| {
+                            let tube = lamp.tube(
+                                pose * Point3::new(0.0, y, 0.0),
+                                UnitVector3::new_normalize(pose.rotation * Vector3::x()),
+                            );
+                            tube.irradiance_exact(&p, &n)
+                        })
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+                / k as f64;
+            let mean = e.mean_irradiance(&p, &n);
+            // three Gauss nodes over a turning, moving head: within 0.1 %
+            assert!(
+                ((mean - riemann) / riemann).abs() < 1e-3,
+                "{p}: {mean} vs {riemann}"
+            );
+        }
     }
 }

@@ -75,10 +75,38 @@ fn report_is_self_contained_with_labelled_plots() {
             "{name} draws nothing"
         );
     }
-    // one table row per robot with its ET
+    // one table row per robot, its cells under the header's columns: HCR,
+    // OCR and ET in that robot's own row
+    let table = html
+        .split("<section id=\"table\">")
+        .nth(1)
+        .unwrap()
+        .split("</table>")
+        .next()
+        .unwrap();
+    let header: Vec<&str> = table
+        .split("<th>")
+        .skip(1)
+        .map(|c| c.split("</th>").next().unwrap())
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     for m in &missions {
-        assert!(html.contains(&format!("<tr><td>{}</td>", m.robot.name())));
-        assert!(html.contains(&uvbot_core::format_mm_ss(m.execution_time_s)));
+        let row = table
+            .split("<tr>")
+            .find(|r| r.starts_with(&format!("<td>{}</td>", m.robot.name())))
+            .unwrap_or_else(|| panic!("no row for {}", m.robot.name()));
+        let cells: Vec<&str> = row
+            .split("<td>")
+            .skip(1)
+            .map(|c| c.split("</td>").next().unwrap())
+            .collect();
+        assert_eq!(cells.len(), header.len(), "{}", m.robot.name());
+        assert_eq!(
+            cells[col("ET")],
+            uvbot_core::format_mm_ss(m.execution_time_s)
+        );
+        assert!(cells[col("HCR")].starts_with(&format!("{:.1} %", m.coverage.hcr_percent())));
+        assert!(cells[col("OCR")].starts_with(&format!("{:.1} %", m.coverage.ocr_percent())));
     }
     // every card below its threshold is named with its reason, and only those
     let notes = html
