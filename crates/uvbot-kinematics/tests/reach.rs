@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::OnceLock;
 use uvbot_core::Vector3;
 use uvbot_kinematics::reach::direct_best;
-use uvbot_kinematics::{Chain, Facing, ReachAnswer, ReachMap, ReachSettings};
+use uvbot_kinematics::{Chain, Facing, IkSettings, ReachAnswer, ReachMap, ReachSettings};
 
 fn map() -> &'static ReachMap {
     static MAP: OnceLock<ReachMap> = OnceLock::new();
@@ -62,6 +62,28 @@ fn queries(n: usize, seed: u64) -> Vec<Facing> {
         .collect()
 }
 
+/// The best manipulability at a facing by a thorough search, apart from the
+/// map's own edge rule (`direct_best`: 24 seeds): 64 other seeds, 200
+/// iterations each, up to 16 branches.
+fn thorough_best(chain: &Chain, f: &Facing) -> f64 {
+    let s = IkSettings {
+        seeds: 64,
+        max_iterations: 200,
+        seed: 7,
+        max_solutions: 16,
+        ..IkSettings::default()
+    };
+    chain
+        .ik_facing(f, &[], &s)
+        .ok()
+        .and_then(|sols| {
+            sols.iter()
+                .map(|q| chain.manipulability(q).unwrap_or(0.0))
+                .reduce(f64::max)
+        })
+        .unwrap_or(0.0)
+}
+
 #[test]
 fn map_agrees_with_direct_ik_on_random_queries() {
     let chain = Chain::tm5_700();
@@ -69,9 +91,10 @@ fn map_agrees_with_direct_ik_on_random_queries() {
     let thr = map.settings.min_manipulability;
     let qs = queries(6_000, 5);
     let (mut raw_wrong, mut settled_wrong, mut edges, mut reached) = (0, 0, 0, 0);
+    let (mut decided_wrong, mut default_wrong) = (0, 0);
     let mut by_kind = [[0usize; 2]; 2];
     for (k, f) in qs.iter().enumerate() {
-        let truth = direct_best(&chain, f) >= thr;
+        let truth = thorough_best(&chain, f) >= thr;
         let (value, answer) = map.lookup(f);
         let raw = value >= thr;
         let settled = map.reachable(&chain, f);
@@ -79,6 +102,11 @@ fn map_agrees_with_direct_ik_on_random_queries() {
         edges += (answer == ReachAnswer::Edge) as usize;
         raw_wrong += (raw != truth) as usize;
         settled_wrong += (settled != truth) as usize;
+        // where the map decides alone (no IK), and the map's own IK rule
+        if answer != ReachAnswer::Edge {
+            decided_wrong += (raw != truth) as usize;
+        }
+        default_wrong += ((direct_best(&chain, f) >= thr) != truth) as usize;
         by_kind[k % 2][0] += (raw != truth) as usize;
         by_kind[k % 2][1] += 1;
     }
@@ -92,9 +120,14 @@ fn map_agrees_with_direct_ik_on_random_queries() {
         100.0 * edges as f64 / n,
         100.0 * settled_wrong as f64 / n,
     );
-    // the settled answer is the map's answer; the interpolation alone is
-    // off at the reach's hard edges (joint limits), by a few per cent
+    eprintln!(
+        "  wrong where the map decides alone: {decided_wrong} of {}; the 24-seed IK rule against the thorough search: {default_wrong}",
+        qs.len() - edges
+    );
+    // the settled answer against a thorough IK search; the interpolation
+    // alone is off at the reach's hard edges (joint limits), by a few per cent
     assert!((settled_wrong as f64) < 0.01 * n);
+    assert!((decided_wrong as f64) < 0.01 * (n - edges as f64));
     assert!((raw_wrong as f64) < 0.05 * n);
     assert!((edges as f64) < 0.4 * n);
     assert!(reached > qs.len() / 4 && reached < 3 * qs.len() / 4);
