@@ -101,3 +101,45 @@ fn partial_shadow_is_the_visible_fraction() {
     assert!(!scene.is_clear(&p, &Point3::new(x_c - 0.02, 0.0, 1.0)));
     assert!(scene.is_clear(&p, &Point3::new(x_c + 0.02, 0.0, 1.0)));
 }
+
+#[test]
+fn beyond_the_far_field_a_tube_is_seen_or_hidden_whole_by_its_centre_ray() {
+    // documented coarse path: a tube farther than `far_field_m` (1 m) gets one
+    // shadow ray, to its centre. The point at x = 0.05 under a tube 2.4 m up
+    // sees the tube's part with x > −0.25 (rays graze the slab's edge there).
+    let scene = scene_with_slab();
+    let up = Vector3::z_axis();
+    let p = Point3::new(0.05, 0.0, 0.1);
+    let x_c = 0.05 - 0.05 * 2.4 / 0.4;
+    let settings = DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..Default::default()
+    };
+    for (centre_x, centre_seen) in [(-0.05, true), (-0.30, false)] {
+        let e = one_tube(Point3::new(centre_x, 0.0, 2.5));
+        let (m, _) = DoseMatrix::assemble(
+            &[p],
+            &[up],
+            std::slice::from_ref(&e),
+            &scene,
+            &settings,
+            &|_| {},
+        )
+        .unwrap();
+        let got: f64 = m.row(0).map(|(_, v)| v).sum();
+        let tube = e.tubes_at(0.5)[0];
+        let half = 0.5 * tube.length_m;
+        let whole = tube.irradiance_exact(&p, &up);
+        let visible = tube.irradiance_exact_range(&p, &up, x_c - centre_x, half);
+        assert_eq!(scene.is_clear(&p, &tube.center_m), centre_seen);
+        let want = if centre_seen { whole } else { 0.0 };
+        assert!((got - want).abs() <= 1e-12 * whole, "{got} vs {want}");
+        // its error is the part of the tube the centre ray misjudges: here
+        // +4 % (a hidden end counted) and −39 % (a visible part dropped)
+        eprintln!(
+            "far field, centre {}: {got:.4e} W/m² against {visible:.4e} visible ({:+.0} % of the tube)",
+            if centre_seen { "seen" } else { "hidden" },
+            100.0 * (got - visible) / whole
+        );
+    }
+}
