@@ -146,13 +146,15 @@ fn patient_room(seed: u64) -> String {
 fn armbot_h_on_rooms_nobody_tuned() {
     let settings = MissionSettings::default();
     let mut full = 0;
-    // one room in the suite (a mission here takes ≈ 45 s in the test
-    // profile); UVBOT_GENERATED_ROOMS=N runs seeds 1..=N
-    let rooms: u64 = std::env::var("UVBOT_GENERATED_ROOMS")
+    // one room in the suite (seed 3: its mission is the quickest, one leg
+    // fails; a room where a third of the legs fail takes ≈ 60 s in the test
+    // profile); UVBOT_GENERATED_ROOMS=N runs N rooms, seeds 3, 1, 2, 4, …
+    let rooms: usize = std::env::var("UVBOT_GENERATED_ROOMS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1);
-    for seed in 1..=rooms {
+    let seeds = [3u64, 1, 2].into_iter().chain(4..).take(rooms);
+    for seed in seeds {
         let text = patient_room(seed);
         let scene = uvbot_scene::parse_scene(
             &text,

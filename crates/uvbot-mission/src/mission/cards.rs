@@ -1,0 +1,153 @@
+//! What the cards and the surface say: the notes of the cards below their
+//! threshold, with why, and the coverage of cards and surface points.
+
+use super::*;
+
+/// The notes of the cards below threshold. `plan` is `None` for a robot
+/// that runs no plan; `missed` is how many of its stops were not reached.
+pub(super) fn card_notes(
+    scene: &Scene,
+    cards: &[f64],
+    plan: Option<&crate::Plan>,
+    missed: usize,
+) -> Vec<CardNote> {
+    let mut out = Vec::new();
+    for (k, (card, &d)) in scene.cards.iter().zip(cards).enumerate() {
+        let obj = &scene.objects[card.object];
+        let thr = if obj.hotspot {
+            scene.standards.hcr_threshold_j_per_m2
+        } else {
+            scene.standards.ocr_threshold_j_per_m2
+        };
+        if d >= thr {
+            continue;
+        }
+        let why = match plan {
+            None => CardWhy::FixedTime,
+            Some(plan) if missed > 0 && plan.card_dose_j_per_m2[k] >= thr => {
+                CardWhy::StopsMissed { missed }
+            }
+            Some(plan) => {
+                let nearest = plan
+                    .points
+                    .points
+                    .iter()
+                    .enumerate()
+                    // on the card's object, on the card's side of it
+                    .filter(|(_, p)| {
+                        p.object as usize == card.object && p.normal.dot(&card.normal) > 0.7
+                    })
+                    .map(|(k, p)| (k, (p.position_m - card.position_m).norm()))
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                match nearest {
+                    Some((k, _)) if plan.solution.unreachable_rows.binary_search(&k).is_ok() => {
+                        let unswept: Vec<String> = plan
+                            .arm
+                            .unswept
+                            .iter()
+                            .filter(|u| u.object == card.object)
+                            .map(|u| format!("{} {}", u.segments, u.reason.describe()))
+                            .collect();
+                        CardWhy::NotReached {
+                            unswept: if unswept.is_empty() {
+                                "not swept by the arm".into()
+                            } else {
+                                unswept.join(", ")
+                            },
+                        }
+                    }
+                    Some((k, dist)) => {
+                        let target = plan.target_j_per_m2[k];
+                        if d >= target * (1.0 - 1e-6) {
+                            CardWhy::PlannedBelowThreshold {
+                                target_mj_per_cm2: uvbot_core::dose_mj_per_cm2(target),
+                            }
+                        } else {
+                            CardWhy::BetweenSamples {
+                                nearest_point_m: dist,
+                            }
+                        }
+                    }
+                    None => CardWhy::NotReached {
+                        unswept: "no sampled surface".into(),
+                    },
+                }
+            }
+        };
+        out.push(CardNote {
+            card: card.id.clone(),
+            object: obj.id.clone(),
+            dose_mj_per_cm2: uvbot_core::dose_mj_per_cm2(d),
+            threshold_mj_per_cm2: uvbot_core::dose_mj_per_cm2(thr),
+            why,
+        });
+    }
+    out
+}
+
+impl std::fmt::Display for CardWhy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CardWhy::FixedTime => write!(f, "fixed path and time, shadowed or too far"),
+            CardWhy::StopsMissed { missed } => write!(
+                f,
+                "planned above it, but {missed} stops the robot could not drive to were not dosed"
+            ),
+            CardWhy::NotReached { unswept } => {
+                write!(f, "the surface under it cannot reach its target even with every column at its dwell cap (the object's sweep leaves out: {unswept})")
+            }
+            CardWhy::PlannedBelowThreshold { target_mj_per_cm2 } => write!(
+                f,
+                "dosed to its {target_mj_per_cm2:.0} mJ/cm² planning target, below the card threshold"
+            ),
+            CardWhy::BetweenSamples { nearest_point_m } => write!(
+                f,
+                "between sampled points (nearest {:.1} cm away)",
+                100.0 * nearest_point_m
+            ),
+        }
+    }
+}
+
+pub(super) fn coverage(
+    scene: &Scene,
+    points: &uvbot_surface::SurfacePoints,
+    point_dose: &[f64],
+    cards: &[f64],
+) -> Coverage {
+    let eval = scene.standards.hcr_threshold_j_per_m2;
+    let other = scene.standards.ocr_threshold_j_per_m2;
+    let hot: Vec<bool> = scene
+        .cards
+        .iter()
+        .map(|c| scene.objects[c.object].hotspot)
+        .collect();
+    let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
+    for (p, &d) in points.points.iter().zip(point_dose) {
+        if p.target_j_per_m2 <= 0.0 {
+            continue;
+        }
+        a += p.area_m2;
+        if d >= other {
+            aok += p.area_m2;
+        }
+        if p.hotspot {
+            ha += p.area_m2;
+            if d >= eval {
+                hok += p.area_m2;
+            }
+        }
+    }
+    Coverage {
+        hotspot_cards_ok: cards
+            .iter()
+            .zip(&hot)
+            .filter(|(d, h)| **h && **d >= eval)
+            .count(),
+        hotspot_cards: hot.iter().filter(|h| **h).count(),
+        cards_ok: cards.iter().filter(|d| **d >= other).count(),
+        cards: cards.len(),
+        hotspot_area_share: if ha > 0.0 { hok / ha } else { 1.0 },
+        area_share: if a > 0.0 { aok / a } else { 1.0 },
+    }
+}

@@ -1,0 +1,159 @@
+//! The tour driven on the true state: legs, retries, retraces, missed stops.
+
+use super::*;
+
+/// How many times a leg is driven before its stop counts as missed: the
+/// first attempt, then retries from wherever the robot came to rest (as a
+/// navigation stack's recovery would).
+pub const LEG_ATTEMPTS: usize = 3;
+
+/// The tour as driven.
+pub(super) struct Driven {
+    /// Visiting order (indices into the stops).
+    pub(super) order: Vec<usize>,
+    /// Whether the order is provably optimal.
+    pub(super) exact: bool,
+    /// The legs, each with its retries folded in.
+    pub(super) legs: Vec<LegSummary>,
+    /// Driving time, s.
+    pub(super) drive_s: f64,
+    /// Per stop (indices into the stops): the robot never got there within
+    /// tolerance, so it does not disinfect there.
+    pub(super) missed: Vec<bool>,
+}
+
+/// Orders the stops and drives the loop start → stops → start on the true
+/// robot state: each leg starts where the last one ended; a leg that ends
+/// off its goal is driven again from there, up to [`LEG_ATTEMPTS`] times.
+pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSettings) -> Driven {
+    let grid = room.grid();
+    let mut nodes = vec![room.start];
+    nodes.extend_from_slice(stops);
+    let n = nodes.len();
+    // each node hands over to the grid at its nearest traversable cell; one
+    // Dijkstra per node fills its row of the cost matrix
+    let reach = room.footprint.circumscribed_radius_m();
+    let entry: Vec<Option<[f64; 2]>> = nodes
+        .iter()
+        .map(|p| grid.nearest_traversable([p.x_m, p.y_m], reach))
+        .collect();
+    let mut cost = vec![vec![0.0; n]; n];
+    for a in 0..n {
+        let field = entry[a].and_then(|e| cost_field(&grid, e).ok());
+        for b in 0..n {
+            if a == b {
+                continue;
+            }
+            let via_grid = match (&field, entry[a], entry[b]) {
+                (Some(f), Some(ea), Some(eb)) => {
+                    room.map.cell_of(eb[0], eb[1]).and_then(|(i, j)| {
+                        let c = f[j * room.map.width + i];
+                        let hand_over = (nodes[a].x_m - ea[0]).hypot(nodes[a].y_m - ea[1])
+                            + (nodes[b].x_m - eb[0]).hypot(nodes[b].y_m - eb[1]);
+                        c.is_finite().then_some(c + hand_over)
+                    })
+                }
+                _ => None,
+            };
+            // no path: a large cost keeps the leg last; driving reports NoPath
+            cost[a][b] = via_grid.unwrap_or(100.0 + 10.0 * nodes[a].distance(&nodes[b]));
+        }
+    }
+    let t = tour::solve(&cost, &settings.tour);
+    let mut legs = Vec::new();
+    let mut total = 0.0;
+    let mut order = t.order.clone();
+    order.push(0);
+    let mut missed = vec![false; stops.len()];
+    let mut at = nodes[order[0]];
+    // how to leave the stop the robot is parked at: back out along the way
+    // it came (collision-free, the same time) to the nearest pose where it
+    // can turn on the spot
+    let mut undock: Option<(Vec<Pose2>, f64)> = None;
+    let dt = 1.0 / settings.dwa.control_rate_hz;
+    for w in order.windows(2) {
+        let goal = nodes[w[1]];
+        let mut time_s = 0.0;
+        let mut trajectory = Vec::new();
+        if let Some((back, t)) = undock.take() {
+            time_s += t;
+            trajectory.extend(
+                back.iter()
+                    .step_by(settings.trajectory_every.max(1))
+                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+            );
+            at = back[back.len() - 1];
+        }
+        let undock_s = time_s;
+        let leg_traj_from = trajectory.len();
+        let leg_start = at;
+        let mut attempts = 0;
+        let leg = loop {
+            attempts += 1;
+            let leg = drive(&grid, &room.footprint, at, goal, &settings.dwa);
+            time_s += leg.time_s;
+            trajectory.extend(
+                leg.trajectory
+                    .iter()
+                    .step_by(settings.trajectory_every.max(1))
+                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+            );
+            if let Some(end) = leg.trajectory.last() {
+                at = *end;
+            }
+            if leg.status == LegStatus::Reached {
+                let collides = |p: &Pose2| {
+                    room.footprint
+                        .collides(&room.map, &room.field, p.x_m, p.y_m, p.yaw_rad)
+                };
+                let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &collides);
+                let back: Vec<Pose2> = leg.trajectory[i..].iter().rev().copied().collect();
+                let t = (back.len() - 1) as f64 * dt;
+                undock = Some((back, t));
+            }
+            let retry = matches!(leg.status, LegStatus::Stuck);
+            if leg.status == LegStatus::Reached || !retry || attempts >= LEG_ATTEMPTS {
+                break leg;
+            }
+        };
+        let mut retraced = false;
+        if leg.status != LegStatus::Reached {
+            if w[1] > 0 {
+                missed[w[1] - 1] = true;
+            }
+            // recovery: drive back along the poses just driven (collision-free
+            // by construction, the controls reversed, the same time) to where
+            // the leg began, and go on from there
+            if leg_start.distance(&at) > 1e-9 || (leg_start.yaw_rad - at.yaw_rad).abs() > 1e-9 {
+                time_s += time_s - undock_s;
+                let back: Vec<[f64; 3]> =
+                    trajectory[leg_traj_from..].iter().rev().copied().collect();
+                trajectory.extend(back);
+                at = leg_start;
+                retraced = true;
+            }
+        }
+        total += time_s;
+        legs.push(LegSummary {
+            from: w[0],
+            to: w[1],
+            goal: [goal.x_m, goal.y_m, goal.yaw_rad],
+            status: leg.status,
+            attempts,
+            retraced,
+            time_s,
+            path_length_m: leg.path_length_m,
+            final_error_m: leg.final_error_m,
+            final_error_rad: leg.final_error_rad,
+            trajectory,
+            end: [at.x_m, at.y_m, at.yaw_rad],
+        });
+    }
+    Driven {
+        order: t.order[1..].iter().map(|&k| k - 1).collect(),
+        exact: t.exact,
+        legs,
+        drive_s: total,
+        missed,
+    }
+}

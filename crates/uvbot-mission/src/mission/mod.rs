@@ -1,0 +1,446 @@
+//! A whole disinfection mission of one robot in one room: the map, the
+//! stops, their order, the driving (simulated), the UV time, and the
+//! evaluation on the dosimeter cards and on every surface point.
+//!
+//! The three robots of the paper ([`RobotKind`]) run on the same scene,
+//! dose model and cards:
+//! - **Armbot-H**: the arm sweeps hotspot objects (22 mJ/cm²); the rest is
+//!   dosed to 5 mJ/cm² by the back lamps and the arm's incidental light, all
+//!   dwell times in one LP.
+//! - **Armbot-F**: the arm sweeps every object at the hotspot standard, one
+//!   constant head speed per object.
+//! - **Towerbot**: no arm; four 15 W tubes on a tower, a fixed loop of stops
+//!   through the room's free space, a fixed time at each.
+//!
+//! Execution time ET = UV time + driving time (simulated DWA legs) + arm
+//! transit between segments at the head-speed limit.
+
+use serde::Serialize;
+use uvbot_arm::BasePose;
+use uvbot_core::{Point3, Vector3};
+use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter, LampSpec, Tube};
+use uvbot_map::{DistanceField, Footprint, GridMap, RasterSettings};
+use uvbot_nav::astar::{cost_field, NavGrid};
+use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
+use uvbot_nav::tour::{self, TourSettings};
+use uvbot_nav::Pose2;
+use uvbot_scene::Scene;
+
+use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress};
+
+mod cards;
+mod drive;
+mod room;
+mod tower;
+
+use cards::{card_notes, coverage};
+use drive::drive_tour;
+use room::{inaccessible, pose2};
+use tower::run_tower;
+
+pub use drive::LEG_ATTEMPTS;
+pub use room::{Access, Room};
+pub use tower::{tower_tubes, MAX_TOWER_STOPS};
+
+/// The robots compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RobotKind {
+    /// The paper's system: hotspot-aware arm dosing, one joint LP.
+    ArmbotH,
+    /// Uniform arm dosing of every object, no tiers.
+    ArmbotF,
+    /// A lamp tower on a fixed path with fixed times.
+    Towerbot,
+}
+
+impl RobotKind {
+    /// The three, in the paper's table order.
+    pub const ALL: [RobotKind; 3] = [RobotKind::Towerbot, RobotKind::ArmbotF, RobotKind::ArmbotH];
+
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotKind::ArmbotH => "Armbot-H",
+            RobotKind::ArmbotF => "Armbot-F",
+            RobotKind::Towerbot => "Towerbot",
+        }
+    }
+}
+
+/// The tower of the Towerbot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TowerSettings {
+    /// Tubes on the tower. Default 4 (the paper).
+    pub tubes: usize,
+    /// Each tube: default Philips 15 W (4.0 W UV-C over 0.437 m).
+    pub lamp: LampSpec,
+    /// Height of the tubes' centres, m. Default 1.0.
+    pub tube_centre_height_m: f64,
+    /// Radius of the ring of tubes around the tower axis, m. Default 0.1.
+    pub ring_radius_m: f64,
+    /// Time at each stop, s. Default 900 (the operators' fixed time).
+    pub stop_time_s: f64,
+    /// Free floor per stop, m² (the number of stops). Default 5.
+    pub floor_per_stop_m2: f64,
+}
+
+impl Default for TowerSettings {
+    fn default() -> Self {
+        TowerSettings {
+            tubes: 4,
+            lamp: LampSpec::PHILIPS_15W,
+            tube_centre_height_m: 1.0,
+            ring_radius_m: 0.1,
+            stop_time_s: 900.0,
+            floor_per_stop_m2: 5.0,
+        }
+    }
+}
+
+/// Settings of a mission.
+#[derive(Debug, Clone)]
+pub struct MissionSettings {
+    /// The plan (dose matrix, LP); `arm_objects` and `dosing` are set per robot.
+    pub plan: PlanSettings,
+    /// The controller.
+    pub dwa: DwaSettings,
+    /// The tour solver.
+    pub tour: TourSettings,
+    /// The Towerbot.
+    pub tower: TowerSettings,
+    /// Every how many control steps a leg's trajectory records a pose.
+    /// Default 5 (every 0.5 s at the default 10 Hz); 1 records every step.
+    pub trajectory_every: usize,
+}
+
+impl Default for MissionSettings {
+    fn default() -> Self {
+        MissionSettings {
+            plan: PlanSettings::default(),
+            dwa: DwaSettings::default(),
+            tour: TourSettings::default(),
+            tower: TowerSettings::default(),
+            trajectory_every: 5,
+        }
+    }
+}
+
+/// One driven leg, for the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct LegSummary {
+    /// Tour node it starts from (0 the start pose).
+    pub from: usize,
+    /// Tour node it ends at.
+    pub to: usize,
+    /// The pose it drives to, `[x, y, yaw]`.
+    pub goal: [f64; 3],
+    /// Outcome (of the last attempt).
+    pub status: LegStatus,
+    /// Times it was driven ([`LEG_ATTEMPTS`] at most).
+    pub attempts: usize,
+    /// Whether, having failed, the robot drove back along its track to
+    /// where the leg began (its time is in `time_s`).
+    pub retraced: bool,
+    /// Simulated time, all attempts, s.
+    pub time_s: f64,
+    /// A* path length (of the last attempt), m.
+    pub path_length_m: f64,
+    /// Final position error, m.
+    pub final_error_m: f64,
+    /// Final heading error, rad.
+    pub final_error_rad: f64,
+    /// The driven poses (backing out of the last stop, the attempts, any
+    /// retrace), every [`MissionSettings::trajectory_every`]-th control
+    /// step, starting where the last leg ended.
+    pub trajectory: Vec<[f64; 3]>,
+    /// Where the robot came to rest, `[x, y, yaw]`.
+    pub end: [f64; 3],
+}
+
+/// Coverage on cards and surface points.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Coverage {
+    /// Hotspot cards at or above the evaluation dose (25 mJ/cm²).
+    pub hotspot_cards_ok: usize,
+    /// Hotspot cards.
+    pub hotspot_cards: usize,
+    /// Cards at or above the other target (5 mJ/cm²).
+    pub cards_ok: usize,
+    /// Cards.
+    pub cards: usize,
+    /// Hotspot surface area at or above 25 mJ/cm², share.
+    pub hotspot_area_share: f64,
+    /// Target surface area at or above 5 mJ/cm², share.
+    pub area_share: f64,
+}
+
+impl Coverage {
+    /// HCR, %.
+    pub fn hcr_percent(&self) -> f64 {
+        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
+    }
+    /// OCR, %.
+    pub fn ocr_percent(&self) -> f64 {
+        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
+    }
+}
+
+/// One robot's mission.
+#[derive(Debug, Clone, Serialize)]
+pub struct Mission {
+    /// Which robot.
+    pub robot: RobotKind,
+    /// The start pose (by the door).
+    pub start: Pose2,
+    /// Stops in visiting order.
+    pub stops: Vec<Pose2>,
+    /// Lamps-on time at each stop, in visiting order, s.
+    pub stop_uv_s: Vec<f64>,
+    /// Whether the order is provably optimal.
+    pub tour_exact: bool,
+    /// Stops the robot never reached within tolerance (after its retries):
+    /// nothing is disinfected there.
+    pub missed_stops: usize,
+    /// The legs, start → stops → start.
+    pub legs: Vec<LegSummary>,
+    /// Lamps on, s.
+    pub uv_time_s: f64,
+    /// Driving, s.
+    pub drive_time_s: f64,
+    /// Arm moves between segments, s.
+    pub arm_transit_s: f64,
+    /// ET, s.
+    pub execution_time_s: f64,
+    /// UV time per object (arm segments), s.
+    pub object_time_s: Vec<(String, f64)>,
+    /// Dose of each card, J/m².
+    pub card_dose_j_per_m2: Vec<f64>,
+    /// Coverage.
+    pub coverage: Coverage,
+    /// LP status, or `fixed` for the Towerbot.
+    pub status: String,
+    /// Points no column can dose to target.
+    pub unreachable_points: usize,
+    /// Points no column can dose to target, per object id (objects with any).
+    pub unreachable_by_object: Vec<(String, usize)>,
+    /// What the arm's sweep leaves out, per object: `(object id, reason,
+    /// segments)`.
+    pub unswept: Vec<(String, String, usize)>,
+    /// Hotspot objects the base cannot get to, with why.
+    pub inaccessible_hotspots: Vec<(String, Access)>,
+    /// Sampled points.
+    pub points: usize,
+    /// Each card below its threshold (25 mJ/cm² on hotspots, else 5), and why.
+    pub card_notes: Vec<CardNote>,
+}
+
+/// A card below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub struct CardNote {
+    /// Card id.
+    pub card: String,
+    /// Object id.
+    pub object: String,
+    /// Its dose, mJ/cm².
+    pub dose_mj_per_cm2: f64,
+    /// Its threshold, mJ/cm².
+    pub threshold_mj_per_cm2: f64,
+    /// Why.
+    pub why: CardWhy,
+}
+
+/// Why a card is below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub enum CardWhy {
+    /// The robot runs a fixed path and time, not a plan (Towerbot).
+    FixedTime,
+    /// The plan doses it, but the robot did not get to some of its stops
+    /// (driving failed after its retries), so it was not.
+    StopsMissed {
+        /// Stops missed in the mission.
+        missed: usize,
+    },
+    /// The surface under the card is one no column can dose to its target:
+    /// the arm's sweep of the object leaves it out (the object's unswept
+    /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do
+    /// not make up for it.
+    NotReached {
+        /// The object's unswept segments, by reason.
+        unswept: String,
+    },
+    /// Dosed to its planning target, which is below the card threshold
+    /// (hotspots are planned to 22 mJ/cm² and judged at 25, as in the paper).
+    PlannedBelowThreshold {
+        /// The planning target, mJ/cm².
+        target_mj_per_cm2: f64,
+    },
+    /// Below its planning target: the card lies between sampled points
+    /// (the nearest one is this far away).
+    BetweenSamples {
+        /// m.
+        nearest_point_m: f64,
+    },
+}
+
+impl Mission {
+    /// Legs that ended at their goal.
+    pub fn legs_reached(&self) -> usize {
+        self.legs
+            .iter()
+            .filter(|l| l.status == LegStatus::Reached)
+            .count()
+    }
+}
+
+/// Runs one robot's mission.
+pub fn run(
+    scene: &Scene,
+    room: &Room,
+    robot: RobotKind,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    match robot {
+        RobotKind::Towerbot => run_tower(scene, room, settings, progress),
+        RobotKind::ArmbotH | RobotKind::ArmbotF => {
+            let plan_settings = PlanSettings {
+                arm_objects: if robot == RobotKind::ArmbotH {
+                    ArmObjects::Hotspots
+                } else {
+                    ArmObjects::All
+                },
+                dosing: if robot == RobotKind::ArmbotH {
+                    Dosing::Tiered
+                } else {
+                    Dosing::Uniform
+                },
+                ..settings.plan.clone()
+            };
+            let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
+            let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+            let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
+            let driven = drive_tour(room, &stops, settings);
+            let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
+            // a stop the robot never reached disinfects nothing: its columns
+            // are off in what is evaluated
+            let mut dwell = plan.solution.dwell_s.clone();
+            for (c, col) in plan.columns.iter().enumerate() {
+                let stop = match *col {
+                    crate::Column::Stop(k) => k,
+                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
+                };
+                if driven.missed[stop] {
+                    dwell[c] = 0.0;
+                }
+            }
+            let any_missed = driven.missed.iter().any(|m| *m);
+            let (point_dose, card_dose) = if any_missed {
+                (
+                    plan.matrix.mul(&dwell),
+                    crate::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
+                )
+            } else {
+                (
+                    plan.point_dose_j_per_m2.clone(),
+                    plan.card_dose_j_per_m2.clone(),
+                )
+            };
+            // lamps-on time per stop: the stop column where there is one
+            // (the arm sweeps inside it), else the arm's dwell there
+            let mut at_stop = vec![0.0; stops.len()];
+            let has_stops = plan
+                .columns
+                .iter()
+                .any(|c| matches!(c, crate::Column::Stop(_)));
+            for (c, col) in plan.columns.iter().enumerate() {
+                match *col {
+                    crate::Column::Stop(k) => at_stop[k] = dwell[c],
+                    crate::Column::Segment(j) if !has_stops => {
+                        at_stop[plan.arm.segments[j].stop] += dwell[c]
+                    }
+                    crate::Column::Segment(_) => {}
+                }
+            }
+            // arm transit: between consecutive segments at the same stop, in
+            // joint space with every joint at most at its speed limit (and
+            // the head no faster than its cap)
+            let v = scene.robot.max_head_speed_m_per_s;
+            let mut transit = 0.0;
+            for w in plan.arm.segments.windows(2) {
+                if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
+                    let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
+                    transit += (gap / v).max(kinematics.path_transit_s(
+                        &w[0].joints.q_end(),
+                        &w[1].joints.approach,
+                        &w[1].joints.q_start(),
+                    ));
+                }
+            }
+            let mut per_object = vec![0.0; scene.objects.len()];
+            for (c, col) in plan.columns.iter().enumerate() {
+                if let crate::Column::Segment(k) = col {
+                    per_object[plan.arm.segments[*k].object] += dwell[c];
+                }
+            }
+            let uv: f64 = at_stop.iter().sum();
+            let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
+            Ok(Mission {
+                robot,
+                start: room.start,
+                stops: order.iter().map(|&k| stops[k]).collect(),
+                stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
+                tour_exact: exact,
+                missed_stops: order.iter().filter(|&&k| driven.missed[k]).count(),
+                legs: driven.legs,
+                uv_time_s: uv,
+                drive_time_s: drive_s,
+                arm_transit_s: transit,
+                execution_time_s: uv + drive_s + transit,
+                object_time_s: scene
+                    .objects
+                    .iter()
+                    .zip(&per_object)
+                    .filter(|(_, t)| **t > 0.0)
+                    .map(|(o, t)| (o.id.clone(), *t))
+                    .collect(),
+                card_dose_j_per_m2: card_dose.clone(),
+                coverage: cov,
+                status: format!("{:?}", plan.solution.status),
+                unreachable_points: plan.solution.unreachable_rows.len(),
+                unswept: plan
+                    .arm
+                    .unswept
+                    .iter()
+                    .map(|u| {
+                        (
+                            scene.objects[u.object].id.clone(),
+                            u.reason.describe().to_string(),
+                            u.segments,
+                        )
+                    })
+                    .collect(),
+                unreachable_by_object: {
+                    let mut n = vec![0usize; scene.objects.len()];
+                    for &r in &plan.solution.unreachable_rows {
+                        n[plan.points.points[r].object as usize] += 1;
+                    }
+                    scene
+                        .objects
+                        .iter()
+                        .zip(n)
+                        .filter(|(_, k)| *k > 0)
+                        .map(|(o, k)| (o.id.clone(), k))
+                        .collect()
+                },
+                inaccessible_hotspots: inaccessible(scene, room, &kinematics),
+                points: plan.points.points.len(),
+                card_notes: card_notes(
+                    scene,
+                    &card_dose,
+                    Some(&plan),
+                    driven.missed.iter().filter(|m| **m).count(),
+                ),
+            })
+        }
+    }
+}

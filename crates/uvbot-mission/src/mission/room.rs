@@ -1,0 +1,284 @@
+//! The room as the base sees it: the map, its distance field, the start
+//! pose, which stops the base can reach, and which hotspots it can get to.
+
+use super::*;
+
+/// The room's map, its distance field, and what they are for.
+pub struct Room {
+    /// Planning map.
+    pub map: GridMap,
+    /// Its distance field.
+    pub field: DistanceField,
+    /// The chassis.
+    pub footprint: Footprint,
+    /// Where missions start and end.
+    pub start: Pose2,
+    /// Traversable cells connected to the start.
+    pub connected: Vec<bool>,
+}
+
+impl Room {
+    /// Rasterizes the scene and takes its start pose (an error if the
+    /// chassis does not fit there), or finds one: the pose nearest the
+    /// door (an object of class `door`; else the room's most open spot)
+    /// where the chassis can turn on the spot, facing into the room.
+    pub fn new(scene: &Scene) -> Result<Room, MissionError> {
+        let map = GridMap::from_scene(scene, &RasterSettings::for_scene(scene))?;
+        Room::with_map(scene, map)
+    }
+
+    /// As [`Room::new`], driving on a given map (e.g. one recorded by a real
+    /// robot, read with [`uvbot_map::ros::read`]).
+    pub fn with_map(scene: &Scene, map: GridMap) -> Result<Room, MissionError> {
+        let (x0, y0) = (map.origin_m[0], map.origin_m[1]);
+        let (x1, y1) = (
+            x0 + map.width as f64 * map.resolution_m,
+            y0 + map.height as f64 * map.resolution_m,
+        );
+        if let Some(c) = scene
+            .floor_polygon_m
+            .iter()
+            .find(|c| !(c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1))
+        {
+            return Err(MissionError::MapDoesNotCover {
+                scene: scene.name.clone(),
+                corner: *c,
+                extent: [x0, y0, x1, y1],
+            });
+        }
+        let field = DistanceField::new(&map);
+        let footprint = Footprint {
+            length_m: scene.robot.chassis_size_m.x,
+            width_m: scene.robot.chassis_size_m.y,
+        };
+        let n = scene.floor_polygon_m.len() as f64;
+        let centroid = scene
+            .floor_polygon_m
+            .iter()
+            .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
+        let door = scene.objects.iter().find(|o| o.class == "door").map(|o| {
+            let (lo, hi) = o.bounds();
+            [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
+        });
+        let turnable = |x: f64, y: f64| {
+            (0..16).all(|k| {
+                !footprint.collides(&map, &field, x, y, k as f64 * std::f64::consts::TAU / 16.0)
+            })
+        };
+        if let Some([x, y, yaw]) = scene.start_pose {
+            if footprint.collides(&map, &field, x, y, yaw) {
+                return Err(MissionError::StartOccupied {
+                    scene: scene.name.clone(),
+                    length_m: footprint.length_m,
+                    width_m: footprint.width_m,
+                    x_m: x,
+                    y_m: y,
+                    yaw_deg: yaw.to_degrees(),
+                });
+            }
+            let mut room = Room {
+                map,
+                field,
+                footprint,
+                start: Pose2::new(x, y, yaw),
+                connected: Vec::new(),
+            };
+            room.connected = connected_cells(&room.grid(), &room.start);
+            return Ok(room);
+        }
+        let mut best: Option<([f64; 2], f64)> = None;
+        for j in 0..map.height {
+            for i in 0..map.width {
+                let c = map.center(i, j);
+                if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
+                    || !turnable(c[0], c[1])
+                {
+                    continue;
+                }
+                let score = match door {
+                    Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
+                    None => -field.at(i, j),
+                };
+                if best.is_none_or(|(_, b)| score < b) {
+                    best = Some((c, score));
+                }
+            }
+        }
+        let Some((c, _)) = best else {
+            let widest = (0..map.height)
+                .flat_map(|j| (0..map.width).map(move |i| (i, j)))
+                .map(|(i, j)| field.at(i, j))
+                .fold(0.0f64, f64::max);
+            return Err(MissionError::NoStart {
+                scene: scene.name.clone(),
+                length_m: footprint.length_m,
+                width_m: footprint.width_m,
+                turn_radius_m: footprint.circumscribed_radius_m(),
+                widest_m: widest,
+            });
+        };
+        let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
+        let mut room = Room {
+            map,
+            field,
+            footprint,
+            start: Pose2::new(c[0], c[1], yaw),
+            connected: Vec::new(),
+        };
+        room.connected = connected_cells(&room.grid(), &room.start);
+        Ok(room)
+    }
+
+    /// The planner's view of the grid.
+    pub fn grid(&self) -> NavGrid<'_> {
+        NavGrid {
+            map: &self.map,
+            field: &self.field,
+            robot_radius_m: self.footprint.inscribed_radius_m(),
+            penalty_weight: 2.0,
+            penalty_distance_m: 0.6,
+        }
+    }
+
+    /// Whether the base can stand at `pose` and drive there from the start:
+    /// the real footprint is free, the pose can be turned on or reached
+    /// straight along its heading from a spot that can
+    /// ([`uvbot_nav::dwa::line_exit`]), and a traversable cell connected to
+    /// the start lies within reach of the controller.
+    pub fn admissible(&self, pose: &BasePose) -> bool {
+        let collides = |p: &Pose2| {
+            self.footprint
+                .collides(&self.map, &self.field, p.x_m, p.y_m, p.yaw_rad)
+        };
+        let p = pose2(pose);
+        !collides(&p)
+            && uvbot_nav::dwa::line_exit(&p, &collides)
+                .is_some_and(|e| self.near_connected(e.x_m, e.y_m))
+    }
+
+    /// Whether a traversable cell connected to the start lies within the
+    /// controller's hand-over distance (the circumscribed radius) of a point.
+    pub fn near_connected(&self, x_m: f64, y_m: f64) -> bool {
+        let Some((ci, cj)) = self.map.cell_of(x_m, y_m) else {
+            return false;
+        };
+        let k = (self.footprint.circumscribed_radius_m() / self.map.resolution_m).ceil() as isize;
+        (-k..=k).any(|dj| {
+            (-k..=k).any(
+                |di| match (ci.checked_add_signed(di), cj.checked_add_signed(dj)) {
+                    (Some(i), Some(j)) => {
+                        i < self.map.width
+                            && j < self.map.height
+                            && self.connected[j * self.map.width + i]
+                    }
+                    _ => false,
+                },
+            )
+        })
+    }
+}
+
+/// Whether the base can get to a hotspot object at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Access {
+    /// Connected free floor lies within reach of the object.
+    Reachable,
+    /// The object lies (partly) outside the map.
+    OffMap,
+    /// No floor connected to the start lies within reach: the object is
+    /// walled in or inside an obstacle of the map.
+    Enclosed,
+}
+
+impl Room {
+    /// The access of every hotspot object, by id: the object's footprint
+    /// must be on the map, and a connected traversable cell must lie within
+    /// the arm's horizontal reach from the chassis centre of it.
+    pub fn hotspot_access(&self, scene: &Scene, arm: &uvbot_arm::Arm) -> Vec<(String, Access)> {
+        let reach = arm.horizontal_reach_m();
+        let r = self.map.resolution_m;
+        scene
+            .objects
+            .iter()
+            .filter(|o| o.hotspot)
+            .map(|o| {
+                let (lo, hi) = o.bounds();
+                let on_map = self.map.cell_of(lo.x, lo.y).is_some()
+                    && self.map.cell_of(hi.x, hi.y).is_some();
+                let access = if !on_map {
+                    Access::OffMap
+                } else {
+                    let (i0, j0) = self
+                        .map
+                        .cell_of(
+                            (lo.x - reach).max(self.map.origin_m[0]),
+                            (lo.y - reach).max(self.map.origin_m[1]),
+                        )
+                        .unwrap_or((0, 0));
+                    let (i1, j1) = self
+                        .map
+                        .cell_of(hi.x + reach, hi.y + reach)
+                        .unwrap_or((self.map.width - 1, self.map.height - 1));
+                    let near = (j0..=j1).any(|j| {
+                        (i0..=i1).any(|i| {
+                            let [x, y] = self.map.center(i, j);
+                            let dx = (lo.x - x).max(x - hi.x).max(0.0);
+                            let dy = (lo.y - y).max(y - hi.y).max(0.0);
+                            self.connected[j * self.map.width + i] && dx.hypot(dy) <= reach + r
+                        })
+                    });
+                    if near {
+                        Access::Reachable
+                    } else {
+                        Access::Enclosed
+                    }
+                };
+                (o.id.clone(), access)
+            })
+            .collect()
+    }
+}
+
+/// Traversable cells connected to the start's (8-connected flood fill).
+fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
+    let (w, h) = (grid.map.width, grid.map.height);
+    let mut seen = vec![false; w * h];
+    let Some(s) = grid.map.cell_of(start.x_m, start.y_m) else {
+        return seen;
+    };
+    if !grid.traversable(s.0, s.1) {
+        return seen;
+    }
+    let mut stack = vec![s];
+    seen[s.1 * w + s.0] = true;
+    while let Some((i, j)) = stack.pop() {
+        for dj in -1isize..=1 {
+            for di in -1isize..=1 {
+                let (Some(ni), Some(nj)) = (i.checked_add_signed(di), j.checked_add_signed(dj))
+                else {
+                    continue;
+                };
+                if ni < w && nj < h && !seen[nj * w + ni] && grid.traversable(ni, nj) {
+                    seen[nj * w + ni] = true;
+                    stack.push((ni, nj));
+                }
+            }
+        }
+    }
+    seen
+}
+
+pub(super) fn inaccessible(
+    scene: &Scene,
+    room: &Room,
+    arm: &uvbot_arm::Arm,
+) -> Vec<(String, Access)> {
+    room.hotspot_access(scene, arm)
+        .into_iter()
+        .filter(|(_, a)| *a != Access::Reachable)
+        .collect()
+}
+
+pub(super) fn pose2(p: &BasePose) -> Pose2 {
+    Pose2::new(p.x_m, p.y_m, p.yaw_rad)
+}

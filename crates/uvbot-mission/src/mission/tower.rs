@@ -1,0 +1,153 @@
+//! The Towerbot: its tubes, its fixed loop of stops, its mission.
+
+use super::*;
+
+/// The tower's tubes in the chassis frame.
+pub fn tower_tubes(t: &TowerSettings) -> Vec<Tube> {
+    (0..t.tubes)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / t.tubes.max(1) as f64;
+            t.lamp.tube(
+                Point3::new(
+                    t.ring_radius_m * a.cos(),
+                    t.ring_radius_m * a.sin(),
+                    t.tube_centre_height_m,
+                ),
+                Vector3::z_axis(),
+            )
+        })
+        .collect()
+}
+
+/// The tower's stops: spread over the free floor by farthest-point sampling
+/// from the start, among poses where the chassis can turn.
+fn tower_stops(scene: &Scene, room: &Room, t: &TowerSettings) -> Vec<Pose2> {
+    let g = room.grid();
+    let mut cand: Vec<[f64; 2]> = Vec::new();
+    let mut free = 0usize;
+    for j in 0..room.map.height {
+        for i in 0..room.map.width {
+            let [x, y] = room.map.center(i, j);
+            if !room.map.is_free(i, j) || !scene.floor_contains(x, y) {
+                continue;
+            }
+            free += 1;
+            if g.traversable(i, j)
+                && room.field.at(i, j)
+                    >= room.footprint.circumscribed_radius_m() + 2.0 * room.map.resolution_m
+            {
+                cand.push(room.map.center(i, j));
+            }
+        }
+    }
+    let area = free as f64 * room.map.resolution_m.powi(2);
+    let k = ((area / t.floor_per_stop_m2).round() as usize).clamp(1, MAX_TOWER_STOPS);
+    let reachable: Vec<[f64; 2]> = cand
+        .into_iter()
+        .step_by(3)
+        .filter(|c| {
+            room.map
+                .cell_of(c[0], c[1])
+                .is_some_and(|(i, j)| room.connected[j * room.map.width + i])
+        })
+        .collect();
+    let mut chosen: Vec<[f64; 2]> = Vec::new();
+    let mut d: Vec<f64> = reachable
+        .iter()
+        .map(|c| (c[0] - room.start.x_m).hypot(c[1] - room.start.y_m))
+        .collect();
+    for _ in 0..k {
+        let Some((best, _)) = d.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+            break;
+        };
+        let c = reachable[best];
+        chosen.push(c);
+        for (q, dq) in reachable.iter().zip(d.iter_mut()) {
+            *dq = dq.min((q[0] - c[0]).hypot(q[1] - c[1]));
+        }
+    }
+    chosen
+        .into_iter()
+        .map(|c| Pose2::new(c[0], c[1], room.start.yaw_rad))
+        .collect()
+}
+
+/// Most stops of the Towerbot's loop (its fixed path; the paper's has 3–4).
+pub const MAX_TOWER_STOPS: usize = 64;
+
+pub(super) fn run_tower(
+    scene: &Scene,
+    room: &Room,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    let t = &settings.tower;
+    let stops = tower_stops(scene, room, t);
+    let driven = drive_tour(room, &stops, settings);
+    let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
+    let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
+    let tubes = tower_tubes(t);
+    let emitters: Vec<Emitter> = visited
+        .iter()
+        .map(|p| {
+            Emitter::standing(
+                tubes.clone(),
+                BasePose {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    yaw_rad: p.yaw_rad,
+                }
+                .world_from_chassis(),
+            )
+        })
+        .collect();
+    // a stop never reached is not lit
+    let dwell: Vec<f64> = order
+        .iter()
+        .map(|&k| if driven.missed[k] { 0.0 } else { t.stop_time_s })
+        .collect();
+    progress.stage("sampling surfaces", 1);
+    let points = uvbot_surface::sample_scene(scene);
+    progress.finish();
+    progress.stage("tower doses", points.points.len() as u64);
+    let dose = DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..settings.plan.dose.clone()
+    };
+    let (m, _) = DoseMatrix::assemble(
+        &points.positions(),
+        &points.normals(),
+        &emitters,
+        scene,
+        &dose,
+        &|n| progress.inc(n),
+    )?;
+    progress.finish();
+    let point_dose = m.mul(&dwell);
+    let cards = crate::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
+    let cov = coverage(scene, &points, &point_dose, &cards);
+    let uv = dwell.iter().sum::<f64>();
+    Ok(Mission {
+        robot: RobotKind::Towerbot,
+        start: room.start,
+        stop_uv_s: dwell.clone(),
+        stops: visited,
+        tour_exact: exact,
+        missed_stops: driven.missed.iter().filter(|m| **m).count(),
+        legs: driven.legs,
+        uv_time_s: uv,
+        drive_time_s: drive_s,
+        arm_transit_s: 0.0,
+        execution_time_s: uv + drive_s,
+        object_time_s: Vec::new(),
+        card_dose_j_per_m2: cards.clone(),
+        coverage: cov,
+        status: "fixed".into(),
+        unreachable_points: 0,
+        unreachable_by_object: Vec::new(),
+        unswept: Vec::new(),
+        inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
+        points: points.points.len(),
+        card_notes: card_notes(scene, &cards, None, 0),
+    })
+}
