@@ -23,6 +23,39 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
     )?)
 }
 
+/// The simulated LiDAR on the patient ward: noisy 1 081-beam scans from
+/// free poses for about a second, on one thread.
+fn sensing() -> Result<()> {
+    use uvbot_sense::{Lidar, LidarSpec};
+    let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
+    let mut lidar = Lidar::new(&ward, LidarSpec::default(), 1);
+    let poses = [
+        [1.2, 1.5, 0.3],
+        [2.5, 2.2, 1.9],
+        [1.0, 3.0, -2.4],
+        [2.8, 0.9, 3.0],
+    ];
+    let t = Instant::now();
+    let mut scans = 0usize;
+    while t.elapsed().as_secs_f64() < 1.0 {
+        let scan = lidar.scan(poses[scans % poses.len()]);
+        std::hint::black_box(&scan);
+        scans += 1;
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let beams = scans * lidar.spec.beams();
+    println!(
+        "LiDAR simulation, patient ward ({} segments, {} circles in the scan plane): {scans} scans of {} beams in {secs:.2} s → {:.2e} beams/s, {:.0} scans/s (the scanner runs at {} Hz)",
+        lidar.section.segments.len(),
+        lidar.section.circles.len(),
+        lidar.spec.beams(),
+        beams as f64 / secs,
+        scans as f64 / secs,
+        lidar.spec.rate_hz
+    );
+    Ok(())
+}
+
 /// A* on a 400 × 400 grid, the tour solver at 12 and 50 stops, one full
 /// `compare` on the patient ward.
 fn navigation(quick: bool) -> Result<()> {
@@ -184,6 +217,7 @@ fn kinematics() -> Result<()> {
 pub fn run(quick: bool) -> Result<()> {
     println!("uvbot bench — {} threads", rayon_threads());
     kinematics()?;
+    sensing()?;
     navigation(quick)?;
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;

@@ -1,0 +1,16 @@
+//! The robot's sensors, simulated from the true state (issue 12, first
+//! slice: the LiDAR). Every random process takes a seed: the same seed and
+//! poses give the same scans, byte for byte.
+//!
+//! Owns: the room's cross-section at the scanner's height ([`Section`]),
+//! exact ray casts against it, the Hokuyo UTM-30LX-EW's beams and noise
+//! ([`LidarSpec`], [`Lidar`]). Does not own: the map, localization.
+//!
+//! Units: m, rad, s.
+#![warn(missing_docs)]
+
+pub mod lidar;
+pub mod section;
+
+pub use lidar::{Lidar, LidarSpec, Scan};
+pub use section::Section;

@@ -1,0 +1,173 @@
+//! A 2D laser scanner like the Hokuyo UTM-30LX-EW of the paper's robot:
+//! 270° field in 0.25° steps (1 081 beams), 0.1–30 m, 40 Hz, cast exactly
+//! against the room's cross-section at the scanner's height, with the
+//! datasheet's kind of noise.
+//!
+//! **Noise model** (per beam, seeded): with probability `p_max_reading` the
+//! beam returns nothing (a dark or specular surface) and reads `max_range_m`;
+//! else with probability `p_random_reading` it reads a uniform value in
+//! `[min_range_m, max_range_m]` (dust, a reflection); else it reads the true
+//! range plus Gaussian noise of σ = `sigma_near_m` up to `near_limit_m` and
+//! `sigma_far_m` beyond, clamped to the range limits. A beam with no surface
+//! within `max_range_m`, or one nearer than `min_range_m`, reads
+//! `max_range_m` (no return: consumers treat it as AMCL does).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use uvbot_scene::Scene;
+
+use crate::Section;
+
+/// The scanner's figures and its mounting on the chassis; every field has a
+/// documented default (UTM-30LX-EW datasheet and issue 12).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LidarSpec {
+    /// Field of view, rad. Default 270°.
+    pub fov_rad: f64,
+    /// Angle between beams, rad. Default 0.25°.
+    pub step_rad: f64,
+    /// Nearest reading, m. Default 0.1.
+    pub min_range_m: f64,
+    /// Farthest reading, m. Default 30.
+    pub max_range_m: f64,
+    /// Scans per second. Default 40.
+    pub rate_hz: f64,
+    /// Range noise up to `near_limit_m`, m. Default 0.01.
+    pub sigma_near_m: f64,
+    /// Range noise beyond it, m. Default 0.03.
+    pub sigma_far_m: f64,
+    /// Where the noise changes, m. Default 10.
+    pub near_limit_m: f64,
+    /// Chance that a beam returns nothing. Default 0.002.
+    pub p_max_reading: f64,
+    /// Chance of a spurious uniform reading. Default 0.001.
+    pub p_random_reading: f64,
+    /// Mounting: ahead of the chassis centre, m. Default 0.35 (the front of
+    /// the 0.8 m chassis, 5 cm in).
+    pub mount_forward_m: f64,
+    /// Mounting: height of the scan plane above the floor, m. Default 0.25
+    /// (below the 0.35 m back tubes' centres, above door sills).
+    pub mount_height_m: f64,
+}
+
+impl Default for LidarSpec {
+    fn default() -> Self {
+        LidarSpec {
+            fov_rad: 270f64.to_radians(),
+            step_rad: 0.25f64.to_radians(),
+            min_range_m: 0.1,
+            max_range_m: 30.0,
+            rate_hz: 40.0,
+            sigma_near_m: 0.01,
+            sigma_far_m: 0.03,
+            near_limit_m: 10.0,
+            p_max_reading: 0.002,
+            p_random_reading: 0.001,
+            mount_forward_m: 0.35,
+            mount_height_m: 0.25,
+        }
+    }
+}
+
+impl LidarSpec {
+    /// Beams per scan (1 081 by default).
+    pub fn beams(&self) -> usize {
+        (self.fov_rad / self.step_rad).round() as usize + 1
+    }
+}
+
+/// One scan, in the scanner's frame (beam `k` at `angle_min_rad + k·step`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scan {
+    /// Scanner pose in the room `[x, y, yaw]`, m and rad (the truth).
+    pub sensor_pose: [f64; 3],
+    /// Angle of the first beam from the scanner's forward axis, rad.
+    pub angle_min_rad: f64,
+    /// Angle between beams, rad.
+    pub angle_step_rad: f64,
+    /// Readings, m (`max_range_m` = no return).
+    pub ranges_m: Vec<f64>,
+}
+
+/// The simulated scanner in one room.
+pub struct Lidar {
+    /// Its figures.
+    pub spec: LidarSpec,
+    /// The room at its height.
+    pub section: Section,
+    rng: ChaCha8Rng,
+}
+
+impl Lidar {
+    /// The scanner in `scene`, its noise drawn from `seed`.
+    pub fn new(scene: &Scene, spec: LidarSpec, seed: u64) -> Lidar {
+        Lidar {
+            section: Section::of(scene, spec.mount_height_m),
+            spec,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// The scanner's pose for a chassis at `[x, y, yaw]`.
+    pub fn sensor_pose(&self, chassis: [f64; 3]) -> [f64; 3] {
+        let (s, c) = chassis[2].sin_cos();
+        let f = self.spec.mount_forward_m;
+        [chassis[0] + c * f, chassis[1] + s * f, chassis[2]]
+    }
+
+    /// The true range of every beam (no noise, `max_range_m` for none).
+    pub fn true_ranges(&self, chassis: [f64; 3]) -> Vec<f64> {
+        let p = self.sensor_pose(chassis);
+        let s = &self.spec;
+        let a0 = -0.5 * s.fov_rad;
+        (0..s.beams())
+            .map(|k| {
+                let a = p[2] + a0 + k as f64 * s.step_rad;
+                match self.section.cast([p[0], p[1]], a, s.max_range_m) {
+                    Some(r) if r >= s.min_range_m => r,
+                    _ => s.max_range_m,
+                }
+            })
+            .collect()
+    }
+
+    /// One noisy scan from a chassis at `[x, y, yaw]`.
+    pub fn scan(&mut self, chassis: [f64; 3]) -> Scan {
+        let truth = self.true_ranges(chassis);
+        let s = self.spec;
+        let ranges_m = truth
+            .iter()
+            .map(|&r| {
+                let (u, v): (f64, f64) = (self.rng.random(), self.rng.random());
+                let g = gaussian(&mut self.rng);
+                if u < s.p_max_reading || r >= s.max_range_m {
+                    s.max_range_m
+                } else if u < s.p_max_reading + s.p_random_reading {
+                    s.min_range_m + v * (s.max_range_m - s.min_range_m)
+                } else {
+                    let sigma = if r <= s.near_limit_m {
+                        s.sigma_near_m
+                    } else {
+                        s.sigma_far_m
+                    };
+                    (r + sigma * g).clamp(s.min_range_m, s.max_range_m)
+                }
+            })
+            .collect();
+        Scan {
+            sensor_pose: self.sensor_pose(chassis),
+            angle_min_rad: -0.5 * s.fov_rad,
+            angle_step_rad: s.step_rad,
+            ranges_m,
+        }
+    }
+}
+
+/// A standard normal draw (Box–Muller; one of the pair, so that every beam
+/// takes the same number of draws and the stream stays aligned).
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
