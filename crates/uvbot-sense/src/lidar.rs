@@ -166,7 +166,7 @@ impl Lidar {
 
 /// A standard normal draw (Box–Muller; one of the pair, so that every beam
 /// takes the same number of draws and the stream stays aligned).
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
     let u2: f64 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

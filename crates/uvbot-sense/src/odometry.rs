@@ -1,0 +1,177 @@
+//! Wheel odometry of a differential drive and a yaw-rate gyro, simulated
+//! from the true motion.
+//!
+//! **Odometry.** The true motion between two poses is turned into the two
+//! wheels' true rotations (true radius and wheel base), counted in whole
+//! encoder ticks, and turned back into motion with the robot's *believed*
+//! radius and base (off by `radius_error` and `base_error`, relative):
+//! systematic error. On each increment, decomposed into rot1 – trans –
+//! rot2, the nav2/AMCL "diff" noise is drawn: the variances are
+//! α1·rot² + α2·trans² for each rotation and α3·trans² + α4·(rot1² + rot2²)
+//! for the translation (nav2_amcl's `DifferentialMotionModel`, rad² and m²).
+//!
+//! **Gyro.** Yaw rate at `rate_hz` with white noise of density
+//! `noise_density` (per-sample σ = density · √rate) and a bias that walks
+//! by `bias_walk` (σ of its change = bias_walk · √dt).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::lidar::gaussian;
+
+/// The differential drive's figures and odometry errors; defaults documented.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OdometrySpec {
+    /// True wheel radius, m. Default 0.085.
+    pub wheel_radius_m: f64,
+    /// True distance between the wheels, m. Default 0.50.
+    pub wheel_base_m: f64,
+    /// Encoder ticks per wheel turn. Default 4096.
+    pub ticks_per_rev: f64,
+    /// Believed radius / true − 1. Default 0.002 (0.2 %, tyre wear).
+    pub radius_error: f64,
+    /// Believed base / true − 1. Default 0.005 (the contact patch).
+    pub base_error: f64,
+    /// nav2_amcl's α1…α4 (`alpha1`…`alpha4`). Default 0.2 each, nav2's.
+    pub alpha: [f64; 4],
+}
+
+impl Default for OdometrySpec {
+    fn default() -> Self {
+        OdometrySpec {
+            wheel_radius_m: 0.085,
+            wheel_base_m: 0.50,
+            ticks_per_rev: 4096.0,
+            radius_error: 0.002,
+            base_error: 0.005,
+            alpha: [0.2; 4],
+        }
+    }
+}
+
+/// Odometry integrating the encoder counts into a pose estimate.
+pub struct Odometry {
+    /// Its figures.
+    pub spec: OdometrySpec,
+    /// The odometry pose `[x, y, yaw]` (starts at the true start).
+    pub pose: [f64; 3],
+    wheel_rad: [f64; 2],
+    ticks: [f64; 2],
+    rng: ChaCha8Rng,
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * ((a + std::f64::consts::PI) / t).floor()
+}
+
+impl Odometry {
+    /// Odometry from `start`, its noise drawn from `seed`.
+    pub fn new(spec: OdometrySpec, start: [f64; 3], seed: u64) -> Odometry {
+        Odometry {
+            spec,
+            pose: start,
+            wheel_rad: [0.0; 2],
+            ticks: [0.0; 2],
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// The robot moved (truly) from `from` to `to`: count the ticks, update
+    /// and return the odometry pose. The motion is taken as one arc.
+    pub fn step(&mut self, from: [f64; 3], to: [f64; 3]) -> [f64; 3] {
+        let s = self.spec;
+        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+        let dth = wrap(to[2] - from[2]);
+        // signed arc length along the mean heading
+        let mid = from[2] + 0.5 * dth;
+        let ds = dx * mid.cos() + dy * mid.sin();
+        // the wheels' true rotations, then whole ticks
+        let half_b = 0.5 * s.wheel_base_m;
+        let arcs = [ds - dth * half_b, ds + dth * half_b];
+        let mut d = [0.0; 2];
+        let believed_r = s.wheel_radius_m * (1.0 + s.radius_error);
+        for k in 0..2 {
+            self.wheel_rad[k] += arcs[k] / s.wheel_radius_m;
+            let ticks = (self.wheel_rad[k] / std::f64::consts::TAU * s.ticks_per_rev).floor();
+            let counted = ticks - self.ticks[k];
+            self.ticks[k] = ticks;
+            d[k] = counted / s.ticks_per_rev * std::f64::consts::TAU * believed_r;
+        }
+        let trans = 0.5 * (d[0] + d[1]);
+        let rot = (d[1] - d[0]) / (s.wheel_base_m * (1.0 + s.base_error));
+        // the diff motion noise on rot1, trans, rot2
+        let [a1, a2, a3, a4] = s.alpha;
+        let (r1, r2) = (0.5 * rot, 0.5 * rot);
+        let g = [
+            gaussian(&mut self.rng),
+            gaussian(&mut self.rng),
+            gaussian(&mut self.rng),
+        ];
+        let r1n = r1 + g[0] * (a1 * r1 * r1 + a2 * trans * trans).sqrt();
+        let tn = trans + g[1] * (a3 * trans * trans + a4 * (r1 * r1 + r2 * r2)).sqrt();
+        let r2n = r2 + g[2] * (a1 * r2 * r2 + a2 * trans * trans).sqrt();
+        let th = self.pose[2] + r1n;
+        self.pose = [
+            self.pose[0] + tn * th.cos(),
+            self.pose[1] + tn * th.sin(),
+            wrap(th + r2n),
+        ];
+        self.pose
+    }
+}
+
+/// The gyro's figures; defaults of a MEMS gyro of the class on mobile bases
+/// (e.g. the BMI088's 0.014 °/s/√Hz, bias walk a few °/h).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GyroSpec {
+    /// Samples per second. Default 100.
+    pub rate_hz: f64,
+    /// White-noise density, rad/s/√Hz. Default 2.4e-4.
+    pub noise_density: f64,
+    /// Bias random walk, rad/s/√s. Default 1e-5.
+    pub bias_walk: f64,
+    /// Bias at the start, rad/s. Default 0.
+    pub initial_bias: f64,
+}
+
+impl Default for GyroSpec {
+    fn default() -> Self {
+        GyroSpec {
+            rate_hz: 100.0,
+            noise_density: 2.4e-4,
+            bias_walk: 1e-5,
+            initial_bias: 0.0,
+        }
+    }
+}
+
+/// A yaw-rate gyro.
+pub struct Gyro {
+    /// Its figures.
+    pub spec: GyroSpec,
+    /// The bias now, rad/s.
+    pub bias: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Gyro {
+    /// A gyro, its noise drawn from `seed`.
+    pub fn new(spec: GyroSpec, seed: u64) -> Gyro {
+        Gyro {
+            spec,
+            bias: spec.initial_bias,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// One sample for the true yaw rate `omega` (rad/s); the bias walks one
+    /// sample period.
+    pub fn sample(&mut self, omega: f64) -> f64 {
+        let s = self.spec;
+        let dt = 1.0 / s.rate_hz;
+        self.bias += s.bias_walk * dt.sqrt() * gaussian(&mut self.rng);
+        omega + self.bias + s.noise_density * s.rate_hz.sqrt() * gaussian(&mut self.rng)
+    }
+}
