@@ -53,6 +53,28 @@ fn sensing() -> Result<()> {
         scans as f64 / secs,
         lidar.spec.rate_hz
     );
+    // the EKF: one predict and one gyro update per 100 Hz step, a twist every 5th
+    use uvbot_localize::{Ekf, EkfSettings};
+    let mut ekf = Ekf::new(
+        EkfSettings::default(),
+        nalgebra::Vector5::new(0.0, 0.0, 0.0, 0.2, 0.1),
+        nalgebra::Matrix5::identity() * 1e-3,
+    );
+    let n = 200_000;
+    let t = Instant::now();
+    for k in 0..n {
+        ekf.predict(0.01);
+        ekf.update_gyro(0.1, 6e-6);
+        if k % 5 == 0 {
+            ekf.update_twist(0.2, 0.1, [4e-4, 2.5e-3]);
+        }
+    }
+    std::hint::black_box(&ekf);
+    let secs = t.elapsed().as_secs_f64();
+    println!(
+        "EKF: {n} steps (predict + gyro, twist every 5th) in {secs:.2} s → {:.2} µs per step",
+        1e6 * secs / n as f64
+    );
     Ok(())
 }
 
