@@ -6,9 +6,13 @@
 //! encoder ticks, and turned back into motion with the robot's *believed*
 //! radius and base (off by `radius_error` and `base_error`, relative):
 //! systematic error. On each increment, decomposed into rot1 – trans –
-//! rot2, the nav2/AMCL "diff" noise is drawn: the variances are
-//! α1·rot² + α2·trans² for each rotation and α3·trans² + α4·(rot1² + rot2²)
-//! for the translation (nav2_amcl's `DifferentialMotionModel`, rad² and m²).
+//! rot2 as nav2_amcl's `DifferentialMotionModel` does, noise is drawn with
+//! variances α1·|rot| + α2·|trans| for each rotation and
+//! α3·|trans| + α4·(|rot1| + |rot2|) for the translation. nav2 squares the
+//! increments (its α are for the filter's 0.25 m updates); a simulator
+//! sampled every few centimetres must not, or the noise would depend on
+//! how often it is sampled: linear in the increment, it is a random walk
+//! per metre and per radian.
 //!
 //! **Gyro.** Yaw rate at `rate_hz` with white noise of density
 //! `noise_density` (per-sample σ = density · √rate) and a bias that walks
@@ -33,7 +37,9 @@ pub struct OdometrySpec {
     pub radius_error: f64,
     /// Believed base / true − 1. Default 0.005 (the contact patch).
     pub base_error: f64,
-    /// nav2_amcl's α1…α4 (`alpha1`…`alpha4`). Default 0.2 each, nav2's.
+    /// α1 (rad²/rad), α2 (rad²/m), α3 (m²/m), α4 (m²/rad) of the noise, in
+    /// nav2's roles. Default [1e-4, 1e-4, 1e-4, 1e-6]: per metre driven
+    /// σ 1 cm along and 0.57° of heading.
     pub alpha: [f64; 4],
 }
 
@@ -45,7 +51,7 @@ impl Default for OdometrySpec {
             ticks_per_rev: 4096.0,
             radius_error: 0.002,
             base_error: 0.005,
-            alpha: [0.2; 4],
+            alpha: [1e-4, 1e-4, 1e-4, 1e-6],
         }
     }
 }
@@ -109,9 +115,10 @@ impl Odometry {
             gaussian(&mut self.rng),
             gaussian(&mut self.rng),
         ];
-        let r1n = r1 + g[0] * (a1 * r1 * r1 + a2 * trans * trans).sqrt();
-        let tn = trans + g[1] * (a3 * trans * trans + a4 * (r1 * r1 + r2 * r2)).sqrt();
-        let r2n = r2 + g[2] * (a1 * r2 * r2 + a2 * trans * trans).sqrt();
+        let (t, q1, q2) = (trans.abs(), r1.abs(), r2.abs());
+        let r1n = r1 + g[0] * (a1 * q1 + a2 * t).sqrt();
+        let tn = trans + g[1] * (a3 * t + a4 * (q1 + q2)).sqrt();
+        let r2n = r2 + g[2] * (a1 * q2 + a2 * t).sqrt();
         let th = self.pose[2] + r1n;
         self.pose = [
             self.pose[0] + tn * th.cos(),

@@ -117,7 +117,7 @@ fn a_wrong_radius_stretches_lines_and_a_wrong_base_turns() {
 }
 
 #[test]
-fn the_diff_motion_noise_has_nav2_s_variances() {
+fn the_motion_noise_has_its_variances_and_does_not_depend_on_the_sampling() {
     // one step of 5 cm with a 0.1 rad turn, drawn 20 000 times: the heading
     // changes by rot1 + rot2, each of variance α1·(rot/2)² + α2·trans²
     let spec = OdometrySpec {
@@ -144,14 +144,32 @@ fn the_diff_motion_noise_has_nav2_s_variances() {
     let nf = n as f64;
     let var_th = s_th2 / nf - (s_th / nf).powi(2);
     let [a1, a2, a3, a4] = spec.alpha;
-    let want_th = 2.0 * (a1 * r * r + a2 * chord * chord);
+    let want_th = 2.0 * (a1 * r + a2 * chord);
     assert!(
         (var_th / want_th - 1.0).abs() < 0.05,
         "{var_th} vs {want_th}"
     );
     let var_d = s_d2 / nf - (s_d / nf).powi(2);
-    let want_d = a3 * chord * chord + a4 * 2.0 * r * r;
+    let want_d = a3 * chord + a4 * 2.0 * r;
     assert!((var_d / want_d - 1.0).abs() < 0.05, "{var_d} vs {want_d}");
+    // 1 m straight ahead in 10 or in 100 steps: the same spread along it, α3 · 1 m
+    let spec = OdometrySpec {
+        alpha: [0.0, 0.0, 1e-4, 0.0],
+        ..exact()
+    };
+    for steps in [10usize, 100] {
+        let line: Vec<[f64; 3]> = (0..=steps)
+            .map(|k| [k as f64 / steps as f64, 0.0, 0.0])
+            .collect();
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for seed in 0..4000 {
+            let x = run(spec, &line, seed)[0] - 1.0;
+            s1 += x;
+            s2 += x * x;
+        }
+        let var = s2 / 4000.0 - (s1 / 4000.0).powi(2);
+        assert!((var / 1e-4 - 1.0).abs() < 0.08, "{steps} steps: {var}");
+    }
 }
 
 #[test]
