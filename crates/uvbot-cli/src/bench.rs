@@ -75,6 +75,43 @@ fn sensing() -> Result<()> {
         "EKF: {n} steps (predict + gyro, twist every 5th) in {secs:.2} s → {:.2} µs per step",
         1e6 * secs / n as f64
     );
+    // AMCL: full updates (motion, 60-beam likelihood, KLD resampling) with
+    // 2 000 particles held (min_particles = max_particles)
+    use uvbot_localize::{Amcl, AmclSettings};
+    let map = uvbot_map::GridMap::from_scene(&ward, &uvbot_map::RasterSettings::for_scene(&ward))?;
+    let settings = AmclSettings {
+        min_particles: 2000,
+        ..AmclSettings::default()
+    };
+    let start = [1.2, 1.5, 0.3];
+    let mut amcl = Amcl::at_pose(
+        settings,
+        &map,
+        lidar.spec.mount_forward_m,
+        start,
+        [0.1, 0.1, 0.1],
+        1,
+    );
+    let scan = lidar.scan(start);
+    let updates = 200;
+    let t = Instant::now();
+    for k in 0..updates {
+        // the odometry alternates 0.3 m forth and back: every call is an update
+        let x = if k % 2 == 0 { 1.5 } else { 1.2 };
+        amcl.update(
+            [x, 1.5, 0.3],
+            scan.angle_min_rad,
+            scan.angle_step_rad,
+            &scan.ranges_m,
+        );
+    }
+    let secs = t.elapsed().as_secs_f64();
+    println!(
+        "AMCL: {updates} updates of {} particles × {} beams in {secs:.2} s → {:.2} ms per update (one thread)",
+        amcl.particles.len(),
+        settings.max_beams,
+        1e3 * secs / updates as f64
+    );
     Ok(())
 }
 
