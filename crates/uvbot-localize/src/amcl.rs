@@ -195,8 +195,15 @@ fn wrap(a: f64) -> f64 {
 }
 
 fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    gauss2(rng).0
+}
+
+/// Two independent standard normal draws (both of Box–Muller's pair).
+fn gauss2(rng: &mut ChaCha8Rng) -> (f64, f64) {
     let (u1, u2): (f64, f64) = (rng.random::<f64>().max(f64::MIN_POSITIVE), rng.random());
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+    (r * c, r * s)
 }
 
 /// Whether the filter trusts its estimate.
@@ -217,7 +224,8 @@ pub struct Amcl {
     /// The sensor ahead of the chassis centre, m.
     pub sensor_forward_m: f64,
     map: GridMap,
-    field: DistanceField,
+    /// `pz³` of every cell (the likelihood field, precomputed).
+    cubes: Vec<f64>,
     free: Vec<[f64; 2]>,
     last_odom: Option<[f64; 3]>,
     w_slow: f64,
@@ -236,7 +244,19 @@ impl Amcl {
             settings,
             particles: Vec::new(),
             sensor_forward_m,
-            field: DistanceField::new(map),
+            cubes: {
+                let field = DistanceField::new(map);
+                let denom = 2.0 * settings.sigma_hit * settings.sigma_hit;
+                (0..map.height)
+                    .flat_map(|j| (0..map.width).map(move |i| (i, j)))
+                    .map(|(i, j)| {
+                        let d = field.at(i, j);
+                        let pz = settings.z_hit * (-(d * d) / denom).exp()
+                            + settings.z_rand / settings.laser_max_range;
+                        pz * pz * pz
+                    })
+                    .collect()
+            },
             map: map.clone(),
             free,
             last_odom: None,
@@ -333,11 +353,8 @@ impl Amcl {
         let sd_t = (a3 * trans * trans + a4 * (r1s * r1s + r2s * r2s)).sqrt();
         let sd_r2 = (a1 * r2s * r2s + a2 * trans * trans).sqrt();
         for k in 0..self.particles.len() {
-            let g = [
-                gauss(&mut self.rng),
-                gauss(&mut self.rng),
-                gauss(&mut self.rng),
-            ];
+            let (g0, g1) = gauss2(&mut self.rng);
+            let g = [g0, g1, gauss2(&mut self.rng).0];
             let p = &mut self.particles[k].0;
             let r1 = rot1 - sd_r1 * g[0];
             let t = trans - sd_t * g[1];
@@ -350,21 +367,55 @@ impl Amcl {
         true
     }
 
+    /// The scan's used beams in the sensor frame: end points `(r cos a, r sin a)`.
+    fn beam_ends(&self, angle_min: f64, angle_step: f64, ranges: &[f64]) -> Vec<[f64; 2]> {
+        let s = &self.settings;
+        let stride = (ranges.len() / s.max_beams.max(1)).max(1);
+        (0..ranges.len())
+            .step_by(stride)
+            .filter(|&k| ranges[k] < s.laser_max_range && ranges[k].is_finite())
+            .map(|k| {
+                let a = angle_min + k as f64 * angle_step;
+                [ranges[k] * a.cos(), ranges[k] * a.sin()]
+            })
+            .collect()
+    }
+
+    /// [`scan_likelihood`] for a chassis pose, with the beams' end points
+    /// precomputed and `pz³` looked up per cell (the same value).
+    pub fn likelihood(&self, chassis: [f64; 3], ends: &[[f64; 2]]) -> f64 {
+        let s = &self.settings;
+        let (sn, cs) = chassis[2].sin_cos();
+        let f = self.sensor_forward_m;
+        let (sx, sy) = (chassis[0] + f * cs, chassis[1] + f * sn);
+        let far = {
+            let pz = s.z_hit
+                * (-(s.laser_max_range * s.laser_max_range) / (2.0 * s.sigma_hit * s.sigma_hit))
+                    .exp()
+                + s.z_rand / s.laser_max_range;
+            pz * pz * pz
+        };
+        let m = &self.map;
+        let mut p = 1.0;
+        for e in ends {
+            let x = sx + cs * e[0] - sn * e[1];
+            let y = sy + sn * e[0] + cs * e[1];
+            p += match m.cell_of(x, y) {
+                Some((i, j)) => self.cubes[j * m.width + i],
+                None => far,
+            };
+        }
+        p
+    }
+
     fn weigh_and_resample(&mut self, angle_min: f64, angle_step: f64, ranges: &[f64]) {
         let s = self.settings;
-        let f = self.sensor_forward_m;
+        let ends = self.beam_ends(angle_min, angle_step, ranges);
         let mut total = 0.0;
-        for (p, w) in &mut self.particles {
-            let sensor = [p[0] + f * p[2].cos(), p[1] + f * p[2].sin(), p[2]];
-            *w *= scan_likelihood(
-                &s,
-                &self.map,
-                &self.field,
-                sensor,
-                angle_min,
-                angle_step,
-                ranges,
-            );
+        for k in 0..self.particles.len() {
+            let l = self.likelihood(self.particles[k].0, &ends);
+            let w = &mut self.particles[k].1;
+            *w *= l;
             total += *w;
         }
         if total.is_nan() || total <= 0.0 {
@@ -395,20 +446,23 @@ impl Amcl {
         rand::seq::SliceRandom::shuffle(order.as_mut_slice(), &mut self.rng);
         let mut bins = std::collections::HashSet::new();
         let mut next = Vec::with_capacity(s.max_particles);
+        let mut limit = s.min_particles as f64;
         for &i in &order {
-            let pose = if self.rng.random::<f64>() < w_diff {
+            let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff {
                 self.random_pose()
             } else {
                 self.particles[i].0
             };
-            bins.insert((
+            let new_bin = bins.insert((
                 (pose[0] / 0.5).floor() as i64,
                 (pose[1] / 0.5).floor() as i64,
                 (pose[2] / 10f64.to_radians()).floor() as i64,
             ));
             next.push(pose);
-            let limit = kld_limit(bins.len(), s.pf_err, s.pf_z)
-                .clamp(s.min_particles as f64, s.max_particles as f64);
+            if new_bin {
+                limit = kld_limit(bins.len(), s.pf_err, s.pf_z)
+                    .clamp(s.min_particles as f64, s.max_particles as f64);
+            }
             if next.len() as f64 >= limit {
                 break;
             }

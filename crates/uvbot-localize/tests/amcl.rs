@@ -199,6 +199,55 @@ fn particle_weights_equal_a_brute_force_likelihood() {
     }
 }
 
+#[test]
+fn the_filter_s_fast_likelihood_is_the_reference_one() {
+    let scene = room();
+    let map = map_of(&scene);
+    let field = DistanceField::new(&map);
+    let s = AmclSettings::default();
+    let spec = LidarSpec::default();
+    let scan = Lidar::new(&scene, spec, 5).scan([2.0, 2.0, 0.4]);
+    let amcl = Amcl::at_pose(s, &map, spec.mount_forward_m, [2.0, 2.0, 0.4], [0.1; 3], 1);
+    let stride = scan.ranges_m.len() / s.max_beams;
+    let ends: Vec<[f64; 2]> = (0..scan.ranges_m.len())
+        .step_by(stride)
+        .filter(|&k| scan.ranges_m[k] < s.laser_max_range)
+        .map(|k| {
+            let a = scan.angle_min_rad + k as f64 * scan.angle_step_rad;
+            [scan.ranges_m[k] * a.cos(), scan.ranges_m[k] * a.sin()]
+        })
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let mut same = 0;
+    for _ in 0..200 {
+        let c: [f64; 3] = [
+            rng.random_range(0.5..5.5),
+            rng.random_range(0.5..4.5),
+            rng.random_range(-3.1..3.1),
+        ];
+        let f = spec.mount_forward_m;
+        let sensor = [c[0] + f * c[2].cos(), c[1] + f * c[2].sin(), c[2]];
+        let reference = scan_likelihood(
+            &s,
+            &map,
+            &field,
+            sensor,
+            scan.angle_min_rad,
+            scan.angle_step_rad,
+            &scan.ranges_m,
+        );
+        let fast = amcl.likelihood(c, &ends);
+        // the end points are rotated instead of recomputed: a beam ending on a
+        // cell border may fall in the neighbouring cell
+        assert!(
+            (fast / reference - 1.0).abs() < 0.02,
+            "{fast} vs {reference}"
+        );
+        same += ((fast / reference - 1.0).abs() < 1e-9) as usize;
+    }
+    assert!(same >= 190, "{same} of 200 equal");
+}
+
 /// A loop through the room's free middle: straight runs and turns on the spot.
 fn loop_path() -> Vec<[f64; 3]> {
     let corners: [[f64; 2]; 4] = [[1.5, 1.2], [3.6, 1.2], [3.6, 2.8], [1.5, 2.8]];
