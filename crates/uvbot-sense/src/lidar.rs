@@ -78,10 +78,10 @@ impl LidarSpec {
 }
 
 /// One scan, in the scanner's frame (beam `k` at `angle_min_rad + k·step`).
+/// It carries what the robot perceives only: the true pose it was taken
+/// from stays with the simulator (belief and truth apart, DESIGN.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Scan {
-    /// Scanner pose in the room `[x, y, yaw]`, m and rad (the truth).
-    pub sensor_pose: [f64; 3],
     /// Angle of the first beam from the scanner's forward axis, rad.
     pub angle_min_rad: f64,
     /// Angle between beams, rad.
@@ -156,7 +156,6 @@ impl Lidar {
             })
             .collect();
         Scan {
-            sensor_pose: self.sensor_pose(chassis),
             angle_min_rad: -0.5 * s.fov_rad,
             angle_step_rad: s.step_rad,
             ranges_m,
