@@ -18,7 +18,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use uvbot_core::wrap_angle as wrap;
 use uvbot_map::{DistanceField, GridMap};
+use uvbot_sense::{normal as gauss, normal_pair as gauss2};
 
 /// nav2_amcl's parameters used here, with its defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -187,23 +189,6 @@ pub fn scan_likelihood(
         p += pz * pz * pz;
     }
     p
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    a - t * ((a + std::f64::consts::PI) / t).floor()
-}
-
-fn gauss(rng: &mut ChaCha8Rng) -> f64 {
-    gauss2(rng).0
-}
-
-/// Two independent standard normal draws (both of Box–Muller's pair).
-fn gauss2(rng: &mut ChaCha8Rng) -> (f64, f64) {
-    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(f64::MIN_POSITIVE), rng.random());
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-    (r * c, r * s)
 }
 
 /// Whether the filter trusts its estimate.

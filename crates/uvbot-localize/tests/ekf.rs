@@ -4,13 +4,10 @@
 #![allow(clippy::unwrap_used)]
 
 use nalgebra::{Matrix5, Vector5};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use uvbot_localize::{Ekf, EkfSettings};
 
-fn gauss(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
-    let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
+use uvbot_sense::normal as gauss;
 
 #[test]
 fn with_the_heading_known_it_is_the_linear_kalman_filter() {

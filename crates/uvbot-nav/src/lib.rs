@@ -34,13 +34,4 @@ impl Pose2 {
     }
 }
 
-/// The angle wrapped into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let mut a = a % std::f64::consts::TAU;
-    if a > std::f64::consts::PI {
-        a -= std::f64::consts::TAU;
-    } else if a <= -std::f64::consts::PI {
-        a += std::f64::consts::TAU;
-    }
-    a
-}
+pub use uvbot_core::wrap_angle;

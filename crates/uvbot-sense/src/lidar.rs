@@ -17,6 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use uvbot_scene::Scene;
 
+use crate::normal as gaussian;
 use crate::Section;
 
 /// The scanner's figures and its mounting on the chassis; every field has a
@@ -161,12 +162,4 @@ impl Lidar {
             ranges_m,
         }
     }
-}
-
-/// A standard normal draw (Box–Muller; one of the pair, so that every beam
-/// takes the same number of draws and the stream stays aligned).
-pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }

@@ -22,7 +22,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::lidar::gaussian;
+use uvbot_core::wrap_angle as wrap;
+
+use crate::normal as gaussian;
 
 /// The differential drive's figures and odometry errors; defaults documented.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -65,11 +67,6 @@ pub struct Odometry {
     wheel_rad: [f64; 2],
     ticks: [f64; 2],
     rng: ChaCha8Rng,
-}
-
-fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    a - t * ((a + std::f64::consts::PI) / t).floor()
 }
 
 impl Odometry {
