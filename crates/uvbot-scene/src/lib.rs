@@ -19,12 +19,14 @@ pub mod locate;
 pub mod mesh;
 mod parse;
 mod scene;
+mod settings;
 
-pub use parse::{load_scene, parse_scene, parse_scene_bytes, MAX_DOSE_MJ_PER_CM2};
+pub use parse::{load_scene, parse_scene, parse_scene_bytes};
 pub use scene::{
     box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, Object, Robot,
     Scene, Shape, Standards, CYLINDER_SIDES,
 };
+pub use settings::MAX_DOSE_MJ_PER_CM2;
 
 /// Names of the built-in scenes.
 pub const BUILTIN_NAMES: &[&str] = &["patient-ward", "clinic-room"];
