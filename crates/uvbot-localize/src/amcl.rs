@@ -211,6 +211,8 @@ pub struct Amcl {
     map: GridMap,
     /// `pz³` of every cell (the likelihood field, precomputed).
     cubes: Vec<f64>,
+    /// `pz³` of an end point off the map (at `laser_max_range` from anything).
+    far_cube: f64,
     free: Vec<[f64; 2]>,
     last_odom: Option<[f64; 3]>,
     w_slow: f64,
@@ -229,6 +231,11 @@ impl Amcl {
             settings,
             particles: Vec::new(),
             sensor_forward_m,
+            far_cube: {
+                let (r, sd) = (settings.laser_max_range, settings.sigma_hit);
+                let pz = settings.z_hit * (-(r * r) / (2.0 * sd * sd)).exp() + settings.z_rand / r;
+                pz * pz * pz
+            },
             cubes: {
                 let field = DistanceField::new(map);
                 let denom = 2.0 * settings.sigma_hit * settings.sigma_hit;
@@ -369,17 +376,9 @@ impl Amcl {
     /// [`scan_likelihood`] for a chassis pose, with the beams' end points
     /// precomputed and `pz³` looked up per cell (the same value).
     pub fn likelihood(&self, chassis: [f64; 3], ends: &[[f64; 2]]) -> f64 {
-        let s = &self.settings;
         let (sn, cs) = chassis[2].sin_cos();
         let f = self.sensor_forward_m;
         let (sx, sy) = (chassis[0] + f * cs, chassis[1] + f * sn);
-        let far = {
-            let pz = s.z_hit
-                * (-(s.laser_max_range * s.laser_max_range) / (2.0 * s.sigma_hit * s.sigma_hit))
-                    .exp()
-                + s.z_rand / s.laser_max_range;
-            pz * pz * pz
-        };
         let m = &self.map;
         let mut p = 1.0;
         for e in ends {
@@ -387,7 +386,7 @@ impl Amcl {
             let y = sy + sn * e[0] + cs * e[1];
             p += match m.cell_of(x, y) {
                 Some((i, j)) => self.cubes[j * m.width + i],
-                None => far,
+                None => self.far_cube,
             };
         }
         p
