@@ -95,3 +95,85 @@ fn the_exported_lp_has_the_printed_optimum() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+fn localize(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_uvbot"))
+        .arg("localize")
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn figure(out: &str, key: &str) -> f64 {
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("{key}: ")))
+        .unwrap_or_else(|| panic!("no `{key}:` line in {out}"));
+    line.trim().parse().unwrap()
+}
+
+#[test]
+fn localize_prints_its_figures_and_writes_the_trajectory_and_map() {
+    let dir = tempdir("localize");
+    let log = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/lidar/aces-corrected.log.gz"
+    );
+    let (code, out, err) = localize(&[log, "--seed", "2", "-o", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(figure(&out, "ate_rmse_m") < 0.1, "{out}");
+    assert!(figure(&out, "ate_max_m") >= figure(&out, "ate_rmse_m"));
+    assert_eq!(figure(&out, "converged_after_s"), 0.0);
+    assert!(figure(&out, "update_ms_median") > 0.0);
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,x_ref,y_ref,theta_ref,x_est,y_est,theta_est")
+    );
+    assert_eq!(lines.count(), 440);
+    assert!(dir.join("map.yaml").exists() && dir.join("map.pgm").exists());
+    // the map written is read back and accepted for the same log
+    let map = dir.join("map.yaml");
+    let again = tempdir("localize-again");
+    let (code, out2, err) = localize(&[
+        log,
+        "--seed",
+        "2",
+        "--map",
+        map.to_str().unwrap(),
+        "-o",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(figure(&out2, "ate_rmse_m"), figure(&out, "ate_rmse_m"));
+    // a malformed line: its number, exit 1
+    let bad = dir.join("bad.log");
+    std::fs::write(
+        &bad,
+        "FLASER 2 1 1 0 0 0 0 0 0 1 h 1\nFLASER 2 1 zz 0 0 0 0 0 0 2 h 2\n",
+    )
+    .unwrap();
+    let (code, _, err) = localize(&[bad.to_str().unwrap(), "-o", dir.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("bad.log:2: field 4 is `zz`"), "{err}");
+    // the other log's map: refused
+    let csail = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/lidar/csail-corrected.log.gz"
+    );
+    let (code, _, err) = localize(&[
+        csail,
+        "--map",
+        map.to_str().unwrap(),
+        "-o",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("does not match the log"), "{err}");
+}

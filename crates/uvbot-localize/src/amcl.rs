@@ -237,7 +237,7 @@ impl Amcl {
                 pz * pz * pz
             },
             cubes: {
-                let field = DistanceField::new(map);
+                let field = DistanceField::to_occupied(map);
                 let denom = 2.0 * settings.sigma_hit * settings.sigma_hit;
                 (0..map.height)
                     .flat_map(|j| (0..map.width).map(move |i| (i, j)))

@@ -3,13 +3,21 @@
 //! the style of ROS's robot_localization (a 2-D constant-velocity model).
 //! [`amcl`]: nav2_amcl's particle filter on the grid map (diff motion
 //! model, likelihood field on the exact distance field, KLD-sampling,
-//! low-variance resampling, α_slow/α_fast recovery).
+//! low-variance resampling, α_slow/α_fast recovery). [`carmen`] reads real
+//! laser logs, [`mapping`] maps them with their known poses, and
+//! [`replay`] runs the EKF and AMCL over them.
 //!
 //! Units: m, rad, s.
 #![warn(missing_docs)]
 
 pub mod amcl;
+pub mod carmen;
 pub mod ekf;
+pub mod mapping;
+pub mod replay;
 
 pub use amcl::{Amcl, AmclSettings, AmclStatus};
+pub use carmen::{read_log, CarmenLog, LogError, LogScan};
 pub use ekf::{Ekf, EkfSettings};
+pub use mapping::{build_map, check_map, MappingSettings};
+pub use replay::{replay, Replay, ReplayRow, ReplaySettings};

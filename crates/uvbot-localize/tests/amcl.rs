@@ -144,7 +144,7 @@ fn map_of(scene: &uvbot_scene::Scene) -> GridMap {
 fn particle_weights_equal_a_brute_force_likelihood() {
     let scene = room();
     let map = map_of(&scene);
-    let field = DistanceField::new(&map);
+    let field = DistanceField::to_occupied(&map);
     let s = AmclSettings::default();
     let mut lidar = Lidar::new(&scene, LidarSpec::default(), 5);
     let scan = lidar.scan([2.0, 2.0, 0.4]);
@@ -203,7 +203,7 @@ fn particle_weights_equal_a_brute_force_likelihood() {
 fn the_filter_s_fast_likelihood_is_the_reference_one() {
     let scene = room();
     let map = map_of(&scene);
-    let field = DistanceField::new(&map);
+    let field = DistanceField::to_occupied(&map);
     let s = AmclSettings::default();
     let spec = LidarSpec::default();
     let scan = Lidar::new(&scene, spec, 5).scan([2.0, 2.0, 0.4]);

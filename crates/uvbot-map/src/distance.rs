@@ -2,11 +2,13 @@
 //! lower-envelope algorithm, two 1-D passes), written here because it is
 //! forty lines and no kept crate works on our grid type.
 
-use crate::GridMap;
+use crate::{GridMap, Occupancy};
 
-/// Distance of every cell centre to the nearest cell centre that is not
-/// known free, m (0 on such cells); the world beyond the map's edge counts
-/// as blocked (the first cell centre past the edge).
+/// Distance of every cell centre to the nearest obstacle cell centre, m (0
+/// on such cells): for planning ([`DistanceField::new`]) every cell not
+/// known free, the world beyond the map's edge blocked (the first cell
+/// centre past the edge); for a sensor model
+/// ([`DistanceField::to_occupied`]) occupied cells only.
 #[derive(Debug, Clone)]
 pub struct DistanceField {
     /// Cells along x.
@@ -20,21 +22,28 @@ pub struct DistanceField {
 }
 
 impl DistanceField {
-    /// The transform of a map.
+    /// The transform of a map for planning: distance to the nearest cell
+    /// that is not known free, the map's edge counting as blocked.
     pub fn new(map: &GridMap) -> Self {
+        Self::compute(map, |c| c != Occupancy::Free, true)
+    }
+
+    /// The transform for a sensor model (nav2_amcl's likelihood field):
+    /// distance to the nearest *occupied* cell; unknown cells and the
+    /// world past the edge are no obstacle (a map without an occupied cell
+    /// gives 10¹⁰ m everywhere).
+    pub fn to_occupied(map: &GridMap) -> Self {
+        Self::compute(map, |c| c == Occupancy::Occupied, false)
+    }
+
+    fn compute(map: &GridMap, is_obstacle: impl Fn(Occupancy) -> bool, edge: bool) -> Self {
         let (w, h) = (map.width, map.height);
         const INF: f64 = 1e20;
         // squared distances in cells²
         let mut d: Vec<f64> = map
             .cells
             .iter()
-            .map(|c| {
-                if *c == crate::Occupancy::Free {
-                    INF
-                } else {
-                    0.0
-                }
-            })
+            .map(|&c| if is_obstacle(c) { 0.0 } else { INF })
             .collect();
         let mut f = vec![0.0; w.max(h)];
         let mut out = vec![0.0; w.max(h)];
@@ -56,7 +65,10 @@ impl DistanceField {
         }
         let r = map.resolution_m;
         let mut dist_m: Vec<f64> = d.into_iter().map(|v| v.sqrt() * r).collect();
-        for j in 0..h {
+        if !edge {
+            dist_m.iter_mut().for_each(|v| *v = v.min(1e10));
+        }
+        for j in (0..h).filter(|_| edge) {
             for i in 0..w {
                 let edge = (i + 1).min(w - i).min(j + 1).min(h - j) as f64 * r;
                 let v = &mut dist_m[j * w + i];

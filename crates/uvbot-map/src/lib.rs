@@ -1,8 +1,9 @@
 //! The room as a map: an occupancy grid ([`GridMap`]) rasterized from a
 //! scene ([`GridMap::from_scene`]) or read from a ROS `map_server` PGM +
 //! YAML pair ([`ros`]), its Euclidean distance field ([`DistanceField`]),
-//! and the test of the real rectangular chassis footprint against it
-//! ([`Footprint`]).
+//! the test of the real rectangular chassis footprint against it
+//! ([`Footprint`]), and mapping with known poses into a log-odds grid
+//! ([`LogOddsGrid`]).
 //!
 //! Frame: the world's x/y in metres. Cell `(i, j)` is column `i` (x) and
 //! row `j` (y), row 0 at the lowest y; `origin_m` is the lower-left corner
@@ -12,10 +13,12 @@
 
 mod distance;
 mod footprint;
+mod logodds;
 pub mod ros;
 
 pub use distance::DistanceField;
 pub use footprint::Footprint;
+pub use logodds::{LogOddsGrid, LogOddsSettings};
 
 use serde::Serialize;
 use uvbot_scene::{point_in_polygon, Scene};
