@@ -210,7 +210,7 @@ pub struct Amcl {
     pub sensor_forward_m: f64,
     map: GridMap,
     /// `pz³` of every cell (the likelihood field, precomputed).
-    cubes: Vec<f64>,
+    cubes: Vec<f32>,
     /// `pz³` of an end point off the map (at `laser_max_range` from anything).
     far_cube: f64,
     free: Vec<[f64; 2]>,
@@ -245,7 +245,7 @@ impl Amcl {
                         let d = field.at(i, j);
                         let pz = settings.z_hit * (-(d * d) / denom).exp()
                             + settings.z_rand / settings.laser_max_range;
-                        pz * pz * pz
+                        (pz * pz * pz) as f32
                     })
                     .collect()
             },
@@ -378,15 +378,22 @@ impl Amcl {
     pub fn likelihood(&self, chassis: [f64; 3], ends: &[[f64; 2]]) -> f64 {
         let (sn, cs) = chassis[2].sin_cos();
         let f = self.sensor_forward_m;
-        let (sx, sy) = (chassis[0] + f * cs, chassis[1] + f * sn);
         let m = &self.map;
+        let inv = 1.0 / m.resolution_m;
+        // the sensor in cell units, from the map's corner
+        let sx = (chassis[0] + f * cs - m.origin_m[0]) * inv;
+        let sy = (chassis[1] + f * sn - m.origin_m[1]) * inv;
+        let (cs, sn) = (cs * inv, sn * inv);
+        let (w, h) = (m.width as f64, m.height as f64);
         let mut p = 1.0;
         for e in ends {
             let x = sx + cs * e[0] - sn * e[1];
             let y = sy + sn * e[0] + cs * e[1];
-            p += match m.cell_of(x, y) {
-                Some((i, j)) => self.cubes[j * m.width + i],
-                None => self.far_cube,
+            // non-negative, so truncation is the floor
+            p += if x >= 0.0 && y >= 0.0 && x < w && y < h {
+                f64::from(self.cubes[y as usize * m.width + x as usize])
+            } else {
+                self.far_cube
             };
         }
         p

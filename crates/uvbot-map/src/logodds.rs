@@ -45,7 +45,7 @@ fn logit(p: f64) -> f64 {
 }
 
 /// The grid of log-odds `ln(p / (1 − p))`, 0 (p = ½) where nothing was seen.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct LogOddsGrid {
     /// The sensor model.
     pub settings: LogOddsSettings,
@@ -61,6 +61,7 @@ pub struct LogOddsGrid {
     pub log_odds: Vec<f32>,
     /// Cells some ray touched (hit or passed).
     pub observed: Vec<bool>,
+    scratch: Vec<usize>,
 }
 
 impl LogOddsGrid {
@@ -81,11 +82,11 @@ impl LogOddsGrid {
             height,
             log_odds: vec![0.0; width * height],
             observed: vec![false; width * height],
+            scratch: Vec::new(),
         }
     }
 
-    fn add(&mut self, k: usize, l: f64) {
-        let [lo, hi] = self.settings.clamp.map(logit);
+    fn add(&mut self, k: usize, l: f64, [lo, hi]: [f64; 2]) {
         let v = &mut self.log_odds[k];
         *v = (f64::from(*v) + l).clamp(lo, hi) as f32;
         self.observed[k] = true;
@@ -95,18 +96,21 @@ impl LogOddsGrid {
     /// the end cell a hit when `hit`, else (a reading that returned
     /// nothing, cut short) a miss too. Parts off the grid are ignored.
     pub fn insert_ray(&mut self, from: [f64; 2], to: [f64; 2], hit: bool) {
-        let (l_hit, l_miss) = (logit(self.settings.p_hit), logit(self.settings.p_miss));
-        let mut cells = Vec::new();
+        let s = self.settings;
+        let (l_hit, l_miss, clamp) = (logit(s.p_hit), logit(s.p_miss), s.clamp.map(logit));
+        let mut cells = std::mem::take(&mut self.scratch);
+        cells.clear();
         self.walk(from, to, |k| cells.push(k));
         let end = self.index_of(to);
-        for k in cells {
+        for &k in &cells {
             if Some(k) != end {
-                self.add(k, l_miss);
+                self.add(k, l_miss, clamp);
             }
         }
         if let Some(k) = end {
-            self.add(k, if hit { l_hit } else { l_miss });
+            self.add(k, if hit { l_hit } else { l_miss }, clamp);
         }
+        self.scratch = cells;
     }
 
     fn index_of(&self, p: [f64; 2]) -> Option<usize> {
