@@ -243,7 +243,8 @@ fn the_filter_s_fast_likelihood_is_the_reference_one() {
             (fast / reference - 1.0).abs() < 0.02,
             "{fast} vs {reference}"
         );
-        same += ((fast / reference - 1.0).abs() < 1e-9) as usize;
+        // the table holds pz³ in f32: 1e-6 of the sum
+        same += ((fast / reference - 1.0).abs() < 1e-6) as usize;
     }
     assert!(same >= 190, "{same} of 200 equal");
 }
