@@ -108,6 +108,7 @@ pub fn run(
             );
         }
     }
+    print_truth(&missions);
     let path = out.join("compare.json");
     let text = serde_json::to_string_pretty(&missions)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
@@ -121,4 +122,57 @@ pub fn run(
         out.display()
     );
     Ok(missions)
+}
+
+/// The table of belief against truth: localization error, cards at the
+/// true poses, and the dose margin's effect and cost.
+fn print_truth(missions: &[Mission]) {
+    if missions.iter().all(|m| m.truth.is_none()) {
+        return;
+    }
+    println!("-- at the true pose (the robot drove on its AMCL estimate) --");
+    println!(
+        "{:<10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>15} {:>7}   {:>7} {:>7} {:>7} {:>9}",
+        "robot",
+        "err mean",
+        "err p95",
+        "stop max",
+        "HCR",
+        "OCR",
+        "hot area plan→",
+        "contact",
+        "margin",
+        "HCR",
+        "OCR",
+        "ET cost"
+    );
+    for m in missions {
+        let Some(t) = &m.truth else { continue };
+        let l = &t.localization;
+        let stop_max = t.stop_error_m.iter().fold(0.0f64, |a, &b| a.max(b));
+        let margin = if m.robot == RobotKind::Towerbot {
+            format!("{:>7} {:>7} {:>7} {:>9}", "—", "", "", "")
+        } else {
+            format!(
+                "{:>6.1}%{} {:>6.1}% {:>6.1}% {:>9}",
+                100.0 * t.margin,
+                if t.margin_capped { "!" } else { " " },
+                t.coverage_with_margin.hcr_percent(),
+                t.coverage_with_margin.ocr_percent(),
+                format!("+{}", format_mm_ss(t.margin_cost_s))
+            )
+        };
+        println!(
+            "{:<10} {:>7.1}cm {:>7.1}cm {:>7.1}cm {:>6.1}% {:>6.1}% {:>6.1}% → {:>5.1}% {:>7}   {margin}",
+            m.robot.name(),
+            100.0 * l.error_mean_m,
+            100.0 * l.error_p95_m,
+            100.0 * stop_max,
+            t.coverage.hcr_percent(),
+            t.coverage.ocr_percent(),
+            100.0 * t.area.hotspot_share_planned,
+            100.0 * t.area.hotspot_share_true,
+            l.contacts,
+        );
+    }
 }

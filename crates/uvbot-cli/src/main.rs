@@ -64,6 +64,8 @@ enum Command {
         map: Option<PathBuf>,
         #[command(flatten)]
         opts: PlanOpts,
+        #[command(flatten)]
+        loc: LocOpts,
     },
     /// Run `plan` and `compare` on both built-in rooms, into OUTPUT/<room>/.
     Demo {
@@ -72,6 +74,8 @@ enum Command {
         output: PathBuf,
         #[command(flatten)]
         opts: PlanOpts,
+        #[command(flatten)]
+        loc: LocOpts,
     },
     /// Write the scene's dwell-time LP as free MPS and print uvbot's own
     /// optimum as `objective: <seconds>`.
@@ -147,6 +151,20 @@ struct PlanOpts {
     /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
+}
+
+/// How the robots localize on a mission (`compare`, `demo`).
+#[derive(clap::Args, Clone)]
+struct LocOpts {
+    /// Belief is truth: no simulated sensors, no localization error.
+    #[arg(long)]
+    no_localization: bool,
+    /// Seed of the simulated sensors and filters.
+    #[arg(long, default_value_t = 1)]
+    localization_seed: u64,
+    /// Factor on the odometry's noise and systematic errors.
+    #[arg(long, default_value_t = 1.0)]
+    odometry_noise: f64,
 }
 
 struct Bars {
@@ -242,10 +260,29 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     Ok(())
 }
 
-fn run_compare(scene_name: &str, map: Option<&Path>, out: &Path, opts: &PlanOpts) -> Result<()> {
+fn run_compare(
+    scene_name: &str,
+    map: Option<&Path>,
+    out: &Path,
+    opts: &PlanOpts,
+    loc: &LocOpts,
+) -> Result<()> {
+    if !(loc.odometry_noise.is_finite() && (0.0..=100.0).contains(&loc.odometry_noise)) {
+        anyhow::bail!(
+            "--odometry-noise is {}; expected a factor from 0 to 100",
+            loc.odometry_noise
+        );
+    }
     let scene = load(scene_name, opts)?;
+    let localization = (!loc.no_localization).then(|| {
+        let mut l = uvbot_localize::OnboardSettings::default();
+        l.dead_reckoning.odometry_noise = loc.odometry_noise;
+        l
+    });
     let settings = uvbot_mission::mission::MissionSettings {
         plan: settings(opts),
+        localization,
+        localization_seed: loc.localization_seed,
         ..Default::default()
     };
     let bars = Bars {
@@ -387,13 +424,14 @@ fn main() -> std::process::ExitCode {
             output,
             map,
             opts,
-        } => run_compare(&scene, map.as_deref(), &output, &opts),
-        Command::Demo { output, opts } => uvbot_core::check_output_dir(&output)
+            loc,
+        } => run_compare(&scene, map.as_deref(), &output, &opts, &loc),
+        Command::Demo { output, opts, loc } => uvbot_core::check_output_dir(&output)
             .map_err(anyhow::Error::msg)
             .and_then(|()| {
                 uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
                     run_plan(name, &output.join(name), &opts)?;
-                    run_compare(name, None, &output.join(name), &opts)
+                    run_compare(name, None, &output.join(name), &opts, &loc)
                 })
             }),
         Command::ExportLp {

@@ -12,12 +12,15 @@
 
 pub mod amcl;
 pub mod carmen;
+pub mod deadreckoning;
 pub mod ekf;
 pub mod mapping;
+pub mod onboard;
 pub mod replay;
 
 pub use amcl::{Amcl, AmclSettings, AmclStatus};
 pub use carmen::{read_log, CarmenLog, LogError, LogScan};
 pub use ekf::{Ekf, EkfSettings};
 pub use mapping::{build_map, check_map, MappingSettings};
+pub use onboard::{lidar_map, Onboard, OnboardSettings};
 pub use replay::{replay, Replay, ReplayRow, ReplaySettings};

@@ -3,14 +3,9 @@
 //! own); the EKF fuses it with a simulated gyro; AMCL takes the EKF's pose
 //! as its odometry and the log's real scans as its sensor.
 //!
-//! **Odometry model.** Between two scans the corrected motion is cut into
-//! steps of at most 2 cm and 1° (position and heading interpolated
-//! linearly), each fed to [`Odometry::step`] (4 096-tick encoders, wheel
-//! radius +0.2 % and base +0.5 % believed, the diff noise linear in the
-//! increment; figures in [`OdometrySpec`], scaled by
-//! [`ReplaySettings::odometry_noise`]) and the gyro sampled at its own
-//! rate over the step. The EKF predicts over each step and fuses the
-//! odometry's twist and the gyro's mean rate.
+//! **Odometry model.** Between two scans the corrected motion is driven
+//! the way a differential drive can (turn, straight, turn) through
+//! [`DeadReckoning`]: simulated encoders and gyro, fused in the EKF.
 //!
 //! **Estimate per scan.** AMCL updates when the EKF pose has moved
 //! 0.25 m or turned 0.2 rad since its last update (nav2's thresholds);
@@ -19,14 +14,14 @@
 
 use std::time::Instant;
 
-use nalgebra::{Matrix5, Vector5};
 use uvbot_core::wrap_angle as wrap;
 use uvbot_map::GridMap;
-use uvbot_sense::{Gyro, GyroSpec, Odometry, OdometrySpec};
+use uvbot_sense::{GyroSpec, OdometrySpec};
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
 use crate::carmen::CarmenLog;
-use crate::ekf::{Ekf, EkfSettings};
+use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
+use crate::ekf::EkfSettings;
 
 /// How a log is replayed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +44,8 @@ pub struct ReplaySettings {
     pub gyro: GyroSpec,
     /// The EKF's process noise. Default: [`EkfSettings`]'s, with `q_v` and
     /// `q_omega` 5 (the reconstructed legs change speed at once; a smaller
-    /// figure makes the filter lag behind them and lose centimetres per leg).
+    /// figure makes the filter lag behind them and lose centimetres per leg;
+    /// [`DeadReckoningSettings`]' default).
     pub ekf: EkfSettings,
     /// Start from a uniform spread over the free space, not the log's first pose.
     pub global: bool,
@@ -72,12 +68,7 @@ impl Default for ReplaySettings {
             odometry: OdometrySpec::default(),
             odometry_noise: 1.0,
             gyro: GyroSpec::default(),
-            // the legs start and stop at once: let the velocities jump
-            ekf: EkfSettings {
-                q_v: 5.0,
-                q_omega: 5.0,
-                ..EkfSettings::default()
-            },
+            ekf: DeadReckoningSettings::default().ekf,
             global: false,
             initial_sigma: [0.5, 0.5, 15f64.to_radians()],
             converged_m: 0.3,
@@ -159,103 +150,6 @@ pub fn between(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [c * dx + s * dy, -s * dx + c * dy, wrap(b[2] - a[2])]
 }
 
-/// The odometry, gyro and EKF chain fed by the true motion.
-struct DeadReckoning {
-    odom: Odometry,
-    gyro: Gyro,
-    ekf: Ekf,
-    odom_var: [f64; 4],
-}
-
-impl DeadReckoning {
-    fn new(s: &ReplaySettings, start: [f64; 3]) -> DeadReckoning {
-        let k = s.odometry_noise;
-        let spec = OdometrySpec {
-            radius_error: s.odometry.radius_error * k,
-            base_error: s.odometry.base_error * k,
-            alpha: s.odometry.alpha.map(|a| a * k * k),
-            ..s.odometry
-        };
-        let state = Vector5::new(start[0], start[1], start[2], 0.0, 0.0);
-        let cov = Matrix5::from_diagonal(&Vector5::new(1e-6, 1e-6, 1e-6, 1e-2, 1e-2));
-        DeadReckoning {
-            odom: Odometry::new(spec, start, s.seed ^ 0x0d0d),
-            gyro: Gyro::new(s.gyro, s.seed ^ 0x6e0),
-            ekf: Ekf::new(s.ekf, state, cov),
-            odom_var: spec.alpha,
-        }
-    }
-
-    /// The robot truly moved from `a` to `b` in `dt_s`, the way a
-    /// differential drive can: turn towards `b` (or away from it, to back
-    /// up, whichever turn is smaller), drive straight, turn to `b`'s heading.
-    fn advance(&mut self, a: [f64; 3], b: [f64; 3], dt_s: f64) {
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let trans = dx.hypot(dy);
-        let (mut r1, mut dir) = (0.0, 1.0);
-        if trans > 1e-3 {
-            r1 = wrap(dy.atan2(dx) - a[2]);
-            if r1.abs() > std::f64::consts::FRAC_PI_2 {
-                r1 = wrap(r1 + std::f64::consts::PI);
-                dir = -1.0;
-            }
-        }
-        let r2 = wrap(b[2] - a[2] - r1);
-        // time shared by the legs at 0.5 m/s and 0.8 rad/s
-        let cost = trans / 0.5 + (r1.abs() + r2.abs()) / 0.8;
-        let per = if cost > 0.0 { dt_s / cost } else { 0.0 };
-        let mid = [a[0], a[1], wrap(a[2] + r1)];
-        let end = [b[0], b[1], wrap(mid[2] + r2)];
-        self.leg(a, mid, r1.abs() / 0.8 * per);
-        self.leg(mid, end_of_drive(mid, trans * dir), trans / 0.5 * per);
-        self.leg(end_of_drive(mid, trans * dir), end, r2.abs() / 0.8 * per);
-    }
-
-    /// One straight or turning leg, cut into steps of 2 cm or 1°.
-    fn leg(&mut self, a: [f64; 3], b: [f64; 3], dt_s: f64) {
-        let dth = wrap(b[2] - a[2]);
-        let d = (b[0] - a[0]).hypot(b[1] - a[1]);
-        if d < 1e-9 && dth.abs() < 1e-9 {
-            return;
-        }
-        let n = ((d / 0.02).max(dth.abs() / 1f64.to_radians()).ceil() as usize).max(1);
-        let dt = (dt_s / n as f64).max(1e-3);
-        let at = |k: usize| {
-            let f = k as f64 / n as f64;
-            [
-                a[0] + f * (b[0] - a[0]),
-                a[1] + f * (b[1] - a[1]),
-                wrap(a[2] + f * dth),
-            ]
-        };
-        let samples = ((dt * self.gyro.spec.rate_hz).round() as usize).max(1);
-        for k in 0..n {
-            let (p, q) = (at(k), at(k + 1));
-            let before = self.odom.pose;
-            let after = self.odom.step(p, q);
-            let inc = between(before, after);
-            let omega = wrap(q[2] - p[2]) / dt;
-            let rate = (0..samples).map(|_| self.gyro.sample(omega)).sum::<f64>() / samples as f64;
-            let [a1, a2, a3, a4] = self.odom_var;
-            let (t, r) = (inc[0].hypot(inc[1]), inc[2].abs());
-            let var_v = ((a3 * t + a4 * r) / (dt * dt)).max(1e-8);
-            let var_w = ((a1 * r + a2 * t) / (dt * dt)).max(1e-8);
-            let g = self.gyro.spec;
-            let var_g = g.noise_density * g.noise_density * g.rate_hz / samples as f64;
-            // the twist is the mean over the step: fuse it, then move on it
-            self.ekf
-                .update_twist(inc[0] / dt, inc[2] / dt, [var_v, var_w]);
-            self.ekf.update_gyro(rate, var_g);
-            self.ekf.predict(dt);
-        }
-    }
-}
-
-/// The pose `s` metres ahead of `p` along its heading.
-fn end_of_drive(p: [f64; 3], s: f64) -> [f64; 3] {
-    [p[0] + s * p[2].cos(), p[1] + s * p[2].sin(), p[2]]
-}
-
 /// Replays AMCL over a log against a map.
 pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
     let amcl_settings = s.amcl;
@@ -272,7 +166,16 @@ pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
             s.seed,
         )
     };
-    let mut dr = DeadReckoning::new(s, first);
+    let mut dr = DeadReckoning::new(
+        &DeadReckoningSettings {
+            odometry: s.odometry,
+            odometry_noise: s.odometry_noise,
+            gyro: s.gyro,
+            ekf: s.ekf,
+        },
+        first,
+        s.seed,
+    );
     let (mut rows, mut update_ms) = (Vec::new(), Vec::new());
     let mut anchor: Option<([f64; 3], [f64; 3])> = None; // (AMCL pose, EKF pose) at the last update
     let mut prev: Option<([f64; 3], f64)> = None;

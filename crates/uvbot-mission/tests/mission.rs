@@ -3,7 +3,8 @@
 //! step, is clear of the room's true geometry by an exact test apart from the
 //! planner's grid (parry's shapes: the chassis as a box against each object
 //! as a box or a cylinder, and against the walls); the tour visits every
-//! stop once; the true state carries over; the same seed gives the same
+//! stop once; the believed state carries over; the true robot, driven on
+//! its estimate, stays within centimetres; the same seed gives the same
 //! mission. The figures are asserted in `headline.rs`.
 
 mod common;
@@ -71,7 +72,31 @@ fn three_robots_on_the_clinic_room() {
             }
         }
         eprintln!("{robot:?}: {poses} poses clear");
-        // the true state carries over: each leg starts where the last ended
+        // the robot drove on its estimate; the true robot stayed close
+        let t = m.truth.as_ref().expect("localization is on by default");
+        let l = &t.localization;
+        assert!(
+            2 * l.control_steps >= poses,
+            "{robot:?}: {poses} poses, {l:?}"
+        );
+        assert!(
+            l.error_mean_m < 0.08 && l.error_p95_m < 0.15,
+            "{robot:?}: {l:?}"
+        );
+        assert!(l.amcl_updates > 10 && l.lost_steps == 0, "{robot:?}: {l:?}");
+        assert!(
+            t.stop_error_m.iter().all(|e| *e < 0.2),
+            "{robot:?}: {:?}",
+            t.stop_error_m
+        );
+        assert_eq!(t.stop_error_m.len(), m.stops.len() - m.missed_stops);
+        // cards at the true poses: a few centimetres cost at most one card
+        assert!(
+            t.coverage.hotspot_cards_ok + 1 >= m.coverage.hotspot_cards_ok,
+            "{robot:?}"
+        );
+        assert!((t.area.hotspot_share_true - t.area.hotspot_share_planned).abs() < 0.05);
+        // the believed state carries over: each leg starts where the last ended
         assert_eq!(
             m.legs[0].trajectory[0],
             [room.start.x_m, room.start.y_m, room.start.yaw_rad]

@@ -1,4 +1,5 @@
-//! The tour driven on the true state: legs, retries, retraces, missed stops.
+//! The tour driven: legs, retries, retraces, missed stops; with the true
+//! robot simulated beside the belief.
 
 use super::*;
 
@@ -6,6 +7,10 @@ use super::*;
 /// first attempt, then retries from wherever the robot came to rest (as a
 /// navigation stack's recovery would).
 pub const LEG_ATTEMPTS: usize = 3;
+
+/// Where the true robot parked, `[x, y, yaw]`, and AMCL's position
+/// covariance `[xx, xy, yy]` and heading variance there.
+pub(super) type Parked = ([f64; 3], ([f64; 3], f64));
 
 /// The tour as driven.
 pub(super) struct Driven {
@@ -20,12 +25,23 @@ pub(super) struct Driven {
     /// Per stop (indices into the stops): the robot never got there within
     /// tolerance, so it does not disinfect there.
     pub(super) missed: Vec<bool>,
+    /// Per stop, when the true robot is simulated: where it truly parked,
+    /// and AMCL's position covariance `[xx, xy, yy]` and heading variance there.
+    pub(super) parked: Vec<Option<Parked>>,
 }
 
 /// Orders the stops and drives the loop start → stops → start on the true
 /// robot state: each leg starts where the last one ended; a leg that ends
 /// off its goal is driven again from there, up to [`LEG_ATTEMPTS`] times.
-pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSettings) -> Driven {
+///
+/// With `truth`, the poses driven are the robot's belief: the true robot
+/// follows them closed-loop through its localization ([`TrueRobot`]).
+pub(super) fn drive_tour(
+    room: &Room,
+    stops: &[Pose2],
+    settings: &MissionSettings,
+    mut truth: Option<&mut TrueRobot>,
+) -> Driven {
     let grid = room.grid();
     let mut nodes = vec![room.start];
     nodes.extend_from_slice(stops);
@@ -65,6 +81,7 @@ pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSetting
     let mut order = t.order.clone();
     order.push(0);
     let mut missed = vec![false; stops.len()];
+    let mut parked = vec![None; stops.len()];
     let mut at = nodes[order[0]];
     // how to leave the stop the robot is parked at: back out along the way
     // it came (collision-free, the same time) to the nearest pose where it
@@ -83,7 +100,12 @@ pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSetting
                     .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
             );
             at = back[back.len() - 1];
+            if let Some(t) = truth.as_deref_mut() {
+                t.follow(&back, room);
+            }
         }
+        // this leg's poses at full rate, for the true robot's retrace
+        let mut driven_here: Vec<Pose2> = vec![at];
         let undock_s = time_s;
         let leg_traj_from = trajectory.len();
         let leg_start = at;
@@ -92,6 +114,10 @@ pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSetting
             attempts += 1;
             let leg = drive(&grid, &room.footprint, at, goal, &settings.dwa);
             time_s += leg.time_s;
+            if let Some(t) = truth.as_deref_mut() {
+                t.follow(&leg.trajectory, room);
+                driven_here.extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
+            }
             trajectory.extend(
                 leg.trajectory
                     .iter()
@@ -131,6 +157,14 @@ pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSetting
                 trajectory.extend(back);
                 at = leg_start;
                 retraced = true;
+                if let Some(t) = truth.as_deref_mut() {
+                    let back: Vec<Pose2> = driven_here.iter().rev().copied().collect();
+                    t.follow(&back, room);
+                }
+            }
+        } else if w[1] > 0 {
+            if let Some(t) = truth.as_deref_mut() {
+                parked[w[1] - 1] = Some((t.pose, t.covariance()));
             }
         }
         total += time_s;
@@ -155,5 +189,6 @@ pub(super) fn drive_tour(room: &Room, stops: &[Pose2], settings: &MissionSetting
         legs,
         drive_s: total,
         missed,
+        parked,
     }
 }

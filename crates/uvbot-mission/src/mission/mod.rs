@@ -28,19 +28,27 @@ use uvbot_scene::Scene;
 
 use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress};
 
+mod armbot;
 mod cards;
 mod drive;
 mod room;
 mod tower;
+mod truth;
 
+use armbot::run_armbot;
 use cards::{card_notes, coverage};
 use drive::drive_tour;
 use room::{inaccessible, pose2};
 use tower::run_tower;
+use truth::TrueRobot;
 
 pub use drive::LEG_ATTEMPTS;
 pub use room::{Access, Room};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
+pub use truth::{
+    AreaAtTruth, CardCoverage, LocalizationStats, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS,
+    MAX_MARGIN,
+};
 
 /// The robots compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -111,6 +119,12 @@ pub struct MissionSettings {
     /// Every how many control steps a leg's trajectory records a pose.
     /// Default 5 (every 0.5 s at the default 10 Hz); 1 records every step.
     pub trajectory_every: usize,
+    /// The robot's localization: with it (the default) the controller acts
+    /// on its estimate and doses are also evaluated at the true poses; with
+    /// `None` belief is truth.
+    pub localization: Option<uvbot_localize::OnboardSettings>,
+    /// Seed of the sensors' and filters' draws. Default 1.
+    pub localization_seed: u64,
 }
 
 impl Default for MissionSettings {
@@ -121,6 +135,8 @@ impl Default for MissionSettings {
             tour: TourSettings::default(),
             tower: TowerSettings::default(),
             trajectory_every: 5,
+            localization: Some(uvbot_localize::OnboardSettings::default()),
+            localization_seed: 1,
         }
     }
 }
@@ -151,7 +167,8 @@ pub struct LegSummary {
     pub final_error_rad: f64,
     /// The driven poses (backing out of the last stop, the attempts, any
     /// retrace), every [`MissionSettings::trajectory_every`]-th control
-    /// step, starting where the last leg ended.
+    /// step, starting where the last leg ended. With localization these
+    /// are belief: the poses the controller drove its estimate along.
     pub trajectory: Vec<[f64; 3]>,
     /// Where the robot came to rest, `[x, y, yaw]`.
     pub end: [f64; 3],
@@ -232,6 +249,9 @@ pub struct Mission {
     pub points: usize,
     /// Each card below its threshold (25 mJ/cm² on hotspots, else 5), and why.
     pub card_notes: Vec<CardNote>,
+    /// With localization simulated: its errors, the cards at the true
+    /// poses, the dose margin and its cost.
+    pub truth: Option<TruthOutcome>,
 }
 
 /// A card below its threshold.
@@ -303,144 +323,7 @@ pub fn run(
     match robot {
         RobotKind::Towerbot => run_tower(scene, room, settings, progress),
         RobotKind::ArmbotH | RobotKind::ArmbotF => {
-            let plan_settings = PlanSettings {
-                arm_objects: if robot == RobotKind::ArmbotH {
-                    ArmObjects::Hotspots
-                } else {
-                    ArmObjects::All
-                },
-                dosing: if robot == RobotKind::ArmbotH {
-                    Dosing::Tiered
-                } else {
-                    Dosing::Uniform
-                },
-                ..settings.plan.clone()
-            };
-            let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
-            let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
-            let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
-            let driven = drive_tour(room, &stops, settings);
-            let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
-            // a stop the robot never reached disinfects nothing: its columns
-            // are off in what is evaluated
-            let mut dwell = plan.solution.dwell_s.clone();
-            for (c, col) in plan.columns.iter().enumerate() {
-                let stop = match *col {
-                    crate::Column::Stop(k) => k,
-                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
-                };
-                if driven.missed[stop] {
-                    dwell[c] = 0.0;
-                }
-            }
-            let any_missed = driven.missed.iter().any(|m| *m);
-            let (point_dose, card_dose) = if any_missed {
-                (
-                    plan.matrix.mul(&dwell),
-                    crate::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
-                )
-            } else {
-                (
-                    plan.point_dose_j_per_m2.clone(),
-                    plan.card_dose_j_per_m2.clone(),
-                )
-            };
-            // lamps-on time per stop: the stop column where there is one
-            // (the arm sweeps inside it), else the arm's dwell there
-            let mut at_stop = vec![0.0; stops.len()];
-            let has_stops = plan
-                .columns
-                .iter()
-                .any(|c| matches!(c, crate::Column::Stop(_)));
-            for (c, col) in plan.columns.iter().enumerate() {
-                match *col {
-                    crate::Column::Stop(k) => at_stop[k] = dwell[c],
-                    crate::Column::Segment(j) if !has_stops => {
-                        at_stop[plan.arm.segments[j].stop] += dwell[c]
-                    }
-                    crate::Column::Segment(_) => {}
-                }
-            }
-            // arm transit: between consecutive segments at the same stop, in
-            // joint space with every joint at most at its speed limit (and
-            // the head no faster than its cap)
-            let v = scene.robot.max_head_speed_m_per_s;
-            let mut transit = 0.0;
-            for w in plan.arm.segments.windows(2) {
-                if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
-                    let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
-                    transit += (gap / v).max(kinematics.path_transit_s(
-                        &w[0].joints.q_end(),
-                        &w[1].joints.approach,
-                        &w[1].joints.q_start(),
-                    ));
-                }
-            }
-            let mut per_object = vec![0.0; scene.objects.len()];
-            for (c, col) in plan.columns.iter().enumerate() {
-                if let crate::Column::Segment(k) = col {
-                    per_object[plan.arm.segments[*k].object] += dwell[c];
-                }
-            }
-            let uv: f64 = at_stop.iter().sum();
-            let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
-            Ok(Mission {
-                robot,
-                start: room.start,
-                stops: order.iter().map(|&k| stops[k]).collect(),
-                stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
-                tour_exact: exact,
-                missed_stops: order.iter().filter(|&&k| driven.missed[k]).count(),
-                legs: driven.legs,
-                uv_time_s: uv,
-                drive_time_s: drive_s,
-                arm_transit_s: transit,
-                execution_time_s: uv + drive_s + transit,
-                object_time_s: scene
-                    .objects
-                    .iter()
-                    .zip(&per_object)
-                    .filter(|(_, t)| **t > 0.0)
-                    .map(|(o, t)| (o.id.clone(), *t))
-                    .collect(),
-                card_dose_j_per_m2: card_dose.clone(),
-                coverage: cov,
-                status: format!("{:?}", plan.solution.status),
-                unreachable_points: plan.solution.unreachable_rows.len(),
-                unswept: plan
-                    .arm
-                    .unswept
-                    .iter()
-                    .map(|u| {
-                        (
-                            scene.objects[u.object].id.clone(),
-                            u.reason.describe().to_string(),
-                            u.segments,
-                        )
-                    })
-                    .collect(),
-                unreachable_by_object: {
-                    let mut n = vec![0usize; scene.objects.len()];
-                    for &r in &plan.solution.unreachable_rows {
-                        n[plan.points.points[r].object as usize] += 1;
-                    }
-                    scene
-                        .objects
-                        .iter()
-                        .zip(n)
-                        .filter(|(_, k)| *k > 0)
-                        .map(|(o, k)| (o.id.clone(), k))
-                        .collect()
-                },
-                inaccessible_hotspots: inaccessible(scene, room, &kinematics),
-                points: plan.points.points.len(),
-                card_notes: card_notes(
-                    scene,
-                    &card_dose,
-                    Some(&plan),
-                    driven.missed.iter().filter(|m| **m).count(),
-                ),
-            })
+            run_armbot(scene, room, robot, settings, progress)
         }
     }
 }

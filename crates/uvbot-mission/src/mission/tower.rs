@@ -83,7 +83,11 @@ pub(super) fn run_tower(
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
     let stops = tower_stops(scene, room, t);
-    let driven = drive_tour(room, &stops, settings);
+    let mut true_robot = settings.localization.map(|l| {
+        let dt = 1.0 / settings.dwa.control_rate_hz;
+        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
+    });
+    let driven = drive_tour(room, &stops, settings, true_robot.as_mut());
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
     let tubes = tower_tubes(t);
@@ -127,6 +131,26 @@ pub(super) fn run_tower(
     let cards = crate::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
     let cov = coverage(scene, &points, &point_dose, &cards);
     let uv = dwell.iter().sum::<f64>();
+    let truth = match &true_robot {
+        Some(tr) => Some(super::truth::evaluate(
+            scene,
+            &super::truth::Evaluation {
+                emitters: &emitters,
+                column_stop: &order,
+                planned: &stops,
+                parked: &driven.parked,
+                dwell: &dwell,
+                uv_s: uv,
+                planned_cards: &cards,
+                with_margin: false,
+                points: &points,
+            },
+            &settings.plan.dose,
+            tr.summary(),
+            settings.localization_seed,
+        )?),
+        None => None,
+    };
     Ok(Mission {
         robot: RobotKind::Towerbot,
         start: room.start,
@@ -149,5 +173,6 @@ pub(super) fn run_tower(
         inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
         card_notes: card_notes(scene, &cards, None, 0),
+        truth,
     })
 }

@@ -1,0 +1,186 @@
+//! Armbot-H and Armbot-F: plan, drive the tour (on the estimate, the true
+//! robot beside it), evaluate at the planned and at the true poses.
+
+use super::*;
+
+pub(super) fn run_armbot(
+    scene: &Scene,
+    room: &Room,
+    robot: RobotKind,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    let plan_settings = PlanSettings {
+        arm_objects: if robot == RobotKind::ArmbotH {
+            ArmObjects::Hotspots
+        } else {
+            ArmObjects::All
+        },
+        dosing: if robot == RobotKind::ArmbotH {
+            Dosing::Tiered
+        } else {
+            Dosing::Uniform
+        },
+        ..settings.plan.clone()
+    };
+    let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
+    let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+    let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
+    let mut true_robot = settings.localization.map(|l| {
+        let dt = 1.0 / settings.dwa.control_rate_hz;
+        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
+    });
+    let driven = drive_tour(room, &stops, settings, true_robot.as_mut());
+    let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
+    // a stop the robot never reached disinfects nothing: its columns
+    // are off in what is evaluated
+    let mut dwell = plan.solution.dwell_s.clone();
+    for (c, col) in plan.columns.iter().enumerate() {
+        let stop = match *col {
+            crate::Column::Stop(k) => k,
+            crate::Column::Segment(j) => plan.arm.segments[j].stop,
+        };
+        if driven.missed[stop] {
+            dwell[c] = 0.0;
+        }
+    }
+    let any_missed = driven.missed.iter().any(|m| *m);
+    let (point_dose, card_dose) = if any_missed {
+        (
+            plan.matrix.mul(&dwell),
+            crate::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
+        )
+    } else {
+        (
+            plan.point_dose_j_per_m2.clone(),
+            plan.card_dose_j_per_m2.clone(),
+        )
+    };
+    // lamps-on time per stop: the stop column where there is one
+    // (the arm sweeps inside it), else the arm's dwell there
+    let mut at_stop = vec![0.0; stops.len()];
+    let has_stops = plan
+        .columns
+        .iter()
+        .any(|c| matches!(c, crate::Column::Stop(_)));
+    for (c, col) in plan.columns.iter().enumerate() {
+        match *col {
+            crate::Column::Stop(k) => at_stop[k] = dwell[c],
+            crate::Column::Segment(j) if !has_stops => {
+                at_stop[plan.arm.segments[j].stop] += dwell[c]
+            }
+            crate::Column::Segment(_) => {}
+        }
+    }
+    // arm transit: between consecutive segments at the same stop, in
+    // joint space with every joint at most at its speed limit (and
+    // the head no faster than its cap)
+    let v = scene.robot.max_head_speed_m_per_s;
+    let mut transit = 0.0;
+    for w in plan.arm.segments.windows(2) {
+        if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
+            let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
+            transit += (gap / v).max(kinematics.path_transit_s(
+                &w[0].joints.q_end(),
+                &w[1].joints.approach,
+                &w[1].joints.q_start(),
+            ));
+        }
+    }
+    let mut per_object = vec![0.0; scene.objects.len()];
+    for (c, col) in plan.columns.iter().enumerate() {
+        if let crate::Column::Segment(k) = col {
+            per_object[plan.arm.segments[*k].object] += dwell[c];
+        }
+    }
+    let uv: f64 = at_stop.iter().sum();
+    let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
+    let truth = match &true_robot {
+        Some(t) => {
+            let column_stop: Vec<usize> = plan
+                .columns
+                .iter()
+                .map(|c| match *c {
+                    crate::Column::Stop(k) => k,
+                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
+                })
+                .collect();
+            Some(truth::evaluate(
+                scene,
+                &truth::Evaluation {
+                    emitters: &plan.emitters,
+                    column_stop: &column_stop,
+                    planned: &stops,
+                    parked: &driven.parked,
+                    dwell: &dwell,
+                    uv_s: uv,
+                    planned_cards: &card_dose,
+                    with_margin: true,
+                    points: &plan.points,
+                },
+                &plan_settings.dose,
+                t.summary(),
+                settings.localization_seed,
+            )?)
+        }
+        None => None,
+    };
+    Ok(Mission {
+        robot,
+        start: room.start,
+        stops: order.iter().map(|&k| stops[k]).collect(),
+        stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
+        tour_exact: exact,
+        missed_stops: order.iter().filter(|&&k| driven.missed[k]).count(),
+        legs: driven.legs,
+        uv_time_s: uv,
+        drive_time_s: drive_s,
+        arm_transit_s: transit,
+        execution_time_s: uv + drive_s + transit,
+        object_time_s: scene
+            .objects
+            .iter()
+            .zip(&per_object)
+            .filter(|(_, t)| **t > 0.0)
+            .map(|(o, t)| (o.id.clone(), *t))
+            .collect(),
+        card_dose_j_per_m2: card_dose.clone(),
+        coverage: cov,
+        status: format!("{:?}", plan.solution.status),
+        unreachable_points: plan.solution.unreachable_rows.len(),
+        unswept: plan
+            .arm
+            .unswept
+            .iter()
+            .map(|u| {
+                (
+                    scene.objects[u.object].id.clone(),
+                    u.reason.describe().to_string(),
+                    u.segments,
+                )
+            })
+            .collect(),
+        unreachable_by_object: {
+            let mut n = vec![0usize; scene.objects.len()];
+            for &r in &plan.solution.unreachable_rows {
+                n[plan.points.points[r].object as usize] += 1;
+            }
+            scene
+                .objects
+                .iter()
+                .zip(n)
+                .filter(|(_, k)| *k > 0)
+                .map(|(o, k)| (o.id.clone(), k))
+                .collect()
+        },
+        inaccessible_hotspots: inaccessible(scene, room, &kinematics),
+        points: plan.points.points.len(),
+        card_notes: card_notes(
+            scene,
+            &card_dose,
+            Some(&plan),
+            driven.missed.iter().filter(|m| **m).count(),
+        ),
+        truth,
+    })
+}

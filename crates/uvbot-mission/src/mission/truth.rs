@@ -1,0 +1,679 @@
+//! Belief and truth on a mission. The DWA, the parking and the arm act on
+//! the robot's estimate; the simulator moves the true robot; every dose is
+//! evaluated where the lamps truly were.
+//!
+//! **Closed loop.** The controller's poses (a leg's trajectory, backing
+//! out, a retrace) are what it makes its *estimate* follow: each control
+//! step it commands the motion from its current estimate to the next
+//! pose, the true robot makes that motion, and the onboard stack
+//! ([`Onboard`]: LiDAR, odometry, gyro, EKF, AMCL) senses it and updates
+//! the estimate. The true pose drifts from the believed one by the
+//! localization error.
+//!
+//! **Dose at the true pose.** The arm runs its planned joint motion
+//! relative to the base, so a stop's lamps truly are where the plan put
+//! them moved by `T(true) · T(planned)⁻¹`.
+//!
+//! **Counter-measure: a dose margin chosen from belief.** At every stop the
+//! robot knows AMCL's covariance (not its true error). Before the truth is
+//! looked at, 16 sets of pose errors are drawn from those covariances, the
+//! cards' doses computed for each, and every dwell is stretched by the
+//! margin `m` that brings the worst card of any draw to its threshold
+//! (cards the plan itself leaves short are not counted: no margin mends
+//! them). Doses are linear in the dwell times; the margin costs `m` × the
+//! UV time.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use uvbot_core::Isometry3;
+use uvbot_localize::replay::{between, compose};
+use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
+
+use super::*;
+
+/// Draws of pose errors for the margin.
+pub const MARGIN_DRAWS: usize = 16;
+/// The largest margin applied (dwell × 2).
+pub const MAX_MARGIN: f64 = 1.0;
+
+/// The true robot and its onboard localization.
+pub(super) struct TrueRobot {
+    onboard: Onboard,
+    /// The true pose.
+    pub(super) pose: [f64; 3],
+    dt_s: f64,
+    errors_m: Vec<f64>,
+    heading_errors_rad: Vec<f64>,
+    lost_steps: usize,
+    contacts: usize,
+}
+
+impl TrueRobot {
+    pub(super) fn new(
+        scene: &Scene,
+        start: Pose2,
+        s: &OnboardSettings,
+        seed: u64,
+        dt_s: f64,
+    ) -> Self {
+        let section = uvbot_sense::Section::of(scene, s.lidar.mount_height_m);
+        let map = uvbot_localize::lidar_map(&section, s.map_resolution_m);
+        let p = [start.x_m, start.y_m, start.yaw_rad];
+        TrueRobot {
+            onboard: Onboard::new(scene, &map, p, s, seed),
+            pose: p,
+            dt_s,
+            errors_m: Vec::new(),
+            heading_errors_rad: Vec::new(),
+            lost_steps: 0,
+            contacts: 0,
+        }
+    }
+
+    /// The controller drives its estimate along `believed` (its first pose
+    /// is where it thinks it is now) with Kanayama's tracking law, a twist
+    /// per control step (a differential drive cannot move sideways).
+    pub(super) fn follow(&mut self, believed: &[Pose2], room: &Room) {
+        for w in believed.windows(2) {
+            let (b0, b1) = (pose3(&w[0]), pose3(&w[1]));
+            let est = self.onboard.estimate();
+            let next = compose(self.pose, track(est, b0, b1, self.dt_s));
+            let est = self.onboard.step(self.pose, next, self.dt_s);
+            self.pose = next;
+            self.errors_m
+                .push((est[0] - next[0]).hypot(est[1] - next[1]));
+            self.heading_errors_rad
+                .push(uvbot_core::wrap_angle(est[2] - next[2]).abs());
+            self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
+            self.contacts += usize::from(room.footprint.collides(
+                &room.map,
+                &room.field,
+                next[0],
+                next[1],
+                next[2],
+            ));
+        }
+    }
+
+    /// AMCL's position covariance now `[σ_xx, σ_xy, σ_yy]` and heading variance.
+    pub(super) fn covariance(&self) -> ([f64; 3], f64) {
+        let (c, _) = self.onboard.confidence();
+        ([c[0], c[1], c[4]], c[8])
+    }
+
+    pub(super) fn summary(&self) -> LocalizationStats {
+        let q = |v: &[f64], f: f64| {
+            let mut v = v.to_vec();
+            v.sort_by(f64::total_cmp);
+            v.get(((v.len() as f64 * f) as usize).min(v.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(0.0)
+        };
+        let n = self.errors_m.len().max(1) as f64;
+        LocalizationStats {
+            error_mean_m: self.errors_m.iter().sum::<f64>() / n,
+            error_p95_m: q(&self.errors_m, 0.95),
+            error_max_m: q(&self.errors_m, 1.0),
+            heading_error_p95_rad: q(&self.heading_errors_rad, 0.95),
+            control_steps: self.errors_m.len(),
+            lost_steps: self.lost_steps,
+            contacts: self.contacts,
+            amcl_updates: self.onboard.updates(),
+        }
+    }
+}
+
+fn pose3(p: &Pose2) -> [f64; 3] {
+    [p.x_m, p.y_m, p.yaw_rad]
+}
+
+/// Tracking gains of [`track`] (after Kanayama et al. 1990): `k_x` 1/s,
+/// `k_y` 1/m², `k_θ` 1/m, and `k_w` 1/s for turning on the spot.
+const GAINS: [f64; 4] = [5.0, 25.0, 10.0, 2.0];
+
+/// The motion (in the robot's frame) of one control step of Kanayama's
+/// tracking law: the reference moves from `b0` to `b1` in `dt_s`; the
+/// robot, at `est`, drives the arc of `v = v_r cos e_θ + k_x e_x`,
+/// `ω = ω_r + v_r k_y e_y + (|v_r| k_θ + k_w) sin e_θ` for the error `e`
+/// of `b0` (where it should be now) seen from `est` (`|v_r|`: the heading term keeps its sign when
+/// backing up; `k_w`: heading is held while turning on the spot; limits
+/// ±1 m/s, ±3 rad/s).
+pub(super) fn track(est: [f64; 3], b0: [f64; 3], b1: [f64; 3], dt_s: f64) -> [f64; 3] {
+    let r = between(b0, b1);
+    let (v_r, w_r) = (r[0] / dt_s, r[2] / dt_s);
+    let e = between(est, b0);
+    let [kx, ky, kt, kw] = GAINS;
+    let v = (v_r * e[2].cos() + kx * e[0]).clamp(-1.0, 1.0);
+    let w = (w_r + v_r * ky * e[1] + (v_r.abs() * kt + kw) * e[2].sin()).clamp(-3.0, 3.0);
+    let (d, th) = (v * dt_s, w * dt_s);
+    if th.abs() < 1e-9 {
+        [d, 0.0, 0.0]
+    } else {
+        [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
+    }
+}
+
+/// Localization along a mission.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LocalizationStats {
+    /// Position error of the estimate, mean over control steps, m.
+    pub error_mean_m: f64,
+    /// … its 95th percentile, m.
+    pub error_p95_m: f64,
+    /// … its largest, m.
+    pub error_max_m: f64,
+    /// Heading error, 95th percentile, rad.
+    pub heading_error_p95_rad: f64,
+    /// Control steps driven.
+    pub control_steps: usize,
+    /// Steps at which AMCL called itself lost.
+    pub lost_steps: usize,
+    /// Steps at which the true footprint overlapped an obstacle of the map
+    /// (the robot believed it clear).
+    pub contacts: usize,
+    /// AMCL updates.
+    pub amcl_updates: usize,
+}
+
+/// Cards at or above their thresholds.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CardCoverage {
+    /// Hotspot cards ≥ 25 mJ/cm².
+    pub hotspot_cards_ok: usize,
+    /// Hotspot cards.
+    pub hotspot_cards: usize,
+    /// Cards ≥ 5 mJ/cm².
+    pub cards_ok: usize,
+    /// Cards.
+    pub cards: usize,
+}
+
+impl CardCoverage {
+    /// HCR, %.
+    pub fn hcr_percent(&self) -> f64 {
+        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
+    }
+    /// OCR, %.
+    pub fn ocr_percent(&self) -> f64 {
+        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
+    }
+}
+
+/// What localization did to a mission.
+#[derive(Debug, Clone, Serialize)]
+pub struct TruthOutcome {
+    /// Along the mission.
+    pub localization: LocalizationStats,
+    /// Position error at each stop reached (true against planned), m.
+    pub stop_error_m: Vec<f64>,
+    /// Cards at the true poses, the plan's dwell times.
+    pub coverage: CardCoverage,
+    /// Card doses at the true poses, J/m².
+    pub card_dose_j_per_m2: Vec<f64>,
+    /// The dose margin chosen from belief (dwell × (1 + margin)).
+    pub margin: f64,
+    /// Whether the margin was capped at [`MAX_MARGIN`].
+    pub margin_capped: bool,
+    /// Cards at the true poses with the margin.
+    pub coverage_with_margin: CardCoverage,
+    /// Extra UV time of the margin, s.
+    pub margin_cost_s: f64,
+    /// The surface's area shares, planned and true.
+    pub area: AreaAtTruth,
+}
+
+pub(super) fn card_coverage(scene: &Scene, dose: &[f64]) -> CardCoverage {
+    let (hot, other) = (
+        scene.standards.hcr_threshold_j_per_m2,
+        scene.standards.ocr_threshold_j_per_m2,
+    );
+    let is_hot: Vec<bool> = scene
+        .cards
+        .iter()
+        .map(|c| scene.objects[c.object].hotspot)
+        .collect();
+    CardCoverage {
+        hotspot_cards_ok: dose
+            .iter()
+            .zip(&is_hot)
+            .filter(|(d, h)| **h && **d >= hot)
+            .count(),
+        hotspot_cards: is_hot.iter().filter(|h| **h).count(),
+        cards_ok: dose.iter().filter(|d| **d >= other).count(),
+        cards: dose.len(),
+    }
+}
+
+fn iso(p: [f64; 3]) -> Isometry3 {
+    Isometry3::new(Vector3::new(p[0], p[1], 0.0), Vector3::new(0.0, 0.0, p[2]))
+}
+
+/// The emitters moved, column by column, by their stop's correction
+/// `T(true) · T(planned)⁻¹` (`None`: the stop was not reached; left as is,
+/// its dwell is 0).
+pub(super) fn moved_emitters(
+    emitters: &[Emitter],
+    column_stop: &[usize],
+    planned: &[Pose2],
+    actual: &[Option<[f64; 3]>],
+) -> Vec<Emitter> {
+    let fix: Vec<Isometry3> = planned
+        .iter()
+        .zip(actual)
+        .map(|(p, a)| match a {
+            Some(a) => iso(*a) * iso([p.x_m, p.y_m, p.yaw_rad]).inverse(),
+            None => Isometry3::identity(),
+        })
+        .collect();
+    emitters
+        .iter()
+        .zip(column_stop)
+        .map(|(e, &k)| Emitter {
+            tubes_in_body: e.tubes_in_body.clone(),
+            world_from_body_start: fix[k] * e.world_from_body_start,
+            world_from_body_end: fix[k] * e.world_from_body_end,
+        })
+        .collect()
+}
+
+/// A mission's plan and how it was driven, for [`evaluate`].
+pub(super) struct Evaluation<'a> {
+    /// One per column.
+    pub(super) emitters: &'a [Emitter],
+    /// The stop of each column.
+    pub(super) column_stop: &'a [usize],
+    /// The planned stop poses.
+    pub(super) planned: &'a [Pose2],
+    /// Where the robot truly parked at each stop, and AMCL's covariance there.
+    pub(super) parked: &'a [Option<super::drive::Parked>],
+    /// The dwell of each column (0 at stops not reached), s.
+    pub(super) dwell: &'a [f64],
+    /// The mission's UV time, s.
+    pub(super) uv_s: f64,
+    /// The cards' doses as planned (at the planned poses), J/m².
+    pub(super) planned_cards: &'a [f64],
+    /// Whether to choose a margin (not for a fixed-time robot).
+    pub(super) with_margin: bool,
+    /// The sampled surface.
+    pub(super) points: &'a uvbot_surface::SurfacePoints,
+}
+
+/// Most surface points on which the area shares at the true poses are
+/// measured (an even subsample).
+pub const AREA_SAMPLE: usize = 3000;
+
+/// Hotspot area ≥ 25 and target area ≥ 5 mJ/cm², planned and true, on an
+/// even subsample of the surface (both with every dose entry kept).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct AreaAtTruth {
+    /// Points in the subsample.
+    pub points: usize,
+    /// Hotspot area share ≥ 25 mJ/cm² at the planned poses.
+    pub hotspot_share_planned: f64,
+    /// … at the true poses.
+    pub hotspot_share_true: f64,
+    /// Target area share ≥ 5 mJ/cm² at the planned poses.
+    pub share_planned: f64,
+    /// … at the true poses.
+    pub share_true: f64,
+}
+
+fn area_at_truth(
+    scene: &Scene,
+    ev: &Evaluation,
+    true_emitters: &[Emitter],
+    dose: &DoseMatrixSettings,
+) -> Result<AreaAtTruth, MissionError> {
+    let all = &ev.points.points;
+    let stride = all.len().div_ceil(AREA_SAMPLE).max(1);
+    let pick: Vec<&uvbot_surface::SurfacePoint> = all
+        .iter()
+        .step_by(stride)
+        .filter(|p| p.target_j_per_m2 > 0.0)
+        .collect();
+    let pos: Vec<Point3> = pick.iter().map(|p| p.position_m).collect();
+    let nor: Vec<_> = pick.iter().map(|p| p.normal).collect();
+    let full = DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..dose.clone()
+    };
+    let shares = |emitters: &[Emitter]| -> Result<(f64, f64), MissionError> {
+        let (m, _) = DoseMatrix::assemble(&pos, &nor, emitters, scene, &full, &|_| {})?;
+        let d = m.mul(ev.dwell);
+        let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
+        for (p, &d) in pick.iter().zip(&d) {
+            a += p.area_m2;
+            aok += if d >= scene.standards.ocr_threshold_j_per_m2 {
+                p.area_m2
+            } else {
+                0.0
+            };
+            if p.hotspot {
+                ha += p.area_m2;
+                hok += if d >= scene.standards.hcr_threshold_j_per_m2 {
+                    p.area_m2
+                } else {
+                    0.0
+                };
+            }
+        }
+        let share = |ok: f64, of: f64| if of > 0.0 { ok / of } else { 1.0 };
+        Ok((share(hok, ha), share(aok, a)))
+    };
+    let (hp, ap) = shares(ev.emitters)?;
+    let (ht, at) = shares(true_emitters)?;
+    Ok(AreaAtTruth {
+        points: pick.len(),
+        hotspot_share_planned: hp,
+        hotspot_share_true: ht,
+        share_planned: ap,
+        share_true: at,
+    })
+}
+
+/// Evaluates a mission at the true stop poses and picks the margin.
+pub(super) fn evaluate(
+    scene: &Scene,
+    ev: &Evaluation,
+    dose: &DoseMatrixSettings,
+    stats: LocalizationStats,
+    seed: u64,
+) -> Result<TruthOutcome, MissionError> {
+    let Evaluation {
+        emitters,
+        column_stop,
+        planned,
+        parked,
+        dwell,
+        uv_s,
+        planned_cards,
+        with_margin,
+        points: _,
+    } = *ev;
+    let actual: Vec<Option<[f64; 3]>> = parked.iter().map(|p| p.map(|(a, _)| a)).collect();
+    let actual = actual.as_slice();
+    let believed_cov: Vec<([f64; 3], f64)> = parked
+        .iter()
+        .map(|p| p.map_or(([0.0; 3], 0.0), |(_, c)| c))
+        .collect();
+    let true_emitters = moved_emitters(emitters, column_stop, planned, actual);
+    let true_cards = crate::card_doses(scene, &true_emitters, dwell, dose)?;
+    let area = area_at_truth(scene, ev, &true_emitters, dose)?;
+    // the margin, from belief only: errors drawn from AMCL's covariances
+    let thr: Vec<f64> = scene
+        .cards
+        .iter()
+        .map(|c| {
+            if scene.objects[c.object].hotspot {
+                scene.standards.hcr_threshold_j_per_m2
+            } else {
+                scene.standards.ocr_threshold_j_per_m2
+            }
+        })
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a91);
+    let mut margin: f64 = 0.0;
+    for _ in 0..if with_margin { MARGIN_DRAWS } else { 0 } {
+        let drawn: Vec<Option<[f64; 3]>> = planned
+            .iter()
+            .zip(actual.iter().zip(&believed_cov))
+            .map(|(p, (a, (c, var_th)))| {
+                a.map(|_| {
+                    // a 2-D normal by the Cholesky factor of the covariance
+                    let l11 = c[0].max(0.0).sqrt();
+                    let l21 = if l11 > 0.0 { c[1] / l11 } else { 0.0 };
+                    let l22 = (c[2] - l21 * l21).max(0.0).sqrt();
+                    let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
+                    let g2 = uvbot_sense::normal(&mut rng);
+                    [
+                        p.x_m + l11 * g0,
+                        p.y_m + l21 * g0 + l22 * g1,
+                        p.yaw_rad + var_th.max(0.0).sqrt() * g2,
+                    ]
+                })
+            })
+            .collect();
+        let e = moved_emitters(emitters, column_stop, planned, &drawn);
+        let cards = crate::card_doses(scene, &e, dwell, dose)?;
+        for k in 0..cards.len() {
+            if planned_cards[k] >= thr[k] && cards[k] < thr[k] {
+                margin = margin.max(thr[k] / cards[k].max(1e-12) - 1.0);
+            }
+        }
+    }
+    let capped = margin > MAX_MARGIN;
+    let margin = margin.min(MAX_MARGIN);
+    let with: Vec<f64> = true_cards.iter().map(|d| d * (1.0 + margin)).collect();
+    let stop_error_m = planned
+        .iter()
+        .zip(actual)
+        .filter_map(|(p, a)| a.map(|a| (a[0] - p.x_m).hypot(a[1] - p.y_m)))
+        .collect();
+    Ok(TruthOutcome {
+        localization: stats,
+        stop_error_m,
+        coverage: card_coverage(scene, &true_cards),
+        card_dose_j_per_m2: true_cards,
+        margin,
+        margin_capped: capped,
+        coverage_with_margin: card_coverage(scene, &with),
+        margin_cost_s: margin * uv_s,
+        area,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use rand::Rng;
+
+    /// A reference path: `n` steps of the arc (v, ω) from `p`.
+    fn reference(p: [f64; 3], v: f64, w: f64, dt: f64, n: usize) -> Vec<[f64; 3]> {
+        let mut out = vec![p];
+        for _ in 0..n {
+            let last = out[out.len() - 1];
+            let (d, th) = (v * dt, w * dt);
+            let step = if th.abs() < 1e-12 {
+                [d, 0.0, 0.0]
+            } else {
+                [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
+            };
+            out.push(compose(last, step));
+        }
+        out
+    }
+
+    #[test]
+    fn tracking_pulls_any_small_offset_onto_the_path_forward_and_backward() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let dt = 0.1;
+        for case in 0..200 {
+            let v = if case % 2 == 0 { 0.3 } else { -0.2 };
+            let w = rng.random_range(-0.4..0.4);
+            let path = reference([0.0, 0.0, rng.random_range(-3.0..3.0)], v, w, dt, 150);
+            let mut est = [
+                path[0][0] + rng.random_range(-0.05..0.05),
+                path[0][1] + rng.random_range(-0.05..0.05),
+                path[0][2] + rng.random_range(-0.1..0.1),
+            ];
+            for pair in path.windows(2) {
+                est = compose(est, track(est, pair[0], pair[1], dt));
+            }
+            let end = path[path.len() - 1];
+            let e = between(end, est);
+            assert!(
+                e[0].hypot(e[1]) < 0.01 && e[2].abs() < 0.01,
+                "case {case} (v {v}, ω {w:.2}): {e:?}"
+            );
+        }
+        // turning on the spot holds the heading too
+        let path = reference([1.0, 1.0, 0.0], 0.0, 0.8, dt, 60);
+        let mut est = [1.0, 1.0, 0.1];
+        for pair in path.windows(2) {
+            est = compose(est, track(est, pair[0], pair[1], dt));
+        }
+        assert!(uvbot_core::wrap_angle(est[2] - path[60][2]).abs() < 0.01);
+    }
+
+    #[test]
+    fn moved_emitters_are_the_emitters_built_at_the_true_pose() {
+        let t = TowerSettings::default();
+        let tubes = tower_tubes(&t);
+        let at = |p: [f64; 3]| {
+            Emitter::standing(
+                tubes.clone(),
+                BasePose {
+                    x_m: p[0],
+                    y_m: p[1],
+                    yaw_rad: p[2],
+                }
+                .world_from_chassis(),
+            )
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..100 {
+            let planned: Vec<[f64; 3]> = (0..3)
+                .map(|_| {
+                    [
+                        rng.random_range(0.0..5.0),
+                        rng.random_range(0.0..5.0),
+                        rng.random_range(-3.0..3.0),
+                    ]
+                })
+                .collect();
+            let truth: Vec<Option<[f64; 3]>> = planned
+                .iter()
+                .map(|p| {
+                    Some([
+                        p[0] + rng.random_range(-0.2..0.2),
+                        p[1] + rng.random_range(-0.2..0.2),
+                        p[2] + rng.random_range(-0.3..0.3),
+                    ])
+                })
+                .collect();
+            let emitters: Vec<Emitter> = planned.iter().map(|p| at(*p)).collect();
+            let poses: Vec<Pose2> = planned
+                .iter()
+                .map(|p| Pose2::new(p[0], p[1], p[2]))
+                .collect();
+            let moved = moved_emitters(&emitters, &[0, 1, 2], &poses, &truth);
+            for (m, t) in moved.iter().zip(&truth) {
+                let want = at(t.unwrap());
+                for (a, b) in [
+                    (m.world_from_body_start, want.world_from_body_start),
+                    (m.world_from_body_end, want.world_from_body_end),
+                ] {
+                    let d = a.inverse() * b;
+                    assert!(d.translation.vector.norm() < 1e-12 && d.rotation.angle() < 1e-12);
+                }
+            }
+            // a stop not reached is left where it was planned
+            let kept = moved_emitters(&emitters, &[0, 1, 2], &poses, &[None, None, None]);
+            assert_eq!(
+                kept[1].world_from_body_start,
+                emitters[1].world_from_body_start
+            );
+        }
+    }
+
+    #[test]
+    fn the_margin_brings_cards_under_fresh_pose_errors_to_their_thresholds() {
+        let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+        let t = TowerSettings::default();
+        let tubes = tower_tubes(&t);
+        let planned = [
+            Pose2::new(1.5, 2.0, 0.0),
+            Pose2::new(2.5, 3.5, 1.0),
+            Pose2::new(1.2, 1.0, -2.0),
+        ];
+        let emitters: Vec<Emitter> = planned
+            .iter()
+            .map(|p| {
+                let b = BasePose {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    yaw_rad: p.yaw_rad,
+                };
+                Emitter::standing(tubes.clone(), b.world_from_chassis())
+            })
+            .collect();
+        let dwell = [1200.0, 1200.0, 1200.0];
+        let dose = DoseMatrixSettings::default();
+        let planned_cards = crate::card_doses(&scene, &emitters, &dwell, &dose).unwrap();
+        let points = uvbot_surface::sample_scene(&scene);
+        let cov = ([0.15f64.powi(2), 0.0, 0.15f64.powi(2)], 0.05f64.powi(2));
+        let parked: Vec<Option<super::super::drive::Parked>> = planned
+            .iter()
+            .map(|p| Some(([p.x_m, p.y_m, p.yaw_rad], cov)))
+            .collect();
+        let stats = LocalizationStats {
+            error_mean_m: 0.0,
+            error_p95_m: 0.0,
+            error_max_m: 0.0,
+            heading_error_p95_rad: 0.0,
+            control_steps: 0,
+            lost_steps: 0,
+            contacts: 0,
+            amcl_updates: 0,
+        };
+        let ev = Evaluation {
+            emitters: &emitters,
+            column_stop: &[0, 1, 2],
+            planned: &planned,
+            parked: &parked,
+            dwell: &dwell,
+            uv_s: 3600.0,
+            planned_cards: &planned_cards,
+            with_margin: true,
+            points: &points,
+        };
+        let out = evaluate(&scene, &ev, &dose, stats, 7).unwrap();
+        // parked exactly as planned: the true cards are the planned ones
+        for (a, b) in out.card_dose_j_per_m2.iter().zip(&planned_cards) {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0));
+        }
+        assert!(
+            out.margin > 0.0 && out.margin <= MAX_MARGIN,
+            "{}",
+            out.margin
+        );
+        assert!((out.margin_cost_s - out.margin * 3600.0).abs() < 1e-9);
+        // fresh draws (another seed) of the same errors: with the margin, the
+        // cards the plan met mostly stay met; without, fewer do
+        let thr = |k: usize| {
+            if scene.objects[scene.cards[k].object].hotspot {
+                scene.standards.hcr_threshold_j_per_m2
+            } else {
+                scene.standards.ocr_threshold_j_per_m2
+            }
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(99);
+        let (mut met, mut met_without, mut total) = (0, 0, 0);
+        for _ in 0..16 {
+            let drawn: Vec<Option<[f64; 3]>> = planned
+                .iter()
+                .map(|p| {
+                    let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
+                    let g2 = uvbot_sense::normal(&mut rng);
+                    Some([p.x_m + 0.15 * g0, p.y_m + 0.15 * g1, p.yaw_rad + 0.05 * g2])
+                })
+                .collect();
+            let moved = moved_emitters(&emitters, &[0, 1, 2], &planned, &drawn);
+            let cards = crate::card_doses(&scene, &moved, &dwell, &dose).unwrap();
+            for (k, d) in cards.iter().enumerate() {
+                if planned_cards[k] >= thr(k) {
+                    total += 1;
+                    met += usize::from(d * (1.0 + out.margin) >= thr(k));
+                    met_without += usize::from(*d >= thr(k));
+                }
+            }
+        }
+        assert!(total > 0);
+        assert!(
+            met as f64 >= 0.9 * total as f64,
+            "{met} of {total} with the margin"
+        );
+        assert!(met > met_without, "{met} with, {met_without} without");
+    }
+}
