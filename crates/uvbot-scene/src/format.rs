@@ -30,6 +30,9 @@ pub struct SceneFile {
     /// Which object classes are hotspots (high-touch).
     #[serde(default)]
     pub risk: RiskFile,
+    /// People who walk in during the mission ([`crate::people`]).
+    #[serde(default)]
+    pub people: Vec<crate::people::PersonFile>,
 }
 
 /// The room shell.

@@ -18,10 +18,12 @@ pub mod format;
 pub mod locate;
 pub mod mesh;
 mod parse;
+pub mod people;
 mod scene;
 mod settings;
 
 pub use parse::{load_scene, parse_scene, parse_scene_bytes};
+pub use people::Person;
 pub use scene::{
     box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, Object, Robot,
     Scene, Shape, Standards, CYLINDER_SIDES,

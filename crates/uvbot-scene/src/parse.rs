@@ -361,6 +361,7 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         objects.push(obj);
     }
     let cards = cards(&c, &raw.cards, &objects)?;
+    let people = crate::people::people(&c, &raw.people, &floor)?;
 
     let robot = robot(&c, &raw.robot, height_m)?;
     let standards = standards(&c, &raw.dose)?;
@@ -404,6 +405,7 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         points_per_m2,
         seed: raw.sampling.seed,
         start_pose,
+        people,
         bvh,
     })
 }

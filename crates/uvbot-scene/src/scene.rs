@@ -204,6 +204,9 @@ pub struct Scene {
     pub seed: u64,
     /// Start pose `[x, y, yaw]` (m, rad), if the scene fixes one.
     pub start_pose: Option<[f64; 3]>,
+    /// People who walk in during the mission (truth: the robot only sees
+    /// them through its LiDAR).
+    pub people: Vec<crate::people::Person>,
     pub(crate) bvh: Option<TriMesh>,
 }
 
