@@ -16,6 +16,7 @@ pub mod deadreckoning;
 pub mod ekf;
 pub mod mapping;
 pub mod onboard;
+pub mod people;
 pub mod replay;
 
 pub use amcl::{Amcl, AmclSettings, AmclStatus};
@@ -23,4 +24,5 @@ pub use carmen::{read_log, CarmenLog, LogError, LogScan};
 pub use ekf::{Ekf, EkfSettings};
 pub use mapping::{build_map, check_map, MappingSettings};
 pub use onboard::{lidar_map, Onboard, OnboardSettings};
+pub use people::{DetectorSettings, PersonDetector};
 pub use replay::{replay, Replay, ReplayRow, ReplaySettings};

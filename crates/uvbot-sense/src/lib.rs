@@ -5,8 +5,9 @@
 //! Owns: the room's cross-section at the scanner's height ([`Section`]),
 //! exact ray casts against it, the Hokuyo UTM-30LX-EW's beams and noise
 //! ([`LidarSpec`], [`Lidar`]); encoder odometry with the nav2 diff noise
-//! ([`Odometry`]) and a yaw-rate gyro ([`Gyro`]). Does not own: the map,
-//! localization.
+//! ([`Odometry`]) and a yaw-rate gyro ([`Gyro`]); people seen by the
+//! scanner as their legs ([`legs`]). Does not own: the map, localization,
+//! detection.
 //!
 //! Units: m, rad, s.
 #![warn(missing_docs)]
@@ -15,7 +16,7 @@ pub mod lidar;
 pub mod odometry;
 pub mod section;
 
-pub use lidar::{Lidar, LidarSpec, Scan};
+pub use lidar::{legs, Lidar, LidarSpec, Scan};
 pub use odometry::{Gyro, GyroSpec, Odometry, OdometrySpec};
 pub use section::Section;
 

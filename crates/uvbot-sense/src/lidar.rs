@@ -119,6 +119,19 @@ impl Lidar {
 
     /// The true range of every beam (no noise, `max_range_m` for none).
     pub fn true_ranges(&self, chassis: [f64; 3]) -> Vec<f64> {
+        self.true_ranges_among(chassis, &[])
+    }
+
+    /// The true ranges with `people` in the room (their legs' circles at
+    /// the scan height, [`legs`]).
+    pub fn true_ranges_among(&self, chassis: [f64; 3], people: &[([f64; 2], f64)]) -> Vec<f64> {
+        let static_ranges = self.static_ranges(chassis);
+        self.with_people(chassis, &static_ranges, people)
+    }
+
+    /// The room's own ranges from a chassis pose (cache them where the
+    /// robot stands still).
+    pub fn static_ranges(&self, chassis: [f64; 3]) -> Vec<f64> {
         let p = self.sensor_pose(chassis);
         let s = &self.spec;
         let a0 = -0.5 * s.fov_rad;
@@ -133,9 +146,42 @@ impl Lidar {
             .collect()
     }
 
+    /// `static_ranges` (of this chassis pose) cut short by the people's legs.
+    pub fn with_people(
+        &self,
+        chassis: [f64; 3],
+        static_ranges: &[f64],
+        people: &[([f64; 2], f64)],
+    ) -> Vec<f64> {
+        if people.is_empty() {
+            return static_ranges.to_vec();
+        }
+        let p = self.sensor_pose(chassis);
+        let s = &self.spec;
+        let a0 = -0.5 * s.fov_rad;
+        static_ranges
+            .iter()
+            .enumerate()
+            .map(|(k, &r)| {
+                let a = p[2] + a0 + k as f64 * s.step_rad;
+                let d = [a.cos(), a.sin()];
+                people
+                    .iter()
+                    .filter_map(|&(c, rad)| crate::section::cast_circle([p[0], p[1]], d, c, rad))
+                    .filter(|t| *t >= s.min_range_m)
+                    .fold(r, f64::min)
+            })
+            .collect()
+    }
+
     /// One noisy scan from a chassis at `[x, y, yaw]`.
     pub fn scan(&mut self, chassis: [f64; 3]) -> Scan {
         let truth = self.true_ranges(chassis);
+        self.noisy(&truth)
+    }
+
+    /// One noisy scan of given true ranges.
+    pub fn noisy(&mut self, truth: &[f64]) -> Scan {
         let s = self.spec;
         let ranges_m = truth
             .iter()
@@ -162,4 +208,16 @@ impl Lidar {
             ranges_m,
         }
     }
+}
+
+/// A person's legs at the scan height: two circles of radius 6 cm, 20 cm
+/// apart across the walking direction `heading_rad` (a standing adult's
+/// shins, as leg detectors on 2D scanners model them).
+pub fn legs(position_m: [f64; 2], heading_rad: f64) -> [([f64; 2], f64); 2] {
+    let (s, c) = heading_rad.sin_cos();
+    let (ox, oy) = (-0.1 * s, 0.1 * c);
+    [
+        ([position_m[0] + ox, position_m[1] + oy], 0.06),
+        ([position_m[0] - ox, position_m[1] - oy], 0.06),
+    ]
 }

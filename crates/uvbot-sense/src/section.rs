@@ -92,23 +92,26 @@ impl Section {
             }
         }
         for &(c, r) in &self.circles {
-            let (wx, wy) = (origin[0] - c[0], origin[1] - c[1]);
-            let b = wx * dx + wy * dy;
-            let disc = b * b - (wx * wx + wy * wy - r * r);
-            if disc < 0.0 {
-                continue;
-            }
-            let sq = disc.sqrt();
-            for t in [-b - sq, -b + sq] {
-                if t > 0.0 && t < best {
-                    best = t;
-                    hit = true;
-                    break;
-                }
+            if let Some(t) = cast_circle(origin, [dx, dy], c, r).filter(|t| *t < best) {
+                best = t;
+                hit = true;
             }
         }
         hit.then_some(best)
     }
+}
+
+/// Distance along the unit direction `d` from `origin` to the circle
+/// `(c, r)`, if the ray meets it (from inside: where it leaves).
+pub fn cast_circle(origin: [f64; 2], d: [f64; 2], c: [f64; 2], r: f64) -> Option<f64> {
+    let (wx, wy) = (origin[0] - c[0], origin[1] - c[1]);
+    let b = wx * d[0] + wy * d[1];
+    let disc = b * b - (wx * wx + wy * wy - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    [-b - sq, -b + sq].into_iter().find(|t| *t > 0.0)
 }
 
 /// The segment a triangle cuts from the plane `z = h`, if it crosses it.
