@@ -109,6 +109,7 @@ pub fn run(
         }
     }
     print_truth(&missions);
+    print_safety(&missions);
     let path = out.join("compare.json");
     let text = serde_json::to_string_pretty(&missions)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
@@ -173,6 +174,50 @@ fn print_truth(missions: &[Mission]) {
             100.0 * t.area.hotspot_share_planned,
             100.0 * t.area.hotspot_share_true,
             l.contacts,
+        );
+    }
+}
+
+/// The interlock's timeline per robot and person: entered, detected, lamps
+/// off, resumed, exposure against the 6 mJ/cm² limit.
+fn print_safety(missions: &[Mission]) {
+    let any = missions.iter().any(|m| m.safety.is_some());
+    if !any {
+        return;
+    }
+    println!("-- UV interlock (people found in the robot's own scans) --");
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), |t| format!("{t:.1}"));
+    for m in missions {
+        let Some(s) = &m.safety else { continue };
+        for p in &s.people {
+            println!(
+                "{:<10} {}: entered {:.1} s, detected {} s, lamps off {} s, resumed {} s; exposure {:.3} mJ/cm² (eyes {:.3}, skin {:.3}; limit {:.0} per 8 h){}",
+                m.robot.name(),
+                p.person,
+                p.entered_s,
+                opt(p.detected_s),
+                opt(p.lamps_off_s),
+                opt(p.resumed_s),
+                p.exposure_mj_per_cm2,
+                p.eye_exposure_mj_per_cm2,
+                p.skin_exposure_mj_per_cm2,
+                p.limit_mj_per_cm2,
+                if p.exposure_mj_per_cm2 > p.limit_mj_per_cm2 { " OVER THE LIMIT" } else { "" }
+            );
+        }
+        println!(
+            "{:<10} lamps off {} time(s), {} added to ET; {} false alarm(s); without the make-up HCR {:.1} %, OCR {:.1} %{}",
+            m.robot.name(),
+            s.pauses.len(),
+            format_mm_ss(s.paused_s),
+            s.false_alarms,
+            s.hcr_without_makeup_percent,
+            s.ocr_without_makeup_percent,
+            if s.stops_given_up > 0 {
+                format!("; {} stop(s) given up (the room never cleared)", s.stops_given_up)
+            } else {
+                String::new()
+            }
         );
     }
 }

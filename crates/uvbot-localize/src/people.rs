@@ -68,26 +68,55 @@ pub struct PersonDetector {
     /// Its figures.
     pub settings: DetectorSettings,
     map: GridMap,
-    field: DistanceField,
+    /// Per cell: the distance to the nearest occupied cell, m (f32).
+    field: Vec<f32>,
     /// The live tracks.
     pub tracks: Vec<Track>,
+    /// Beam directions of the last sensor pose and scan geometry.
+    dirs: Option<(BeamKey, Vec<[f64; 2]>)>,
 }
+
+/// A sensor pose and scan geometry: `(pose, angle_min, step, beams)`.
+type BeamKey = ([f64; 3], f64, f64, usize);
 
 impl PersonDetector {
     /// A detector on the robot's LiDAR map.
     pub fn new(map: &GridMap, settings: DetectorSettings) -> PersonDetector {
         PersonDetector {
             settings,
-            field: DistanceField::to_occupied(map),
+            field: DistanceField::to_occupied(map)
+                .dist_m
+                .iter()
+                .map(|&d| d as f32)
+                .collect(),
             map: map.clone(),
             tracks: Vec::new(),
+            dirs: None,
         }
     }
 
     /// Clusters of unexplained end points of one scan taken by a sensor
     /// believed at `sensor` (`[x, y, yaw]`): their centroids, world frame.
-    pub fn clusters(&self, sensor: [f64; 3], scan: &Scan) -> Vec<[f64; 2]> {
+    pub fn clusters(&mut self, sensor: [f64; 3], scan: &Scan) -> Vec<[f64; 2]> {
+        let key = (
+            sensor,
+            scan.angle_min_rad,
+            scan.angle_step_rad,
+            scan.ranges_m.len(),
+        );
+        if self.dirs.as_ref().is_none_or(|(k, _)| *k != key) {
+            let d = (0..scan.ranges_m.len())
+                .map(|k| {
+                    let a = sensor[2] + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
+                    [a.cos(), a.sin()]
+                })
+                .collect();
+            self.dirs = Some((key, d));
+        }
+        let dirs = self.dirs.as_ref().map(|(_, d)| d.as_slice()).unwrap_or(&[]);
         let s = &self.settings;
+        let m = &self.map;
+        let inv = 1.0 / m.resolution_m;
         let mut out = Vec::new();
         let mut run: Vec<[f64; 2]> = Vec::new();
         let flush = |run: &mut Vec<[f64; 2]>, out: &mut Vec<[f64; 2]>| {
@@ -107,12 +136,12 @@ impl PersonDetector {
                 flush(&mut run, &mut out);
                 continue;
             }
-            let a = sensor[2] + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
-            let p = [sensor[0] + r * a.cos(), sensor[1] + r * a.sin()];
-            let explained = match self.map.cell_of(p[0], p[1]) {
-                Some((i, j)) => self.field.at(i, j) <= s.unexplained_m + r * s.unexplained_per_m,
-                None => true, // beyond the map: outside the room
-            };
+            let p = [sensor[0] + r * dirs[k][0], sensor[1] + r * dirs[k][1]];
+            let (x, y) = ((p[0] - m.origin_m[0]) * inv, (p[1] - m.origin_m[1]) * inv);
+            // beyond the map is outside the room: explained
+            let explained = !(x >= 0.0 && y >= 0.0 && x < m.width as f64 && y < m.height as f64)
+                || f64::from(self.field[y as usize * m.width + x as usize])
+                    <= s.unexplained_m + r * s.unexplained_per_m;
             if explained {
                 flush(&mut run, &mut out);
                 continue;

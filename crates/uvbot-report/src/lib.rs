@@ -12,6 +12,8 @@
 //! Deterministic: the same missions give the same bytes.
 #![warn(missing_docs)]
 
+mod truth;
+
 use std::fmt::Write as _;
 
 use plotters::prelude::*;
@@ -512,6 +514,8 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
         );
     }
     html.push_str("</table></section>\n");
+    html.push_str(&truth::truth_section(missions));
+    html.push_str(&truth::safety_section(missions));
     html.push_str("<section id=\"maps\"><h2>Top views</h2>\n");
     for m in missions {
         html.push_str(&top_view(scene, m)?);

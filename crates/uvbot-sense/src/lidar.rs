@@ -17,7 +17,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use uvbot_scene::Scene;
 
-use crate::normal as gaussian;
 use crate::Section;
 
 /// The scanner's figures and its mounting on the chassis; every field has a
@@ -183,14 +182,17 @@ impl Lidar {
     /// One noisy scan of given true ranges.
     pub fn noisy(&mut self, truth: &[f64]) -> Scan {
         let s = self.spec;
+        // one uniform and one normal (Ziggurat, rand_distr) per beam; the
+        // spurious reading's range drawn only when there is one
         let ranges_m = truth
             .iter()
             .map(|&r| {
-                let (u, v): (f64, f64) = (self.rng.random(), self.rng.random());
-                let g = gaussian(&mut self.rng);
+                let u: f64 = self.rng.random();
+                let g: f64 = self.rng.sample(rand_distr::StandardNormal);
                 if u < s.p_max_reading || r >= s.max_range_m {
                     s.max_range_m
                 } else if u < s.p_max_reading + s.p_random_reading {
+                    let v: f64 = self.rng.random();
                     s.min_range_m + v * (s.max_range_m - s.min_range_m)
                 } else {
                     let sigma = if r <= s.near_limit_m {

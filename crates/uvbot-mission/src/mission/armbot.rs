@@ -76,17 +76,18 @@ pub(super) fn run_armbot(
     // joint space with every joint at most at its speed limit (and
     // the head no faster than its cap)
     let v = scene.robot.max_head_speed_m_per_s;
-    let mut transit = 0.0;
+    let mut transit_at = vec![0.0; stops.len()];
     for w in plan.arm.segments.windows(2) {
         if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
             let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
-            transit += (gap / v).max(kinematics.path_transit_s(
+            transit_at[w[0].stop] += (gap / v).max(kinematics.path_transit_s(
                 &w[0].joints.q_end(),
                 &w[1].joints.approach,
                 &w[1].joints.q_start(),
             ));
         }
     }
+    let transit: f64 = transit_at.iter().sum();
     let mut per_object = vec![0.0; scene.objects.len()];
     for (c, col) in plan.columns.iter().enumerate() {
         if let crate::Column::Segment(k) = col {
@@ -95,36 +96,67 @@ pub(super) fn run_armbot(
     }
     let uv: f64 = at_stop.iter().sum();
     let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
+    let column_stop: Vec<usize> = plan
+        .columns
+        .iter()
+        .map(|c| match *c {
+            crate::Column::Stop(k) => k,
+            crate::Column::Segment(j) => plan.arm.segments[j].stop,
+        })
+        .collect();
     let truth = match &true_robot {
-        Some(t) => {
-            let column_stop: Vec<usize> = plan
-                .columns
-                .iter()
-                .map(|c| match *c {
-                    crate::Column::Stop(k) => k,
-                    crate::Column::Segment(j) => plan.arm.segments[j].stop,
-                })
-                .collect();
-            Some(truth::evaluate(
+        Some(t) => Some(truth::evaluate(
+            scene,
+            &truth::Evaluation {
+                emitters: &plan.emitters,
+                column_stop: &column_stop,
+                planned: &stops,
+                parked: &driven.parked,
+                dwell: &dwell,
+                uv_s: uv,
+                planned_cards: &card_dose,
+                with_margin: true,
+                points: &plan.points,
+            },
+            &plan_settings.dose,
+            t.summary(),
+            settings.localization_seed,
+        )?),
+        None => None,
+    };
+    let safety = match &true_robot {
+        Some(t) if !scene.people.is_empty() => {
+            let actual: Vec<Option<[f64; 3]>> =
+                driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
+            let true_emitters =
+                truth::moved_emitters(&plan.emitters, &column_stop, &stops, &actual);
+            let lamps = interlock::arm_lamps(
+                &plan.columns,
+                &column_stop,
+                &true_emitters,
+                &dwell,
+                &at_stop,
+                &transit_at,
+            );
+            Some(interlock::run_interlock(
                 scene,
-                &truth::Evaluation {
-                    emitters: &plan.emitters,
-                    column_stop: &column_stop,
-                    planned: &stops,
+                &t.map,
+                t.lidar,
+                &interlock::Timeline {
+                    legs: &driven.legs,
+                    lamps: &lamps,
                     parked: &driven.parked,
+                    true_emitters: &true_emitters,
                     dwell: &dwell,
-                    uv_s: uv,
-                    planned_cards: &card_dose,
-                    with_margin: true,
-                    points: &plan.points,
                 },
                 &plan_settings.dose,
-                t.summary(),
+                &settings.interlock,
                 settings.localization_seed,
             )?)
         }
-        None => None,
+        _ => None,
     };
+    let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     Ok(Mission {
         robot,
         start: room.start,
@@ -136,7 +168,7 @@ pub(super) fn run_armbot(
         uv_time_s: uv,
         drive_time_s: drive_s,
         arm_transit_s: transit,
-        execution_time_s: uv + drive_s + transit,
+        execution_time_s: uv + drive_s + transit + paused,
         object_time_s: scene
             .objects
             .iter()
@@ -182,5 +214,6 @@ pub(super) fn run_armbot(
             driven.missed.iter().filter(|m| **m).count(),
         ),
         truth,
+        safety,
     })
 }

@@ -8,9 +8,17 @@ use super::*;
 /// navigation stack's recovery would).
 pub const LEG_ATTEMPTS: usize = 3;
 
-/// Where the true robot parked, `[x, y, yaw]`, and AMCL's position
-/// covariance `[xx, xy, yy]` and heading variance there.
-pub(super) type Parked = ([f64; 3], ([f64; 3], f64));
+/// Where the true robot parked at a stop, what it believed, and how sure
+/// AMCL was.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Parked {
+    /// The true pose `[x, y, yaw]`.
+    pub(super) truth: [f64; 3],
+    /// The estimate.
+    pub(super) estimate: [f64; 3],
+    /// AMCL's position covariance `[xx, xy, yy]` and heading variance.
+    pub(super) cov: ([f64; 3], f64),
+}
 
 /// The tour as driven.
 pub(super) struct Driven {
@@ -164,7 +172,11 @@ pub(super) fn drive_tour(
             }
         } else if w[1] > 0 {
             if let Some(t) = truth.as_deref_mut() {
-                parked[w[1] - 1] = Some((t.pose, t.covariance()));
+                parked[w[1] - 1] = Some(Parked {
+                    truth: t.pose,
+                    estimate: t.estimate(),
+                    cov: t.covariance(),
+                });
             }
         }
         total += time_s;

@@ -31,6 +31,7 @@ use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress
 mod armbot;
 mod cards;
 mod drive;
+mod interlock;
 mod room;
 mod tower;
 mod truth;
@@ -43,6 +44,7 @@ use tower::run_tower;
 use truth::TrueRobot;
 
 pub use drive::LEG_ATTEMPTS;
+pub use interlock::{InterlockSettings, PersonSafety, Safety, EXPOSURE_LIMIT_J_PER_M2};
 pub use room::{Access, Room};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
 pub use truth::{
@@ -125,6 +127,8 @@ pub struct MissionSettings {
     pub localization: Option<uvbot_localize::OnboardSettings>,
     /// Seed of the sensors' and filters' draws. Default 1.
     pub localization_seed: u64,
+    /// The UV interlock (acts with localization on and people in the scene).
+    pub interlock: InterlockSettings,
 }
 
 impl Default for MissionSettings {
@@ -137,6 +141,7 @@ impl Default for MissionSettings {
             trajectory_every: 5,
             localization: Some(uvbot_localize::OnboardSettings::default()),
             localization_seed: 1,
+            interlock: InterlockSettings::default(),
         }
     }
 }
@@ -252,6 +257,9 @@ pub struct Mission {
     /// With localization simulated: its errors, the cards at the true
     /// poses, the dose margin and its cost.
     pub truth: Option<TruthOutcome>,
+    /// With localization simulated and people in the scene: the interlock's
+    /// account (one entry per person). Its pauses are in ET.
+    pub safety: Option<Safety>,
 }
 
 /// A card below its threshold.

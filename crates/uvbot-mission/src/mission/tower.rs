@@ -151,6 +151,43 @@ pub(super) fn run_tower(
         )?),
         None => None,
     };
+    let safety = match &true_robot {
+        Some(tr) if !scene.people.is_empty() => {
+            let actual: Vec<Option<[f64; 3]>> =
+                driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
+            let true_emitters = super::truth::moved_emitters(&emitters, &order, &stops, &actual);
+            let mut lamps: Vec<super::interlock::StopLamps> = stops
+                .iter()
+                .map(|_| super::interlock::StopLamps {
+                    back: None,
+                    arm: Vec::new(),
+                    uv_s: 0.0,
+                    after_s: 0.0,
+                })
+                .collect();
+            for (c, &k) in order.iter().enumerate() {
+                lamps[k].back = Some((c, true_emitters[c].clone()));
+                lamps[k].uv_s = dwell[c];
+            }
+            Some(super::interlock::run_interlock(
+                scene,
+                &tr.map,
+                tr.lidar,
+                &super::interlock::Timeline {
+                    legs: &driven.legs,
+                    lamps: &lamps,
+                    parked: &driven.parked,
+                    true_emitters: &true_emitters,
+                    dwell: &dwell,
+                },
+                &settings.plan.dose,
+                &settings.interlock,
+                settings.localization_seed,
+            )?)
+        }
+        _ => None,
+    };
+    let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     Ok(Mission {
         robot: RobotKind::Towerbot,
         start: room.start,
@@ -162,7 +199,7 @@ pub(super) fn run_tower(
         uv_time_s: uv,
         drive_time_s: drive_s,
         arm_transit_s: 0.0,
-        execution_time_s: uv + drive_s,
+        execution_time_s: uv + drive_s + paused,
         object_time_s: Vec::new(),
         card_dose_j_per_m2: cards.clone(),
         coverage: cov,
@@ -174,5 +211,6 @@ pub(super) fn run_tower(
         points: points.points.len(),
         card_notes: card_notes(scene, &cards, None, 0),
         truth,
+        safety,
     })
 }

@@ -39,6 +39,10 @@ pub const MAX_MARGIN: f64 = 1.0;
 /// The true robot and its onboard localization.
 pub(super) struct TrueRobot {
     onboard: Onboard,
+    /// The robot's LiDAR map (belief).
+    pub(super) map: GridMap,
+    /// Its scanner.
+    pub(super) lidar: uvbot_sense::LidarSpec,
     /// The true pose.
     pub(super) pose: [f64; 3],
     dt_s: f64,
@@ -61,6 +65,8 @@ impl TrueRobot {
         let p = [start.x_m, start.y_m, start.yaw_rad];
         TrueRobot {
             onboard: Onboard::new(scene, &map, p, s, seed),
+            map,
+            lidar: s.lidar,
             pose: p,
             dt_s,
             errors_m: Vec::new(),
@@ -93,6 +99,11 @@ impl TrueRobot {
                 next[2],
             ));
         }
+    }
+
+    /// The robot's estimate now.
+    pub(super) fn estimate(&self) -> [f64; 3] {
+        self.onboard.estimate()
     }
 
     /// AMCL's position covariance now `[σ_xx, σ_xy, σ_yy]` and heading variance.
@@ -390,11 +401,11 @@ pub(super) fn evaluate(
         with_margin,
         points: _,
     } = *ev;
-    let actual: Vec<Option<[f64; 3]>> = parked.iter().map(|p| p.map(|(a, _)| a)).collect();
+    let actual: Vec<Option<[f64; 3]>> = parked.iter().map(|p| p.map(|q| q.truth)).collect();
     let actual = actual.as_slice();
     let believed_cov: Vec<([f64; 3], f64)> = parked
         .iter()
-        .map(|p| p.map_or(([0.0; 3], 0.0), |(_, c)| c))
+        .map(|p| p.map_or(([0.0; 3], 0.0), |q| q.cov))
         .collect();
     let true_emitters = moved_emitters(emitters, column_stop, planned, actual);
     let true_cards = crate::card_doses(scene, &true_emitters, dwell, dose)?;
@@ -605,7 +616,14 @@ mod tests {
         let cov = ([0.15f64.powi(2), 0.0, 0.15f64.powi(2)], 0.05f64.powi(2));
         let parked: Vec<Option<super::super::drive::Parked>> = planned
             .iter()
-            .map(|p| Some(([p.x_m, p.y_m, p.yaw_rad], cov)))
+            .map(|p| {
+                let at = [p.x_m, p.y_m, p.yaw_rad];
+                Some(super::super::drive::Parked {
+                    truth: at,
+                    estimate: at,
+                    cov,
+                })
+            })
             .collect();
         let stats = LocalizationStats {
             error_mean_m: 0.0,

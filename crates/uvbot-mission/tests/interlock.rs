@@ -1,0 +1,92 @@
+//! The UV interlock on a mission: a nurse walks into the clinic at 600 s,
+//! stands a minute and leaves. Armbot-H finds her in its own scans, turns
+//! every lamp off at that tick, resumes 30 s after she has gone, makes the
+//! dose up; her exposure stays far under the limit; the same seed gives
+//! the same account.
+#![allow(clippy::unwrap_used)]
+
+use std::path::Path;
+
+use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+
+fn clinic_with_nurse() -> uvbot_scene::Scene {
+    let mut src = uvbot_scene::builtin_source("clinic-room")
+        .unwrap()
+        .to_string();
+    src.push_str(
+        r#"
+[[people]]
+id = "nurse"
+path = [
+  { t_s = 600, position_m = [1.0, 0.3] },
+  { t_s = 603, position_m = [1.0, 1.9] },
+  { t_s = 663, position_m = [1.0, 1.9] },
+  { t_s = 666, position_m = [1.0, 0.3] },
+]
+"#,
+    );
+    let mut s = uvbot_scene::parse_scene(&src, "clinic-nurse.toml", Path::new(".")).unwrap();
+    s.points_per_m2 = 40.0;
+    s
+}
+
+#[test]
+fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
+    let scene = clinic_with_nurse();
+    let room = Room::new(&scene).unwrap();
+    let settings = MissionSettings::default();
+    let m = run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
+    let s = m
+        .safety
+        .as_ref()
+        .expect("people in the scene: the interlock reports");
+    assert_eq!(s.people.len(), 1);
+    let p = &s.people[0];
+    assert_eq!((p.entered_s, p.left_s), (600.0, 666.0));
+    let detected = p.detected_s.expect("seen");
+    assert!(
+        (600.0..=601.0).contains(&detected),
+        "detected at {detected} s"
+    );
+    assert_eq!(
+        p.lamps_off_s,
+        Some(detected),
+        "lamps off at the tick of detection"
+    );
+    let tick = settings.interlock.tick_s;
+    let resumed = p.resumed_s.expect("resumed");
+    assert!(
+        resumed >= 666.0 + settings.interlock.resume_after_s - tick && resumed <= 666.0 + 32.0,
+        "resumed at {resumed} s"
+    );
+    assert!(
+        p.exposure_mj_per_cm2 > 0.0 && p.exposure_mj_per_cm2 < 0.1 * p.limit_mj_per_cm2,
+        "{p:?}"
+    );
+    assert_eq!(s.false_alarms, 0);
+    assert_eq!(s.pauses.len(), 1);
+    assert!(
+        (s.paused_s - (resumed - detected)).abs() < 2.0 * tick,
+        "{s:?}"
+    );
+    // the pause is in ET; the dose is the plan's (made up)
+    assert!(
+        (m.execution_time_s - (m.uv_time_s + m.drive_time_s + m.arm_transit_s + s.paused_s)).abs()
+            < 1e-6
+    );
+    let t = m.truth.as_ref().unwrap();
+    assert_eq!(t.coverage.hcr_percent(), m.coverage.hcr_percent());
+    // the same seed, the same account
+    let again = run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
+    assert_eq!(
+        serde_json::to_string(&m.safety).unwrap(),
+        serde_json::to_string(&again.safety).unwrap()
+    );
+    // without localization nothing is watched (belief is truth, no sensors)
+    let off = MissionSettings {
+        localization: None,
+        ..MissionSettings::default()
+    };
+    let m = run(&scene, &room, RobotKind::Towerbot, &off, &()).unwrap();
+    assert!(m.safety.is_none() && m.truth.is_none());
+}
