@@ -112,6 +112,27 @@ fn sensing() -> Result<()> {
         settings.max_beams,
         1e3 * secs / updates as f64
     );
+    // the interlock's watch at a stop: the room's ranges cached, a person's
+    // legs cast, noise drawn, the detector run (one control tick)
+    let lmap = uvbot_localize::lidar_map(&lidar.section, 0.05);
+    let mut det =
+        uvbot_localize::PersonDetector::new(&lmap, uvbot_localize::DetectorSettings::default());
+    let still = lidar.static_ranges(start);
+    let body = uvbot_sense::legs([2.0, 2.5], 0.0);
+    let sensor = lidar.sensor_pose(start);
+    let ticks = 20_000;
+    let t = Instant::now();
+    let mut seen = 0;
+    for _ in 0..ticks {
+        let ranges = lidar.with_people(start, &still, &body);
+        let scan = lidar.noisy(&ranges);
+        seen += usize::from(det.update(sensor, &scan));
+    }
+    let secs = t.elapsed().as_secs_f64();
+    println!(
+        "Interlock watch: {ticks} ticks (1 081 beams, one person) in {secs:.2} s → {:.1} µs per tick; person confirmed on {seen} of them",
+        1e6 * secs / ticks as f64
+    );
     Ok(())
 }
 

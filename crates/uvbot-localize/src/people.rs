@@ -13,10 +13,12 @@ use uvbot_sense::Scan;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectorSettings {
     /// An end point this far from every occupied cell is unexplained, m.
-    /// Default 0.15 (three map cells; a few times the localization error).
+    /// Default 0.2 (four map cells; three times the localization error's
+    /// 95th percentile on the missions). A person closer than this to a
+    /// wall or a piece of furniture is not told apart from it.
     pub unexplained_m: f64,
     /// … plus this much per metre of range (a heading error moves far end
-    /// points more), rad. Default 0.035 (2°).
+    /// points more), rad. Default 0.05 (3°).
     pub unexplained_per_m: f64,
     /// Consecutive unexplained points closer than this form one cluster, m.
     /// Default 0.15.
@@ -39,8 +41,8 @@ pub struct DetectorSettings {
 impl Default for DetectorSettings {
     fn default() -> Self {
         DetectorSettings {
-            unexplained_m: 0.15,
-            unexplained_per_m: 0.035,
+            unexplained_m: 0.2,
+            unexplained_per_m: 0.05,
             cluster_gap_m: 0.15,
             min_points: 3,
             max_width_m: 0.8,

@@ -1,5 +1,5 @@
 //! People found in the scans: no person where there is none (many seeded
-//! poses, the estimate a few centimetres off), and a person standing in
+//! poses, the estimate a few centimetres and tenths of a degree off), and a person standing in
 //! view found within two scans, where they stand.
 #![allow(clippy::unwrap_used)]
 
@@ -37,11 +37,12 @@ fn no_person_is_seen_where_there_is_none() {
         let mut false_alarms = 0;
         for _ in 0..300 {
             let truth = free_pose(&plan, &mut rng, 0.45);
-            // the robot believes itself a few centimetres and a degree off
+            // the robot believes itself off by σ 3 cm and 0.6° (AMCL's error on
+            // the missions: p95 6 cm and 0.6°)
             let est_chassis = [
                 truth[0] + 0.03 * normal(&mut rng),
                 truth[1] + 0.03 * normal(&mut rng),
-                truth[2] + 0.017 * normal(&mut rng),
+                truth[2] + 0.6f64.to_radians() * normal(&mut rng),
             ];
             let sensor = lidar.sensor_pose(est_chassis);
             let mut det = PersonDetector::new(&map, DetectorSettings::default());
