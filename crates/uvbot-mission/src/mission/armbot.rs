@@ -56,37 +56,8 @@ pub(super) fn run_armbot(
             plan.card_dose_j_per_m2.clone(),
         )
     };
-    // lamps-on time per stop: the stop column where there is one
-    // (the arm sweeps inside it), else the arm's dwell there
-    let mut at_stop = vec![0.0; stops.len()];
-    let has_stops = plan
-        .columns
-        .iter()
-        .any(|c| matches!(c, crate::Column::Stop(_)));
-    for (c, col) in plan.columns.iter().enumerate() {
-        match *col {
-            crate::Column::Stop(k) => at_stop[k] = dwell[c],
-            crate::Column::Segment(j) if !has_stops => {
-                at_stop[plan.arm.segments[j].stop] += dwell[c]
-            }
-            crate::Column::Segment(_) => {}
-        }
-    }
-    // arm transit: between consecutive segments at the same stop, in
-    // joint space with every joint at most at its speed limit (and
-    // the head no faster than its cap)
-    let v = scene.robot.max_head_speed_m_per_s;
-    let mut transit_at = vec![0.0; stops.len()];
-    for w in plan.arm.segments.windows(2) {
-        if w[0].stop == w[1].stop && !driven.missed[w[0].stop] {
-            let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
-            transit_at[w[0].stop] += (gap / v).max(kinematics.path_transit_s(
-                &w[0].joints.q_end(),
-                &w[1].joints.approach,
-                &w[1].joints.q_start(),
-            ));
-        }
-    }
+    let at_stop = lamps_on_per_stop(&plan, &dwell);
+    let transit_at = transit_per_stop(scene, &plan, &kinematics, &driven.missed);
     let transit: f64 = transit_at.iter().sum();
     let mut per_object = vec![0.0; scene.objects.len()];
     for (c, col) in plan.columns.iter().enumerate() {
@@ -96,65 +67,23 @@ pub(super) fn run_armbot(
     }
     let uv: f64 = at_stop.iter().sum();
     let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
-    let column_stop: Vec<usize> = plan
-        .columns
-        .iter()
-        .map(|c| match *c {
-            crate::Column::Stop(k) => k,
-            crate::Column::Segment(j) => plan.arm.segments[j].stop,
-        })
-        .collect();
-    let truth = match &true_robot {
-        Some(t) => Some(truth::evaluate(
-            scene,
-            &truth::Evaluation {
-                emitters: &plan.emitters,
-                column_stop: &column_stop,
-                planned: &stops,
-                parked: &driven.parked,
-                dwell: &dwell,
-                uv_s: uv,
-                planned_cards: &card_dose,
-                with_margin: true,
-                points: &plan.points,
-            },
-            &plan_settings.dose,
-            t.summary(),
-            settings.localization_seed,
-        )?),
-        None => None,
-    };
-    let safety = match &true_robot {
-        Some(t) if !scene.people.is_empty() => {
-            let actual: Vec<Option<[f64; 3]>> =
-                driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
-            let true_emitters =
-                truth::moved_emitters(&plan.emitters, &column_stop, &stops, &actual);
-            let lamps = interlock::arm_lamps(
-                &plan.columns,
-                &column_stop,
-                &true_emitters,
-                &dwell,
-                &at_stop,
-                &transit_at,
-            );
-            Some(interlock::run_interlock(
+    let (truth, safety) = match &true_robot {
+        Some(t) => {
+            let (truth, safety) = at_the_true_pose(
                 scene,
-                &t.map,
-                t.lidar,
-                &interlock::Timeline {
-                    legs: &driven.legs,
-                    lamps: &lamps,
-                    parked: &driven.parked,
-                    true_emitters: &true_emitters,
-                    dwell: &dwell,
-                },
-                &plan_settings.dose,
-                &settings.interlock,
-                settings.localization_seed,
-            )?)
+                &plan,
+                &plan_settings,
+                &stops,
+                &driven,
+                &dwell,
+                &card_dose,
+                (&at_stop, &transit_at),
+                t,
+                settings,
+            )?;
+            (Some(truth), safety)
         }
-        _ => None,
+        None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     Ok(Mission {
@@ -216,4 +145,120 @@ pub(super) fn run_armbot(
         truth,
         safety,
     })
+}
+
+/// Lamps-on time per stop: the stop column where there is one (the arm
+/// sweeps inside it), else the arm's dwell there.
+fn lamps_on_per_stop(plan: &crate::Plan, dwell: &[f64]) -> Vec<f64> {
+    let mut at_stop = vec![0.0; plan.arm.stops.len()];
+    let has_stops = plan
+        .columns
+        .iter()
+        .any(|c| matches!(c, crate::Column::Stop(_)));
+    for (c, col) in plan.columns.iter().enumerate() {
+        match *col {
+            crate::Column::Stop(k) => at_stop[k] = dwell[c],
+            crate::Column::Segment(j) if !has_stops => {
+                at_stop[plan.arm.segments[j].stop] += dwell[c]
+            }
+            crate::Column::Segment(_) => {}
+        }
+    }
+    at_stop
+}
+
+/// Arm transit per stop: between consecutive segments at the same stop, in
+/// joint space with every joint at most at its speed limit (and the head no
+/// faster than its cap); none at stops not reached.
+fn transit_per_stop(
+    scene: &Scene,
+    plan: &crate::Plan,
+    kinematics: &uvbot_arm::Arm,
+    missed: &[bool],
+) -> Vec<f64> {
+    let v = scene.robot.max_head_speed_m_per_s;
+    let mut transit_at = vec![0.0; plan.arm.stops.len()];
+    for w in plan.arm.segments.windows(2) {
+        if w[0].stop == w[1].stop && !missed[w[0].stop] {
+            let gap = (w[1].start.translation.vector - w[0].end.translation.vector).norm();
+            transit_at[w[0].stop] += (gap / v).max(kinematics.path_transit_s(
+                &w[0].joints.q_end(),
+                &w[1].joints.approach,
+                &w[1].joints.q_start(),
+            ));
+        }
+    }
+    transit_at
+}
+
+/// The mission at the true poses (cards, area, margin) and, with people in
+/// the scene, the interlock's account.
+#[allow(clippy::too_many_arguments)]
+fn at_the_true_pose(
+    scene: &Scene,
+    plan: &crate::Plan,
+    plan_settings: &PlanSettings,
+    stops: &[Pose2],
+    driven: &super::drive::Driven,
+    dwell: &[f64],
+    card_dose: &[f64],
+    (at_stop, transit_at): (&[f64], &[f64]),
+    t: &TrueRobot,
+    settings: &MissionSettings,
+) -> Result<(TruthOutcome, Option<Safety>), MissionError> {
+    let column_stop: Vec<usize> = plan
+        .columns
+        .iter()
+        .map(|c| match *c {
+            crate::Column::Stop(k) => k,
+            crate::Column::Segment(j) => plan.arm.segments[j].stop,
+        })
+        .collect();
+    let uv: f64 = at_stop.iter().sum();
+    let truth = truth::evaluate(
+        scene,
+        &truth::Evaluation {
+            emitters: &plan.emitters,
+            column_stop: &column_stop,
+            planned: stops,
+            parked: &driven.parked,
+            dwell,
+            uv_s: uv,
+            planned_cards: card_dose,
+            with_margin: true,
+            points: &plan.points,
+        },
+        &plan_settings.dose,
+        t.summary(),
+        settings.localization_seed,
+    )?;
+    if scene.people.is_empty() {
+        return Ok((truth, None));
+    }
+    let actual: Vec<Option<[f64; 3]>> = driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
+    let true_emitters = truth::moved_emitters(&plan.emitters, &column_stop, stops, &actual);
+    let lamps = interlock::arm_lamps(
+        &plan.columns,
+        &column_stop,
+        &true_emitters,
+        dwell,
+        at_stop,
+        transit_at,
+    );
+    let safety = interlock::run_interlock(
+        scene,
+        &t.map,
+        t.lidar,
+        &interlock::Timeline {
+            legs: &driven.legs,
+            lamps: &lamps,
+            parked: &driven.parked,
+            true_emitters: &true_emitters,
+            dwell,
+        },
+        &plan_settings.dose,
+        &settings.interlock,
+        settings.localization_seed,
+    )?;
+    Ok((truth, Some(safety)))
 }

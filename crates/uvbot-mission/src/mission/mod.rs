@@ -29,6 +29,7 @@ use uvbot_scene::Scene;
 use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress};
 
 mod armbot;
+mod belief;
 mod cards;
 mod drive;
 mod interlock;
@@ -37,20 +38,18 @@ mod tower;
 mod truth;
 
 use armbot::run_armbot;
+use belief::TrueRobot;
 use cards::{card_notes, coverage};
 use drive::drive_tour;
 use room::{inaccessible, pose2};
 use tower::run_tower;
-use truth::TrueRobot;
 
+pub use belief::LocalizationStats;
 pub use drive::LEG_ATTEMPTS;
 pub use interlock::{InterlockSettings, PersonSafety, Safety, EXPOSURE_LIMIT_J_PER_M2};
 pub use room::{Access, Room};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
-pub use truth::{
-    AreaAtTruth, CardCoverage, LocalizationStats, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS,
-    MAX_MARGIN,
-};
+pub use truth::{AreaAtTruth, CardCoverage, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};
 
 /// The robots compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -2,13 +2,7 @@
 //! the robot's estimate; the simulator moves the true robot; every dose is
 //! evaluated where the lamps truly were.
 //!
-//! **Closed loop.** The controller's poses (a leg's trajectory, backing
-//! out, a retrace) are what it makes its *estimate* follow: each control
-//! step it commands the motion from its current estimate to the next
-//! pose, the true robot makes that motion, and the onboard stack
-//! ([`Onboard`]: LiDAR, odometry, gyro, EKF, AMCL) senses it and updates
-//! the estimate. The true pose drifts from the believed one by the
-//! localization error.
+//! (The closed loop that produces the true poses is in [`super::belief`].)
 //!
 //! **Dose at the true pose.** The arm runs its planned joint motion
 //! relative to the base, so a stop's lamps truly are where the plan put
@@ -26,165 +20,14 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use uvbot_core::Isometry3;
-use uvbot_localize::replay::{between, compose};
-use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
 
+use super::belief::LocalizationStats;
 use super::*;
 
 /// Draws of pose errors for the margin.
 pub const MARGIN_DRAWS: usize = 16;
 /// The largest margin applied (dwell × 2).
 pub const MAX_MARGIN: f64 = 1.0;
-
-/// The true robot and its onboard localization.
-pub(super) struct TrueRobot {
-    onboard: Onboard,
-    /// The robot's LiDAR map (belief).
-    pub(super) map: GridMap,
-    /// Its scanner.
-    pub(super) lidar: uvbot_sense::LidarSpec,
-    /// The true pose.
-    pub(super) pose: [f64; 3],
-    dt_s: f64,
-    errors_m: Vec<f64>,
-    heading_errors_rad: Vec<f64>,
-    lost_steps: usize,
-    contacts: usize,
-}
-
-impl TrueRobot {
-    pub(super) fn new(
-        scene: &Scene,
-        start: Pose2,
-        s: &OnboardSettings,
-        seed: u64,
-        dt_s: f64,
-    ) -> Self {
-        let section = uvbot_sense::Section::of(scene, s.lidar.mount_height_m);
-        let map = uvbot_localize::lidar_map(&section, s.map_resolution_m);
-        let p = [start.x_m, start.y_m, start.yaw_rad];
-        TrueRobot {
-            onboard: Onboard::new(scene, &map, p, s, seed),
-            map,
-            lidar: s.lidar,
-            pose: p,
-            dt_s,
-            errors_m: Vec::new(),
-            heading_errors_rad: Vec::new(),
-            lost_steps: 0,
-            contacts: 0,
-        }
-    }
-
-    /// The controller drives its estimate along `believed` (its first pose
-    /// is where it thinks it is now) with Kanayama's tracking law, a twist
-    /// per control step (a differential drive cannot move sideways).
-    pub(super) fn follow(&mut self, believed: &[Pose2], room: &Room) {
-        for w in believed.windows(2) {
-            let (b0, b1) = (pose3(&w[0]), pose3(&w[1]));
-            let est = self.onboard.estimate();
-            let next = compose(self.pose, track(est, b0, b1, self.dt_s));
-            let est = self.onboard.step(self.pose, next, self.dt_s);
-            self.pose = next;
-            self.errors_m
-                .push((est[0] - next[0]).hypot(est[1] - next[1]));
-            self.heading_errors_rad
-                .push(uvbot_core::wrap_angle(est[2] - next[2]).abs());
-            self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
-            self.contacts += usize::from(room.footprint.collides(
-                &room.map,
-                &room.field,
-                next[0],
-                next[1],
-                next[2],
-            ));
-        }
-    }
-
-    /// The robot's estimate now.
-    pub(super) fn estimate(&self) -> [f64; 3] {
-        self.onboard.estimate()
-    }
-
-    /// AMCL's position covariance now `[σ_xx, σ_xy, σ_yy]` and heading variance.
-    pub(super) fn covariance(&self) -> ([f64; 3], f64) {
-        let (c, _) = self.onboard.confidence();
-        ([c[0], c[1], c[4]], c[8])
-    }
-
-    pub(super) fn summary(&self) -> LocalizationStats {
-        let q = |v: &[f64], f: f64| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            v.get(((v.len() as f64 * f) as usize).min(v.len().saturating_sub(1)))
-                .copied()
-                .unwrap_or(0.0)
-        };
-        let n = self.errors_m.len().max(1) as f64;
-        LocalizationStats {
-            error_mean_m: self.errors_m.iter().sum::<f64>() / n,
-            error_p95_m: q(&self.errors_m, 0.95),
-            error_max_m: q(&self.errors_m, 1.0),
-            heading_error_p95_rad: q(&self.heading_errors_rad, 0.95),
-            control_steps: self.errors_m.len(),
-            lost_steps: self.lost_steps,
-            contacts: self.contacts,
-            amcl_updates: self.onboard.updates(),
-        }
-    }
-}
-
-fn pose3(p: &Pose2) -> [f64; 3] {
-    [p.x_m, p.y_m, p.yaw_rad]
-}
-
-/// Tracking gains of [`track`] (after Kanayama et al. 1990): `k_x` 1/s,
-/// `k_y` 1/m², `k_θ` 1/m, and `k_w` 1/s for turning on the spot.
-const GAINS: [f64; 4] = [5.0, 25.0, 10.0, 2.0];
-
-/// The motion (in the robot's frame) of one control step of Kanayama's
-/// tracking law: the reference moves from `b0` to `b1` in `dt_s`; the
-/// robot, at `est`, drives the arc of `v = v_r cos e_θ + k_x e_x`,
-/// `ω = ω_r + v_r k_y e_y + (|v_r| k_θ + k_w) sin e_θ` for the error `e`
-/// of `b0` (where it should be now) seen from `est` (`|v_r|`: the heading term keeps its sign when
-/// backing up; `k_w`: heading is held while turning on the spot; limits
-/// ±1 m/s, ±3 rad/s).
-pub(super) fn track(est: [f64; 3], b0: [f64; 3], b1: [f64; 3], dt_s: f64) -> [f64; 3] {
-    let r = between(b0, b1);
-    let (v_r, w_r) = (r[0] / dt_s, r[2] / dt_s);
-    let e = between(est, b0);
-    let [kx, ky, kt, kw] = GAINS;
-    let v = (v_r * e[2].cos() + kx * e[0]).clamp(-1.0, 1.0);
-    let w = (w_r + v_r * ky * e[1] + (v_r.abs() * kt + kw) * e[2].sin()).clamp(-3.0, 3.0);
-    let (d, th) = (v * dt_s, w * dt_s);
-    if th.abs() < 1e-9 {
-        [d, 0.0, 0.0]
-    } else {
-        [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
-    }
-}
-
-/// Localization along a mission.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct LocalizationStats {
-    /// Position error of the estimate, mean over control steps, m.
-    pub error_mean_m: f64,
-    /// … its 95th percentile, m.
-    pub error_p95_m: f64,
-    /// … its largest, m.
-    pub error_max_m: f64,
-    /// Heading error, 95th percentile, rad.
-    pub heading_error_p95_rad: f64,
-    /// Control steps driven.
-    pub control_steps: usize,
-    /// Steps at which AMCL called itself lost.
-    pub lost_steps: usize,
-    /// Steps at which the true footprint overlapped an obstacle of the map
-    /// (the robot believed it clear).
-    pub contacts: usize,
-    /// AMCL updates.
-    pub amcl_updates: usize,
-}
 
 /// Cards at or above their thresholds.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -478,54 +321,6 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use rand::Rng;
-
-    /// A reference path: `n` steps of the arc (v, ω) from `p`.
-    fn reference(p: [f64; 3], v: f64, w: f64, dt: f64, n: usize) -> Vec<[f64; 3]> {
-        let mut out = vec![p];
-        for _ in 0..n {
-            let last = out[out.len() - 1];
-            let (d, th) = (v * dt, w * dt);
-            let step = if th.abs() < 1e-12 {
-                [d, 0.0, 0.0]
-            } else {
-                [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
-            };
-            out.push(compose(last, step));
-        }
-        out
-    }
-
-    #[test]
-    fn tracking_pulls_any_small_offset_onto_the_path_forward_and_backward() {
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let dt = 0.1;
-        for case in 0..200 {
-            let v = if case % 2 == 0 { 0.3 } else { -0.2 };
-            let w = rng.random_range(-0.4..0.4);
-            let path = reference([0.0, 0.0, rng.random_range(-3.0..3.0)], v, w, dt, 150);
-            let mut est = [
-                path[0][0] + rng.random_range(-0.05..0.05),
-                path[0][1] + rng.random_range(-0.05..0.05),
-                path[0][2] + rng.random_range(-0.1..0.1),
-            ];
-            for pair in path.windows(2) {
-                est = compose(est, track(est, pair[0], pair[1], dt));
-            }
-            let end = path[path.len() - 1];
-            let e = between(end, est);
-            assert!(
-                e[0].hypot(e[1]) < 0.01 && e[2].abs() < 0.01,
-                "case {case} (v {v}, ω {w:.2}): {e:?}"
-            );
-        }
-        // turning on the spot holds the heading too
-        let path = reference([1.0, 1.0, 0.0], 0.0, 0.8, dt, 60);
-        let mut est = [1.0, 1.0, 0.1];
-        for pair in path.windows(2) {
-            est = compose(est, track(est, pair[0], pair[1], dt));
-        }
-        assert!(uvbot_core::wrap_angle(est[2] - path[60][2]).abs() < 0.01);
-    }
 
     #[test]
     fn moved_emitters_are_the_emitters_built_at_the_true_pose() {
