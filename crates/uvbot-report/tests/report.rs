@@ -28,6 +28,17 @@ fn report_is_self_contained_with_labelled_plots() {
     ] {
         assert!(!html.contains(bad), "report refers to {bad}");
     }
+    // localization is on by default: the true-pose table, one row per robot;
+    // no people in the clinic: no interlock section
+    let truth = html
+        .split("<section id=\"truth\">")
+        .nth(1)
+        .expect("truth section");
+    let truth = truth.split("</section>").next().unwrap();
+    for m in &missions {
+        assert!(truth.contains(&format!("<tr><td>{}</td>", m.robot.name())));
+    }
+    assert!(!html.contains("<section id=\"safety\">"));
     for id in ["table", "maps", "cards", "objects", "timeline"] {
         assert!(
             html.contains(&format!("<section id=\"{id}\">")),
