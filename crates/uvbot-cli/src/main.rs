@@ -406,7 +406,7 @@ fn print_summary(
         );
     }
     println!(
-        "wrote          {}/{{plan.json, points.csv, cards.csv}}",
+        "wrote          {}/{{plan.json, points.csv, points.ply, cards.csv}}",
         out.display()
     );
 }

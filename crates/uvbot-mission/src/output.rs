@@ -223,7 +223,98 @@ struct PlanFile<'a> {
     segments: Vec<SegmentOut>,
 }
 
-/// Writes `plan.json`, `points.csv` and `cards.csv` into `dir` (created).
+/// The surface points as a binary little-endian PLY (Open3D, CloudCompare
+/// and MeshLab open it): `x y z nx ny nz` (float, m), `dose_mj_per_cm2`
+/// and `target_mj_per_cm2` (float), `status` (uchar: 0 met, 1 short,
+/// 2 unreachable), `object` (int, the scene's object index), `hotspot`
+/// (uchar) and `red green blue` (uchar: green met, orange short, red
+/// unreachable).
+pub fn write_points_ply(
+    scene: &Scene,
+    plan: &Plan,
+    unreachable: &[bool],
+    path: &Path,
+) -> std::io::Result<()> {
+    use ply_rs_bw::ply::{
+        Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
+        ScalarType,
+    };
+    let mut ply = Ply::<DefaultElement>::new();
+    ply.header.encoding = Encoding::BinaryLittleEndian;
+    ply.header.comments.push(format!(
+        "uvbot plan of {}: planned UV-C dose per surface point",
+        scene.name
+    ));
+    let mut vertex = ElementDef::new("vertex".to_string());
+    let scalar =
+        |name: &str, t: ScalarType| PropertyDef::new(name.to_string(), PropertyType::Scalar(t));
+    for name in [
+        "x",
+        "y",
+        "z",
+        "nx",
+        "ny",
+        "nz",
+        "dose_mj_per_cm2",
+        "target_mj_per_cm2",
+    ] {
+        vertex.properties.add(scalar(name, ScalarType::Float));
+    }
+    vertex.properties.add(scalar("status", ScalarType::UChar));
+    vertex.properties.add(scalar("object", ScalarType::Int));
+    for name in ["hotspot", "red", "green", "blue"] {
+        vertex.properties.add(scalar(name, ScalarType::UChar));
+    }
+    ply.header.elements.add(vertex);
+    let points: Vec<DefaultElement> = plan
+        .points
+        .points
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            // + 0.0: no negative zero in the files
+            let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0;
+            let target = dose_mj_per_cm2(p.target_j_per_m2);
+            let status: u8 = if unreachable[k] {
+                2
+            } else if dose >= target * (1.0 - 1e-6) {
+                0
+            } else {
+                1
+            };
+            let rgb = [[40, 170, 60], [240, 150, 30], [210, 30, 30]][status as usize];
+            let mut e = DefaultElement::new();
+            let f = |v: f64| Property::Float(v as f32);
+            for (name, v) in [
+                ("x", p.position_m.x),
+                ("y", p.position_m.y),
+                ("z", p.position_m.z),
+                ("nx", p.normal.x),
+                ("ny", p.normal.y),
+                ("nz", p.normal.z),
+                ("dose_mj_per_cm2", dose),
+                ("target_mj_per_cm2", target),
+            ] {
+                e.insert(name.to_string(), f(v));
+            }
+            e.insert("status".to_string(), Property::UChar(status));
+            e.insert("object".to_string(), Property::Int(p.object as i32));
+            e.insert("hotspot".to_string(), Property::UChar(u8::from(p.hotspot)));
+            for (name, c) in ["red", "green", "blue"].iter().zip(rgb) {
+                e.insert(name.to_string(), Property::UChar(c));
+            }
+            e
+        })
+        .collect();
+    ply.payload.insert("vertex".to_string(), points);
+    ply.make_consistent()
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let mut bytes = Vec::new();
+    ply_rs_bw::writer::Writer::new().write_ply(&mut bytes, &mut ply)?;
+    uvbot_core::write_atomic(path, &bytes)
+}
+
+/// Writes `plan.json`, `points.csv`, `points.ply` and `cards.csv` into `dir` (created).
 pub fn write_plan(
     scene: &Scene,
     plan: &Plan,
@@ -282,7 +373,8 @@ pub fn write_plan(
     }
     let mut csv = String::from("x_m,y_m,z_m,nx,ny,nz,area_m2,object,hotspot,target_mj_per_cm2,planned_dose_mj_per_cm2,status\n");
     for (k, p) in plan.points.points.iter().enumerate() {
-        let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]);
+        // + 0.0: no negative zero in the files
+        let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0;
         let target = dose_mj_per_cm2(p.target_j_per_m2);
         let status = if unreachable[k] {
             "unreachable"
@@ -309,6 +401,7 @@ pub fn write_plan(
         );
     }
     uvbot_core::write_atomic(&dir.join("points.csv"), csv.as_bytes())?;
+    write_points_ply(scene, plan, &unreachable, &dir.join("points.ply"))?;
 
     let hcr = dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2);
     let ocr = dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2);
