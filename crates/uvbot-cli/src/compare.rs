@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use uvbot_core::format_mm_ss;
+use uvbot_core::format_duration;
 use uvbot_mission::mission::{self, Mission, MissionSettings, RobotKind, Room};
 use uvbot_mission::Progress;
 use uvbot_nav::dwa::LegStatus;
@@ -32,7 +32,7 @@ pub fn run(
         scene.name, room.start.x_m, room.start.y_m
     );
     println!(
-        "{:<10} {:>7} {:>7} {:>8}   {:>8} {:>8} {:>8} {:>6} {:>9} {:>9}  legs",
+        "{:<10} {:>7} {:>7} {:>11}   {:>11} {:>11} {:>11} {:>6} {:>9} {:>9}  legs",
         "robot", "HCR", "OCR", "ET", "UV", "drive", "arm", "stops", "hot area", "all area"
     );
     for m in &missions {
@@ -45,14 +45,14 @@ pub fn run(
             .map(|l| format!("{}→{} {:?} after {}", l.from, l.to, l.status, l.attempts))
             .collect();
         println!(
-            "{:<10} {:>6.1}% {:>6.1}% {:>8}   {:>8} {:>8} {:>8} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
+            "{:<10} {:>6.1}% {:>6.1}% {:>11}   {:>11} {:>11} {:>11} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
             m.robot.name(),
             c.hcr_percent(),
             c.ocr_percent(),
-            format_mm_ss(m.execution_time_s),
-            format_mm_ss(m.uv_time_s),
-            format_mm_ss(m.drive_time_s),
-            format_mm_ss(m.arm_transit_s),
+            format_duration(m.execution_time_s),
+            format_duration(m.uv_time_s),
+            format_duration(m.drive_time_s),
+            format_duration(m.arm_transit_s),
             m.stops.len(),
             100.0 * c.hotspot_area_share,
             100.0 * c.area_share,
@@ -133,7 +133,7 @@ fn print_truth(missions: &[Mission]) {
     }
     println!("-- at the true pose (the robot drove on its AMCL estimate) --");
     println!(
-        "{:<10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>15} {:>7}   {:>7} {:>7} {:>7} {:>9}",
+        "{:<10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>15} {:>7}   {:>7} {:>7} {:>7} {:>12}",
         "robot",
         "err mean",
         "err p95",
@@ -155,12 +155,12 @@ fn print_truth(missions: &[Mission]) {
             format!("{:>7} {:>7} {:>7} {:>9}", "—", "", "", "")
         } else {
             format!(
-                "{:>6.1}%{} {:>6.1}% {:>6.1}% {:>9}",
+                "{:>6.1}%{} {:>6.1}% {:>6.1}% {:>12}",
                 100.0 * t.margin,
                 if t.margin_capped { "!" } else { " " },
                 t.coverage_with_margin.hcr_percent(),
                 t.coverage_with_margin.ocr_percent(),
-                format!("+{}", format_mm_ss(t.margin_cost_s))
+                format!("+{}", format_duration(t.margin_cost_s))
             )
         };
         println!(
@@ -209,7 +209,7 @@ fn print_safety(missions: &[Mission]) {
             "{:<10} lamps off {} time(s), {} added to ET; {} false alarm(s); without the make-up HCR {:.1} %, OCR {:.1} %{}",
             m.robot.name(),
             s.pauses.len(),
-            format_mm_ss(s.paused_s),
+            format_duration(s.paused_s),
             s.false_alarms,
             s.hcr_without_makeup_percent,
             s.ocr_without_makeup_percent,

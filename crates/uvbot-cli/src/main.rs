@@ -11,7 +11,7 @@ use std::sync::Mutex;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
+use uvbot_core::{dose_mj_per_cm2, format_duration};
 use uvbot_mission::{output, PlanSettings, Progress};
 use uvbot_optimize::DwellStatus;
 
@@ -319,25 +319,44 @@ fn print_summary(
         "LP             {} active rows, {} in the last LP, {} rounds, {} IPM iterations, {:.2} s",
         s.lp_active_rows, s.lp_rows_solved, s.lp_rounds, plan.solution.iterations, t.lp_s
     );
-    let status = match &s.status {
-        DwellStatus::Optimal => "Optimal".to_string(),
-        DwellStatus::Infeasible => "Infeasible (the LP over the reachable points)".to_string(),
-        DwellStatus::SolverFailed(m) => format!("SolverFailed: {m}"),
+    // plain words here; the solver's own (status, slack, bounds) are in plan.json
+    let unreachable = plan.solution.unreachable_rows.len();
+    let verdict = match &s.status {
+        DwellStatus::Optimal if unreachable == 0 => {
+            "every surface point planned to its target, in the shortest UV time (checked point by point)"
+                .to_string()
+        }
+        DwellStatus::Optimal => format!(
+            "every surface point the lamps can reach planned to its target, in the shortest UV time; \
+             {unreachable} points ({:.1} %) cannot be reached (see below)",
+            100.0 * unreachable as f64 / s.points.max(1) as f64
+        ),
+        DwellStatus::Infeasible => {
+            "no dwell times bring every reachable point to its target within the time limits per \
+             segment and stop (raise max_segment_dwell_s or max_stop_dwell_s)"
+                .to_string()
+        }
+        DwellStatus::SolverFailed(m) => format!("the optimizer failed: {m}"),
     };
+    println!("plan           {verdict}");
     println!(
-        "status         {status}; verified, min dose/target − 1 = {:.2e}",
-        s.verified_min_relative_slack
-    );
-    println!(
-        "UV time        {} ({:.1} s at the stops with the back lamps on; the arm sweeps {:.1} s inside them); dropped-entry bound {:.3} mJ/cm²",
-        format_mm_ss(s.total_dwell_s),
+        "UV time        {}: lamps on at the stops {:.0} s in all, the arm sweeping {:.0} s of it",
+        format_duration(s.total_dwell_s),
         s.total_dwell_s,
         s.arm_dwell_s,
-        s.dropped_dose_bound_mj_per_cm2
     );
     println!(
-        "{:<20} {:>3} {:>6} {:>6} {:>6} {:>9} {:>8} {:>8} {:>9}",
-        "object", "hot", "target", "points", "unrch", "min dose", "segments", "arm s", "stop s"
+        "{:<20} {:>3} {:>6} {:>6} {:>12} {:>12} {:>14} {:>8} {:>8} {:>9}",
+        "object",
+        "hot",
+        "target",
+        "points",
+        "short of it",
+        "lowest dose",
+        "lowest reached",
+        "segments",
+        "arm s",
+        "stop s"
     );
     for o in &s.objects {
         if o.points == 0 && o.segments == 0 {
@@ -351,12 +370,13 @@ fn print_summary(
             note += &format!(" {} segs blocked", o.segments_head_collision);
         }
         println!(
-            "{:<20} {:>3} {:>6.0} {:>6} {:>6} {:>9.2} {:>8} {:>8.1} {:>9.1}{}",
+            "{:<20} {:>3} {:>6.0} {:>6} {:>12} {:>12.1} {:>14.1} {:>8} {:>8.1} {:>9.1}{}",
             o.id,
             if o.hotspot { "yes" } else { "" },
             o.target_mj_per_cm2,
             o.points,
             o.unreachable_points,
+            o.lowest_dose_mj_per_cm2,
             o.min_dose_mj_per_cm2,
             o.segments,
             o.arm_time_s,
@@ -391,7 +411,6 @@ fn print_summary(
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );
-    let unreachable = plan.solution.unreachable_rows.len();
     if unreachable > 0 {
         println!(
             "PARTIAL COVERAGE: {unreachable} of {} surface points ({:.1} %) cannot reach their target from any planned segment or stop; per object: {}",

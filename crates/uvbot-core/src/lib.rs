@@ -47,6 +47,28 @@ pub fn irradiance_uw_per_cm2(irradiance_w_per_m2: f64) -> f64 {
     irradiance_w_per_m2 / W_PER_M2_PER_UW_PER_CM2
 }
 
+/// A duration for people: `42 s`, `24 min 26 s`, `6 h 06 min` (rounded to
+/// the second, then to the minute from an hour on).
+///
+/// ```
+/// use uvbot_core::format_duration as f;
+/// assert_eq!(f(42.4), "42 s");
+/// assert_eq!(f(1466.0), "24 min 26 s");
+/// assert_eq!(f(21983.0), "6 h 06 min");
+/// assert_eq!(f(-3.0), "0 s");
+/// ```
+pub fn format_duration(duration_secs: f64) -> String {
+    let total = duration_secs.max(0.0).round() as u64;
+    match total {
+        t if t < 60 => format!("{t} s"),
+        t if t < 3600 => format!("{} min {:02} s", t / 60, t % 60),
+        t => {
+            let minutes = (t as f64 / 60.0).round() as u64;
+            format!("{} h {:02} min", minutes / 60, minutes % 60)
+        }
+    }
+}
+
 /// Formats seconds as `mm:ss` (minutes may exceed 59), as the paper's tables do.
 ///
 /// ```

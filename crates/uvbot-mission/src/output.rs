@@ -35,6 +35,9 @@ pub struct ObjectSummary {
     pub unreachable_points: usize,
     /// Smallest planned dose over its reachable points, mJ/cm².
     pub min_dose_mj_per_cm2: f64,
+    /// Smallest planned dose over all its points, those no column can
+    /// bring to target included (its worst point), mJ/cm².
+    pub lowest_dose_mj_per_cm2: f64,
     /// Arm segments planned.
     pub segments: usize,
     /// Segments left out because the head would collide.
@@ -109,6 +112,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
             unreachable_points: 0,
             min_dose_mj_per_cm2: f64::INFINITY,
+            lowest_dose_mj_per_cm2: f64::INFINITY,
             segments: 0,
             segments_head_collision: 0,
             segments_out_of_reach: 0,
@@ -124,6 +128,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
     for (k, p) in plan.points.points.iter().enumerate() {
         let o = &mut objects[p.object as usize];
         o.points += 1;
+        o.lowest_dose_mj_per_cm2 = o
+            .lowest_dose_mj_per_cm2
+            .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0);
         if unreachable[k] {
             o.unreachable_points += 1;
         } else {
@@ -163,6 +170,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
     for o in &mut objects {
         if !o.min_dose_mj_per_cm2.is_finite() {
             o.min_dose_mj_per_cm2 = 0.0;
+        }
+        if !o.lowest_dose_mj_per_cm2.is_finite() {
+            o.lowest_dose_mj_per_cm2 = 0.0;
         }
     }
     let max_entry = plan

@@ -17,7 +17,7 @@ mod truth;
 use std::fmt::Write as _;
 
 use plotters::prelude::*;
-use uvbot_core::{dose_mj_per_cm2, format_mm_ss};
+use uvbot_core::{dose_mj_per_cm2, format_duration};
 use uvbot_mission::mission::Mission;
 use uvbot_scene::Scene;
 
@@ -500,10 +500,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             c.ocr_percent(),
             c.cards_ok,
             c.cards,
-            format_mm_ss(m.execution_time_s),
-            format_mm_ss(m.uv_time_s),
-            format_mm_ss(m.drive_time_s),
-            format_mm_ss(m.arm_transit_s),
+            format_duration(m.execution_time_s),
+            format_duration(m.uv_time_s),
+            format_duration(m.drive_time_s),
+            format_duration(m.arm_transit_s),
             m.stops.len(),
             m.missed_stops,
             reached,

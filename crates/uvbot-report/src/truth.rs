@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use uvbot_core::format_mm_ss;
+use uvbot_core::format_duration;
 use uvbot_mission::mission::Mission;
 
 use crate::escape;
@@ -42,7 +42,7 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
             if t.margin_capped { " (capped)" } else { "" },
             t.coverage_with_margin.hcr_percent(),
             t.coverage_with_margin.ocr_percent(),
-            format_mm_ss(t.margin_cost_s),
+            format_duration(t.margin_cost_s),
         );
     }
     html.push_str("</table></section>\n");
@@ -93,7 +93,7 @@ pub(crate) fn safety_section(missions: &[Mission]) -> String {
              alarm(s); had the interrupted stops not been made up: HCR {:.1} %, OCR {:.1} %</td></tr>",
             m.robot.name(),
             s.pauses.len(),
-            format_mm_ss(s.paused_s),
+            format_duration(s.paused_s),
             s.false_alarms,
             s.hcr_without_makeup_percent,
             s.ocr_without_makeup_percent,
