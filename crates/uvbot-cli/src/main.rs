@@ -172,9 +172,35 @@ struct Bars {
     quiet: bool,
 }
 
+/// When stderr is not a terminal (a log, CI), a stage is a plain line when
+/// it begins and one when it ends, with its time.
+struct PlainStage {
+    name: String,
+    total: u64,
+    started: std::time::Instant,
+}
+
+static PLAIN: Mutex<Option<PlainStage>> = Mutex::new(None);
+
+fn stderr_is_terminal() -> bool {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal()
+}
+
 impl Progress for Bars {
     fn stage(&self, name: &str, total: u64) {
         if self.quiet {
+            return;
+        }
+        if !stderr_is_terminal() {
+            eprintln!("{name}: {total} steps …");
+            if let Ok(mut p) = PLAIN.lock() {
+                *p = Some(PlainStage {
+                    name: name.to_string(),
+                    total,
+                    started: std::time::Instant::now(),
+                });
+            }
             return;
         }
         let bar = ProgressBar::new(total).with_message(name.to_string());
@@ -199,6 +225,14 @@ impl Progress for Bars {
             if let Some(b) = b.take() {
                 b.finish_and_clear();
             }
+        }
+        if let Some(p) = PLAIN.lock().ok().and_then(|mut p| p.take()) {
+            eprintln!(
+                "{}: {} steps done in {:.1} s",
+                p.name,
+                p.total,
+                p.started.elapsed().as_secs_f64()
+            );
         }
     }
 }
@@ -430,8 +464,32 @@ fn print_summary(
     );
 }
 
+/// Log lines (the reach map built or loaded, and where) on stderr: `info`
+/// by default, `warn` with `-q`, `RUST_LOG=debug|warn|error|off` to change it.
+fn init_logging() {
+    let quiet = std::env::args().any(|a| a == "-q" || a == "--quiet");
+    let default = if quiet { "warn" } else { "info" };
+    let wanted = std::env::var("RUST_LOG").unwrap_or_else(|_| default.to_string());
+    let level = match wanted.to_lowercase().as_str() {
+        "off" => return,
+        "error" => tracing::Level::ERROR,
+        "warn" => tracing::Level::WARN,
+        "debug" => tracing::Level::DEBUG,
+        "trace" => tracing::Level::TRACE,
+        _ => tracing::Level::INFO,
+    };
+    let _ = tracing_subscriber::fmt()
+        .with_max_level(level)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .with_ansi(stderr_is_terminal())
+        .try_init();
+}
+
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    init_logging();
     let result = match cli.command {
         Command::Plan {
             scene,

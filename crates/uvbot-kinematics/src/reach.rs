@@ -243,10 +243,16 @@ impl ReachMap {
                 if map.chain_key == key
                     && map.values.len() == map.nr * map.nz * map.ntheta * map.nphi
                 {
+                    tracing::info!("reach map loaded from {}", path.display());
                     return Ok((map, true));
                 }
             }
         }
+        tracing::info!(
+            "reach map: none cached at {}; building it (≈ 30 s on two cores)",
+            path.display()
+        );
+        let clock = std::time::Instant::now();
         let map = ReachMap::build(chain, settings)?;
         let io = |source| ReachMapError::Io {
             path: path.clone(),
@@ -258,6 +264,11 @@ impl ReachMap {
         let tmp = path.with_extension(format!("{}.tmp", std::process::id()));
         std::fs::write(&tmp, text).map_err(io)?;
         std::fs::rename(&tmp, &path).map_err(io)?;
+        tracing::info!(
+            "reach map built in {:.1} s, cached at {}",
+            clock.elapsed().as_secs_f64(),
+            path.display()
+        );
         Ok((map, false))
     }
 
