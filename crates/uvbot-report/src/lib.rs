@@ -482,6 +482,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
          td,th{{border:1px solid #999;padding:4px 10px;text-align:right}}th{{background:#eee}}\
          section{{margin:2em 0}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
     );
+    html.push_str(&truth::verdict_section(scene, missions));
     let _ = write!(
         html,
         "<section id=\"table\"><h2>Coverage and execution time</h2>\n<table>\n<tr><th>robot</th><th>HCR</th><th>OCR</th><th>ET</th>\

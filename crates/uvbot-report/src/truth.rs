@@ -102,3 +102,125 @@ pub(crate) fn safety_section(missions: &[Mission]) -> String {
     html.push_str("</table></section>\n");
     html
 }
+
+/// The civil date of a Unix time, `YYYY-MM-DD` (UTC; Howard Hinnant's
+/// days-to-civil, written here: a few lines, no date crate needed).
+pub(crate) fn date_of(unix_s: i64) -> String {
+    let z = unix_s.div_euclid(86_400) + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// The first screen: what was run, when, the verdict per robot and per
+/// object, and what the figures mean.
+pub(crate) fn verdict_section(scene: &uvbot_scene::Scene, missions: &[Mission]) -> String {
+    let when = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|v| v.trim().parse::<i64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs() as i64)
+        });
+    let mut html = format!(
+        "<section id=\"verdict\"><h2>Verdict</h2>\n<p>Room <b>{}</b> (from {}), sampling seed {}, {} surface points per m²; \
+         uvbot {}; {}.</p>\n<ul>\n",
+        escape(&scene.name),
+        escape(&scene.source),
+        scene.seed,
+        scene.points_per_m2,
+        env!("CARGO_PKG_VERSION"),
+        date_of(when)
+    );
+    for m in missions {
+        let c = &m.coverage;
+        let ok = c.hotspot_cards_ok == c.hotspot_cards && c.cards_ok == c.cards;
+        let _ = writeln!(
+            html,
+            "<li><b>{}</b>: {} — every hotspot card ≥ 25 mJ/cm²: {}/{}, every card ≥ 5: {}/{}; {:.0} % of the hotspot \
+             surface ≥ 25. Takes {} (UV {}, driving {}, arm moves {}).</li>",
+            m.robot.name(),
+            if ok { "meets the standard on every card" } else { "<b>does not</b> meet the standard on every card" },
+            c.hotspot_cards_ok,
+            c.hotspot_cards,
+            c.cards_ok,
+            c.cards,
+            100.0 * c.hotspot_area_share,
+            format_duration(m.execution_time_s),
+            format_duration(m.uv_time_s),
+            format_duration(m.drive_time_s),
+            format_duration(m.arm_transit_s),
+        );
+    }
+    html.push_str(
+        "</ul>\n<p><b>HCR</b>: the share of dosimeter cards on high-touch (hotspot) objects that read at least 25 mJ/cm². \
+         <b>OCR</b>: the share of all cards at least 5 mJ/cm². <b>ET</b>: the execution time, lamps-on time plus driving \
+         plus the arm's moves between sweeps. Hotspots are planned to 22 mJ/cm², all other surfaces to 5.</p>\n",
+    );
+    html.push_str("<table id=\"objects-verdict\">\n<tr><th>object</th><th>hotspot</th>");
+    for m in missions {
+        let _ = write!(html, "<th>{}</th>", m.robot.name());
+    }
+    html.push_str("</tr>\n");
+    let names: Vec<&str> = missions
+        .first()
+        .map(|m| m.objects.iter().map(|o| o.object.as_str()).collect())
+        .unwrap_or_default();
+    for name in names {
+        let hot = missions[0]
+            .objects
+            .iter()
+            .find(|o| o.object == name)
+            .is_some_and(|o| o.hotspot);
+        let _ = write!(
+            html,
+            "<tr><td style=\"text-align:left\">{}</td><td>{}</td>",
+            escape(name),
+            if hot { "yes" } else { "" }
+        );
+        for m in missions {
+            match m.objects.iter().find(|o| o.object == name) {
+                Some(o) => {
+                    let _ = write!(
+                        html,
+                        "<td>{} ({:.0} %{})</td>",
+                        o.verdict(),
+                        100.0 * o.share_at_target,
+                        if o.points_short > 0 {
+                            format!(", {} of {} points short", o.points_short, o.points)
+                        } else {
+                            String::new()
+                        }
+                    );
+                }
+                None => html.push_str("<td>—</td>"),
+            }
+        }
+        html.push_str("</tr>\n");
+    }
+    html.push_str("</table></section>\n");
+    html
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dates_of_known_unix_times() {
+        for (t, d) in [
+            (0, "1970-01-01"),
+            (951_782_400, "2000-02-29"),
+            (1_700_000_000, "2023-11-14"),
+            (1_796_428_800, "2026-12-05"),
+            (-86_400, "1969-12-31"),
+        ] {
+            assert_eq!(super::date_of(t), d, "{t}");
+        }
+    }
+}

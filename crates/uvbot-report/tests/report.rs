@@ -39,6 +39,23 @@ fn report_is_self_contained_with_labelled_plots() {
         assert!(truth.contains(&format!("<tr><td>{}</td>", m.robot.name())));
     }
     assert!(!html.contains("<section id=\"safety\">"));
+    // the first screen: a verdict per robot and a row per target object
+    let verdict = html
+        .split("<section id=\"verdict\">")
+        .nth(1)
+        .expect("verdict first");
+    assert!(html.find("id=\"verdict\"") < html.find("id=\"table\""));
+    for m in &missions {
+        assert!(verdict.contains(&format!("<li><b>{}</b>", m.robot.name())));
+    }
+    for o in &missions[0].objects {
+        assert!(
+            verdict.contains(&format!(">{}</td>", o.object)),
+            "{}",
+            o.object
+        );
+    }
+    assert!(verdict.contains("HCR</b>: the share"));
     for id in ["table", "maps", "cards", "objects", "timeline"] {
         assert!(
             html.contains(&format!("<section id=\"{id}\">")),

@@ -107,6 +107,7 @@ pub(super) fn run_armbot(
             .collect(),
         card_dose_j_per_m2: card_dose.clone(),
         coverage: cov,
+        objects: object_verdicts(scene, &plan.points, &point_dose),
         status: format!("{:?}", plan.solution.status),
         unreachable_points: plan.solution.unreachable_rows.len(),
         unswept: plan

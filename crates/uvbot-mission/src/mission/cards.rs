@@ -151,3 +151,38 @@ pub(super) fn coverage(
         area_share: if a > 0.0 { aok / a } else { 1.0 },
     }
 }
+
+/// Each target object's share of surface at its target, by area.
+pub(super) fn object_verdicts(
+    scene: &Scene,
+    points: &uvbot_surface::SurfacePoints,
+    point_dose: &[f64],
+) -> Vec<ObjectVerdict> {
+    let mut area = vec![(0.0, 0.0, 0usize, 0usize); scene.objects.len()];
+    for (p, &d) in points.points.iter().zip(point_dose) {
+        if p.target_j_per_m2 <= 0.0 {
+            continue;
+        }
+        let a = &mut area[p.object as usize];
+        a.0 += p.area_m2;
+        a.2 += 1;
+        if d >= p.target_j_per_m2 * (1.0 - 1e-6) {
+            a.1 += p.area_m2;
+        } else {
+            a.3 += 1;
+        }
+    }
+    scene
+        .objects
+        .iter()
+        .zip(area)
+        .filter(|(_, a)| a.2 > 0)
+        .map(|(o, (total, met, points, short))| ObjectVerdict {
+            object: o.id.clone(),
+            hotspot: o.hotspot,
+            points,
+            points_short: short,
+            share_at_target: met / total,
+        })
+        .collect()
+}

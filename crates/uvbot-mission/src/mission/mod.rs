@@ -39,7 +39,7 @@ mod truth;
 
 use armbot::run_armbot;
 use belief::TrueRobot;
-use cards::{card_notes, coverage};
+use cards::{card_notes, coverage, object_verdicts};
 use drive::drive_tour;
 use room::{inaccessible, pose2};
 use tower::run_tower;
@@ -206,6 +206,35 @@ impl Coverage {
     }
 }
 
+/// One object's surface after a mission: how much reached its target.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectVerdict {
+    /// The object.
+    pub object: String,
+    /// Whether it is a hotspot.
+    pub hotspot: bool,
+    /// Its sampled points.
+    pub points: usize,
+    /// Points below their target.
+    pub points_short: usize,
+    /// Share of its area at or above its target (22 mJ/cm² on hotspots,
+    /// else 5).
+    pub share_at_target: f64,
+}
+
+impl ObjectVerdict {
+    /// `dosed to target`, `partly dosed` or `not dosed`.
+    pub fn verdict(&self) -> &'static str {
+        if self.points_short == 0 {
+            "dosed to target"
+        } else if self.share_at_target > 0.0 {
+            "partly dosed"
+        } else {
+            "not dosed"
+        }
+    }
+}
+
 /// One robot's mission.
 #[derive(Debug, Clone, Serialize)]
 pub struct Mission {
@@ -238,6 +267,8 @@ pub struct Mission {
     pub card_dose_j_per_m2: Vec<f64>,
     /// Coverage.
     pub coverage: Coverage,
+    /// Per target object, its share at target.
+    pub objects: Vec<ObjectVerdict>,
     /// LP status, or `fixed` for the Towerbot.
     pub status: String,
     /// Points no column can dose to target.

@@ -203,6 +203,7 @@ pub(super) fn run_tower(
         object_time_s: Vec::new(),
         card_dose_j_per_m2: cards.clone(),
         coverage: cov,
+        objects: object_verdicts(scene, &points, &point_dose),
         status: "fixed".into(),
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
