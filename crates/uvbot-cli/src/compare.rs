@@ -150,7 +150,7 @@ fn print_truth(missions: &[Mission]) {
     for m in missions {
         let Some(t) = &m.truth else { continue };
         let l = &t.localization;
-        let stop_max = t.stop_error_m.iter().fold(0.0f64, |a, &b| a.max(b));
+        let stop_max = t.worst_stop_error_m();
         let margin = if m.robot == RobotKind::Towerbot {
             format!("{:>7} {:>7} {:>7} {:>9}", "—", "", "", "")
         } else {

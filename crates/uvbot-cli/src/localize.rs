@@ -9,12 +9,24 @@ use uvbot_localize::mapping::{self, MappingSettings};
 use uvbot_localize::{read_log, replay, AmclStatus, ReplaySettings};
 
 /// The command's options.
+#[derive(clap::Args)]
 pub struct LocalizeArgs {
+    /// The log (.log or .log.gz).
     pub log: PathBuf,
+    /// Localize on this ROS map (map_server YAML + PGM, in the log's frame).
+    #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Seed of the odometry's, the gyro's and the filter's draws.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Global localization: start from particles spread over the free space.
+    #[arg(long)]
     pub global: bool,
+    /// Factor on the odometry's noise and systematic errors.
+    #[arg(long, default_value_t = 1.0)]
     pub odometry_noise: f64,
+    /// Output folder.
+    #[arg(long, short)]
     pub output: PathBuf,
 }
 

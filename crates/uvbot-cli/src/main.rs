@@ -105,25 +105,7 @@ enum Command {
     /// the corrected motion, run the EKF and AMCL on the real scans; print
     /// ate_rmse_m, ate_max_m, converged_after_s and update_ms_median, and
     /// write DIR/trajectory.csv and the map used (DIR/map.pgm + map.yaml).
-    Localize {
-        /// The log (.log or .log.gz).
-        log: PathBuf,
-        /// Localize on this ROS map (map_server YAML + PGM, in the log's frame).
-        #[arg(long)]
-        map: Option<PathBuf>,
-        /// Seed of the odometry's, the gyro's and the filter's draws.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Global localization: start from particles spread over the free space.
-        #[arg(long)]
-        global: bool,
-        /// Factor on the odometry's noise and systematic errors.
-        #[arg(long, default_value_t = 1.0)]
-        odometry_noise: f64,
-        /// Output folder.
-        #[arg(long, short)]
-        output: PathBuf,
-    },
+    Localize(localize::LocalizeArgs),
     /// Print speed figures: dose-matrix assembly (pairs/s, with and without
     /// shadows) and the LP at 10⁴ and 10⁵ points, constraint generation against
     /// the direct solve.
@@ -518,21 +500,7 @@ fn main() -> std::process::ExitCode {
         } => export_lp(&scene, &output, &opts),
         Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
         Command::Bench { quick } => bench::run(quick),
-        Command::Localize {
-            log,
-            map,
-            seed,
-            global,
-            odometry_noise,
-            output,
-        } => localize::run(&localize::LocalizeArgs {
-            log,
-            map,
-            seed,
-            global,
-            odometry_noise,
-            output,
-        }),
+        Command::Localize(args) => localize::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

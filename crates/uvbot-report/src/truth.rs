@@ -24,7 +24,7 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
     for m in missions {
         let Some(t) = &m.truth else { continue };
         let l = &t.localization;
-        let worst = t.stop_error_m.iter().fold(0.0f64, |a, &b| a.max(b));
+        let worst = t.worst_stop_error_m();
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td>{:.1} cm</td><td>{:.1} cm</td><td>{:.1} cm</td><td>{:.1} %</td><td>{:.1} %</td>\

@@ -117,11 +117,6 @@ pub(super) fn coverage(
 ) -> Coverage {
     let eval = scene.standards.hcr_threshold_j_per_m2;
     let other = scene.standards.ocr_threshold_j_per_m2;
-    let hot: Vec<bool> = scene
-        .cards
-        .iter()
-        .map(|c| scene.objects[c.object].hotspot)
-        .collect();
     let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
     for (p, &d) in points.points.iter().zip(point_dose) {
         if p.target_j_per_m2 <= 0.0 {
@@ -138,15 +133,12 @@ pub(super) fn coverage(
             }
         }
     }
+    let c = super::truth::card_coverage(scene, cards);
     Coverage {
-        hotspot_cards_ok: cards
-            .iter()
-            .zip(&hot)
-            .filter(|(d, h)| **h && **d >= eval)
-            .count(),
-        hotspot_cards: hot.iter().filter(|h| **h).count(),
-        cards_ok: cards.iter().filter(|d| **d >= other).count(),
-        cards: cards.len(),
+        hotspot_cards_ok: c.hotspot_cards_ok,
+        hotspot_cards: c.hotspot_cards,
+        cards_ok: c.cards_ok,
+        cards: c.cards,
         hotspot_area_share: if ha > 0.0 { hok / ha } else { 1.0 },
         area_share: if a > 0.0 { aok / a } else { 1.0 },
     }

@@ -76,6 +76,13 @@ pub struct TruthOutcome {
     pub area: AreaAtTruth,
 }
 
+impl TruthOutcome {
+    /// The worst true parking error over the stops reached, m.
+    pub fn worst_stop_error_m(&self) -> f64 {
+        self.stop_error_m.iter().fold(0.0, |a: f64, &b| a.max(b))
+    }
+}
+
 pub(super) fn card_coverage(scene: &Scene, dose: &[f64]) -> CardCoverage {
     let (hot, other) = (
         scene.standards.hcr_threshold_j_per_m2,
