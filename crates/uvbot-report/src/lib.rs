@@ -479,7 +479,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
         html,
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
          <style>body{{font-family:sans-serif;margin:2em;max-width:1100px}}table{{border-collapse:collapse}}\
-         td,th{{border:1px solid #999;padding:4px 10px;text-align:right}}th{{background:#eee}}\
+         td,th{{border:1px solid #999;padding:4px 10px;text-align:right;white-space:nowrap}}th{{background:#eee}}#objects-verdict td{{white-space:normal}}\
          section{{margin:2em 0}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
     );
     html.push_str(&truth::verdict_section(scene, missions));

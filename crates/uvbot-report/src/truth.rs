@@ -17,9 +17,10 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
     let mut html = String::from(
         "<section id=\"truth\"><h2>At the true pose</h2>\n<p>Each robot drove on its own estimate (LiDAR, odometry, gyro, \
          EKF and AMCL, simulated from the true motion); the doses below are where its lamps truly were. The margin is \
-         chosen from AMCL's own covariance at the stops, before the truth is looked at.</p>\n<table>\n<tr><th>robot</th>\
-         <th>error mean</th><th>error p95</th><th>worst stop</th><th>HCR true</th><th>OCR true</th><th>hotspot area ≥ 25, \
-         planned → true</th><th>chassis contacts (steps)</th><th>margin</th><th>HCR / OCR with it</th><th>its ET cost</th></tr>\n",
+         chosen from AMCL's own covariance at the stops, before the truth is looked at; contacts: control steps at which \
+         the true chassis overlapped furniture on the map.</p>\n<table>\n<tr><th>robot</th>\
+         <th>error mean</th><th>error p95</th><th>worst stop</th><th>HCR true</th><th>OCR true</th><th>hot area ≥ 25, \
+         plan → true</th><th>contacts</th><th>margin</th><th>HCR / OCR</th><th>ET cost</th></tr>\n",
     );
     for m in missions {
         let Some(t) = &m.truth else { continue };
@@ -164,7 +165,10 @@ pub(crate) fn verdict_section(scene: &uvbot_scene::Scene, missions: &[Mission]) 
          <b>OCR</b>: the share of all cards at least 5 mJ/cm². <b>ET</b>: the execution time, lamps-on time plus driving \
          plus the arm's moves between sweeps. Hotspots are planned to 22 mJ/cm², all other surfaces to 5.</p>\n",
     );
-    html.push_str("<table id=\"objects-verdict\">\n<tr><th>object</th><th>hotspot</th>");
+    html.push_str(
+        "<p>Per object: the share of its surface at its planning target, by area, and the sampled points below it.</p>\n\
+         <table id=\"objects-verdict\">\n<tr><th>object</th><th>hotspot</th>",
+    );
     for m in missions {
         let _ = write!(html, "<th>{}</th>", m.robot.name());
     }
@@ -190,11 +194,11 @@ pub(crate) fn verdict_section(scene: &uvbot_scene::Scene, missions: &[Mission]) 
                 Some(o) => {
                     let _ = write!(
                         html,
-                        "<td>{} ({:.0} %{})</td>",
+                        "<td>{} · {:.0} %{}</td>",
                         o.verdict(),
                         100.0 * o.share_at_target,
                         if o.points_short > 0 {
-                            format!(", {} of {} points short", o.points_short, o.points)
+                            format!(" · {}/{} points short", o.points_short, o.points)
                         } else {
                             String::new()
                         }
