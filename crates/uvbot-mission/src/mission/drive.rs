@@ -34,13 +34,13 @@ pub(super) struct Driven {
     /// tolerance, so it does not disinfect there.
     pub(super) missed: Vec<bool>,
     /// Per stop, when the true robot is simulated: where it truly parked,
-    /// and AMCL's position covariance `[xx, xy, yy]` and heading variance there.
+    /// what it believed, and how sure AMCL was.
     pub(super) parked: Vec<Option<Parked>>,
 }
 
-/// Orders the stops and drives the loop start → stops → start on the true
-/// robot state: each leg starts where the last one ended; a leg that ends
-/// off its goal is driven again from there, up to [`LEG_ATTEMPTS`] times.
+/// Orders the stops and drives the loop start → stops → start: each leg
+/// starts where the last one ended; a leg that ends off its goal is driven
+/// again from there, up to [`LEG_ATTEMPTS`] times.
 ///
 /// With `truth`, the poses driven are the robot's belief: the true robot
 /// follows them closed-loop through its localization ([`TrueRobot`]).
