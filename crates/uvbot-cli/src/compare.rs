@@ -110,6 +110,24 @@ pub fn run(
     }
     print_truth(&missions);
     print_safety(&missions);
+    for m in &missions {
+        if let Some(c) = &m.dose_cloud {
+            let name = m.robot.name().to_lowercase();
+            let path = out.join(format!("points-{name}.ply"));
+            uvbot_mission::output::write_points_ply(
+                &c.points,
+                &c.dose_j_per_m2,
+                &c.unreachable,
+                &format!(
+                    "uvbot compare of {}: {} dose per surface point",
+                    scene.name,
+                    m.robot.name()
+                ),
+                &path,
+            )
+            .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
     let path = out.join("compare.json");
     let text = serde_json::to_string_pretty(&missions)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
@@ -119,7 +137,7 @@ pub fn run(
     uvbot_core::write_atomic(&path, html.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     println!(
-        "wrote {}/{{report.html, compare.json, map.yaml, map.pgm}}",
+        "wrote {}/{{report.html, compare.json, points-<robot>.ply, map.yaml, map.pgm}}",
         out.display()
     );
     Ok(missions)

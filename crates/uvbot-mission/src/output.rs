@@ -240,9 +240,10 @@ struct PlanFile<'a> {
 /// (uchar) and `red green blue` (uchar: green met, orange short, red
 /// unreachable).
 pub fn write_points_ply(
-    scene: &Scene,
-    plan: &Plan,
+    points: &uvbot_surface::SurfacePoints,
+    dose_j_per_m2: &[f64],
     unreachable: &[bool],
+    comment: &str,
     path: &Path,
 ) -> std::io::Result<()> {
     use ply_rs_bw::ply::{
@@ -251,10 +252,7 @@ pub fn write_points_ply(
     };
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::BinaryLittleEndian;
-    ply.header.comments.push(format!(
-        "uvbot plan of {}: planned UV-C dose per surface point",
-        scene.name
-    ));
+    ply.header.comments.push(comment.to_string());
     let mut vertex = ElementDef::new("vertex".to_string());
     let scalar =
         |name: &str, t: ScalarType| PropertyDef::new(name.to_string(), PropertyType::Scalar(t));
@@ -276,14 +274,13 @@ pub fn write_points_ply(
         vertex.properties.add(scalar(name, ScalarType::UChar));
     }
     ply.header.elements.add(vertex);
-    let points: Vec<DefaultElement> = plan
-        .points
+    let points: Vec<DefaultElement> = points
         .points
         .iter()
         .enumerate()
         .map(|(k, p)| {
             // + 0.0: no negative zero in the files
-            let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0;
+            let dose = dose_mj_per_cm2(dose_j_per_m2[k]) + 0.0;
             let target = dose_mj_per_cm2(p.target_j_per_m2);
             let status: u8 = if unreachable[k] {
                 2
@@ -411,7 +408,16 @@ pub fn write_plan(
         );
     }
     uvbot_core::write_atomic(&dir.join("points.csv"), csv.as_bytes())?;
-    write_points_ply(scene, plan, &unreachable, &dir.join("points.ply"))?;
+    write_points_ply(
+        &plan.points,
+        &plan.point_dose_j_per_m2,
+        &unreachable,
+        &format!(
+            "uvbot plan of {}: planned UV-C dose per surface point",
+            scene.name
+        ),
+        &dir.join("points.ply"),
+    )?;
 
     let hcr = dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2);
     let ocr = dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2);

@@ -145,6 +145,17 @@ pub(super) fn run_armbot(
         ),
         truth,
         safety,
+        dose_cloud: Some(DoseCloud {
+            unreachable: {
+                let mut u = vec![false; plan.points.points.len()];
+                for &r in &plan.solution.unreachable_rows {
+                    u[r] = true;
+                }
+                u
+            },
+            points: plan.points.clone(),
+            dose_j_per_m2: point_dose,
+        }),
     })
 }
 

@@ -290,6 +290,21 @@ pub struct Mission {
     /// With localization simulated and people in the scene: the interlock's
     /// account (one entry per person). Its pauses are in ET.
     pub safety: Option<Safety>,
+    /// The surface points and the dose each got (as planned, at the stops
+    /// reached), for the dose cloud; not in the JSON.
+    #[serde(skip)]
+    pub dose_cloud: Option<DoseCloud>,
+}
+
+/// Every surface point of a mission and its dose.
+#[derive(Debug, Clone)]
+pub struct DoseCloud {
+    /// The points.
+    pub points: uvbot_surface::SurfacePoints,
+    /// Dose of each, J/m².
+    pub dose_j_per_m2: Vec<f64>,
+    /// Points no column can bring to target.
+    pub unreachable: Vec<bool>,
 }
 
 /// A card below its threshold.

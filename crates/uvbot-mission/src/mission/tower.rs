@@ -213,5 +213,10 @@ pub(super) fn run_tower(
         card_notes: card_notes(scene, &cards, None, 0),
         truth,
         safety,
+        dose_cloud: Some(DoseCloud {
+            unreachable: vec![false; points.points.len()],
+            points,
+            dose_j_per_m2: point_dose,
+        }),
     })
 }
