@@ -539,9 +539,22 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
-    html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments</th><th>why</th><th>surface points no column can dose</th></tr>\n");
+    html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments left out, by reason</th><th>surface points no column can dose</th></tr>\n");
     for m in missions {
-        for (object, why, segments) in &m.unswept {
+        // one row per object: its reasons together, its points once
+        let mut objects: Vec<&str> = Vec::new();
+        for (object, _, _) in &m.unswept {
+            if !objects.contains(&object.as_str()) {
+                objects.push(object);
+            }
+        }
+        for object in objects {
+            let reasons: Vec<String> = m
+                .unswept
+                .iter()
+                .filter(|(o, _, _)| o == object)
+                .map(|(_, why, n)| format!("{n} {why}"))
+                .collect();
             let points = m
                 .unreachable_by_object
                 .iter()
@@ -549,11 +562,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
                 .map_or(0, |(_, n)| *n);
             let _ = writeln!(
                 html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{}</td></tr>",
+                "<tr><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{}</td></tr>",
                 m.robot.name(),
                 escape(object),
-                segments,
-                escape(why),
+                escape(&reasons.join(", ")),
                 points,
             );
         }

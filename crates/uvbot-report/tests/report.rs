@@ -166,7 +166,8 @@ fn report_is_self_contained_with_labelled_plots() {
     }
     assert_eq!(rows, below);
     assert!(below > 0, "the Towerbot leaves cards in shadow");
-    // every unswept part of every arm robot's plan is listed
+    // every unswept part of every arm robot's plan is listed, one row per
+    // robot and object, each reason with its count
     let unswept = html
         .split("<table id=\"unswept\">")
         .nth(1)
@@ -174,9 +175,20 @@ fn report_is_self_contained_with_labelled_plots() {
         .split("</table>")
         .next()
         .unwrap();
-    let listed: usize = missions.iter().map(|m| m.unswept.len()).sum();
-    assert!(listed > 0);
-    assert_eq!(unswept.matches("<tr><td>").count(), listed);
+    let mut rows = 0;
+    for m in &missions {
+        let mut objects: Vec<&str> = m.unswept.iter().map(|(o, _, _)| o.as_str()).collect();
+        objects.sort_unstable();
+        objects.dedup();
+        rows += objects.len();
+        for (o, why, n) in &m.unswept {
+            let row = format!("<tr><td>{}</td><td>{o}</td>", m.robot.name());
+            let line = unswept.lines().find(|l| l.starts_with(&row)).unwrap();
+            assert!(line.contains(&format!("{n} {why}")), "{line}");
+        }
+    }
+    assert!(rows > 0);
+    assert_eq!(unswept.matches("<tr><td>").count(), rows);
     // deterministic
     assert_eq!(html, uvbot_report::render(&scene, &missions).unwrap());
 }
