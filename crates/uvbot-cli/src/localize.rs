@@ -59,12 +59,12 @@ pub fn run(a: &LocalizeArgs) -> Result<()> {
         ),
     };
     let yaml = uvbot_map::ros::write(&map, &a.output, "map")?;
-    let settings = ReplaySettings {
+    let mut settings = ReplaySettings {
         global: a.global,
-        odometry_noise: a.odometry_noise,
         seed: a.seed,
         ..ReplaySettings::default()
     };
+    settings.dead_reckoning.odometry_noise = a.odometry_noise;
     let r = replay::replay(&log, &map, &settings);
     let csv = a.output.join("trajectory.csv");
     let mut text = String::from("t,x_ref,y_ref,theta_ref,x_est,y_est,theta_est\n");
@@ -103,7 +103,7 @@ fn print_figures(
         "mode: {}, seed {}, odometry noise ×{}",
         if s.global { "global" } else { "tracking" },
         s.seed,
-        s.odometry_noise
+        s.dead_reckoning.odometry_noise
     );
     // tracking: ATE over the whole run; global: from convergence on
     let from = if s.global {

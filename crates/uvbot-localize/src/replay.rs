@@ -16,12 +16,10 @@ use std::time::Instant;
 
 use uvbot_core::wrap_angle as wrap;
 use uvbot_map::GridMap;
-use uvbot_sense::{GyroSpec, OdometrySpec};
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
 use crate::carmen::CarmenLog;
 use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
-use crate::ekf::EkfSettings;
 
 /// How a log is replayed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,21 +30,14 @@ pub struct ReplaySettings {
     /// the scans are up to 1.5 m and 0.9 rad apart (0.2 would mean a 26°
     /// heading σ per metre, and the filter diverges on both logs), and the
     /// odometry has known figures (≈ 1 cm and 0.6° per metre): 0.005 gives
-    /// σ 7 cm and 4° per metre. Kept when `odometry_noise` grows: on both
+    /// σ 7 cm and 4° per metre. Kept when the odometry's noise grows: on both
     /// logs a wider motion model loses more (×3 noise: ATE 0.10 / 0.28 m
     /// at 0.005, lost at 0.045).
     pub amcl: AmclSettings,
-    /// The odometry's figures.
-    pub odometry: OdometrySpec,
-    /// Factor on the odometry's noise α and its systematic errors. Default 1.
-    pub odometry_noise: f64,
-    /// The gyro's figures.
-    pub gyro: GyroSpec,
-    /// The EKF's process noise. Default: [`EkfSettings`]'s, with `q_v` and
-    /// `q_omega` 5 (the reconstructed legs change speed at once; a smaller
-    /// figure makes the filter lag behind them and lose centimetres per leg;
-    /// [`DeadReckoningSettings`]' default).
-    pub ekf: EkfSettings,
+    /// Odometry, gyro and EKF ([`DeadReckoningSettings`]' defaults: the
+    /// EKF's `q_v` and `q_omega` 5, as the reconstructed legs change speed at
+    /// once and a smaller figure makes the filter lag behind them).
+    pub dead_reckoning: DeadReckoningSettings,
     /// Start from a uniform spread over the free space, not the log's first pose.
     pub global: bool,
     /// Tracking's initial spread `[σ_x, σ_y, σ_θ]` around the first pose:
@@ -65,10 +56,7 @@ impl Default for ReplaySettings {
                 alpha: [0.005; 4],
                 ..AmclSettings::default()
             },
-            odometry: OdometrySpec::default(),
-            odometry_noise: 1.0,
-            gyro: GyroSpec::default(),
-            ekf: DeadReckoningSettings::default().ekf,
+            dead_reckoning: DeadReckoningSettings::default(),
             global: false,
             initial_sigma: [0.5, 0.5, 15f64.to_radians()],
             converged_m: 0.3,
@@ -166,16 +154,7 @@ pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
             s.seed,
         )
     };
-    let mut dr = DeadReckoning::new(
-        &DeadReckoningSettings {
-            odometry: s.odometry,
-            odometry_noise: s.odometry_noise,
-            gyro: s.gyro,
-            ekf: s.ekf,
-        },
-        first,
-        s.seed,
-    );
+    let mut dr = DeadReckoning::new(&s.dead_reckoning, first, s.seed);
     let (mut rows, mut update_ms) = (Vec::new(), Vec::new());
     let mut anchor: Option<([f64; 3], [f64; 3])> = None; // (AMCL pose, EKF pose) at the last update
     let mut prev: Option<([f64; 3], f64)> = None;

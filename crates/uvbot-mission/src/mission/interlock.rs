@@ -19,8 +19,9 @@
 //! share), summed over time; compared with the ACGIH / ICNIRP limit for
 //! 254 nm, 6 mJ/cm² in 8 h.
 //!
-//! A scene without people is not watched tick by tick (nothing could be
-//! found: no alarm in 3 000 empty-room scans, `uvbot-localize`'s tests).
+//! A scene without people is not watched tick by tick (its callers do not
+//! call it: nothing could be found, no alarm in 3 000 empty-room scans,
+//! `uvbot-localize`'s tests).
 
 use uvbot_core::LineOfSight;
 use uvbot_localize::{DetectorSettings, PersonDetector};
@@ -335,10 +336,6 @@ pub(super) fn run_interlock(
         let (Some(at), Some(l)) = (parked[k].as_ref(), lamps.get(k)) else {
             continue;
         };
-        if scene.people.is_empty() {
-            t += l.uv_s + l.after_s;
-            continue;
-        }
         let (took, first_pause) =
             watch_stop(scene, l, at, &mut lidar, &mut detector, s, t, &mut log);
         paused += (took - l.uv_s).max(0.0);
