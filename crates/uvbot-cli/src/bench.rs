@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
-use uvbot_mission::PlanSettings;
+use uvbot_mission::{PlanSettings, Progress};
 use uvbot_optimize::{LpSettings, Strategy};
 
 /// A table 4 m × 2 m × 5 cm in a 8 m × 6 m room: one object of 16.6 m², sampled at `density`
@@ -294,14 +294,20 @@ fn kinematics() -> Result<()> {
     Ok(())
 }
 
-pub fn run(quick: bool) -> Result<()> {
+pub fn run(quick: bool, progress: &dyn Progress) -> Result<()> {
     println!("uvbot bench — {} threads", rayon_threads());
+    progress.stage("bench: kinematics", 0);
     kinematics()?;
+    progress.finish();
+    progress.stage("bench: sensing", 0);
     sensing()?;
+    progress.finish();
+    progress.stage("bench: navigation", 0);
     navigation(quick)?;
+    progress.finish();
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
-    let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), &())?;
+    let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), progress)?;
     let points = plan.points.positions();
     let normals = plan.points.normals();
     for occlusion in [false, true] {
@@ -310,8 +316,12 @@ pub fn run(quick: bool) -> Result<()> {
             ..DoseMatrixSettings::default()
         };
         let t = Instant::now();
+        progress.stage("bench: dose matrix", points.len() as u64);
         let (m, stats) =
-            DoseMatrix::assemble(&points, &normals, &plan.emitters, &ward, &settings, &|_| {})?;
+            DoseMatrix::assemble(&points, &normals, &plan.emitters, &ward, &settings, &|n| {
+                progress.inc(n)
+            })?;
+        progress.finish();
         let secs = t.elapsed().as_secs_f64();
         println!(
             "dose matrix, patient ward, occlusion {:<5}: {} points × {} emitters = {} pairs in {:.2} s → {:.2e} pairs/s; {} nonzeros, {} rays ({:.2e} rays/s)",
@@ -337,20 +347,27 @@ pub fn run(quick: bool) -> Result<()> {
             },
             ..PlanSettings::default()
         };
-        let plan = uvbot_mission::plan(&scene, &settings, &())?;
+        let plan = uvbot_mission::plan(&scene, &settings, progress)?;
         let problem = plan.dwell_problem();
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {
             let t = Instant::now();
+            progress.stage(&format!("bench: LP {strategy:?}, iterations"), 0);
             // the direct solve at 10⁵ rows takes over an hour here: cap it
-            let sol = uvbot_optimize::solve(
+            let sol = uvbot_optimize::solve_observed(
                 &problem,
                 &LpSettings {
                     strategy,
                     time_limit_s: Some(DIRECT_LIMIT_S),
                     ..LpSettings::default()
                 },
+                &|e| {
+                    if let uvbot_optimize::LpEvent::Iteration { .. } = e {
+                        progress.inc(1);
+                    }
+                },
             )?;
+            progress.finish();
             let secs = t.elapsed().as_secs_f64();
             println!(
                 "LP {:>7} points × {:>5} columns, {:>9} nonzeros, {:?}: {:.2} s, {} rows in last LP, {} rounds, objective {:.6} s, {:?}",

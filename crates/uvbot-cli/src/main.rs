@@ -32,6 +32,10 @@ use uvbot_optimize::DwellStatus;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Show the solver's detail (each LP round and interior-point iteration)
+    /// and other debug logs on stderr; the same as `RUST_LOG=debug`.
+    #[arg(long, short, global = true)]
+    verbose: bool,
 }
 
 #[derive(Subcommand)]
@@ -113,6 +117,9 @@ enum Command {
         /// Smaller sizes, for a quick look.
         #[arg(long)]
         quick: bool,
+        /// No progress on stderr.
+        #[arg(long, short)]
+        quiet: bool,
     },
 }
 
@@ -149,9 +156,20 @@ struct LocOpts {
     odometry_noise: f64,
 }
 
+/// Progress of the long stages on stderr: indicatif bars on a terminal,
+/// plain lines otherwise, nothing with `quiet`.
 struct Bars {
     bar: Mutex<Option<ProgressBar>>,
     quiet: bool,
+}
+
+impl Bars {
+    fn new(quiet: bool) -> Self {
+        Self {
+            bar: Mutex::new(None),
+            quiet,
+        }
+    }
 }
 
 /// When stderr is not a terminal (a log, CI), a stage is a plain line when
@@ -159,7 +177,21 @@ struct Bars {
 struct PlainStage {
     name: String,
     total: u64,
+    done: u64,
     started: std::time::Instant,
+    last_line: std::time::Instant,
+}
+
+/// A long stage off a terminal prints how far it got this often, s.
+const PLAIN_EVERY_S: f64 = 10.0;
+
+/// `12/40 steps` against a known total, `12 steps` otherwise.
+fn steps(done: u64, total: u64) -> String {
+    if total > 0 {
+        format!("{done}/{total} steps")
+    } else {
+        format!("{done} steps")
+    }
 }
 
 static PLAIN: Mutex<Option<PlainStage>> = Mutex::new(None);
@@ -175,19 +207,41 @@ impl Progress for Bars {
             return;
         }
         if !stderr_is_terminal() {
-            eprintln!("{name}: {total} steps …");
+            if total > 0 {
+                eprintln!("{name}: {total} steps …");
+            } else {
+                eprintln!("{name} …");
+            }
             if let Ok(mut p) = PLAIN.lock() {
+                let now = std::time::Instant::now();
                 *p = Some(PlainStage {
                     name: name.to_string(),
                     total,
-                    started: std::time::Instant::now(),
+                    done: 0,
+                    started: now,
+                    last_line: now,
                 });
             }
             return;
         }
-        let bar = ProgressBar::new(total).with_message(name.to_string());
+        // a known total is a bar; an unknown one (LP iterations) a spinner
+        let (bar, template) = if total > 0 {
+            (
+                ProgressBar::new(total),
+                "{msg:>28} [{bar:30}] {pos}/{len} {elapsed}",
+            )
+        } else {
+            (
+                ProgressBar::new_spinner(),
+                "{msg:>28} {spinner} {pos} {elapsed}",
+            )
+        };
+        let bar = bar.with_message(name.to_string());
+        if total == 0 {
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        }
         bar.set_style(
-            ProgressStyle::with_template("{msg:>28} [{bar:30}] {pos}/{len} {elapsed}")
+            ProgressStyle::with_template(template)
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
         );
@@ -201,6 +255,18 @@ impl Progress for Bars {
                 b.inc(n);
             }
         }
+        if let Some(p) = PLAIN.lock().ok().as_mut().and_then(|p| p.as_mut()) {
+            p.done += n;
+            if p.last_line.elapsed().as_secs_f64() >= PLAIN_EVERY_S {
+                p.last_line = std::time::Instant::now();
+                eprintln!(
+                    "{}: {} so far, {:.0} s",
+                    p.name,
+                    steps(p.done, p.total),
+                    p.started.elapsed().as_secs_f64()
+                );
+            }
+        }
     }
     fn finish(&self) {
         if let Ok(mut b) = self.bar.lock() {
@@ -210,9 +276,9 @@ impl Progress for Bars {
         }
         if let Some(p) = PLAIN.lock().ok().and_then(|mut p| p.take()) {
             eprintln!(
-                "{}: {} steps done in {:.1} s",
+                "{}: {} done in {:.1} s",
                 p.name,
-                p.total,
+                steps(p.done.max(p.total), p.total),
                 p.started.elapsed().as_secs_f64()
             );
         }
@@ -250,10 +316,7 @@ fn make_plan(
     opts: &PlanOpts,
 ) -> Result<(uvbot_mission::Plan, PlanSettings)> {
     let settings = settings(opts);
-    let bars = Bars {
-        bar: Mutex::new(None),
-        quiet: opts.quiet,
-    };
+    let bars = Bars::new(opts.quiet);
     let room = uvbot_mission::mission::Room::new(scene)?;
     let plan = uvbot_mission::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
     Ok((plan, settings))
@@ -301,10 +364,7 @@ fn run_compare(
         localization_seed: loc.localization_seed,
         ..Default::default()
     };
-    let bars = Bars {
-        bar: Mutex::new(None),
-        quiet: opts.quiet,
-    };
+    let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
     compare::run(&scene, map, &settings, out, &bars)?;
     Ok(())
@@ -447,10 +507,17 @@ fn print_summary(
 }
 
 /// Log lines (the reach map built or loaded, and where) on stderr: `info`
-/// by default, `warn` with `-q`, `RUST_LOG=debug|warn|error|off` to change it.
-fn init_logging() {
+/// by default, `warn` with `-q`, `debug` with `--verbose`;
+/// `RUST_LOG=trace|debug|info|warn|error|off` overrides them.
+fn init_logging(verbose: bool) {
     let quiet = std::env::args().any(|a| a == "-q" || a == "--quiet");
-    let default = if quiet { "warn" } else { "info" };
+    let default = if verbose {
+        "debug"
+    } else if quiet {
+        "warn"
+    } else {
+        "info"
+    };
     let wanted = std::env::var("RUST_LOG").unwrap_or_else(|_| default.to_string());
     let level = match wanted.to_lowercase().as_str() {
         "off" => return,
@@ -471,7 +538,7 @@ fn init_logging() {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    init_logging();
+    init_logging(cli.verbose);
     let result = match cli.command {
         Command::Plan {
             scene,
@@ -499,7 +566,7 @@ fn main() -> std::process::ExitCode {
             opts,
         } => export_lp(&scene, &output, &opts),
         Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
-        Command::Bench { quick } => bench::run(quick),
+        Command::Bench { quick, quiet } => bench::run(quick, &Bars::new(quiet)),
         Command::Localize(args) => localize::run(&args),
     };
     match result {

@@ -322,7 +322,13 @@ pub fn plan_where(
     timings.matrix_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    progress.stage("solving the dwell-time LP", 1);
+    // an unknown number of steps: one per interior-point iteration
+    progress.stage("dwell-time LP iterations", 0);
+    let observe = |e: &uvbot_optimize::LpEvent| {
+        if let uvbot_optimize::LpEvent::Iteration { .. } = e {
+            progress.inc(1);
+        }
+    };
     let target_j_per_m2: Vec<f64> = match settings.dosing {
         Dosing::Tiered => points.points.iter().map(|p| p.target_j_per_m2).collect(),
         Dosing::Uniform => points
@@ -346,7 +352,7 @@ pub fn plan_where(
         couplings: &couplings,
     };
     let solution = match settings.dosing {
-        Dosing::Tiered => uvbot_optimize::solve(&problem, &settings.lp)?,
+        Dosing::Tiered => uvbot_optimize::solve_observed(&problem, &settings.lp, &observe)?,
         Dosing::Uniform => {
             let groups: Vec<(usize, f64)> = columns
                 .iter()
@@ -355,7 +361,7 @@ pub fn plan_where(
                     Column::Stop(k) => (scene.objects.len() + k, 1.0),
                 })
                 .collect();
-            solve_grouped(&problem, &groups, &settings.lp)?
+            solve_grouped(&problem, &groups, &settings.lp, &observe)?
         }
     };
     progress.finish();
@@ -386,11 +392,13 @@ pub fn plan_where(
 /// Solves the LP with the columns tied in groups: column `j` dwells
 /// `weight_j · s_g` for its group's one variable `s_g` (for arm segments:
 /// seconds per metre, i.e. one head speed per object). The expanded
-/// solution is verified on the full problem.
+/// solution is verified on the full problem. `observe` hears the solve's
+/// rounds and iterations ([`uvbot_optimize::solve_observed`]).
 pub fn solve_grouped(
     problem: &DwellProblem,
     groups: &[(usize, f64)],
     lp: &LpSettings,
+    observe: &(dyn Fn(&uvbot_optimize::LpEvent) + Sync),
 ) -> Result<DwellSolution, MissionError> {
     let m = problem.matrix;
     let mut ids: Vec<usize> = groups.iter().map(|g| g.0).collect();
@@ -477,7 +485,7 @@ pub fn solve_grouped(
         cost: &cost,
         couplings: &couplings,
     };
-    let mut sol = uvbot_optimize::solve(&sub, lp)?;
+    let mut sol = uvbot_optimize::solve_observed(&sub, lp, observe)?;
     let dwell_s: Vec<f64> = groups
         .iter()
         .enumerate()

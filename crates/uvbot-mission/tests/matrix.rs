@@ -106,7 +106,7 @@ fn the_grouped_lp_is_the_lp_of_one_speed_per_group() {
             couplings: &[],
         };
         let lp = LpSettings::default();
-        let sol = solve_grouped(&problem, &groups, &lp).unwrap();
+        let sol = solve_grouped(&problem, &groups, &lp, &|_| {}).unwrap();
         assert_eq!(sol.status, DwellStatus::Optimal, "case {case}");
         // one speed per group: dwell / weight is the group's one variable
         for j in 0..cols {

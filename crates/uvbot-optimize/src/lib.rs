@@ -38,7 +38,7 @@ use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 use serde::Serialize;
 use uvbot_dose::DoseMatrix;
@@ -219,10 +219,51 @@ pub enum OptimizeError {
     },
 }
 
+/// What a solve is doing, for progress displays ([`solve_observed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LpEvent {
+    /// A constraint-generation round begins (1-based) with `rows` dose rows
+    /// in its LP, of `active` rows not met at the lower bounds.
+    Round {
+        /// Round number, from 1.
+        round: usize,
+        /// Dose rows in this round's LP.
+        rows: usize,
+        /// Rows the LP must meet in all.
+        active: usize,
+    },
+    /// One interior-point iteration of the round's LP is done.
+    Iteration {
+        /// Round number, from 1.
+        round: usize,
+        /// Iteration within the round, from 1.
+        iteration: u32,
+        /// Primal objective, s (of the shifted variables `y = Δt − lb`).
+        cost_primal: f64,
+        /// Relative duality gap.
+        gap_rel: f64,
+        /// Primal residual.
+        res_primal: f64,
+        /// Dual residual.
+        res_dual: f64,
+    },
+}
+
 /// Solves the dwell-time LP, then verifies the solution.
 pub fn solve(
     problem: &DwellProblem,
     settings: &LpSettings,
+) -> Result<DwellSolution, OptimizeError> {
+    solve_observed(problem, settings, &|_| {})
+}
+
+/// [`solve`], telling `observe` of every round and interior-point
+/// iteration as it happens. Each event is also logged by `tracing` at
+/// `debug` level (the solver's detail behind `--verbose`).
+pub fn solve_observed(
+    problem: &DwellProblem,
+    settings: &LpSettings,
+    observe: &(dyn Fn(&LpEvent) + Sync),
 ) -> Result<DwellSolution, OptimizeError> {
     check(problem)?;
     let started = Instant::now();
@@ -276,7 +317,20 @@ pub fn solve(
         loop {
             rounds += 1;
             rows_in_lp = working.len();
-            match solve_subset(problem, &active, &working, &room, settings) {
+            let round = LpEvent::Round {
+                round: rounds,
+                rows: rows_in_lp,
+                active: active.len(),
+            };
+            log_event(&round);
+            observe(&round);
+            let observed = |info: &LpEvent| {
+                log_event(info);
+                observe(info);
+            };
+            match solve_subset(
+                problem, &active, &working, &room, settings, rounds, &observed,
+            ) {
                 Ok((sol, iters)) => {
                     iterations += iters;
                     y = sol;
@@ -402,6 +456,26 @@ enum Failure {
     Setup(String),
 }
 
+fn log_event(event: &LpEvent) {
+    match *event {
+        LpEvent::Round {
+            round,
+            rows,
+            active,
+        } => tracing::debug!("LP round {round}: {rows} of {active} dose rows in the working set"),
+        LpEvent::Iteration {
+            round,
+            iteration,
+            cost_primal,
+            gap_rel,
+            res_primal,
+            res_dual,
+        } => tracing::debug!(
+            "LP round {round} iteration {iteration:>3}: cost {cost_primal:.6e} s, gap {gap_rel:.2e}, residuals {res_primal:.2e} / {res_dual:.2e}"
+        ),
+    }
+}
+
 /// One clarabel solve of `min c·y  s.t.  A_W y ≥ b'_W, couplings, 0 ≤ y ≤ room`.
 fn solve_subset(
     problem: &DwellProblem,
@@ -409,6 +483,8 @@ fn solve_subset(
     working: &[usize],
     room: &[f64],
     lp: &LpSettings,
+    round: usize,
+    observe: &(dyn Fn(&LpEvent) + Sync),
 ) -> Result<(Vec<f64>, u32), Failure> {
     let m = problem.matrix;
     let n = room.len();
@@ -489,7 +565,26 @@ fn solve_subset(
         .map_err(|e| Failure::Setup(format!("{e:?}")))?;
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
         .map_err(|e| Failure::Setup(format!("{e:?}")))?;
-    solver.solve();
+    // clarabel's callback must be 'static: it sends each iteration down a
+    // channel that a scoped thread drains into `observe`
+    let (sender, receiver) = std::sync::mpsc::channel::<LpEvent>();
+    solver.set_termination_callback(move |info: &DefaultInfo<f64>| {
+        let _ = sender.send(LpEvent::Iteration {
+            round,
+            iteration: info.iterations,
+            cost_primal: info.cost_primal,
+            gap_rel: info.gap_rel,
+            res_primal: info.res_primal,
+            res_dual: info.res_dual,
+        });
+        false
+    });
+    std::thread::scope(|scope| {
+        scope.spawn(move || receiver.iter().for_each(|e| observe(&e)));
+        solver.solve();
+        // drops the sender: the draining thread ends
+        solver.unset_termination_callback();
+    });
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             Ok((solver.solution.x.clone(), solver.solution.iterations))

@@ -196,15 +196,54 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         },
     )
     .unwrap();
-    let cg = solve(
+    let events = std::sync::Mutex::new(Vec::new());
+    let cg = solve_observed(
         &problem,
         &LpSettings {
             initial_rows: 300,
             rows_per_round: 300,
             ..LpSettings::default()
         },
+        &|e| events.lock().unwrap().push(*e),
     )
     .unwrap();
+    // the observer hears every round, then each of its iterations in order
+    let events = events.into_inner().unwrap();
+    let rounds: Vec<usize> = events
+        .iter()
+        .filter_map(|e| match e {
+            LpEvent::Round { rows, .. } => Some(*rows),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(rounds.len(), cg.rounds);
+    assert!(rounds.windows(2).all(|w| w[0] < w[1]), "{rounds:?}");
+    assert_eq!(rounds.last(), Some(&cg.rows_in_lp));
+    let mut round = 0;
+    let mut last_iteration = 0;
+    let mut heard = 0;
+    for e in &events {
+        match *e {
+            LpEvent::Round { round: r, .. } => {
+                assert_eq!(r, round + 1);
+                round = r;
+                last_iteration = 0;
+            }
+            LpEvent::Iteration {
+                round: r,
+                iteration,
+                gap_rel,
+                ..
+            } => {
+                assert_eq!(r, round);
+                assert!(iteration == 0 || iteration == last_iteration + 1);
+                assert!(gap_rel.is_finite());
+                last_iteration = iteration;
+                heard += usize::from(iteration > 0);
+            }
+        }
+    }
+    assert_eq!(heard, cg.iterations as usize, "{events:?}");
     assert_eq!(direct.status, DwellStatus::Optimal);
     assert_eq!(cg.status, DwellStatus::Optimal);
     assert!(cg.rows_in_lp < direct.rows_in_lp);

@@ -30,7 +30,7 @@ pub(super) fn run_armbot(
         let dt = 1.0 / settings.dwa.control_rate_hz;
         TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
     });
-    let driven = drive_tour(room, &stops, settings, true_robot.as_mut());
+    let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     // a stop the robot never reached disinfects nothing: its columns
     // are off in what is evaluated

@@ -49,6 +49,7 @@ pub(super) fn drive_tour(
     stops: &[Pose2],
     settings: &MissionSettings,
     mut truth: Option<&mut TrueRobot>,
+    progress: &dyn Progress,
 ) -> Driven {
     let grid = room.grid();
     let mut nodes = vec![room.start];
@@ -96,6 +97,7 @@ pub(super) fn drive_tour(
     // can turn on the spot
     let mut undock: Option<(Vec<Pose2>, f64)> = None;
     let dt = 1.0 / settings.dwa.control_rate_hz;
+    progress.stage("driving the tour, legs", (order.len() - 1) as u64);
     for w in order.windows(2) {
         let goal = nodes[w[1]];
         let mut time_s = 0.0;
@@ -194,7 +196,9 @@ pub(super) fn drive_tour(
             trajectory,
             end: [at.x_m, at.y_m, at.yaw_rad],
         });
+        progress.inc(1);
     }
+    progress.finish();
     Driven {
         order: t.order[1..].iter().map(|&k| k - 1).collect(),
         exact: t.exact,

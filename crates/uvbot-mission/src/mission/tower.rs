@@ -87,7 +87,7 @@ pub(super) fn run_tower(
         let dt = 1.0 / settings.dwa.control_rate_hz;
         TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
     });
-    let driven = drive_tour(room, &stops, settings, true_robot.as_mut());
+    let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
     let tubes = tower_tubes(t);
