@@ -1,6 +1,7 @@
 #![allow(clippy::unwrap_used)]
 //! The report of the three robots on the clinic room: a complete,
-//! self-contained page whose every plot has axes, units and a legend.
+//! self-contained page whose every plot has axes, units and a legend, with
+//! labelled top views and the dose on every object's surface.
 
 use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
 
@@ -56,51 +57,123 @@ fn report_is_self_contained_with_labelled_plots() {
         );
     }
     assert!(verdict.contains("HCR</b>: the share"));
-    for id in ["table", "maps", "cards", "objects", "timeline"] {
-        assert!(
-            html.contains(&format!("<section id=\"{id}\">")),
-            "section {id}"
-        );
-    }
-    let svgs: Vec<&str> = html
-        .split("<svg")
-        .skip(1)
-        .map(|s| s.split("</svg>").next().unwrap())
-        .collect();
-    assert_eq!(
-        svgs.len(),
-        missions.len() + 3,
-        "one top view per robot + cards, objects, timeline"
-    );
-    // axes with units, and a legend naming what is drawn
-    let expect: Vec<(&str, Vec<&str>)> = vec![
+    let section = |id: &str| -> &str {
+        html.split(&format!("<section id=\"{id}\">"))
+            .nth(1)
+            .unwrap_or_else(|| panic!("section {id}"))
+            .split("</section>")
+            .next()
+            .unwrap()
+    };
+    // every plot with axes and units, its legend (HTML, outside the plot)
+    // naming what is drawn
+    let robots: Vec<&str> = missions.iter().map(|m| m.robot.name()).collect();
+    let expect: Vec<(&str, usize, Vec<&str>)> = vec![
         (
-            "top view",
-            vec!["x (m)", "y (m)", "driven path", "stops", "cards"],
+            "maps",
+            missions.len(),
+            vec![
+                "x (m)",
+                "y (m)",
+                "driven path",
+                "stop",
+                "card at its threshold",
+                "hotspot object",
+            ],
         ),
         (
             "cards",
-            vec![
-                "dose (mJ/cm²)",
-                "HCR threshold",
-                "OCR threshold",
-                "Armbot-H",
-            ],
+            1,
+            vec!["dose (mJ/cm²)", "HCR threshold", "OCR threshold"],
         ),
-        ("objects", vec!["time (min)", "object", "Armbot-F"]),
+        ("objects", 1, vec!["time (min)", "Armbot-F", "Armbot-H"]),
         (
             "timeline",
+            1,
             vec!["time (min)", "driving", "lamps on", "Towerbot"],
         ),
     ];
-    for (k, svg) in svgs.iter().enumerate() {
-        let (name, words) = &expect[k.saturating_sub(missions.len() - 1).min(3)];
+    for (id, plots, words) in &expect {
+        let s = section(id);
+        let drawn: Vec<&str> = s
+            .split("<svg")
+            .skip(1)
+            .filter(|p| !p.starts_with(" width=\"14\""))
+            .collect();
+        assert_eq!(drawn.len(), *plots, "{id}");
         for w in words {
-            assert!(svg.contains(w), "{name} plot {k} lacks `{w}`");
+            assert!(s.contains(w), "{id} lacks `{w}`");
         }
+        for p in drawn {
+            assert!(
+                p.contains("<line") || p.contains("<polyline") || p.contains("<rect"),
+                "{id} draws nothing"
+            );
+        }
+    }
+    for r in &robots {
+        assert!(section("cards").contains(r), "cards legend lacks {r}");
+    }
+    // the top views label every object the chassis could meet, and every card
+    let maps = section("maps");
+    // plotters writes a text element's words on a line of their own
+    let labelled = |id: &str| maps.contains(&format!(">\n{id}\n</text>"));
+    for o in &scene.objects {
+        if o.bounds().0.z < scene.robot.chassis_size_m.z {
+            assert!(labelled(&o.id), "{}", o.id);
+        }
+    }
+    for c in &scene.cards {
+        assert!(labelled(&c.id), "card {}", c.id);
+    }
+    // the dose on the surfaces: one figure per object with points, a pair
+    // of views per robot, each robot's share at the threshold as computed
+    // here from its cloud; and every drawn point not facing down is seen in
+    // one of the two views at least
+    let surfaces = section("surfaces");
+    let figures: Vec<&str> = surfaces.split("<svg xmlns").skip(1).collect();
+    let cloud = missions[0].dose_cloud.as_ref().unwrap();
+    let with_points: Vec<usize> = (0..scene.objects.len())
+        .filter(|&o| cloud.points.points.iter().any(|p| p.object as usize == o))
+        .collect();
+    assert_eq!(figures.len(), with_points.len());
+    for (fig, &o) in figures.iter().zip(&with_points) {
+        let object = &scene.objects[o];
+        assert!(fig.contains(&format!(">{} (", object.id)), "{}", object.id);
+        let mut facing_up = 0;
+        for m in &missions {
+            let c = m.dose_cloud.as_ref().unwrap();
+            let need = if object.hotspot { 25.0 } else { 5.0 };
+            let (mut ok, mut all) = (0.0, 0.0);
+            let mut mine = Vec::new();
+            for (p, d) in c.points.points.iter().zip(&c.dose_j_per_m2) {
+                if p.object as usize == o {
+                    all += p.area_m2;
+                    if uvbot_core::dose_mj_per_cm2(*d) >= need {
+                        ok += p.area_m2;
+                    }
+                    mine.push(p);
+                }
+            }
+            let line = format!(
+                "{} · {:.0} % at {}",
+                m.robot.name(),
+                100.0 * ok / all,
+                if object.hotspot { 25 } else { 5 }
+            );
+            assert!(fig.contains(&line), "{}: {line}", object.id);
+            let stride = mine.len().div_ceil(900).max(1);
+            facing_up += mine
+                .iter()
+                .step_by(stride)
+                .filter(|p| p.normal.z >= 0.0)
+                .count();
+        }
+        let dots = fig.matches("<circle").count();
         assert!(
-            svg.contains("<line") || svg.contains("<polyline") || svg.contains("<rect"),
-            "{name} draws nothing"
+            dots >= facing_up,
+            "{}: {dots} dots for {facing_up} points",
+            object.id
         );
     }
     // one table row per robot, its cells under the header's columns: HCR,
