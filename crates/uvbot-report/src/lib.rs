@@ -63,6 +63,16 @@ fn index_label(labels: &[String], x: f64) -> String {
     }
 }
 
+/// The dose plan's status in words (the solver's own word stays in the JSON).
+fn plain_status(status: &str) -> String {
+    match status {
+        "Optimal" => "the shortest that doses every reachable point to its target".into(),
+        "fixed" => "fixed path and time (no optimization)".into(),
+        "Infeasible" => "no dwell times meet every target".into(),
+        other => format!("the optimizer failed ({other})"),
+    }
+}
+
 /// `#rrggbb` of a colour.
 fn hex(c: RGBColor) -> String {
     format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
@@ -430,7 +440,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             m.missed_stops,
             m.legs_reached(),
             m.legs.len(),
-            escape(&m.status),
+            escape(&plain_status(&m.status)),
         );
     }
     html.push_str("</table></section>\n");
