@@ -23,6 +23,57 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
     )?)
 }
 
+/// Plan time against room size: the patient ward with every solid a
+/// scanned-like mesh ([`uvbot_scene::synth`]) at three triangle counts;
+/// each stage's time and the cost of one clearance query (a point against
+/// every object, the arm's collision check) at that size.
+fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
+    use rand::{Rng, SeedableRng};
+    let edges: &[f64] = if quick { &[0.15] } else { &[0.12, 0.07, 0.04] };
+    for &edge_m in edges {
+        let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
+        let settings = uvbot_scene::synth::MeshedSettings {
+            edge_m,
+            noise_m: 0.003,
+            seed: 1,
+        };
+        let (scene, triangles) =
+            uvbot_scene::synth::meshed_builtin("patient-ward", &dir, &settings)
+                .map_err(anyhow::Error::msg)?;
+        let _ = std::fs::remove_dir_all(&dir);
+        let t = Instant::now();
+        let plan = uvbot_mission::plan(&scene, &PlanSettings::default(), progress)?;
+        let total = t.elapsed().as_secs_f64();
+        // one clearance query: random points within 30 cm of the objects
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let probes: Vec<uvbot_core::Point3> = (0..20_000)
+            .map(|k| {
+                let p = &plan.points.points[k % plan.points.points.len()];
+                p.position_m + p.normal.into_inner() * rng.random_range(0.0..0.3)
+            })
+            .collect();
+        let t = Instant::now();
+        let clear = probes
+            .iter()
+            .filter(|p| scene.is_clear_of_everything(p, 0.05))
+            .count();
+        let query_us = 1e6 * t.elapsed().as_secs_f64() / probes.len() as f64;
+        let tm = &plan.timings;
+        println!(
+            "mesh ward, {triangles:>6} triangles, {:>5} points, {:>4} segments: plan {total:.1} s \
+             (sampling {:.2}, sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1}); clearance query {query_us:.2} µs ({clear} of {} probes clear)",
+            plan.points.points.len(),
+            plan.arm.segments.len(),
+            tm.sampling_s,
+            tm.sweeps_s,
+            tm.matrix_s,
+            tm.lp_s,
+            probes.len(),
+        );
+    }
+    Ok(())
+}
+
 /// The simulated LiDAR on the patient ward: noisy 1 081-beam scans from
 /// free poses for about a second, on one thread.
 fn sensing() -> Result<()> {
@@ -305,6 +356,7 @@ pub fn run(quick: bool, progress: &dyn Progress) -> Result<()> {
     progress.stage("bench: navigation", 0);
     navigation(quick)?;
     progress.finish();
+    mesh_rooms(quick, progress)?;
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), progress)?;

@@ -21,12 +21,13 @@ mod parse;
 pub mod people;
 mod scene;
 mod settings;
+pub mod synth;
 
 pub use parse::{load_scene, parse_scene, parse_scene_bytes};
 pub use people::Person;
 pub use scene::{
-    box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, Object, Robot,
-    Scene, Shape, Standards, CYLINDER_SIDES,
+    box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, MeshGeometry,
+    Object, Robot, Scene, Shape, Standards, CYLINDER_SIDES,
 };
 pub use settings::MAX_DOSE_MJ_PER_CM2;
 

@@ -299,16 +299,15 @@ fn object(
     let hotspot = o
         .hotspot
         .unwrap_or_else(|| hotspot_classes.iter().any(|h| h == &o.class));
-    let obj = Object {
-        id: o.id.clone(),
-        class: o.class.clone(),
+    Ok(Object::new(
+        o.id.clone(),
+        o.class.clone(),
         hotspot,
-        target: o.target,
+        o.target,
         world_from_object,
         shape,
         triangles,
-    };
-    Ok(obj)
+    ))
 }
 
 /// The dosimeter cards, each on its own object.

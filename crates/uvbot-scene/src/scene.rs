@@ -1,10 +1,12 @@
 //! The validated scene: every number checked, units converted to SI,
 //! shapes turned into world-space triangles, plus the ray-cast BVH.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
-use parry3d_f64::query::{Ray, RayCast};
-use parry3d_f64::shape::TriMesh;
+use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 use uvbot_core::{Isometry3, LineOfSight, Point3, UnitVector3, Vector3};
 
 /// Sides of the polygon that stands in for a cylinder in the ray-cast mesh.
@@ -49,19 +51,133 @@ pub struct Object {
     pub shape: Shape,
     /// Its surface as world-space triangles, outward-facing (counter-clockwise seen from outside).
     pub triangles: Vec<[Point3; 3]>,
+    /// Axis-aligned world bounds of the triangles, computed once.
+    bounds_m: (Point3, Point3),
+    /// A mesh object's own BVH, built once at load.
+    mesh: Option<Arc<MeshGeometry>>,
+}
+
+/// A mesh object's geometry for point queries: its BVH (parry's `TriMesh`,
+/// world coordinates) and whether it is closed.
+#[derive(Debug)]
+pub struct MeshGeometry {
+    /// The BVH; oriented (pseudo-normals for inside tests) when closed.
+    pub trimesh: TriMesh,
+    /// Every edge is shared by exactly two triangles (vertices welded at
+    /// 1 µm): the mesh bounds a solid and "inside" means something.
+    pub closed: bool,
+}
+
+impl MeshGeometry {
+    /// The BVH of world-space triangles; `None` if parry refuses them.
+    pub fn new(triangles: &[[Point3; 3]]) -> Option<Self> {
+        // weld vertices at 1 µm so that shared edges are seen as shared
+        let key = |p: &Point3| {
+            [
+                (p.x * 1e6).round() as i64,
+                (p.y * 1e6).round() as i64,
+                (p.z * 1e6).round() as i64,
+            ]
+        };
+        let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+        let mut vertices = Vec::new();
+        let mut faces = Vec::with_capacity(triangles.len());
+        for t in triangles {
+            let f = t.map(|v| {
+                *index.entry(key(&v)).or_insert_with(|| {
+                    vertices.push(parry3d_f64::math::Vector::new(v.x, v.y, v.z));
+                    (vertices.len() - 1) as u32
+                })
+            });
+            if f[0] != f[1] && f[1] != f[2] && f[0] != f[2] {
+                faces.push(f);
+            }
+        }
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for f in &faces {
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        let closed = !faces.is_empty() && edges.values().all(|&n| n == 2);
+        let flags = if closed {
+            TriMeshFlags::ORIENTED
+        } else {
+            TriMeshFlags::empty()
+        };
+        let trimesh = TriMesh::with_flags(vertices, faces, flags).ok()?;
+        Some(Self { trimesh, closed })
+    }
+
+    /// Whether a world point lies within `margin_m` of the surface, or
+    /// inside it when the mesh is closed.
+    pub fn within(&self, p: &Point3, margin_m: f64) -> bool {
+        let q = parry3d_f64::math::Vector::new(p.x, p.y, p.z);
+        let proj = self.trimesh.project_local_point(q, false);
+        (self.closed && proj.is_inside) || (proj.point - q).length() < margin_m
+    }
 }
 
 impl Object {
-    /// Whether a world point lies strictly inside the solid (boxes and
-    /// cylinders only; meshes answer `false`: they may be open).
+    /// An object from its parts; its bounds and (for a mesh) its BVH are
+    /// computed here, once.
+    pub fn new(
+        id: String,
+        class: String,
+        hotspot: bool,
+        target: bool,
+        world_from_object: Isometry3,
+        shape: Shape,
+        triangles: Vec<[Point3; 3]>,
+    ) -> Self {
+        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        for t in &triangles {
+            for v in t {
+                lo = lo.inf(v);
+                hi = hi.sup(v);
+            }
+        }
+        let mesh = match shape {
+            Shape::Mesh { .. } => MeshGeometry::new(&triangles).map(Arc::new),
+            _ => None,
+        };
+        Self {
+            id,
+            class,
+            hotspot,
+            target,
+            world_from_object,
+            shape,
+            triangles,
+            bounds_m: (lo, hi),
+            mesh,
+        }
+    }
+
+    /// A mesh object's BVH and closedness; `None` for boxes and cylinders.
+    pub fn mesh_geometry(&self) -> Option<&MeshGeometry> {
+        self.mesh.as_deref()
+    }
+
+    /// Whether a world point lies strictly inside the solid (boxes,
+    /// cylinders and closed meshes; an open mesh bounds no solid and
+    /// answers `false`).
     pub fn contains(&self, point_in_world: &Point3) -> bool {
         self.contains_inflated(point_in_world, 0.0)
     }
 
     /// Whether a world point lies within `margin_m` of the solid (or inside
-    /// it). Boxes are inflated as boxes, cylinders as cylinders; meshes use
-    /// their bounding box.
+    /// it). Boxes are inflated as boxes, cylinders as cylinders; meshes by
+    /// the distance to their real triangles (parry's BVH), and closed
+    /// meshes also count their inside.
     pub fn contains_inflated(&self, point_in_world: &Point3, margin_m: f64) -> bool {
+        let (lo, hi) = self.bounds_m;
+        let m = margin_m.max(0.0);
+        if (0..3).any(|k| point_in_world[k] <= lo[k] - m || point_in_world[k] >= hi[k] + m) {
+            return false;
+        }
         let p = self
             .world_from_object
             .inverse_transform_point(point_in_world);
@@ -76,27 +192,17 @@ impl Object {
             Shape::Cylinder { radius_m, height_m } => {
                 (p.x * p.x + p.y * p.y).sqrt() < radius_m + m && p.z > -m && p.z < height_m + m
             }
-            Shape::Mesh { .. } => {
-                if m <= 0.0 {
-                    return false;
-                }
-                let (lo, hi) = self.bounds();
-                (0..3).all(|k| point_in_world[k] > lo[k] - m && point_in_world[k] < hi[k] + m)
-            }
+            Shape::Mesh { .. } => self
+                .mesh
+                .as_ref()
+                .is_some_and(|g| g.within(point_in_world, m)),
         }
     }
 
-    /// Axis-aligned bounds of the object in the world, `(min, max)`.
+    /// Axis-aligned bounds of the object in the world, `(min, max)`
+    /// (computed once, at construction).
     pub fn bounds(&self) -> (Point3, Point3) {
-        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
-        let mut hi = -lo;
-        for t in &self.triangles {
-            for v in t {
-                lo = lo.inf(v);
-                hi = hi.sup(v);
-            }
-        }
-        (lo, hi)
+        self.bounds_m
     }
 
     /// Surface area, m².

@@ -1,0 +1,252 @@
+//! Scanned-like meshes of a scene's boxes and cylinders, for tests and the
+//! bench: every face cut into a grid of triangles no longer than a given
+//! edge (neighbouring faces cut their shared edge alike, so the mesh stays
+//! closed), every welded vertex moved by seeded noise, written as OBJ files
+//! in each object's own frame; the scene file is rewritten to use them.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::format::{GeometryFile, SceneFile};
+use uvbot_core::Point3;
+
+/// How a scene's solids are meshed.
+#[derive(Debug, Clone, Copy)]
+pub struct MeshedSettings {
+    /// Longest triangle edge before noise, m.
+    pub edge_m: f64,
+    /// Each welded vertex moves by up to this much along each axis, m.
+    pub noise_m: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+/// A face of a box: origin corner, the two edge vectors (`u × v` points
+/// outward) and the cells along each.
+type Face = (Point3, [f64; 3], [f64; 3], usize, usize);
+
+/// A box `[x, y, z]` standing on the origin, each face a grid of cells no
+/// longer than `edge_m`; triangles wind counter-clockwise seen from outside.
+pub fn box_grid(size_m: [f64; 3], edge_m: f64) -> Vec<[Point3; 3]> {
+    let n = size_m.map(|s| ((s / edge_m).ceil() as usize).max(1));
+    let [hx, hy, h] = [0.5 * size_m[0], 0.5 * size_m[1], size_m[2]];
+    let mut out = Vec::new();
+    // each face: origin corner, two edge vectors (u × v points outward), counts
+    let x = |t: f64| 2.0 * hx * t;
+    let y = |t: f64| 2.0 * hy * t;
+    let faces: [Face; 6] = [
+        // +x: u = +y, v = +z
+        (
+            Point3::new(hx, -hy, 0.0),
+            [0.0, y(1.0), 0.0],
+            [0.0, 0.0, h],
+            n[1],
+            n[2],
+        ),
+        // −x: u = −y, v = +z
+        (
+            Point3::new(-hx, hy, 0.0),
+            [0.0, -y(1.0), 0.0],
+            [0.0, 0.0, h],
+            n[1],
+            n[2],
+        ),
+        // +y: u = −x, v = +z
+        (
+            Point3::new(hx, hy, 0.0),
+            [-x(1.0), 0.0, 0.0],
+            [0.0, 0.0, h],
+            n[0],
+            n[2],
+        ),
+        // −y: u = +x, v = +z
+        (
+            Point3::new(-hx, -hy, 0.0),
+            [x(1.0), 0.0, 0.0],
+            [0.0, 0.0, h],
+            n[0],
+            n[2],
+        ),
+        // top: u = +x, v = +y
+        (
+            Point3::new(-hx, -hy, h),
+            [x(1.0), 0.0, 0.0],
+            [0.0, y(1.0), 0.0],
+            n[0],
+            n[1],
+        ),
+        // bottom: u = +y, v = +x
+        (
+            Point3::new(-hx, -hy, 0.0),
+            [0.0, y(1.0), 0.0],
+            [x(1.0), 0.0, 0.0],
+            n[1],
+            n[0],
+        ),
+    ];
+    for (o, u, v, nu, nv) in faces {
+        let at = |i: usize, j: usize| {
+            let (a, b) = (i as f64 / nu as f64, j as f64 / nv as f64);
+            Point3::new(
+                o.x + a * u[0] + b * v[0],
+                o.y + a * u[1] + b * v[1],
+                o.z + a * u[2] + b * v[2],
+            )
+        };
+        for i in 0..nu {
+            for j in 0..nv {
+                let (p00, p10, p11, p01) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                out.push([p00, p10, p11]);
+                out.push([p00, p11, p01]);
+            }
+        }
+    }
+    out
+}
+
+/// A vertical cylinder standing on the origin: sides a grid of cells no
+/// longer than `edge_m` (at least 24 around), caps as rings of the same
+/// count around.
+pub fn cylinder_grid(radius_m: f64, height_m: f64, edge_m: f64) -> Vec<[Point3; 3]> {
+    let around = ((std::f64::consts::TAU * radius_m / edge_m).ceil() as usize).max(24);
+    let up = ((height_m / edge_m).ceil() as usize).max(1);
+    let rings = ((radius_m / edge_m).ceil() as usize).max(1);
+    let at = |k: usize, r: f64, z: f64| {
+        let a = std::f64::consts::TAU * (k % around) as f64 / around as f64;
+        Point3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let mut out = Vec::new();
+    for k in 0..around {
+        for j in 0..up {
+            let (z0, z1) = (
+                height_m * j as f64 / up as f64,
+                height_m * (j + 1) as f64 / up as f64,
+            );
+            let (a0, a1) = (at(k, radius_m, z0), at(k + 1, radius_m, z0));
+            let (b0, b1) = (at(k, radius_m, z1), at(k + 1, radius_m, z1));
+            out.push([a0, a1, b1]);
+            out.push([a0, b1, b0]);
+        }
+        for (z, top) in [(height_m, true), (0.0, false)] {
+            for r in 0..rings {
+                let (r0, r1) = (
+                    radius_m * r as f64 / rings as f64,
+                    radius_m * (r + 1) as f64 / rings as f64,
+                );
+                let (i0, i1) = (at(k, r0, z), at(k + 1, r0, z));
+                let (o0, o1) = (at(k, r1, z), at(k + 1, r1, z));
+                let mut quad = if r == 0 {
+                    vec![[i0, o0, o1]]
+                } else {
+                    vec![[i0, o0, o1], [i0, o1, i1]]
+                };
+                if !top {
+                    for t in &mut quad {
+                        t.swap(1, 2);
+                    }
+                }
+                out.extend(quad);
+            }
+        }
+    }
+    out
+}
+
+/// Welded vertices (at 1 µm) and faces of a triangle soup.
+fn weld(triangles: &[[Point3; 3]]) -> (Vec<Point3>, Vec<[usize; 3]>) {
+    let mut index: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut vertices = Vec::new();
+    let faces = triangles
+        .iter()
+        .map(|t| {
+            t.map(|p| {
+                let key = [p.x, p.y, p.z].map(|c| (c * 1e6).round() as i64);
+                *index.entry(key).or_insert_with(|| {
+                    vertices.push(p);
+                    vertices.len() - 1
+                })
+            })
+        })
+        .collect();
+    (vertices, faces)
+}
+
+/// An OBJ file of the triangles, welded, each vertex moved by up to
+/// `noise_m` per axis.
+pub fn obj_text(triangles: &[[Point3; 3]], noise_m: f64, rng: &mut ChaCha8Rng) -> String {
+    let (vertices, faces) = weld(triangles);
+    let mut text = String::new();
+    for v in &vertices {
+        let mut d = [0.0; 3];
+        if noise_m > 0.0 {
+            for c in &mut d {
+                *c = rng.random_range(-noise_m..noise_m);
+            }
+        }
+        let _ = writeln!(
+            text,
+            "v {:.6} {:.6} {:.6}",
+            v.x + d[0],
+            v.y + d[1],
+            v.z + d[2]
+        );
+    }
+    for f in &faces {
+        let _ = writeln!(text, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    text
+}
+
+/// The scene with every box and cylinder replaced by a scanned-like mesh
+/// written into `dir` (`<object id>.obj`, paths relative to a scene file
+/// in `dir`); also the number of triangles written.
+pub fn meshed(
+    file: &SceneFile,
+    dir: &Path,
+    settings: &MeshedSettings,
+) -> std::io::Result<(SceneFile, usize)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let mut out = file.clone();
+    let mut count = 0;
+    for o in &mut out.objects {
+        let tris = match o.geometry {
+            GeometryFile::Box { size_m } => box_grid(size_m, settings.edge_m),
+            GeometryFile::Cylinder { radius_m, height_m } => {
+                cylinder_grid(radius_m, height_m, settings.edge_m)
+            }
+            GeometryFile::Mesh { .. } => continue,
+        };
+        count += tris.len();
+        let name = format!("{}.obj", o.id);
+        std::fs::write(dir.join(&name), obj_text(&tris, settings.noise_m, &mut rng))?;
+        o.geometry = GeometryFile::Mesh {
+            file: name,
+            scale: 1.0,
+        };
+    }
+    Ok((out, count))
+}
+
+/// A built-in room with its solids meshed ([`meshed`]): the files and
+/// `scene.toml` written into `dir`, then loaded as a user's scene would be.
+/// Also the number of triangles.
+pub fn meshed_builtin(
+    name: &str,
+    dir: &Path,
+    settings: &MeshedSettings,
+) -> Result<(crate::Scene, usize), String> {
+    let source = crate::builtin_source(name).ok_or_else(|| format!("no built-in room {name}"))?;
+    let file: SceneFile = toml::from_str(source).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let (out, triangles) =
+        meshed(&file, dir, settings).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join("scene.toml");
+    let text = toml::to_string(&out).map_err(|e| e.to_string())?;
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let scene = crate::load_scene(&path).map_err(|e| e.to_string())?;
+    Ok((scene, triangles))
+}
