@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod joints;
+pub mod patches;
 pub mod stops;
 pub mod sweep;
 

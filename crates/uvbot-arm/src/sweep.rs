@@ -41,7 +41,12 @@ pub struct Row {
     pub waypoints: Vec<Waypoint>,
 }
 
-/// The planar patches of an object's sweep.
+/// Spacing of the samples a mesh's patches are grown from, m.
+pub const MESH_SAMPLE_SPACING_M: f64 = 0.02;
+
+/// The planar patches of an object's sweep: a box's six faces, a cylinder's
+/// caps and side strips, a mesh's near-planar regions
+/// ([`crate::patches::surface_patches`]).
 pub fn patches(obj: &Object, robot: &Robot) -> Vec<Patch> {
     let pose = obj.world_from_object;
     let mut out = Vec::new();
@@ -75,20 +80,12 @@ pub fn patches(obj: &Object, robot: &Robot) -> Vec<Patch> {
     match &obj.shape {
         Shape::Box { size_m } => push_box(*size_m, Vector3::zeros()),
         Shape::Mesh { .. } => {
-            // the mesh's bounding box in its own frame stands in for its shape
-            let inv = pose.inverse();
-            let mut lo = Vector3::repeat(f64::INFINITY);
-            let mut hi = -lo;
-            for t in &obj.triangles {
-                for v in t {
-                    let l = (inv * v).coords;
-                    lo = lo.inf(&l);
-                    hi = hi.sup(&l);
-                }
-            }
-            let size = (hi - lo).map(|x| x.max(1e-3));
-            let centre_bottom = Vector3::new(0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), lo.z);
-            push_box(size, centre_bottom);
+            // the mesh's own surface, grown into near-planar patches
+            let samples = crate::patches::mesh_samples(obj, MESH_SAMPLE_SPACING_M);
+            out.extend(crate::patches::surface_patches(
+                &samples,
+                &crate::patches::PatchSettings::default(),
+            ));
         }
         Shape::Cylinder { radius_m, height_m } => {
             let (r, h) = (*radius_m, *height_m);

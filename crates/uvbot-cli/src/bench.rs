@@ -29,7 +29,11 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
 /// every object, the arm's collision check) at that size.
 fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
     use rand::{Rng, SeedableRng};
-    let edges: &[f64] = if quick { &[0.15] } else { &[0.12, 0.07, 0.04] };
+    let edges: &[f64] = if quick {
+        &[0.15]
+    } else {
+        &[0.085, 0.048, 0.026]
+    };
     for &edge_m in edges {
         let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
         let settings = uvbot_scene::synth::MeshedSettings {
