@@ -379,6 +379,28 @@ fn print_summary(
     let t = &plan.timings;
     let st = &plan.matrix_stats;
     println!("== {} ({}) ==", s.scene, scene.source);
+    if let Some(r) = &scene.room_mesh {
+        let floor = if r.floor_corners > 0 {
+            format!(
+                "floor polygon derived ({} corners, {:.1} m²)",
+                r.floor_corners, r.floor_area_m2
+            )
+        } else {
+            format!("floor polygon as given ({:.1} m²)", r.floor_area_m2)
+        };
+        println!(
+            "room mesh      {}: {} parts (split by {}); the room's shell {} ({} triangles, chosen {}, not a target); \
+             {floor}, height {:.2} m; {} zero-area triangles dropped",
+            r.file,
+            r.parts,
+            r.split_by,
+            r.shell_parts.join(", "),
+            r.shell_triangles,
+            r.shell_chosen,
+            r.height_m,
+            r.degenerate_triangles,
+        );
+    }
     println!(
         "surface points {:>8}   segments {:>6}   stops {:>3}   LP columns {:>6}",
         s.points, s.segments, s.stops, s.lp_columns

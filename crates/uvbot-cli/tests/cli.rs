@@ -177,3 +177,51 @@ fn localize_prints_its_figures_and_writes_the_trajectory_and_map() {
     assert_eq!(code, 1);
     assert!(err.contains("does not match the log"), "{err}");
 }
+
+#[test]
+fn a_room_given_as_one_scanned_mesh_plans_and_says_what_was_derived() {
+    let dir = tempdir("room-mesh");
+    let source = uvbot_scene::builtin_source("clinic-room").unwrap();
+    let file: uvbot_scene::format::SceneFile = toml::from_str(source).unwrap();
+    let settings = uvbot_scene::synth::MeshedSettings {
+        edge_m: 0.1,
+        noise_m: 0.003,
+        seed: 4,
+    };
+    let (obj, scene) = uvbot_scene::synth::room_mesh(&file, &settings).unwrap();
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, toml::to_string(&scene).unwrap()).unwrap();
+    let out = dir.join("out");
+    let (code, stdout, err) = uvbot(&[
+        "plan",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--points-per-m2",
+        "100",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let line = stdout.lines().find(|l| l.starts_with("room mesh")).unwrap();
+    for words in [
+        "21 parts (split by OBJ objects and groups)",
+        "shell floor, ceiling, wall-1, wall-2, wall-3, wall-4",
+        "floor polygon derived (4 corners, 12.0 m²), height 2.70 m",
+    ] {
+        assert!(line.contains(words), "{line}");
+    }
+    // the cards on the noisy surfaces read their dose: every one met
+    let cards = stdout.lines().find(|l| l.starts_with("cards")).unwrap();
+    assert!(
+        cards.contains("HCR 8/8") && cards.contains("OCR 14/14"),
+        "{cards}"
+    );
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(
+        plan["summary"]["room_mesh"]["floor_corners"], 4,
+        "{}",
+        plan["summary"]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

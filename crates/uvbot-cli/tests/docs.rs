@@ -50,12 +50,25 @@ fn uvbot(args: &[&str]) -> (i32, String, String) {
 fn every_scene_in_the_scene_guide_parses_and_plans() {
     let md = std::fs::read_to_string(repo().join("scenes/README.md")).unwrap();
     let toml = blocks(&md, "toml");
-    let (full, fragments): (Vec<&String>, Vec<&String>) =
-        toml.iter().partition(|b| b.contains("[room]"));
+    let (full, fragments): (Vec<&String>, Vec<&String>) = toml
+        .iter()
+        .partition(|b| b.contains("[room]") || b.contains("[room.mesh]"));
     assert!(!full.is_empty() && !fragments.is_empty());
     let dir = std::env::temp_dir().join(format!("uvbot-docs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (k, scene) in full.iter().enumerate() {
+        if scene.contains("file = \"room.obj\"") {
+            // the room-mesh example reads a scanned-like mesh of the clinic
+            let source = uvbot_scene::builtin_source("clinic-room").unwrap();
+            let clinic: uvbot_scene::format::SceneFile = toml::from_str(source).unwrap();
+            let settings = uvbot_scene::synth::MeshedSettings {
+                edge_m: 0.15,
+                noise_m: 0.003,
+                seed: 1,
+            };
+            let (obj, _) = uvbot_scene::synth::room_mesh(&clinic, &settings).unwrap();
+            std::fs::write(dir.join("room.obj"), obj).unwrap();
+        }
         let file = dir.join(format!("scene-{k}.toml"));
         std::fs::write(&file, scene).unwrap();
         let out = dir.join(format!("out-{k}"));

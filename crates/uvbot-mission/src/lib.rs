@@ -554,7 +554,7 @@ pub fn card_doses(
         relative_drop: 0.0,
         ..dose.clone()
     };
-    let positions: Vec<Point3> = scene.cards.iter().map(|c| c.position_m).collect();
+    let positions: Vec<Point3> = scene.cards.iter().map(|c| c.reading_point_m).collect();
     let normals: Vec<_> = scene.cards.iter().map(|c| c.normal).collect();
     let (m, _) = DoseMatrix::assemble(&positions, &normals, emitters, scene, &settings, &|_| {})?;
     Ok(m.mul(dwell_s))

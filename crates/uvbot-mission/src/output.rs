@@ -90,6 +90,9 @@ pub struct Summary {
     pub verified_min_relative_slack: f64,
     /// Per object.
     pub objects: Vec<ObjectSummary>,
+    /// What was derived from a room mesh, if the room was one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub room_mesh: Option<uvbot_scene::room_mesh::RoomMeshReport>,
 }
 
 /// Builds the summary of a plan.
@@ -183,6 +186,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         .fold(0.0, f64::max);
     Summary {
         scene: scene.name.clone(),
+        room_mesh: scene.room_mesh.clone(),
         status: sol.status.clone(),
         points: plan.points.points.len(),
         segments: plan.arm.segments.len(),

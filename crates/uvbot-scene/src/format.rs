@@ -35,19 +35,80 @@ pub struct SceneFile {
     pub people: Vec<crate::people::PersonFile>,
 }
 
-/// The room shell.
+/// The room shell: a floor polygon and a height, or one mesh of the whole
+/// room from which they are derived ([`crate::room_mesh`]).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoomFile {
-    /// Floor polygon, counter-clockwise `[x, y]` corners, m.
-    #[serde(deserialize_with = "exact::arrays")]
+    /// Floor polygon, counter-clockwise `[x, y]` corners, m. Derived from
+    /// `mesh` when omitted.
+    #[serde(
+        default,
+        deserialize_with = "exact::arrays",
+        skip_serializing_if = "Vec::is_empty"
+    )]
     pub floor_polygon_m: Vec<[f64; 2]>,
-    /// Ceiling height, m.
-    pub height_m: f64,
+    /// Ceiling height, m. Derived from `mesh` when omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
     /// Where missions start and end (default: beside the door, where the
     /// chassis can turn).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_pose: Option<StartPoseFile>,
+    /// One mesh of the whole room: its shell gives the floor polygon and
+    /// the height, its other parts become objects.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<RoomMeshFile>,
+}
+
+/// A room given as one mesh (OBJ, STL or PLY), in room coordinates: metres
+/// (or `scale`), z up, the floor at z = 0.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoomMeshFile {
+    /// Path of the mesh, relative to the scene file.
+    pub file: String,
+    /// Uniform scale applied to the file's coordinates (default 1: metres).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Name patterns (`*` any run of characters, `?` one; case ignored) of
+    /// the parts that are the room itself: floor, walls, ceiling. Default
+    /// `["floor*", "wall*", "ceiling*", "room*", "shell*"]`.
+    #[serde(default = "shell_patterns")]
+    pub shell: Vec<String>,
+    /// How parts become objects: the first rule that matches a part gives
+    /// its class (and hotspot, target); a part no rule matches is class
+    /// `unknown`.
+    #[serde(default)]
+    pub parts: Vec<PartRuleFile>,
+}
+
+fn shell_patterns() -> Vec<String> {
+    ["floor*", "wall*", "ceiling*", "room*", "shell*"]
+        .map(String::from)
+        .to_vec()
+}
+
+/// One rule of a room mesh: which parts (by name or by where they are),
+/// and what they are.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartRuleFile {
+    /// A name pattern (`*`, `?`; case ignored) the part's name must match.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A box `[[x0, y0, z0], [x1, y1, z1]]`, m, that the middle of the
+    /// part's bounds must lie in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region_m: Option<[[f64; 3]; 2]>,
+    /// Object class (looked up in the risk table).
+    pub class: String,
+    /// Overrides the risk table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hotspot: Option<bool>,
+    /// Whether its surfaces are targets (default true).
+    #[serde(default = "yes")]
+    pub target: bool,
 }
 
 /// A base pose on the floor.

@@ -19,6 +19,7 @@ pub mod locate;
 pub mod mesh;
 mod parse;
 pub mod people;
+pub mod room_mesh;
 mod scene;
 mod settings;
 pub mod synth;

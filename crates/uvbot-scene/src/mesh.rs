@@ -12,6 +12,10 @@ pub struct RawMesh {
     pub vertices: Vec<Point3>,
     /// Triangles as vertex indices.
     pub triangles: Vec<[u32; 3]>,
+    /// The file's named parts in order: an OBJ's objects and groups
+    /// (`o`, `g`), each a name and its run of triangles; empty for STL and
+    /// PLY, which have none.
+    pub parts: Vec<(String, std::ops::Range<usize>)>,
 }
 
 /// Most triangles one mesh file may hold.
@@ -81,6 +85,7 @@ fn load_obj(bytes: &[u8]) -> Result<RawMesh, String> {
     let mut out = RawMesh::default();
     for m in models {
         let base = out.vertices.len() as u32;
+        let first = out.triangles.len();
         out.vertices.extend(
             m.mesh
                 .positions
@@ -93,6 +98,7 @@ fn load_obj(bytes: &[u8]) -> Result<RawMesh, String> {
                 .chunks_exact(3)
                 .map(|c| [base + c[0], base + c[1], base + c[2]]),
         );
+        out.parts.push((m.name, first..out.triangles.len()));
     }
     Ok(out)
 }
@@ -117,6 +123,7 @@ fn load_stl(bytes: &[u8]) -> Result<RawMesh, String> {
                 ]
             })
             .collect(),
+        parts: Vec::new(),
     })
 }
 

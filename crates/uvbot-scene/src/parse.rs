@@ -27,8 +27,8 @@ pub(crate) fn num(v: f64) -> String {
 }
 
 pub(crate) struct Checker<'a> {
-    file: &'a str,
-    source: &'a str,
+    pub(crate) file: &'a str,
+    pub(crate) source: &'a str,
 }
 
 impl Checker<'_> {
@@ -169,19 +169,37 @@ pub fn parse_scene_bytes(bytes: &[u8], file: &str, base_dir: &Path) -> Result<Sc
 /// Floor polygon (counter-clockwise), height, start pose.
 type Shell = (Vec<[f64; 2]>, f64, Option<[f64; 3]>);
 
-fn room(c: &Checker, r: &RoomFile) -> Result<Shell, SceneError> {
+fn room(
+    c: &Checker,
+    r: &RoomFile,
+    derived: Option<&crate::room_mesh::DerivedRoom>,
+) -> Result<Shell, SceneError> {
     let root = FieldPath::default;
-    let poly_path = root().key("room").key("floor_polygon_m");
-    if r.floor_polygon_m.len() < 3 {
-        return Err(c.invalid(poly_path, "at least 3 corners", r.floor_polygon_m.len()));
+    // the field a derived polygon is blamed on is the mesh's
+    let (given, poly_path) = match derived {
+        Some(d) if r.floor_polygon_m.is_empty() => (
+            &d.floor_polygon_m,
+            root().key("room").key("mesh").key("file"),
+        ),
+        _ => (
+            &r.floor_polygon_m,
+            root().key("room").key("floor_polygon_m"),
+        ),
+    };
+    if given.len() < 3 {
+        return Err(c.invalid(
+            poly_path,
+            "at least 3 corners (or a room mesh, `[room.mesh]`, to derive them from)",
+            given.len(),
+        ));
     }
-    for (i, p) in r.floor_polygon_m.iter().enumerate() {
+    for (i, p) in given.iter().enumerate() {
         for (k, v) in p.iter().enumerate() {
             c.finite(poly_path.clone().index(i).index(k), *v)?;
         }
     }
-    crate::checks::floor(c, poly_path.clone(), &r.floor_polygon_m)?;
-    let mut floor = r.floor_polygon_m.clone();
+    crate::checks::floor(c, poly_path.clone(), given)?;
+    let mut floor = given.clone();
     let area2: f64 = (0..floor.len())
         .map(|i| {
             let [x0, y0] = floor[i];
@@ -195,7 +213,18 @@ fn room(c: &Checker, r: &RoomFile) -> Result<Shell, SceneError> {
     if area2 < 0.0 {
         floor.reverse(); // same polygon, counter-clockwise inside
     }
-    let height_m = c.positive_upto(root().key("room").key("height_m"), r.height_m, 20.0)?;
+    let height_m =
+        match (r.height_m, derived) {
+            (Some(h), _) => c.positive_upto(root().key("room").key("height_m"), h, 20.0)?,
+            (None, Some(d)) => {
+                c.positive_upto(root().key("room").key("mesh").key("file"), d.height_m, 20.0)?
+            }
+            (None, None) => return Err(c.invalid(
+                root().key("room").key("height_m"),
+                "a ceiling height in (0, 20] m (or a room mesh, `[room.mesh]`, to derive it from)",
+                "none",
+            )),
+        };
     let start_pose = match r.start_pose {
         None => None,
         Some(sp) => {
@@ -341,6 +370,7 @@ fn cards(c: &Checker, raw: &[CardFile], objects: &[Object]) -> Result<Vec<Card>,
             position_m: Point3::from(pos),
             normal: UnitVector3::new_normalize(n),
             object,
+            reading_point_m: objects[object].closest_surface_point(&Point3::from(pos)),
         });
     }
 
@@ -351,8 +381,26 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     let c = Checker { file, source };
     let root = FieldPath::default;
 
-    let (floor, height_m, start_pose) = room(&c, &raw.room)?;
+    let derived = match &raw.room.mesh {
+        Some(m) => Some(crate::room_mesh::derive(&c, m, base_dir)?),
+        None => None,
+    };
+    let (floor, height_m, start_pose) = room(&c, &raw.room, derived.as_ref())?;
     let mut objects: Vec<Object> = Vec::with_capacity(raw.objects.len());
+    let mut room_mesh = None;
+    if let (Some(m), Some(mut d)) = (&raw.room.mesh, derived) {
+        let parts = std::mem::take(&mut d.parts);
+        for obj in crate::room_mesh::objects(&c, m, parts, &raw.risk.hotspot_classes)? {
+            let path = root().key("room").key("mesh").key("file");
+            crate::checks::inside_room(&c, path, &obj, &floor, height_m)?;
+            objects.push(obj);
+        }
+        d.report.height_m = height_m;
+        if !raw.room.floor_polygon_m.is_empty() {
+            d.report.floor_corners = 0;
+        }
+        room_mesh = Some(d.report);
+    }
     for (i, o) in raw.objects.iter().enumerate() {
         let obj = object(&c, i, o, &objects, &raw.risk.hotspot_classes, base_dir)?;
         let path = root().key("objects").index(i);
@@ -405,6 +453,7 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         seed: raw.sampling.seed,
         start_pose,
         people,
+        room_mesh,
         bvh,
     })
 }

@@ -156,6 +156,18 @@ impl Object {
         }
     }
 
+    /// The point of its surface nearest `p` (parry's projection on its
+    /// triangles).
+    pub fn closest_surface_point(&self, p: &Point3) -> Point3 {
+        let q = parry3d_f64::math::Vector::new(p.x, p.y, p.z);
+        let proj = match (&self.mesh, build_bvh(&self.triangles)) {
+            (Some(g), _) => g.trimesh.project_local_point(q, false),
+            (None, Ok(Some(bvh))) => bvh.project_local_point(q, false),
+            _ => return *p,
+        };
+        Point3::new(proj.point.x, proj.point.y, proj.point.z)
+    }
+
     /// A mesh object's BVH and closedness; `None` for boxes and cylinders.
     pub fn mesh_geometry(&self) -> Option<&MeshGeometry> {
         self.mesh.as_deref()
@@ -227,6 +239,10 @@ pub struct Card {
     pub normal: UnitVector3,
     /// Index of the object it sits on.
     pub object: usize,
+    /// Where its dose is read: the point of its object's surface nearest
+    /// `position_m` (the card is taped on it; a scanned surface's noise may
+    /// hide a given position a few mm inside the solid).
+    pub reading_point_m: Point3,
 }
 
 /// A lamp type (SI).
@@ -313,6 +329,8 @@ pub struct Scene {
     /// People who walk in during the mission (truth: the robot only sees
     /// them through its LiDAR).
     pub people: Vec<crate::people::Person>,
+    /// What was derived from a room mesh (`[room.mesh]`), if one was given.
+    pub room_mesh: Option<crate::room_mesh::RoomMeshReport>,
     pub(crate) bvh: Option<TriMesh>,
 }
 

@@ -250,3 +250,161 @@ pub fn meshed_builtin(
     let scene = crate::load_scene(&path).map_err(|e| e.to_string())?;
     Ok((scene, triangles))
 }
+
+/// A barycentric grid of a triangle, `k` cells along each edge (shared
+/// edges cut with the same `k` match).
+fn grid_triangle(t: [Point3; 3], k: usize) -> Vec<[Point3; 3]> {
+    let at = |i: usize, j: usize| {
+        t[0] + (t[1] - t[0]) * (i as f64 / k as f64) + (t[2] - t[0]) * (j as f64 / k as f64)
+    };
+    let mut out = Vec::with_capacity(k * k);
+    for i in 0..k {
+        for j in 0..k - i {
+            out.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
+            if i + j + 1 < k {
+                out.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+    }
+    out
+}
+
+/// One scanned-like mesh of a whole room: `o floor`, `o wall-1` …, `o
+/// ceiling` (faces toward the room) and every object as `o <id>`, all in
+/// room coordinates with seeded noise; and the scene rewritten to read it
+/// (`[room.mesh]` with one rule per object giving its class; no polygon, no
+/// height, no `[[objects]]`). The floor polygon must be convex.
+pub fn room_mesh(
+    file: &SceneFile,
+    settings: &MeshedSettings,
+) -> Result<(String, SceneFile), String> {
+    use uvbot_core::{Isometry3, Vector3};
+    let poly = &file.room.floor_polygon_m;
+    let height = file.room.height_m.ok_or("the scene has no height")?;
+    let n = poly.len();
+    let turn = |i: usize| {
+        let [a, b, c] = [poly[i], poly[(i + 1) % n], poly[(i + 2) % n]];
+        (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+    };
+    let ccw = (0..n).all(|i| turn(i) > 0.0);
+    if !(ccw || (0..n).all(|i| turn(i) < 0.0)) {
+        return Err("room_mesh meshes convex floors only".into());
+    }
+    let p = |i: usize, z: f64| Point3::new(poly[i][0], poly[i][1], z);
+    let mut groups: Vec<(String, Vec<[Point3; 3]>)> = Vec::new();
+    // floor and ceiling: one fan, every triangle cut alike, facing the room
+    let longest = (1..n - 1)
+        .flat_map(|i| {
+            [
+                (p(0, 0.0) - p(i, 0.0)).norm(),
+                (p(i, 0.0) - p(i + 1, 0.0)).norm(),
+            ]
+        })
+        .fold(0.0f64, f64::max);
+    let k = ((longest / settings.edge_m).ceil() as usize).max(1);
+    for (name, z, up) in [("floor", 0.0, true), ("ceiling", height, false)] {
+        let mut tris = Vec::new();
+        for i in 1..n - 1 {
+            let mut t = [p(0, z), p(i, z), p(i + 1, z)];
+            if up != ccw {
+                t.swap(1, 2);
+            }
+            tris.extend(grid_triangle(t, k));
+        }
+        groups.push((name.into(), tris));
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let len = (p(j, 0.0) - p(i, 0.0)).norm();
+        let size = [len, 1.0, height];
+        let cells = box_grid(size, settings.edge_m);
+        // the box's −y face stood up along the wall, facing into the room
+        let dir = (p(j, 0.0) - p(i, 0.0)) / len;
+        let yaw = dir.y.atan2(dir.x) + if ccw { 0.0 } else { std::f64::consts::PI };
+        let mid = (p(i, 0.0).coords + p(j, 0.0).coords) * 0.5;
+        let inward = if ccw {
+            Vector3::new(-dir.y, dir.x, 0.0)
+        } else {
+            Vector3::new(dir.y, -dir.x, 0.0)
+        };
+        let pose = Isometry3::new(mid + inward * 0.5, Vector3::z() * yaw);
+        let face: Vec<[Point3; 3]> = cells
+            .into_iter()
+            .filter(|t| t.iter().all(|v| (v.y + 0.5).abs() < 1e-12))
+            .map(|t| t.map(|v| pose * v))
+            .collect();
+        // box faces wind outward (−y); the wall faces the room: +inward
+        let face = face.into_iter().map(|t| [t[0], t[2], t[1]]).collect();
+        groups.push((format!("wall-{}", i + 1), face));
+    }
+    let mut scene = file.clone();
+    scene.objects.clear();
+    let mut rules = Vec::new();
+    for o in &file.objects {
+        let local = match o.geometry {
+            GeometryFile::Box { size_m } => box_grid(size_m, settings.edge_m),
+            GeometryFile::Cylinder { radius_m, height_m } => {
+                cylinder_grid(radius_m, height_m, settings.edge_m)
+            }
+            GeometryFile::Mesh { .. } => return Err(format!("{} is already a mesh", o.id)),
+        };
+        let pose = Isometry3::new(
+            Vector3::from(o.position_m),
+            Vector3::z() * o.yaw_deg.to_radians(),
+        );
+        groups.push((
+            o.id.clone(),
+            local.iter().map(|t| t.map(|v| pose * v)).collect(),
+        ));
+        rules.push(crate::format::PartRuleFile {
+            name: Some(o.id.clone()),
+            region_m: None,
+            class: o.class.clone(),
+            hotspot: o.hotspot,
+            target: o.target,
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let mut text =
+        String::from("# a scanned-like room mesh made by uvbot_scene::synth::room_mesh\n");
+    let mut base = 0;
+    for (name, tris) in &groups {
+        let (vertices, faces) = weld(tris);
+        let _ = writeln!(text, "o {name}");
+        for v in &vertices {
+            let d: [f64; 3] = std::array::from_fn(|_| {
+                if settings.noise_m > 0.0 {
+                    rng.random_range(-settings.noise_m..settings.noise_m)
+                } else {
+                    0.0
+                }
+            });
+            let _ = writeln!(
+                text,
+                "v {:.6} {:.6} {:.6}",
+                v.x + d[0],
+                v.y + d[1],
+                (v.z + d[2]).max(0.0)
+            );
+        }
+        for f in &faces {
+            let _ = writeln!(
+                text,
+                "f {} {} {}",
+                base + f[0] + 1,
+                base + f[1] + 1,
+                base + f[2] + 1
+            );
+        }
+        base += vertices.len();
+    }
+    scene.room.floor_polygon_m.clear();
+    scene.room.height_m = None;
+    scene.room.mesh = Some(crate::format::RoomMeshFile {
+        file: "room.obj".into(),
+        scale: 1.0,
+        shell: vec!["floor".into(), "wall-*".into(), "ceiling".into()],
+        parts: rules,
+    });
+    Ok((text, scene))
+}

@@ -1,0 +1,218 @@
+#![allow(clippy::unwrap_used)]
+//! Rooms given as one mesh: the floor polygon, height and objects derived
+//! from a scanned-like mesh of a built-in room match the room it was made
+//! from; a mesh without groups is split into its connected components;
+//! what cannot be derived is an error naming the field.
+
+use std::fmt::Write as _;
+
+use uvbot_scene::format::SceneFile;
+use uvbot_scene::synth::{box_grid, room_mesh, MeshedSettings};
+use uvbot_scene::{load_scene, SceneError};
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("uvbot-room-mesh-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_clinic_as_one_scanned_mesh_gives_back_its_floor_height_and_objects() {
+    let source = uvbot_scene::builtin_source("clinic-room").unwrap();
+    let file: SceneFile = toml::from_str(source).unwrap();
+    let settings = MeshedSettings {
+        edge_m: 0.08,
+        noise_m: 0.003,
+        seed: 2,
+    };
+    let (obj, scene_file) = room_mesh(&file, &settings).unwrap();
+    let dir = temp("clinic");
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    let path = dir.join("scene.toml");
+    let text = toml::to_string(&scene_file).unwrap();
+    assert!(!text.contains("floor_polygon_m") && scene_file.room.height_m.is_none());
+    std::fs::write(&path, text).unwrap();
+    let scene = load_scene(&path).unwrap();
+    let original = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+    // the polygon: the same corners within the noise and the outline tolerance
+    assert_eq!(
+        scene.floor_polygon_m.len(),
+        original.floor_polygon_m.len(),
+        "{:?}",
+        scene.floor_polygon_m
+    );
+    for c in &original.floor_polygon_m {
+        let d = scene
+            .floor_polygon_m
+            .iter()
+            .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 0.01, "corner {c:?} off by {d}");
+    }
+    assert!((scene.height_m - original.height_m).abs() <= 0.0031);
+    let report = scene.room_mesh.as_ref().unwrap();
+    assert_eq!(report.split_by, "OBJ objects and groups");
+    assert_eq!(report.shell_chosen, "by name");
+    assert_eq!(
+        report.shell_parts,
+        ["floor", "ceiling", "wall-1", "wall-2", "wall-3", "wall-4"]
+    );
+    assert_eq!(report.parts, original.objects.len() + 6);
+    // every object back, with its class and tier
+    assert_eq!(scene.objects.len(), original.objects.len());
+    for (m, o) in scene.objects.iter().zip(&original.objects) {
+        assert_eq!(
+            (&m.id, &m.class, m.hotspot, m.target),
+            (&o.id, &o.class, o.hotspot, o.target)
+        );
+        assert!(m.mesh_geometry().unwrap().closed, "{}", m.id);
+        let (lo, hi) = m.bounds();
+        let (plo, phi) = o.bounds();
+        for k in 0..3 {
+            assert!(
+                (lo[k] - plo[k]).abs() < 0.0031 && (hi[k] - phi[k]).abs() < 0.0031,
+                "{}",
+                m.id
+            );
+        }
+    }
+    assert_eq!(scene.cards.len(), original.cards.len());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A closed box room facing inward (one connected shell) with two boxes
+/// in it, as one OBJ without groups.
+fn ungrouped_room() -> String {
+    let mut tris: Vec<[uvbot_core::Point3; 3]> = box_grid([5.0, 4.0, 2.6], 0.5)
+        .into_iter()
+        .map(|t| {
+            let shift = uvbot_core::Vector3::new(2.5, 2.0, 0.0);
+            [t[0] + shift, t[2] + shift, t[1] + shift]
+        })
+        .collect();
+    for (x, y, size) in [(1.0, 1.0, [1.0, 0.6, 0.8]), (3.5, 2.5, [0.6, 0.6, 1.2])] {
+        let shift = uvbot_core::Vector3::new(x, y, 0.0);
+        tris.extend(
+            box_grid(size, 0.2)
+                .into_iter()
+                .map(|t| t.map(|v| v + shift)),
+        );
+    }
+    let mut text = String::new();
+    for t in &tris {
+        for v in t {
+            let _ = writeln!(text, "v {} {} {}", v.x, v.y, v.z);
+        }
+    }
+    for k in 0..tris.len() {
+        let _ = writeln!(text, "f {} {} {}", 3 * k + 1, 3 * k + 2, 3 * k + 3);
+    }
+    text
+}
+
+#[test]
+fn a_mesh_without_groups_is_split_into_components_and_classed_by_region() {
+    let dir = temp("ungrouped");
+    std::fs::write(dir.join("scan.obj"), ungrouped_room()).unwrap();
+    let scene = "name = \"scan\"\n[room.mesh]\nfile = \"scan.obj\"\n\
+                 [[room.mesh.parts]]\nregion_m = [[0, 0, 0], [2, 2, 2]]\nclass = \"bed\"\n\
+                 [[room.mesh.parts]]\nname = \"scan-*\"\nclass = \"iv_pole\"\n";
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let s = load_scene(&dir.join("scene.toml")).unwrap();
+    let report = s.room_mesh.as_ref().unwrap();
+    assert_eq!(report.split_by, "connected components");
+    assert_eq!(report.shell_chosen, "by extent");
+    assert_eq!(report.shell_parts, ["scan-1"]);
+    assert_eq!(s.floor_polygon_m.len(), 4, "{:?}", s.floor_polygon_m);
+    assert!((report.floor_area_m2 - 20.0).abs() < 1e-9);
+    // OBJ coordinates are read as f32
+    assert!((s.height_m - 2.6).abs() < 1e-6);
+    let ids: Vec<(&str, &str, bool)> = s
+        .objects
+        .iter()
+        .map(|o| (o.id.as_str(), o.class.as_str(), o.hotspot))
+        .collect();
+    assert_eq!(ids, [("scan-2", "bed", true), ("scan-3", "iv_pole", true)]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn refused(dir: &std::path::Path, scene: &str) -> (String, String) {
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    match load_scene(&dir.join("scene.toml")) {
+        Err(e @ SceneError::Mesh { .. }) => {
+            let SceneError::Mesh { ref field, .. } = e else {
+                unreachable!()
+            };
+            (e.to_string(), field.clone())
+        }
+        Err(e @ SceneError::Invalid { .. }) => {
+            let SceneError::Invalid { ref field, .. } = e else {
+                unreachable!()
+            };
+            (e.to_string(), field.clone())
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn what_cannot_be_derived_is_an_error_naming_the_field() {
+    let dir = temp("errors");
+    // lifted a metre: the floor is not at z = 0
+    let lifted: String = ungrouped_room()
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(v) => {
+                let c: Vec<f64> = v.split(' ').map(|x| x.parse().unwrap()).collect();
+                format!("v {} {} {}\n", c[0], c[1], c[2] + 1.0)
+            }
+            None => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(dir.join("lifted.obj"), lifted).unwrap();
+    let (msg, field) = refused(&dir, "name = \"x\"\n[room.mesh]\nfile = \"lifted.obj\"\n");
+    assert_eq!(field, "room.mesh.file");
+    assert!(
+        msg.contains("z = 1.000") && msg.contains("room coordinates"),
+        "{msg}"
+    );
+    // two loose boxes: no shell
+    let boxes: String = ungrouped_room();
+    let n_room = box_grid([5.0, 4.0, 2.6], 0.5).len();
+    let loose: String = {
+        let mut out = String::new();
+        let lines: Vec<&str> = boxes.lines().collect();
+        let verts: Vec<&str> = lines
+            .iter()
+            .filter(|l| l.starts_with("v "))
+            .copied()
+            .collect();
+        for v in &verts[3 * n_room..] {
+            out.push_str(v);
+            out.push('\n');
+        }
+        for k in 0..(verts.len() / 3 - n_room) {
+            let _ = writeln!(out, "f {} {} {}", 3 * k + 1, 3 * k + 2, 3 * k + 3);
+        }
+        out
+    };
+    std::fs::write(dir.join("loose.obj"), loose).unwrap();
+    let (msg, field) = refused(&dir, "name = \"x\"\n[room.mesh]\nfile = \"loose.obj\"\n");
+    assert_eq!(field, "room.mesh.file");
+    assert!(
+        msg.contains("no part is the room's shell") && msg.contains("loose-1, loose-2"),
+        "{msg}"
+    );
+    // neither polygon nor mesh
+    let (msg, field) = refused(&dir, "name = \"x\"\n[room]\nheight_m = 2.5\n");
+    assert_eq!(field, "room.floor_polygon_m");
+    assert!(msg.contains("[room.mesh]"), "{msg}");
+    // a rule that names nothing
+    std::fs::write(dir.join("scan.obj"), ungrouped_room()).unwrap();
+    let (msg, field) = refused(
+        &dir,
+        "name = \"x\"\n[room.mesh]\nfile = \"scan.obj\"\n[[room.mesh.parts]]\nclass = \"bed\"\n",
+    );
+    assert_eq!(field, "room.mesh.parts[0]", "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
