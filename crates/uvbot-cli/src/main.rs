@@ -370,6 +370,36 @@ fn run_compare(
     Ok(())
 }
 
+/// What the sampler left out or turned, per object, when anything.
+fn print_exposure(s: &output::Summary) {
+    let list = |count: &dyn Fn(&output::ObjectSummary) -> usize| {
+        let parts: Vec<String> = s
+            .objects
+            .iter()
+            .filter(|o| count(o) > 0)
+            .map(|o| format!("{} {}", o.id, count(o)))
+            .collect();
+        let total: usize = s.objects.iter().map(count).sum();
+        (total, parts.join(", "))
+    };
+    let (contact, _) = list(&|o| o.contact_points_dropped);
+    let (enclosed, enclosed_by) = list(&|o| o.enclosed_points_dropped);
+    let (flipped, flipped_by) = list(&|o| o.normals_flipped);
+    if enclosed + flipped == 0 {
+        return;
+    }
+    let mut line = format!(
+        "exposed        only surface a free point of the room sees is a target: {contact} points on contact faces dropped"
+    );
+    if enclosed > 0 {
+        line += &format!("; {enclosed} enclosed points dropped ({enclosed_by})");
+    }
+    if flipped > 0 {
+        line += &format!("; {flipped} normals turned toward free space ({flipped_by})");
+    }
+    println!("{line}");
+}
+
 fn print_summary(
     scene: &uvbot_scene::Scene,
     plan: &uvbot_mission::Plan,
@@ -405,6 +435,7 @@ fn print_summary(
         "surface points {:>8}   segments {:>6}   stops {:>3}   LP columns {:>6}",
         s.points, s.segments, s.stops, s.lp_columns
     );
+    print_exposure(s);
     println!(
         "arm            {} segments from {} stops: reach map, then IK along each segment, {:.2} s",
         s.segments, s.stops, t.sweeps_s

@@ -31,6 +31,12 @@ pub struct ObjectSummary {
     pub points: usize,
     /// Points dropped as contact faces.
     pub contact_points_dropped: usize,
+    /// Points dropped as enclosed: no free point of the room sees them
+    /// (internal layers, faces inside other geometry).
+    pub enclosed_points_dropped: usize,
+    /// Points whose normal faced into the geometry and was turned toward
+    /// free space.
+    pub normals_flipped: usize,
     /// Points no column can dose.
     pub unreachable_points: usize,
     /// Smallest planned dose over its reachable points, mJ/cm².
@@ -113,6 +119,8 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             }),
             points: 0,
             contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
+            enclosed_points_dropped: plan.points.dropped_enclosed.get(i).copied().unwrap_or(0),
+            normals_flipped: plan.points.normals_flipped.get(i).copied().unwrap_or(0),
             unreachable_points: 0,
             min_dose_mj_per_cm2: f64::INFINITY,
             lowest_dose_mj_per_cm2: f64::INFINITY,

@@ -61,7 +61,7 @@ pub struct Object {
 /// world coordinates) and whether it is closed.
 #[derive(Debug)]
 pub struct MeshGeometry {
-    /// The BVH; oriented (pseudo-normals for inside tests) when closed.
+    /// The BVH.
     pub trimesh: TriMesh,
     /// Every edge is shared by exactly two triangles (vertices welded at
     /// 1 µm): the mesh bounds a solid and "inside" means something.
@@ -101,21 +101,53 @@ impl MeshGeometry {
             }
         }
         let closed = !faces.is_empty() && edges.values().all(|&n| n == 2);
-        let flags = if closed {
-            TriMeshFlags::ORIENTED
-        } else {
-            TriMeshFlags::empty()
-        };
-        let trimesh = TriMesh::with_flags(vertices, faces, flags).ok()?;
+        let trimesh = TriMesh::with_flags(vertices, faces, TriMeshFlags::empty()).ok()?;
         Some(Self { trimesh, closed })
     }
 
+    /// Whether a world point is inside the closed surface: its winding
+    /// number along a ray (each face crossed counts +1 when left through,
+    /// along its outward normal, −1 when entered) is positive, on two of
+    /// three rays (up, and tilted two ways). Robust to internal layers
+    /// (nested shells), which crossing parity and the nearest face are
+    /// not; an open mesh encloses nothing.
+    pub fn encloses(&self, p: &Point3) -> bool {
+        if !self.closed {
+            return false;
+        }
+        let votes = [(0.001_3, 0.002_1), (0.5, 0.2), (-0.3, -0.45)]
+            .iter()
+            .filter(|(x, y)| {
+                let dir = parry3d_f64::math::Vector::new(*x, *y, 1.0).normalize();
+                let mut from = parry3d_f64::math::Vector::new(p.x, p.y, p.z);
+                let mut winding = 0i64;
+                for _ in 0..10_000 {
+                    let Some(hit) = self.trimesh.cast_local_ray_and_get_normal(
+                        &Ray::new(from, dir),
+                        1e3,
+                        false,
+                    ) else {
+                        break;
+                    };
+                    winding += if hit.feature == parry3d_f64::shape::FeatureId::Face(1) {
+                        1
+                    } else {
+                        -1
+                    };
+                    from += dir * (hit.time_of_impact + 1e-7);
+                }
+                winding > 0
+            })
+            .count();
+        votes >= 2
+    }
+
     /// Whether a world point lies within `margin_m` of the surface, or
-    /// inside it when the mesh is closed.
+    /// inside it when the mesh is closed ([`MeshGeometry::encloses`]).
     pub fn within(&self, p: &Point3, margin_m: f64) -> bool {
         let q = parry3d_f64::math::Vector::new(p.x, p.y, p.z);
-        let proj = self.trimesh.project_local_point(q, false);
-        (self.closed && proj.is_inside) || (proj.point - q).length() < margin_m
+        (margin_m > 0.0 && self.trimesh.distance_to_local_point(q, false) < margin_m)
+            || self.encloses(p)
     }
 }
 

@@ -132,7 +132,8 @@ fn a_mesh_without_groups_is_split_into_components_and_classed_by_region() {
         .iter()
         .map(|o| (o.id.as_str(), o.class.as_str(), o.hotspot))
         .collect();
-    assert_eq!(ids, [("scan-2", "bed", true), ("scan-3", "iv_pole", true)]);
+    // the default risk table: a bed is not high-touch (its rails are), an IV pole is
+    assert_eq!(ids, [("scan-2", "bed", false), ("scan-3", "iv_pole", true)]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

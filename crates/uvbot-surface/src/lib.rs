@@ -11,6 +11,8 @@
 //! Units: metres, m², J/m² for targets.
 #![warn(missing_docs)]
 
+pub mod exposed;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -46,6 +48,14 @@ pub struct SurfacePoints {
     pub dropped_contact: Vec<usize>,
     /// Per object: the area those points stood for, m².
     pub dropped_contact_m2: Vec<f64>,
+    /// Per object: points no free point of the room sees, dropped
+    /// ([`exposed`]: internal layers, faces enclosed by other geometry).
+    pub dropped_enclosed: Vec<usize>,
+    /// Per object: the area those points stood for, m².
+    pub dropped_enclosed_m2: Vec<f64>,
+    /// Per object: points whose normal faced into the geometry and was
+    /// turned toward free space (inconsistent winding).
+    pub normals_flipped: Vec<usize>,
 }
 
 impl SurfacePoints {
@@ -69,11 +79,19 @@ impl SurfacePoints {
 /// `round(area × density)` area-weighted random points. Each object draws
 /// from its own seeded stream, so one object's sampling does not depend on
 /// the others.
+///
+/// Then only real, exposed surface is kept ([`exposed`]): a point no free
+/// point of the room sees is dropped, a point seen only from behind has its
+/// normal turned; both counted per object.
 pub fn sample_scene(scene: &Scene) -> SurfacePoints {
+    let n_obj = scene.objects.len();
     let mut out = SurfacePoints {
         points: Vec::new(),
-        dropped_contact: vec![0; scene.objects.len()],
-        dropped_contact_m2: vec![0.0; scene.objects.len()],
+        dropped_contact: vec![0; n_obj],
+        dropped_contact_m2: vec![0.0; n_obj],
+        dropped_enclosed: vec![0; n_obj],
+        dropped_enclosed_m2: vec![0.0; n_obj],
+        normals_flipped: vec![0; n_obj],
     };
     for (i, obj) in scene.objects.iter().enumerate() {
         if !obj.target {
@@ -103,6 +121,29 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
             });
         }
     }
+    let candidates: Vec<(Point3, UnitVector3)> = out
+        .points
+        .iter()
+        .map(|p| (p.position_m, p.normal))
+        .collect();
+    let seen = exposed::exposure(scene, &candidates);
+    let mut kept = Vec::with_capacity(out.points.len());
+    for (mut p, e) in out.points.into_iter().zip(seen) {
+        let o = p.object as usize;
+        match e {
+            exposed::Exposure::Exposed => kept.push(p),
+            exposed::Exposure::Flipped => {
+                out.normals_flipped[o] += 1;
+                p.normal = -p.normal;
+                kept.push(p);
+            }
+            exposed::Exposure::Enclosed => {
+                out.dropped_enclosed[o] += 1;
+                out.dropped_enclosed_m2[o] += p.area_m2;
+            }
+        }
+    }
+    out.points = kept;
     out
 }
 
@@ -224,8 +265,16 @@ fn sample_stratified(
         Shape::Mesh { .. } => {
             let area = surface_area(obj);
             let n = ((area * density_per_m2).round() as usize).max(1);
+            let cumulative: Vec<f64> = obj
+                .triangles
+                .iter()
+                .scan(0.0, |sum, t| {
+                    *sum += triangle_area(t);
+                    Some(*sum)
+                })
+                .collect();
             for _ in 0..n {
-                let (p, normal) = sample_triangles(&obj.triangles, rng);
+                let (p, normal) = sample_triangles(&obj.triangles, &cumulative, rng);
                 out.push((p, normal, area / n as f64));
             }
         }
@@ -240,19 +289,19 @@ fn uniform_in(t: &[Point3; 3], rng: &mut ChaCha8Rng) -> Point3 {
     Point3::from(a.coords * (1.0 - r1) + b.coords * (r1 * (1.0 - r2)) + c.coords * (r1 * r2))
 }
 
-fn sample_triangles(tris: &[[Point3; 3]], rng: &mut ChaCha8Rng) -> (Point3, UnitVector3) {
-    // area-weighted choice of a triangle, then uniform barycentric coordinates
-    let total: f64 = tris.iter().map(triangle_area).sum();
-    let mut pick = rng.random::<f64>() * total;
-    let mut chosen = &tris[tris.len() - 1];
-    for t in tris {
-        let a = triangle_area(t);
-        if pick < a {
-            chosen = t;
-            break;
-        }
-        pick -= a;
-    }
+/// One area-weighted random point of a triangle list whose running area
+/// sums are `cumulative` (a binary search, not a walk).
+fn sample_triangles(
+    tris: &[[Point3; 3]],
+    cumulative: &[f64],
+    rng: &mut ChaCha8Rng,
+) -> (Point3, UnitVector3) {
+    let total = cumulative.last().copied().unwrap_or(0.0);
+    let pick = rng.random::<f64>() * total;
+    let k = cumulative
+        .partition_point(|&c| c <= pick)
+        .min(tris.len() - 1);
+    let chosen = &tris[k];
     let (r1, r2): (f64, f64) = (rng.random::<f64>().sqrt(), rng.random());
     let [a, b, c] = *chosen;
     let p =
@@ -372,8 +421,15 @@ mod tests {
             .copied()
             .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let cumulative: Vec<f64> = top_tris
+            .iter()
+            .scan(0.0, |sum, t| {
+                *sum += triangle_area(t);
+                Some(*sum)
+            })
+            .collect();
         let random: Vec<Point3> = (0..top.len())
-            .map(|_| sample_triangles(&top_tris, &mut rng).0)
+            .map(|_| sample_triangles(&top_tris, &cumulative, &mut rng).0)
             .collect();
         let hole = |pts: &[Point3]| {
             let mut worst: f64 = 0.0;
