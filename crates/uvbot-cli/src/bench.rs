@@ -36,10 +36,13 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
     };
     for &edge_m in edges {
         let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
+        // scanned-like: 3 mm noise, internal layers, 5 % of the faces inward
         let settings = uvbot_scene::synth::MeshedSettings {
             edge_m,
             noise_m: 0.003,
             seed: 1,
+            internal_layers: true,
+            turned_share: 0.05,
         };
         let (scene, triangles) =
             uvbot_scene::synth::meshed_builtin("patient-ward", &dir, &settings)

@@ -385,7 +385,8 @@ fn print_exposure(s: &output::Summary) {
     let (contact, _) = list(&|o| o.contact_points_dropped);
     let (enclosed, enclosed_by) = list(&|o| o.enclosed_points_dropped);
     let (flipped, flipped_by) = list(&|o| o.normals_flipped);
-    if enclosed + flipped == 0 {
+    let (turned, turned_by) = list(&|o| o.faces_turned);
+    if enclosed + flipped + turned == 0 {
         return;
     }
     let mut line = format!(
@@ -393,6 +394,9 @@ fn print_exposure(s: &output::Summary) {
     );
     if enclosed > 0 {
         line += &format!("; {enclosed} enclosed points dropped ({enclosed_by})");
+    }
+    if turned > 0 {
+        line += &format!("; {turned} mesh faces' winding repaired ({turned_by})");
     }
     if flipped > 0 {
         line += &format!("; {flipped} normals turned toward free space ({flipped_by})");

@@ -183,10 +183,14 @@ fn a_room_given_as_one_scanned_mesh_plans_and_says_what_was_derived() {
     let dir = tempdir("room-mesh");
     let source = uvbot_scene::builtin_source("clinic-room").unwrap();
     let file: uvbot_scene::format::SceneFile = toml::from_str(source).unwrap();
+    // as scanned: noise, internal layers in the large boxes, 5 % of the
+    // faces wound inward
     let settings = uvbot_scene::synth::MeshedSettings {
         edge_m: 0.1,
         noise_m: 0.003,
         seed: 4,
+        internal_layers: true,
+        turned_share: 0.05,
     };
     let (obj, scene) = uvbot_scene::synth::room_mesh(&file, &settings).unwrap();
     std::fs::write(dir.join("room.obj"), obj).unwrap();
@@ -210,6 +214,29 @@ fn a_room_given_as_one_scanned_mesh_plans_and_says_what_was_derived() {
     ] {
         assert!(line.contains(words), "{line}");
     }
+    // the internal layers are not targets, the inward faces are repaired
+    let exposed = stdout.lines().find(|l| l.starts_with("exposed")).unwrap();
+    assert!(
+        exposed.contains("enclosed points dropped (exam-table"),
+        "{exposed}"
+    );
+    assert!(
+        exposed.contains("mesh faces' winding repaired"),
+        "{exposed}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let table = summary["summary"]["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == "exam-table-base")
+        .unwrap();
+    assert!(
+        table["enclosed_points_dropped"].as_u64().unwrap() > 0,
+        "{table}"
+    );
+    assert!(table["faces_turned"].as_u64().unwrap() > 0, "{table}");
     // the cards on the noisy surfaces read their dose: every one met
     let cards = stdout.lines().find(|l| l.starts_with("cards")).unwrap();
     assert!(

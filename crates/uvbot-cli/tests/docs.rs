@@ -65,6 +65,7 @@ fn every_scene_in_the_scene_guide_parses_and_plans() {
                 edge_m: 0.15,
                 noise_m: 0.003,
                 seed: 1,
+                ..Default::default()
             };
             let (obj, _) = uvbot_scene::synth::room_mesh(&clinic, &settings).unwrap();
             std::fs::write(dir.join("room.obj"), obj).unwrap();

@@ -37,6 +37,8 @@ pub struct ObjectSummary {
     /// Points whose normal faced into the geometry and was turned toward
     /// free space.
     pub normals_flipped: usize,
+    /// Faces of its mesh whose winding was repaired at load.
+    pub faces_turned: usize,
     /// Points no column can dose.
     pub unreachable_points: usize,
     /// Smallest planned dose over its reachable points, mJ/cm².
@@ -121,6 +123,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
             enclosed_points_dropped: plan.points.dropped_enclosed.get(i).copied().unwrap_or(0),
             normals_flipped: plan.points.normals_flipped.get(i).copied().unwrap_or(0),
+            faces_turned: o.faces_turned(),
             unreachable_points: 0,
             min_dose_mj_per_cm2: f64::INFINITY,
             lowest_dose_mj_per_cm2: f64::INFINITY,

@@ -23,6 +23,7 @@ pub mod room_mesh;
 mod scene;
 mod settings;
 pub mod synth;
+pub mod winding;
 
 pub use parse::{load_scene, parse_scene, parse_scene_bytes};
 pub use people::Person;

@@ -55,6 +55,8 @@ pub struct Object {
     bounds_m: (Point3, Point3),
     /// A mesh object's own BVH, built once at load.
     mesh: Option<Arc<MeshGeometry>>,
+    /// Faces of a mesh turned by the winding repair.
+    faces_turned: usize,
 }
 
 /// A mesh object's geometry for point queries: its BVH (parry's `TriMesh`,
@@ -152,8 +154,8 @@ impl MeshGeometry {
 }
 
 impl Object {
-    /// An object from its parts; its bounds and (for a mesh) its BVH are
-    /// computed here, once.
+    /// An object from its parts; its bounds and (for a mesh) its repaired
+    /// winding ([`crate::winding`]) and BVH are computed here, once.
     pub fn new(
         id: String,
         class: String,
@@ -171,9 +173,13 @@ impl Object {
                 hi = hi.sup(v);
             }
         }
-        let mesh = match shape {
-            Shape::Mesh { .. } => MeshGeometry::new(&triangles).map(Arc::new),
-            _ => None,
+        let mut triangles = triangles;
+        let (mesh, faces_turned) = match shape {
+            Shape::Mesh { .. } => {
+                let turned = crate::winding::repair(&mut triangles);
+                (MeshGeometry::new(&triangles).map(Arc::new), turned)
+            }
+            _ => (None, 0),
         };
         Self {
             id,
@@ -185,6 +191,7 @@ impl Object {
             triangles,
             bounds_m: (lo, hi),
             mesh,
+            faces_turned,
         }
     }
 
@@ -198,6 +205,12 @@ impl Object {
             _ => return *p,
         };
         Point3::new(proj.point.x, proj.point.y, proj.point.z)
+    }
+
+    /// Faces of a mesh whose winding was repaired at load (made consistent
+    /// with their neighbours, closed parts turned outward).
+    pub fn faces_turned(&self) -> usize {
+        self.faces_turned
     }
 
     /// A mesh object's BVH and closedness; `None` for boxes and cylinders.

@@ -23,6 +23,59 @@ pub struct MeshedSettings {
     pub noise_m: f64,
     /// Seed of the noise.
     pub seed: u64,
+    /// Boxes at least 15 cm in every direction get an internal layer: a
+    /// second box 3 cm inside (as scans of mattresses and upholstery
+    /// have), part of the same mesh.
+    pub internal_layers: bool,
+    /// This share of the faces is wound inward, at random.
+    pub turned_share: f64,
+}
+
+impl Default for MeshedSettings {
+    fn default() -> Self {
+        Self {
+            edge_m: 0.08,
+            noise_m: 0.003,
+            seed: 1,
+            internal_layers: false,
+            turned_share: 0.0,
+        }
+    }
+}
+
+/// An object's solid as scanned: its grid, an internal layer when asked
+/// and large enough, some faces turned.
+fn scanned(
+    geometry: &GeometryFile,
+    settings: &MeshedSettings,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<[Point3; 3]>> {
+    let mut tris = match *geometry {
+        GeometryFile::Box { size_m } => {
+            let mut t = box_grid(size_m, settings.edge_m);
+            if settings.internal_layers && size_m.iter().all(|&s| s >= 0.15) {
+                let inner = size_m.map(|s| s - 0.06);
+                t.extend(
+                    box_grid(inner, settings.edge_m)
+                        .into_iter()
+                        .map(|tri| tri.map(|v| v + uvbot_core::Vector3::new(0.0, 0.0, 0.03))),
+                );
+            }
+            t
+        }
+        GeometryFile::Cylinder { radius_m, height_m } => {
+            cylinder_grid(radius_m, height_m, settings.edge_m)
+        }
+        GeometryFile::Mesh { .. } => return None,
+    };
+    if settings.turned_share > 0.0 {
+        for t in &mut tris {
+            if rng.random_bool(settings.turned_share.clamp(0.0, 1.0)) {
+                t.swap(1, 2);
+            }
+        }
+    }
+    Some(tris)
 }
 
 /// A face of a box: origin corner, the two edge vectors (`u × v` points
@@ -213,12 +266,8 @@ pub fn meshed(
     let mut out = file.clone();
     let mut count = 0;
     for o in &mut out.objects {
-        let tris = match o.geometry {
-            GeometryFile::Box { size_m } => box_grid(size_m, settings.edge_m),
-            GeometryFile::Cylinder { radius_m, height_m } => {
-                cylinder_grid(radius_m, height_m, settings.edge_m)
-            }
-            GeometryFile::Mesh { .. } => continue,
+        let Some(tris) = scanned(&o.geometry, settings, &mut rng) else {
+            continue;
         };
         count += tris.len();
         let name = format!("{}.obj", o.id);
@@ -340,14 +389,10 @@ pub fn room_mesh(
     let mut scene = file.clone();
     scene.objects.clear();
     let mut rules = Vec::new();
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5eed);
     for o in &file.objects {
-        let local = match o.geometry {
-            GeometryFile::Box { size_m } => box_grid(size_m, settings.edge_m),
-            GeometryFile::Cylinder { radius_m, height_m } => {
-                cylinder_grid(radius_m, height_m, settings.edge_m)
-            }
-            GeometryFile::Mesh { .. } => return Err(format!("{} is already a mesh", o.id)),
-        };
+        let local = scanned(&o.geometry, settings, &mut rng)
+            .ok_or_else(|| format!("{} is already a mesh", o.id))?;
         let pose = Isometry3::new(
             Vector3::from(o.position_m),
             Vector3::z() * o.yaw_deg.to_radians(),

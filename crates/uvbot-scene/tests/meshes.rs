@@ -163,6 +163,7 @@ fn the_meshed_clinic_loads_with_every_object_a_closed_mesh() {
         edge_m: 0.08,
         noise_m: 0.003,
         seed: 5,
+        ..Default::default()
     };
     let (meshed_file, triangles) = meshed(&file, &dir, &settings).unwrap();
     let path = dir.join("scene.toml");
@@ -202,4 +203,41 @@ fn the_meshed_clinic_loads_with_every_object_a_closed_mesh() {
         );
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_winding_is_repaired_outward_on_many_seeded_meshes() {
+    for seed in 0..20u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let size = [
+            rng.random_range(0.2..2.0),
+            rng.random_range(0.2..2.0),
+            rng.random_range(0.2..2.0),
+        ];
+        let mut tris = box_grid(size, 0.15);
+        // some faces turned at random; every other mesh wound inward
+        let inward = seed % 2 == 1;
+        let mut wrong = 0;
+        for t in &mut tris {
+            let flip = rng.random_bool(0.3) != inward;
+            if flip {
+                t.swap(1, 2);
+            }
+            wrong += usize::from(flip);
+        }
+        let object = mesh_object(tris);
+        assert_eq!(object.faces_turned(), wrong, "seed {seed}");
+        let v = volume(&object.triangles);
+        assert!(
+            (v - size[0] * size[1] * size[2]).abs() < 1e-9,
+            "seed {seed}: {v}"
+        );
+        // every face outward: its normal points away from the box's middle
+        let mid = Point3::new(0.0, 0.0, 0.5 * size[2]);
+        for t in &object.triangles {
+            let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+            let c = Point3::from((t[0].coords + t[1].coords + t[2].coords) / 3.0);
+            assert!(n.dot(&(c - mid)) > 0.0, "seed {seed}");
+        }
+    }
 }

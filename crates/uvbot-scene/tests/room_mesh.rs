@@ -24,6 +24,7 @@ fn the_clinic_as_one_scanned_mesh_gives_back_its_floor_height_and_objects() {
         edge_m: 0.08,
         noise_m: 0.003,
         seed: 2,
+        ..Default::default()
     };
     let (obj, scene_file) = room_mesh(&file, &settings).unwrap();
     let dir = temp("clinic");

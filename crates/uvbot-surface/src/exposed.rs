@@ -7,7 +7,7 @@
 //! A ray *escapes* when it stays inside the room (between floor and ceiling,
 //! inside the walls) and meets nothing (the scene's BVH), and its end is in
 //! free space (inside no closed solid). A point with an escaping ray is
-//! exposed: some free point of the room, 10 cm off, sees it. A point with
+//! exposed: some free point of the room, 30 cm off, sees it. A point with
 //! none is enclosed (an internal layer, a face inside or against other
 //! geometry) and is not a target.
 //!
@@ -23,8 +23,10 @@ use uvbot_scene::Scene;
 pub const RAYS: usize = 16;
 /// Rays start this far off the surface, m.
 pub const START_M: f64 = 0.002;
-/// A ray escapes when it runs this far into free space, m.
-pub const REACH_M: f64 = 0.1;
+/// A ray escapes when it runs this far into free space, m: the arm's
+/// standoff, so that an escaping ray reaches where a lamp could be, not
+/// only a crack.
+pub const REACH_M: f64 = 0.3;
 
 /// What the test says of a point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -106,11 +106,6 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
             scene.standards.other_target_j_per_m2
         };
         for (p, normal, share) in sample_stratified(obj, scene.points_per_m2, &mut rng) {
-            if is_contact(scene, i, &p, &normal) {
-                out.dropped_contact[i] += 1;
-                out.dropped_contact_m2[i] += share;
-                continue;
-            }
             out.points.push(SurfacePoint {
                 position_m: p,
                 normal,
@@ -121,6 +116,8 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
             });
         }
     }
+    // first which way each point faces free space, then the contact filter
+    // on the normal as turned (an inward normal must not read as contact)
     let candidates: Vec<(Point3, UnitVector3)> = out
         .points
         .iter()
@@ -128,13 +125,27 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
         .collect();
     let seen = exposed::exposure(scene, &candidates);
     let mut kept = Vec::with_capacity(out.points.len());
-    for (mut p, e) in out.points.into_iter().zip(seen) {
+    for (mut p, mut e) in out.points.into_iter().zip(seen) {
         let o = p.object as usize;
+        // boxes' and cylinders' normals are outward by construction: only a
+        // mesh's can be wrong
+        let mesh = matches!(scene.objects[o].shape, Shape::Mesh { .. });
+        if e == exposed::Exposure::Flipped {
+            if mesh {
+                p.normal = -p.normal;
+            } else {
+                e = exposed::Exposure::Enclosed;
+            }
+        }
+        if is_contact(scene, o, &p.position_m, &p.normal) {
+            out.dropped_contact[o] += 1;
+            out.dropped_contact_m2[o] += p.area_m2;
+            continue;
+        }
         match e {
             exposed::Exposure::Exposed => kept.push(p),
             exposed::Exposure::Flipped => {
                 out.normals_flipped[o] += 1;
-                p.normal = -p.normal;
                 kept.push(p);
             }
             exposed::Exposure::Enclosed => {

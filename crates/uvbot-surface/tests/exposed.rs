@@ -25,24 +25,24 @@ fn internal_layers_are_dropped_and_inward_faces_turned() {
     let inner_area: f64 = inner.iter().map(uvbot_scene::triangle_area).sum();
     mattress.extend(inner);
     write_mesh(&dir, "mattress.obj", &mattress);
-    // a cabinet whose +x face is wound inward
+    // a cabinet scanned twice: a solid core and, 5 mm over it, a sheet open
+    // at the bottom (no inside to orient it by) wound inward throughout:
+    // the core is enclosed, the sheet's normals must be turned outward
     let cabinet: Vec<[Point3; 3]> = box_grid([0.6, 0.5, 1.0], 0.1)
         .into_iter()
-        .map(|t| {
-            if t.iter().all(|v| (v.x - 0.3).abs() < 1e-12) {
-                [t[0], t[2], t[1]]
-            } else {
-                t
-            }
-        })
+        .filter(|t| !t.iter().all(|v| v.z == 0.0))
+        .map(|t| [t[0], t[2], t[1]])
         .collect();
     write_mesh(&dir, "cabinet.obj", &cabinet);
+    write_mesh(&dir, "core.obj", &box_grid([0.59, 0.49, 0.995], 0.1));
     let scene = "name = \"exposed\"\n[room]\nfloor_polygon_m = [[0, 0], [5, 0], [5, 4], [0, 4]]\nheight_m = 2.6\n\
         [sampling]\npoints_per_m2 = 400\nseed = 3\n\
         [[objects]]\nid = \"mattress\"\nclass = \"bed\"\nposition_m = [2, 2, 0.5]\n\
         geometry = { type = \"mesh\", file = \"mattress.obj\" }\n\
         [[objects]]\nid = \"cabinet\"\nclass = \"storage_cabinet\"\nposition_m = [4, 1, 0]\n\
-        geometry = { type = \"mesh\", file = \"cabinet.obj\" }\n";
+        geometry = { type = \"mesh\", file = \"cabinet.obj\" }\n\
+        [[objects]]\nid = \"core\"\nclass = \"storage_cabinet\"\nposition_m = [4, 1, 0]\n\
+        geometry = { type = \"mesh\", file = \"core.obj\" }\n";
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     let s = uvbot_scene::load_scene(&dir.join("scene.toml")).unwrap();
     let pts = uvbot_surface::sample_scene(&s);
@@ -61,8 +61,18 @@ fn internal_layers_are_dropped_and_inward_faces_turned() {
         assert!(on_outer, "an inner point kept at {l}");
     }
     assert_eq!(pts.normals_flipped[0], 0);
-    // the cabinet: its inward face turned, every normal now outward
-    assert!(pts.normals_flipped[1] > 50, "{}", pts.normals_flipped[1]);
+    // the cabinet: consistent already, so the repair leaves it; every
+    // sampled normal turned outward
+    assert_eq!(s.objects[1].faces_turned(), 0);
+    let cabinet_points = pts.points.iter().filter(|p| p.object == 1).count();
+    assert!(cabinet_points > 500);
+    // all but those by an edge, where a 5 mm channel runs between the
+    // sheet's edge and the core's, free space for 30 cm
+    assert!(
+        pts.normals_flipped[1] as f64 >= 0.95 * cabinet_points as f64,
+        "{} of {cabinet_points}",
+        pts.normals_flipped[1]
+    );
     for p in pts.points.iter().filter(|p| p.object == 1) {
         let l = p.position_m - Vector3::new(4.0, 1.0, 0.0);
         let outward = if (l.x.abs() - 0.3).abs() < 1e-6 {
@@ -72,14 +82,24 @@ fn internal_layers_are_dropped_and_inward_faces_turned() {
         } else {
             Vector3::z()
         };
+        let by_edge = [
+            (l.x.abs() - 0.3).abs() < 0.01,
+            (l.y.abs() - 0.25).abs() < 0.01,
+            (l.z - 1.0).abs() < 0.01,
+        ]
+        .iter()
+        .filter(|b| **b)
+        .count()
+            >= 2;
         assert!(
-            p.normal.dot(&outward) > 0.999,
+            by_edge || p.normal.dot(&outward) > 0.999,
             "{l}: {} vs {outward}",
             p.normal.into_inner()
         );
     }
-    // the cabinet's bottom rests on the floor: the contact filter, not this one
-    assert!(pts.dropped_contact[1] > 0);
     assert_eq!(pts.dropped_enclosed[1], 0);
+    // the core under it: every point not on the floor enclosed
+    assert_eq!(pts.points.iter().filter(|p| p.object == 2).count(), 0);
+    assert!(pts.dropped_enclosed[2] > 500 && pts.dropped_contact[2] > 0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
