@@ -32,8 +32,19 @@ pub fn run(
         scene.name, room.start.x_m, room.start.y_m
     );
     println!(
-        "{:<10} {:>7} {:>7} {:>11}   {:>11} {:>11} {:>11} {:>6} {:>9} {:>9}  legs",
-        "robot", "HCR", "OCR", "ET", "UV", "drive", "arm", "stops", "hot area", "all area"
+        "{:<10} {:>7} {:>7} {:>11}   {:>11} {:>11} {:>11} {:>11} {:>11} {:>6} {:>9} {:>9}  legs",
+        "robot",
+        "HCR",
+        "OCR",
+        "ET",
+        "UV",
+        "arm sweeps",
+        "lamps alone",
+        "drive",
+        "arm",
+        "stops",
+        "hot area",
+        "all area"
     );
     for m in &missions {
         let c = &m.coverage;
@@ -45,12 +56,14 @@ pub fn run(
             .map(|l| format!("{}→{} {:?} after {}", l.from, l.to, l.status, l.attempts))
             .collect();
         println!(
-            "{:<10} {:>6.1}% {:>6.1}% {:>11}   {:>11} {:>11} {:>11} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
+            "{:<10} {:>6.1}% {:>6.1}% {:>11}   {:>11} {:>11} {:>11} {:>11} {:>11} {:>6} {:>8.1}% {:>8.1}%  {}/{} reached{}",
             m.robot.name(),
             c.hcr_percent(),
             c.ocr_percent(),
             format_duration(m.execution_time_s),
             format_duration(m.uv_time_s),
+            format_duration(m.time.arm_sweeping_s),
+            format_duration(m.time.lamps_alone_s),
             format_duration(m.drive_time_s),
             format_duration(m.arm_transit_s),
             m.stops.len(),
@@ -63,6 +76,33 @@ pub fn run(
             } else {
                 format!(" ({}; {} stops missed, not dosed)", failed.join(", "), m.missed_stops)
             }
+        );
+    }
+    println!(
+        "light used: each lamp group's UV-C energy against what the targets need (Σ area × target)"
+    );
+    for m in &missions {
+        let e = &m.energy;
+        let groups: Vec<String> = e
+            .groups
+            .iter()
+            .map(|g| {
+                format!(
+                    "{} {} × {:.1} W for {} = {:.0} kJ",
+                    g.group,
+                    g.tubes,
+                    g.flux_per_tube_w,
+                    format_duration(g.on_s),
+                    g.emitted_j / 1e3
+                )
+            })
+            .collect();
+        println!(
+            "  {:<10} {}; targets need {:.1} kJ: {:.2} % of the light",
+            m.robot.name(),
+            groups.join(", "),
+            e.needed_j / 1e3,
+            100.0 * e.efficiency()
         );
     }
     for (id, access) in room.hotspot_access(scene, &uvbot_arm::Arm::for_robot(&scene.robot)?) {

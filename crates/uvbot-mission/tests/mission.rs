@@ -104,6 +104,43 @@ fn three_robots_on_the_clinic_room() {
         for w in m.legs.windows(2) {
             assert_eq!(w[1].trajectory[0], w[0].end);
         }
+        // ET is its parts; the lamps' light is conserved: the energy the
+        // surfaces take in (Σ area × dose) is at most what the lamps emit
+        let tb = &m.time;
+        let parts =
+            tb.arm_sweeping_s + tb.lamps_alone_s + tb.driving_s + tb.arm_transit_s + tb.paused_s;
+        assert!(
+            (parts - m.execution_time_s).abs() < 1e-6 * m.execution_time_s,
+            "{robot:?}"
+        );
+        assert!((tb.arm_sweeping_s + tb.lamps_alone_s - m.uv_time_s).abs() < 1e-6 * m.uv_time_s);
+        let cloud = m.dose_cloud.as_ref().unwrap();
+        let absorbed: f64 = cloud
+            .points
+            .points
+            .iter()
+            .zip(&cloud.dose_j_per_m2)
+            .map(|(p, d)| p.area_m2 * d)
+            .sum();
+        let e = &m.energy;
+        assert!(
+            absorbed > 0.0 && absorbed < e.emitted_j(),
+            "{robot:?}: {absorbed} J of {}",
+            e.emitted_j()
+        );
+        let needed: f64 = cloud
+            .points
+            .points
+            .iter()
+            .map(|p| p.area_m2 * p.target_j_per_m2)
+            .sum();
+        assert!((e.needed_j - needed).abs() < 1e-9 * needed);
+        eprintln!(
+            "{robot:?}: emitted {:.0} kJ, surfaces took {:.1} kJ, targets need {:.1} kJ",
+            e.emitted_j() / 1e3,
+            absorbed / 1e3,
+            needed / 1e3
+        );
         // same seed, same mission, byte for byte
         let again = run(&scene, &room, robot, &settings, &()).unwrap();
         assert_eq!(

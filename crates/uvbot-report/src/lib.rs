@@ -405,13 +405,13 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     html.push_str(&truth::verdict_section(scene, missions));
     html.push_str(
         "<section id=\"table\"><h2>Coverage and execution time</h2>\n<table>\n<tr><th>robot</th><th>HCR</th><th>OCR</th>\
-         <th>hotspot area ≥ 25</th><th>area ≥ 5</th><th>ET</th><th>UV</th><th>driving</th><th>arm transit</th></tr>\n",
+         <th>hotspot area ≥ 25</th><th>area ≥ 5</th><th>ET</th><th>UV</th><th>arm sweeps</th><th>lamps alone</th><th>driving</th><th>arm transit</th></tr>\n",
     );
     for m in missions {
         let c = &m.coverage;
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td>{:.1} % ({}/{})</td><td>{:.1} % ({}/{})</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{:.1} % ({}/{})</td><td>{:.1} % ({}/{})</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             m.robot.name(),
             c.hcr_percent(),
             c.hotspot_cards_ok,
@@ -423,8 +423,41 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             100.0 * c.area_share,
             format_duration(m.execution_time_s),
             format_duration(m.uv_time_s),
+            format_duration(m.time.arm_sweeping_s),
+            format_duration(m.time.lamps_alone_s),
             format_duration(m.drive_time_s),
             format_duration(m.arm_transit_s),
+        );
+    }
+    html.push_str(
+        "</table>\n<h3>Light used</h3>\n<p>Each lamp group's UV-C energy against what the surfaces need: the sum over \
+         every surface point of its area times its target (22 mJ/cm² on hotspots, 5 elsewhere).</p>\n<table id=\"energy\">\n\
+         <tr><th>robot</th><th>lamps</th><th>emitted</th><th>targets need</th><th>share of the light</th></tr>\n",
+    );
+    for m in missions {
+        let e = &m.energy;
+        let groups: Vec<String> = e
+            .groups
+            .iter()
+            .map(|g| {
+                format!(
+                    "{} {} × {:.1} W for {}: {:.0} kJ",
+                    g.group,
+                    g.tubes,
+                    g.flux_per_tube_w,
+                    format_duration(g.on_s),
+                    g.emitted_j / 1e3
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td class=\"words\">{}</td><td>{:.0} kJ</td><td>{:.1} kJ</td><td>{:.2} %</td></tr>",
+            m.robot.name(),
+            escape(&groups.join("; ")),
+            e.emitted_j() / 1e3,
+            e.needed_j / 1e3,
+            100.0 * e.efficiency()
         );
     }
     html.push_str(

@@ -86,7 +86,36 @@ pub(super) fn run_armbot(
         None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
+    // the arm sweeps inside the stops' time; the rest of it the back lamps burn alone
+    let sweeping: f64 = plan
+        .columns
+        .iter()
+        .zip(&dwell)
+        .filter(|(c, _)| matches!(c, crate::Column::Segment(_)))
+        .map(|(_, d)| d)
+        .sum();
+    let r = &scene.robot;
+    let head = uvbot_dose::LampSpec {
+        length_m: r.head_lamp.length_m,
+        uvc_flux_w: r.head_lamp.uvc_flux_w,
+    };
+    let head_tubes = uvbot_dose::head_tubes(head, r.head_spacing_m).len();
+    let energy = Energy {
+        groups: vec![
+            lamp_group("head", head_tubes, r.head_lamp.uvc_flux_w, sweeping),
+            lamp_group("back", r.back_lamp_count, r.back_lamp.uvc_flux_w, uv),
+        ],
+        needed_j: energy_needed_j(&plan.points),
+    };
     Ok(Mission {
+        time: TimeBreakdown {
+            arm_sweeping_s: sweeping,
+            lamps_alone_s: (uv - sweeping).max(0.0),
+            driving_s: drive_s,
+            arm_transit_s: transit,
+            paused_s: paused,
+        },
+        energy,
         robot,
         start: room.start,
         stops: order.iter().map(|&k| stops[k]).collect(),

@@ -261,6 +261,11 @@ pub struct Mission {
     pub arm_transit_s: f64,
     /// ET, s.
     pub execution_time_s: f64,
+    /// Where ET goes: arm sweeping, lamps alone, driving, arm transit,
+    /// interlock pauses.
+    pub time: TimeBreakdown,
+    /// Each lamp group's light emitted, against what the targets need.
+    pub energy: Energy,
     /// UV time per object (arm segments), s.
     pub object_time_s: Vec<(String, f64)>,
     /// Dose of each card, J/m².
@@ -294,6 +299,85 @@ pub struct Mission {
     /// reached), for the dose cloud; not in the JSON.
     #[serde(skip)]
     pub dose_cloud: Option<DoseCloud>,
+}
+
+/// Where a mission's ET goes, s; the parts sum to ET.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct TimeBreakdown {
+    /// The arm sweeping its segments, head lamps on (the back lamps burn too).
+    pub arm_sweeping_s: f64,
+    /// Lamps on at a stop with the arm not sweeping: the back lamps (or the
+    /// Towerbot's tower) alone.
+    pub lamps_alone_s: f64,
+    /// Driving between stops.
+    pub driving_s: f64,
+    /// The arm moving between segments, lamps off.
+    pub arm_transit_s: f64,
+    /// Lamps off for people in the room (the interlock).
+    pub paused_s: f64,
+}
+
+/// The UV-C energy each lamp group emits on a mission, against the energy
+/// its targets need: Σ over surface points of area × target (hotspots
+/// 22 mJ/cm², others 5). `needed / emitted` is how well the light is used.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Energy {
+    /// `(group, tubes, W per tube, hours on, J emitted)`: `head`, `back`,
+    /// `tower`.
+    pub groups: Vec<LampGroup>,
+    /// Σ area × target over the sampled points, J.
+    pub needed_j: f64,
+}
+
+/// One lamp group's light.
+#[derive(Debug, Clone, Serialize)]
+pub struct LampGroup {
+    /// `head`, `back` or `tower`.
+    pub group: String,
+    /// Tubes in it.
+    pub tubes: usize,
+    /// UV-C flux of one tube, W.
+    pub flux_per_tube_w: f64,
+    /// Time on, s.
+    pub on_s: f64,
+    /// Energy emitted, J.
+    pub emitted_j: f64,
+}
+
+impl Energy {
+    /// Energy emitted by every group, J.
+    pub fn emitted_j(&self) -> f64 {
+        self.groups.iter().map(|g| g.emitted_j).sum()
+    }
+    /// `needed / emitted`: the share of the light the targets need.
+    pub fn efficiency(&self) -> f64 {
+        let e = self.emitted_j();
+        if e > 0.0 {
+            self.needed_j / e
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A lamp group on for `on_s`.
+pub(super) fn lamp_group(group: &str, tubes: usize, flux_w: f64, on_s: f64) -> LampGroup {
+    LampGroup {
+        group: group.into(),
+        tubes,
+        flux_per_tube_w: flux_w,
+        on_s,
+        emitted_j: tubes as f64 * flux_w * on_s,
+    }
+}
+
+/// Σ area × target of the points, J.
+pub(super) fn energy_needed_j(points: &uvbot_surface::SurfacePoints) -> f64 {
+    points
+        .points
+        .iter()
+        .map(|p| p.area_m2 * p.target_j_per_m2)
+        .sum()
 }
 
 /// Every surface point of a mission and its dose.

@@ -189,6 +189,17 @@ pub(super) fn run_tower(
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     Ok(Mission {
+        time: TimeBreakdown {
+            arm_sweeping_s: 0.0,
+            lamps_alone_s: uv,
+            driving_s: drive_s,
+            arm_transit_s: 0.0,
+            paused_s: paused,
+        },
+        energy: Energy {
+            groups: vec![lamp_group("tower", t.tubes, t.lamp.uvc_flux_w, uv)],
+            needed_j: energy_needed_j(&points),
+        },
         robot: RobotKind::Towerbot,
         start: room.start,
         stop_uv_s: dwell.clone(),
