@@ -352,18 +352,56 @@ fn kinematics() -> Result<()> {
     Ok(())
 }
 
-pub fn run(quick: bool, progress: &dyn Progress) -> Result<()> {
+/// A part of the bench.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Section {
+    /// IK, the reach map.
+    Kinematics,
+    /// The simulated LiDAR.
+    Sensing,
+    /// A*, tours, DWA.
+    Navigation,
+    /// Plan time of scanned-like mesh rooms at three sizes.
+    MeshRooms,
+    /// Dose-matrix assembly, with and without shadows.
+    DoseMatrix,
+    /// The LP: constraint generation against the direct solve.
+    Lp,
+}
+
+/// Runs the bench's sections (all when `only` is empty).
+pub fn run(quick: bool, only: &[Section], progress: &dyn Progress) -> Result<()> {
     println!("uvbot bench — {} threads", rayon_threads());
-    progress.stage("bench: kinematics", 0);
-    kinematics()?;
-    progress.finish();
-    progress.stage("bench: sensing", 0);
-    sensing()?;
-    progress.finish();
-    progress.stage("bench: navigation", 0);
-    navigation(quick)?;
-    progress.finish();
-    mesh_rooms(quick, progress)?;
+    let wanted = |s: Section| only.is_empty() || only.contains(&s);
+    if wanted(Section::Kinematics) {
+        progress.stage("bench: kinematics", 0);
+        kinematics()?;
+        progress.finish();
+    }
+    if wanted(Section::Sensing) {
+        progress.stage("bench: sensing", 0);
+        sensing()?;
+        progress.finish();
+    }
+    if wanted(Section::Navigation) {
+        progress.stage("bench: navigation", 0);
+        navigation(quick)?;
+        progress.finish();
+    }
+    if wanted(Section::MeshRooms) {
+        mesh_rooms(quick, progress)?;
+    }
+    if wanted(Section::DoseMatrix) {
+        dose_matrix(progress)?;
+    }
+    if wanted(Section::Lp) {
+        lp(quick, progress)?;
+    }
+    Ok(())
+}
+
+/// Dose-matrix assembly on the patient ward, with and without shadows.
+fn dose_matrix(progress: &dyn Progress) -> Result<()> {
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), progress)?;
@@ -395,6 +433,11 @@ pub fn run(quick: bool, progress: &dyn Progress) -> Result<()> {
             stats.rays_cast as f64 / secs
         );
     }
+    Ok(())
+}
+
+/// The LP at 10⁴ and 10⁵ points: constraint generation against the direct solve.
+fn lp(quick: bool, progress: &dyn Progress) -> Result<()> {
     // 2. the LP at 10⁴ and 10⁵ points: constraint generation vs the direct solve
     let sizes: &[f64] = if quick { &[150.0] } else { &[600.0, 6_000.0] };
     for &density in sizes {

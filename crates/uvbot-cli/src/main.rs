@@ -120,6 +120,9 @@ enum Command {
         /// No progress on stderr.
         #[arg(long, short)]
         quiet: bool,
+        /// Run only these sections (comma-separated; default all).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        only: Vec<bench::Section>,
     },
 }
 
@@ -593,7 +596,27 @@ fn init_logging(verbose: bool) {
         .try_init();
 }
 
+/// Output piped into a reader that stops early (`uvbot compare … | head`)
+/// ends the program quietly, as SIGPIPE ends C tools (status 141), instead
+/// of `println!`'s panic.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info)
+    }));
+}
+
 fn main() -> std::process::ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     init_logging(cli.verbose);
     let result = match cli.command {
@@ -623,7 +646,7 @@ fn main() -> std::process::ExitCode {
             opts,
         } => export_lp(&scene, &output, &opts),
         Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
-        Command::Bench { quick, quiet } => bench::run(quick, &Bars::new(quiet)),
+        Command::Bench { quick, quiet, only } => bench::run(quick, &only, &Bars::new(quiet)),
         Command::Localize(args) => localize::run(&args),
     };
     match result {
