@@ -51,9 +51,9 @@ impl Default for PatchSettings {
 /// Samples of a mesh object's triangles: each cut into a barycentric grid
 /// of about `spacing_m`² cells (and none longer than 3 `spacing_m`), one sample at each cell's centroid
 /// with the cell's area (deterministic; the areas sum to the mesh's).
-pub fn mesh_samples(obj: &Object, spacing_m: f64) -> Vec<SurfaceSample> {
+pub fn mesh_samples(triangles: &[[Point3; 3]], spacing_m: f64) -> Vec<SurfaceSample> {
     let mut out = Vec::new();
-    for t in &obj.triangles {
+    for t in triangles {
         let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
         let cross = e1.cross(&e2);
         let area = 0.5 * cross.norm();
@@ -88,6 +88,32 @@ pub fn mesh_samples(obj: &Object, spacing_m: f64) -> Vec<SurfaceSample> {
         }
     }
     out
+}
+
+/// The triangles of a mesh object that are real, exposed surface, as the
+/// sampler judges its points (`uvbot_surface::exposed`, at each triangle's
+/// centroid): enclosed ones (internal layers) left out, ones seen only
+/// from behind turned.
+pub fn exposed_triangles(scene: &uvbot_scene::Scene, obj: &Object) -> Vec<[Point3; 3]> {
+    let probes: Vec<(Point3, uvbot_core::UnitVector3)> = obj
+        .triangles
+        .iter()
+        .map(|t| {
+            let c = Point3::from((t[0].coords + t[1].coords + t[2].coords) / 3.0);
+            let n = uvbot_core::UnitVector3::new_normalize((t[1] - t[0]).cross(&(t[2] - t[0])));
+            (c, n)
+        })
+        .collect();
+    let seen = uvbot_surface::exposed::exposure(scene, &probes);
+    obj.triangles
+        .iter()
+        .zip(seen)
+        .filter_map(|(t, e)| match e {
+            uvbot_surface::exposed::Exposure::Exposed => Some(*t),
+            uvbot_surface::exposed::Exposure::Flipped => Some([t[0], t[2], t[1]]),
+            uvbot_surface::exposed::Exposure::Enclosed => None,
+        })
+        .collect()
 }
 
 /// A region being grown: sums for its mean normal and centroid.

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 use uvbot_core::{Isometry3, Point3, UnitQuaternion, Vector3};
-use uvbot_scene::{Object, Robot, Scene, Shape};
+use uvbot_scene::{Object, Scene, Shape};
 
 /// A planar patch to sweep, in world coordinates.
 #[derive(Debug, Clone, Copy)]
@@ -47,7 +47,8 @@ pub const MESH_SAMPLE_SPACING_M: f64 = 0.02;
 /// The planar patches of an object's sweep: a box's six faces, a cylinder's
 /// caps and side strips, a mesh's near-planar regions
 /// ([`crate::patches::surface_patches`]).
-pub fn patches(obj: &Object, robot: &Robot) -> Vec<Patch> {
+pub fn patches(scene: &Scene, obj: &Object) -> Vec<Patch> {
+    let robot = &scene.robot;
     let pose = obj.world_from_object;
     let mut out = Vec::new();
     let mut push_box = |size: Vector3, offset: Vector3| {
@@ -81,7 +82,9 @@ pub fn patches(obj: &Object, robot: &Robot) -> Vec<Patch> {
         Shape::Box { size_m } => push_box(*size_m, Vector3::zeros()),
         Shape::Mesh { .. } => {
             // the mesh's own surface, grown into near-planar patches
-            let samples = crate::patches::mesh_samples(obj, MESH_SAMPLE_SPACING_M);
+            // only its exposed surface: no rows over internal layers
+            let exposed = crate::patches::exposed_triangles(scene, obj);
+            let samples = crate::patches::mesh_samples(&exposed, MESH_SAMPLE_SPACING_M);
             out.extend(crate::patches::surface_patches(
                 &samples,
                 &crate::patches::PatchSettings::default(),
@@ -140,7 +143,7 @@ pub fn head_pose(position: Point3, normal: &Vector3, v: &Vector3) -> Isometry3 {
 pub fn sweep_rows(scene: &Scene, obj: &Object) -> Vec<Row> {
     let robot = &scene.robot;
     let mut rows = Vec::new();
-    for (pi, patch) in patches(obj, robot).iter().enumerate() {
+    for (pi, patch) in patches(scene, obj).iter().enumerate() {
         let n_rows = ((patch.len_v_m / robot.row_spacing_m).ceil() as usize).max(1);
         let n_seg = ((patch.len_u_m / robot.segment_length_m).ceil() as usize).max(1);
         for r in 0..n_rows {

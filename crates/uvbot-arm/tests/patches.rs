@@ -69,7 +69,7 @@ fn a_meshed_box_gives_its_six_faces() {
     let size = [2.0, 0.9, 0.55];
     let pose = Isometry3::new(Vector3::new(3.0, 1.5, 0.0), Vector3::z() * 0.4);
     let obj = object(box_grid(size, 0.1), pose);
-    let samples = mesh_samples(&obj, 0.02);
+    let samples = mesh_samples(&obj.triangles, 0.02);
     let area: f64 = samples.iter().map(|s| s.area_m2).sum();
     assert!((area - obj.area_m2()).abs() < 1e-9 * area);
     matches(
@@ -107,7 +107,10 @@ fn a_noisy_scanned_box_still_gives_its_six_faces() {
             })
             .collect();
         let obj = object(tris, pose);
-        let patches = surface_patches(&mesh_samples(&obj, 0.02), &PatchSettings::default());
+        let patches = surface_patches(
+            &mesh_samples(&obj.triangles, 0.02),
+            &PatchSettings::default(),
+        );
         matches(&patches, size, &pose, 0.012, 3.0);
     }
 }
