@@ -204,12 +204,7 @@ fn rectangle(samples: &[SurfaceSample], region: &Region) -> Patch {
     let n = region.normal();
     let c = region.centre();
     // any two axes in the plane, then the 2×2 covariance's eigenvectors
-    let helper = if n.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let a = n.cross(&helper).normalize();
+    let a = uvbot_core::any_orthogonal(&n);
     let b = n.cross(&a);
     let (mut saa, mut sab, mut sbb) = (0.0, 0.0, 0.0);
     for &k in &region.members {

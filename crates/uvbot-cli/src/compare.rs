@@ -83,20 +83,7 @@ pub fn run(
     );
     for m in &missions {
         let e = &m.energy;
-        let groups: Vec<String> = e
-            .groups
-            .iter()
-            .map(|g| {
-                format!(
-                    "{} {} × {:.1} W for {} = {:.0} kJ",
-                    g.group,
-                    g.tubes,
-                    g.flux_per_tube_w,
-                    format_duration(g.on_s),
-                    g.emitted_j / 1e3
-                )
-            })
-            .collect();
+        let groups: Vec<String> = e.groups.iter().map(|g| g.describe()).collect();
         println!(
             "  {:<10} {}; targets need {:.1} kJ: {:.2} % of the light",
             m.robot.name(),

@@ -436,20 +436,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     );
     for m in missions {
         let e = &m.energy;
-        let groups: Vec<String> = e
-            .groups
-            .iter()
-            .map(|g| {
-                format!(
-                    "{} {} × {:.1} W for {}: {:.0} kJ",
-                    g.group,
-                    g.tubes,
-                    g.flux_per_tube_w,
-                    format_duration(g.on_s),
-                    g.emitted_j / 1e3
-                )
-            })
-            .collect();
+        let groups: Vec<String> = e.groups.iter().map(|g| g.describe()).collect();
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td class=\"words\">{}</td><td>{:.0} kJ</td><td>{:.1} kJ</td><td>{:.2} %</td></tr>",

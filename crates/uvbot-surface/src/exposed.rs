@@ -52,12 +52,7 @@ fn hemisphere() -> [Vector3; RAYS] {
 }
 
 fn escapes(scene: &Scene, p: &Point3, n: &Vector3, dirs: &[Vector3; RAYS]) -> bool {
-    let helper = if n.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let a = n.cross(&helper).normalize();
+    let a = uvbot_core::any_orthogonal(n);
     let b = n.cross(&a);
     let start = p + n * START_M;
     dirs.iter().any(|d| {

@@ -344,6 +344,20 @@ pub struct LampGroup {
     pub emitted_j: f64,
 }
 
+impl LampGroup {
+    /// `head 3 × 0.9 W for 1 h 23 min: 13 kJ`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} {} × {:.1} W for {}: {:.0} kJ",
+            self.group,
+            self.tubes,
+            self.flux_per_tube_w,
+            uvbot_core::format_duration(self.on_s),
+            self.emitted_j / 1e3
+        )
+    }
+}
+
 impl Energy {
     /// Energy emitted by every group, J.
     pub fn emitted_j(&self) -> f64 {
