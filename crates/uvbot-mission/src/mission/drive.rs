@@ -97,6 +97,20 @@ pub(super) fn drive_tour(
     // can turn on the spot
     let mut undock: Option<(Vec<Pose2>, f64)> = None;
     let dt = 1.0 / settings.dwa.control_rate_hz;
+    // every pose driven at full rate, as a stack: backing out pops it. Backing
+    // out goes to the last pose where the chassis could turn, however many
+    // legs ago (a row of stops along a corridor is left through its end).
+    let mut history: Vec<Pose2> = vec![at];
+    let collides = |p: &Pose2| {
+        room.footprint
+            .collides(&room.map, &room.field, p.x_m, p.y_m, p.yaw_rad)
+    };
+    let back_out = |history: &mut Vec<Pose2>| -> Vec<Pose2> {
+        let i = uvbot_nav::dwa::backout_index(history, &collides);
+        let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
+        history.truncate(i + 1);
+        back
+    };
     progress.stage("driving the tour, legs", (order.len() - 1) as u64);
     for w in order.windows(2) {
         let goal = nodes[w[1]];
@@ -114,11 +128,6 @@ pub(super) fn drive_tour(
                 t.follow(&back, room);
             }
         }
-        // this leg's poses at full rate, for the true robot's retrace
-        let mut driven_here: Vec<Pose2> = vec![at];
-        let undock_s = time_s;
-        let leg_traj_from = trajectory.len();
-        let leg_start = at;
         let mut attempts = 0;
         let leg = loop {
             attempts += 1;
@@ -126,8 +135,8 @@ pub(super) fn drive_tour(
             time_s += leg.time_s;
             if let Some(t) = truth.as_deref_mut() {
                 t.follow(&leg.trajectory, room);
-                driven_here.extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
             }
+            history.extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
             trajectory.extend(
                 leg.trajectory
                     .iter()
@@ -138,12 +147,7 @@ pub(super) fn drive_tour(
                 at = *end;
             }
             if leg.status == LegStatus::Reached {
-                let collides = |p: &Pose2| {
-                    room.footprint
-                        .collides(&room.map, &room.field, p.x_m, p.y_m, p.yaw_rad)
-                };
-                let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &collides);
-                let back: Vec<Pose2> = leg.trajectory[i..].iter().rev().copied().collect();
+                let back = back_out(&mut history);
                 let t = (back.len() - 1) as f64 * dt;
                 undock = Some((back, t));
             }
@@ -157,18 +161,20 @@ pub(super) fn drive_tour(
             if w[1] > 0 {
                 missed[w[1] - 1] = true;
             }
-            // recovery: drive back along the poses just driven (collision-free
-            // by construction, the controls reversed, the same time) to where
-            // the leg began, and go on from there
-            if leg_start.distance(&at) > 1e-9 || (leg_start.yaw_rad - at.yaw_rad).abs() > 1e-9 {
-                time_s += time_s - undock_s;
-                let back: Vec<[f64; 3]> =
-                    trajectory[leg_traj_from..].iter().rev().copied().collect();
-                trajectory.extend(back);
-                at = leg_start;
+            // recovery: drive back along the poses driven (collision-free by
+            // construction, the controls reversed, the same time) to the last
+            // one where the chassis could turn, and go on from there
+            let back = back_out(&mut history);
+            if back.len() > 1 {
+                time_s += (back.len() - 1) as f64 * dt;
+                trajectory.extend(
+                    back.iter()
+                        .step_by(settings.trajectory_every.max(1))
+                        .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+                );
+                at = back[back.len() - 1];
                 retraced = true;
                 if let Some(t) = truth.as_deref_mut() {
-                    let back: Vec<Pose2> = driven_here.iter().rev().copied().collect();
                     t.follow(&back, room);
                 }
             }
