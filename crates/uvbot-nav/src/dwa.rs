@@ -216,11 +216,21 @@ pub fn drive(
     let time_limit =
         60.0 + 6.0 * total / s.max_speed_m_per_s + 3.0 * straight / s.max_reverse_m_per_s;
     let (mut pose, mut v, mut w) = (start, 0.0f64, 0.0f64);
+    let mut t = 0.0;
+    // a path that leaves behind the robot, from a start where it can turn:
+    // turn on the spot to face it first (the controller would back along
+    // it, into places where it cannot turn round)
+    if exit.is_none() {
+        if let Some(turned) = face_the_path(start, &pts, s, &collides) {
+            t = (turned.len() - 1) as f64 * dt;
+            pose = turned[turned.len() - 1];
+            leg.trajectory = turned;
+        }
+    }
     let mut progress_idx = 0usize;
     let mut phase = usize::MAX;
     let mut best_d = f64::INFINITY;
-    let mut last_progress_t = 0.0;
-    let mut t = 0.0;
+    let mut last_progress_t = t;
     let mut parking = false;
     let mut leaving = exit;
     let mut best_yaw_err = f64::INFINITY;
@@ -341,6 +351,9 @@ pub fn drive(
 }
 
 /// Whether the chassis can turn on the spot at `p`: free at 16 headings.
+/// (Optimistic by up to 1.9 cm beside a wall at R = 0.5 m: a corner between
+/// two checked headings reaches further. 64 headings would be exact to
+/// 0.6 mm but drop stops the built-in rooms need; see issue 14's note.)
 pub fn turnable(p: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> bool {
     (0..16).all(|k| {
         !collides(&Pose2::new(
@@ -462,6 +475,25 @@ const DIRECT_M: f64 = 1.0;
 /// The parking manoeuvre alone from `start` to `goal`, simulated on the
 /// true state; `None` if any step (or braking from it) would collide or it
 /// does not arrive within tolerance in time.
+/// Turning on the spot at `start` to face the path's first point 0.3 m
+/// or more away, when the path leaves more than 100° off the heading and
+/// the turn is clear: its poses, `start` first.
+fn face_the_path(
+    start: Pose2,
+    pts: &[[f64; 2]],
+    s: &DwaSettings,
+    collides: &dyn Fn(&Pose2) -> bool,
+) -> Option<Vec<Pose2>> {
+    let ahead = pts
+        .iter()
+        .find(|p| (p[0] - start.x_m).hypot(p[1] - start.y_m) >= 0.3)?;
+    let yaw = (ahead[1] - start.y_m).atan2(ahead[0] - start.x_m);
+    if wrap_angle(yaw - start.yaw_rad).abs() <= 100f64.to_radians() || !turnable(&start, collides) {
+        return None;
+    }
+    park_directly(start, Pose2::new(start.x_m, start.y_m, yaw), s, collides)
+}
+
 fn park_directly(
     start: Pose2,
     goal: Pose2,
