@@ -26,7 +26,8 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
 /// Plan time against room size: the patient ward with every solid a
 /// scanned-like mesh ([`uvbot_scene::synth`]) at three triangle counts;
 /// each stage's time and the cost of one clearance query (a point against
-/// every object, the arm's collision check) at that size.
+/// every object, the arm's collision check) at that size; then the clinic
+/// (15 objects) and the ward (21) at three sampling densities.
 fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
     use rand::{Rng, SeedableRng};
     let edges: &[f64] = if quick {
@@ -77,6 +78,41 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             tm.lp_s,
             probes.len(),
         );
+    }
+    // against sampled points and against objects, at the smallest mesh
+    let (rooms, densities): (&[&str], &[f64]) = if quick {
+        (&["clinic-room"], &[100.0])
+    } else {
+        (&["clinic-room", "patient-ward"], &[100.0, 400.0, 1600.0])
+    };
+    for &room in rooms {
+        for &density in densities {
+            let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
+            let settings = uvbot_scene::synth::MeshedSettings {
+                edge_m: edges[0],
+                internal_layers: true,
+                turned_share: 0.05,
+                ..Default::default()
+            };
+            let (mut scene, triangles) = uvbot_scene::synth::meshed_builtin(room, &dir, &settings)
+                .map_err(anyhow::Error::msg)?;
+            let _ = std::fs::remove_dir_all(&dir);
+            scene.points_per_m2 = density;
+            let t = Instant::now();
+            let plan = uvbot_mission::plan(&scene, &PlanSettings::default(), progress)?;
+            let tm = &plan.timings;
+            println!(
+                "mesh {room}, {:>2} objects, {triangles:>6} triangles, {density:>5.0} points/m² = {:>6} points, {:>4} segments: \
+                 plan {:.1} s (sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1})",
+                scene.objects.len(),
+                plan.points.points.len(),
+                plan.arm.segments.len(),
+                t.elapsed().as_secs_f64(),
+                tm.sweeps_s,
+                tm.matrix_s,
+                tm.lp_s,
+            );
+        }
     }
     Ok(())
 }
