@@ -2,6 +2,7 @@
 
 mod bench;
 mod compare;
+mod detect;
 mod irradiance;
 mod localize;
 mod progress;
@@ -110,6 +111,10 @@ enum Command {
     /// ate_rmse_m, ate_max_m, converged_after_s and update_ms_median, and
     /// write DIR/trajectory.csv and the map used (DIR/map.pgm + map.yaml).
     Localize(localize::LocalizeArgs),
+    /// Detect objects in colour images with a YOLOv8 or YOLOX ONNX model; print one JSON
+    /// object per image: {"image", "detections": [{"class", "score", "box_xyxy_px", "hotspot"}]},
+    /// boxes in the image's own pixels, hotspot from the risk table.
+    Detect(detect::DetectArgs),
     /// Print speed figures: dose-matrix assembly (pairs/s, with and without
     /// shadows) and the LP at 10⁴ and 10⁵ points, constraint generation against
     /// the direct solve.
@@ -470,6 +475,7 @@ fn main() -> std::process::ExitCode {
         Command::Irradiance { input, output } => irradiance::run(&input, output.as_deref()),
         Command::Bench { quick, quiet, only } => bench::run(quick, &only, &Bars::new(quiet)),
         Command::Localize(args) => localize::run(&args),
+        Command::Detect(args) => detect::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

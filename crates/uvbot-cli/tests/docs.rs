@@ -110,7 +110,10 @@ fn the_readme_s_quick_commands_run_as_written() {
         let mut args: Vec<String> = cmd.split_whitespace().skip(1).map(str::to_string).collect();
         // the quick ones; plan, compare, export-lp and bench run elsewhere
         // (tests/cli.rs and the mission tests on the same rooms)
-        if !matches!(args[0].as_str(), "irradiance" | "localize" | "--help") {
+        if !matches!(
+            args[0].as_str(),
+            "irradiance" | "localize" | "detect" | "--help"
+        ) {
             continue;
         }
         // outputs into a scratch folder, not the checkout
@@ -121,8 +124,20 @@ fn the_readme_s_quick_commands_run_as_written() {
         let (code, out, err) = uvbot(&refs);
         assert_eq!(code, 0, "`{cmd}`: {err}");
         assert!(!out.is_empty(), "`{cmd}` printed nothing");
+        if args[0] == "detect" {
+            let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+            let chairs = v["detections"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|d| d["class"] == "chair");
+            assert_eq!(chairs.count(), 2, "`{cmd}`: {out}");
+        }
         ran += 1;
     }
-    assert_eq!(ran, 3, "irradiance, localize and --help in the README");
+    assert_eq!(
+        ran, 4,
+        "irradiance, localize, detect and --help in the README"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
