@@ -2,8 +2,9 @@
 //! scene ([`GridMap::from_scene`]) or read from a ROS `map_server` PGM +
 //! YAML pair ([`ros`]), its Euclidean distance field ([`DistanceField`]),
 //! the test of the real rectangular chassis footprint against it
-//! ([`Footprint`]), and mapping with known poses into a log-odds grid
-//! ([`LogOddsGrid`]).
+//! ([`Footprint`]), mapping with known poses into a log-odds grid
+//! ([`LogOddsGrid`]), and in 3-D into a log-odds octree with OctoMap's
+//! semantics ([`Octree`]) read and written as OctoMap's `.bt` ([`bt`]).
 //!
 //! Frame: the world's x/y in metres. Cell `(i, j)` is column `i` (x) and
 //! row `j` (y), row 0 at the lowest y; `origin_m` is the lower-left corner
@@ -11,14 +12,17 @@
 //! flips them).
 #![warn(missing_docs)]
 
+pub mod bt;
 mod distance;
 mod footprint;
 mod logodds;
+pub mod octree;
 pub mod ros;
 
 pub use distance::DistanceField;
 pub use footprint::Footprint;
 pub use logodds::{LogOddsGrid, LogOddsSettings};
+pub use octree::{Cell, Octree, ScanUpdate, SensorModel};
 
 use serde::Serialize;
 use uvbot_scene::{point_in_polygon, Scene};
