@@ -5,6 +5,7 @@ mod compare;
 mod detect;
 mod irradiance;
 mod localize;
+mod perceive;
 mod progress;
 
 use std::path::{Path, PathBuf};
@@ -115,6 +116,10 @@ enum Command {
     /// object per image: {"image", "detections": [{"class", "score", "box_xyxy_px", "hotspot"}]},
     /// boxes in the image's own pixels, hotspot from the risk table.
     Detect(detect::DetectArgs),
+    /// Perceive a room from a TUM RGB-D folder: detections per frame, object instances, an
+    /// OctoMap-compatible octree (octree.bt), a cloud with normals per hotspot instance (PLY), the
+    /// floor map and its hotspot layer (ROS map_server format), into OUTPUT.
+    Perceive(perceive::PerceiveArgs),
     /// Print speed figures: dose-matrix assembly (pairs/s, with and without
     /// shadows) and the LP at 10⁴ and 10⁵ points, constraint generation against
     /// the direct solve.
@@ -476,6 +481,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench { quick, quiet, only } => bench::run(quick, &only, &Bars::new(quiet)),
         Command::Localize(args) => localize::run(&args),
         Command::Detect(args) => detect::run(&args),
+        Command::Perceive(args) => perceive::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

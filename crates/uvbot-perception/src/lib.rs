@@ -3,12 +3,23 @@
 //!
 //! - [`detector`]: the two shipped COCO detectors (YOLOv8, YOLOX) in ONNX, each family's exact
 //!   preprocessing ([`preprocess`]) and decoding with class-wise suppression ([`decode`]);
-//! - [`classes`]: class names, and the risk table that makes a detector class a hotspot.
+//! - [`classes`]: class names, and the risk table that makes a detector class a hotspot;
+//! - [`tum`]: TUM RGB-D folders (camera, associations, poses, depth images);
+//! - [`cloud`]: back-projection, voxel downsampling, outlier removal, normals, areas, PLY;
+//! - [`instances`]: detections placed in 3-D by depth and merged across frames;
+//! - [`perceive`]: the pipeline (detections, instances, the OctoMap-compatible octree of
+//!   `uvbot-map`, a cloud per hotspot instance, the floor map and its hotspot layer), and
+//!   [`output`], what it writes.
 
 pub mod classes;
+pub mod cloud;
 pub mod decode;
 pub mod detector;
+pub mod instances;
+pub mod output;
+pub mod perceive;
 pub mod preprocess;
+pub mod tum;
 
 pub use classes::{Risk, RiskTable, COCO80};
 pub use detector::{DetectSettings, Detection, Detector, Family};
