@@ -28,6 +28,9 @@ pub struct PerceiveArgs {
     /// Octree voxel edge, m.
     #[arg(long, default_value_t = 0.02)]
     pub resolution: f64,
+    /// Use every N-th frame.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
     /// Output folder.
     #[arg(long, short)]
     pub output: PathBuf,
@@ -61,7 +64,6 @@ pub fn run(a: &PerceiveArgs) -> Result<()> {
     let det = Detector::load(&a.model, names)?;
     let mut s = PerceiveSettings {
         resolution_m: a.resolution,
-        cloud_voxel_m: a.resolution,
         ..PerceiveSettings::default()
     };
     s.detect.min_score = a.score;
@@ -92,6 +94,24 @@ pub fn run(a: &PerceiveArgs) -> Result<()> {
             i.frames_seen,
             i.spread_m,
             i.box_m[1][2],
+        );
+    }
+    for c in &p.clouds {
+        let i = &p.instances[c.instance - 1];
+        let top = c.top.map_or("no top".into(), |t| {
+            format!(
+                "top at {:.3} m: {} points, {:.0} % within 5° of vertical",
+                t.z_m,
+                t.points,
+                100.0 * t.vertical_share
+            )
+        });
+        println!(
+            "  cloud of {} {}: {} points, {:.2} m², {top}",
+            i.id,
+            i.class,
+            c.points.len(),
+            c.points.iter().map(|q| q.area_m2).sum::<f64>()
         );
     }
     let (n, secs) = p.inserted;

@@ -5,9 +5,8 @@
 //! nodes pruned as soon as their eight children are equal leaves, inner nodes holding their
 //! children's maximum. Unknown space has no node: a query says `Unknown`, apart from `Free`.
 
-use std::collections::HashSet;
-
 use rayon::prelude::*;
+use rustc_hash::FxHashSet as HashSet;
 
 /// Levels below the root.
 pub const DEPTH: u32 = 16;
@@ -341,6 +340,42 @@ impl Octree {
         max_range_m: Option<f64>,
     ) -> ScanUpdate {
         let (free, occupied, out_of_bounds) = self.scan_cells(points, origin, max_range_m);
+        self.apply(free, occupied, out_of_bounds)
+    }
+
+    /// [`Octree::insert_scan`] of the scan's voxel centres, each voxel once in order of first
+    /// appearance (OctoMap's `insertPointCloud` with `discretize`): one ray per hit voxel, not
+    /// per point, so dense scans insert many times faster.
+    pub fn insert_scan_discrete(
+        &mut self,
+        points: &[[f32; 3]],
+        origin: [f32; 3],
+        max_range_m: Option<f64>,
+    ) -> ScanUpdate {
+        let mut seen = HashSet::default();
+        let mut out = 0;
+        let centres: Vec<[f32; 3]> = points
+            .iter()
+            .filter_map(|&p| match self.key_of(p) {
+                Some(k) => seen
+                    .insert(pack(k))
+                    .then(|| k.map(|c| self.key_to_coord(c) as f32)),
+                None => {
+                    out += 1;
+                    None
+                }
+            })
+            .collect();
+        let (free, occupied, out_of_bounds) = self.scan_cells(&centres, origin, max_range_m);
+        self.apply(free, occupied, out_of_bounds + out)
+    }
+
+    fn apply(
+        &mut self,
+        free: HashSet<u64>,
+        occupied: HashSet<u64>,
+        out_of_bounds: usize,
+    ) -> ScanUpdate {
         let mut free: Vec<u64> = free.into_iter().filter(|k| !occupied.contains(k)).collect();
         let mut occupied: Vec<u64> = occupied.into_iter().collect();
         // The final tree does not depend on the order; sorted, it is the same run to run.
@@ -371,7 +406,7 @@ impl Octree {
         points
             .par_chunks(2048)
             .map(|chunk| {
-                let (mut free, mut occ, mut out) = (HashSet::new(), HashSet::new(), 0);
+                let (mut free, mut occ, mut out) = (HashSet::default(), HashSet::default(), 0);
                 let mut ray = Vec::new();
                 for &p in chunk {
                     let d = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
@@ -404,7 +439,7 @@ impl Octree {
                 (free, occ, out)
             })
             .reduce(
-                || (HashSet::new(), HashSet::new(), 0),
+                || (HashSet::default(), HashSet::default(), 0),
                 |mut a: Sets, b: Sets| {
                     a.0.extend(b.0);
                     a.1.extend(b.1);

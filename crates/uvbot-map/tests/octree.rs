@@ -77,6 +77,14 @@ fn build(res: f64, max_range: Option<f64>) -> Octree {
     t
 }
 
+fn build_discrete(res: f64, max_range: Option<f64>) -> Octree {
+    let mut t = Octree::new(res);
+    for (o, pts) in room_scans() {
+        t.insert_scan_discrete(&pts, o, max_range);
+    }
+    t
+}
+
 fn golden(name: &str) -> Vec<u8> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
@@ -105,11 +113,18 @@ fn scans_for_the_peer() {
 #[test]
 fn the_bt_is_octomap_s_byte_for_byte() {
     // Written by OctoMap 1.9.7 (tools/peers/octomap_insert.cpp) from `room_scans`.
-    for (res, range, file) in [
-        (0.05, Some(3.0), "room-0.05-range3.bt"),
-        (0.1, None, "room-0.1.bt"),
-    ] {
-        let ours = bt::to_bytes(&build(res, range));
+    let cases = [
+        (0.05, Some(3.0), false, "room-0.05-range3.bt"),
+        (0.1, None, false, "room-0.1.bt"),
+        (0.05, Some(2.5), true, "room-0.05-range2.5-discrete.bt"),
+    ];
+    for (res, range, discrete, file) in cases {
+        let tree = if discrete {
+            build_discrete(res, range)
+        } else {
+            build(res, range)
+        };
+        let ours = bt::to_bytes(&tree);
         let theirs = golden(file);
         assert_eq!(
             ours.len(),

@@ -40,9 +40,6 @@ pub fn write_all(
         &json(&serde_json::json!({ "model": model, "frames": p.frames })),
     )?;
     files.push(det);
-    let bt = dir.join("octree.bt");
-    write(&bt, &uvbot_map::bt::to_bytes(&p.octree))?;
-    files.push(bt);
     let mut clouds = Vec::new();
     for c in &p.clouds {
         let inst = &p.instances[c.instance - 1];
@@ -58,22 +55,28 @@ pub fn write_all(
         let area: f64 = c.points.iter().map(|q| q.area_m2).sum();
         clouds.push(serde_json::json!({
             "instance": inst.id, "file": name, "points": c.points.len(),
-            "outliers_removed": c.outliers_removed, "area_m2": area,
+            "outliers_removed": c.outliers_removed, "area_m2": area, "top": c.top,
         }));
     }
-    let leaves = p.octree.leaves();
-    let occupied = leaves.iter().filter(|l| p.octree.is_occupied(l.2)).count();
+    let bt_bytes = uvbot_map::bt::to_bytes(&p.octree);
+    let in_file =
+        uvbot_map::bt::from_bytes(&bt_bytes).map_err(|e| io(&dir.join("octree.bt"), e))?;
+    let leaves = in_file.leaves();
+    let occupied = leaves.iter().filter(|l| in_file.is_occupied(l.2)).count();
     let objects = serde_json::json!({
         "instances": p.instances,
         "floor_z_m": p.floor_z_m,
         "octree": {
-            "file": "octree.bt", "resolution_m": p.octree.resolution_m(), "nodes": p.octree.size(),
-            "leaves": leaves.len(), "occupied_leaves": occupied,
+            "file": "octree.bt", "resolution_m": p.octree.resolution_m(), "nodes": in_file.size(),
+            "leaves": leaves.len(), "occupied_leaves": occupied, "nodes_before_max_likelihood": p.octree.size(),
             "points_inserted": p.inserted.0, "insert_s": p.inserted.1,
         },
         "clouds": clouds,
         "maps": { "floor": "map.yaml", "hotspots": "hotspots.yaml" },
     });
+    let bt = dir.join("octree.bt");
+    write(&bt, &bt_bytes)?;
+    files.push(bt);
     let obj = dir.join("objects.json");
     write(&obj, &json(&objects))?;
     files.push(obj);

@@ -25,14 +25,16 @@ pub struct PerceiveSettings {
     pub detect: DetectSettings,
     /// An instance must be detected in at least this many frames (3).
     pub min_frames: usize,
-    /// Cloud voxel edge, m (0.02).
+    /// Cloud voxel edge: its points are the centroids of the depth points in each, m (0.01).
     pub cloud_voxel_m: f64,
-    /// Neighbours for outlier removal and normals (16).
+    /// Neighbours for outlier removal and normals (30).
     pub neighbours: usize,
     /// Outlier removal's standard-deviation ratio (2.0).
     pub std_ratio: f64,
     /// Margin around an instance's box taken into its cloud, m (0.05).
     pub box_margin_m: f64,
+    /// Use every this-many-th frame of the sequence (1).
+    pub every_nth_frame: usize,
 }
 
 impl Default for PerceiveSettings {
@@ -43,10 +45,11 @@ impl Default for PerceiveSettings {
             stride_px: 2,
             detect: DetectSettings::default(),
             min_frames: 3,
-            cloud_voxel_m: 0.02,
-            neighbours: 16,
+            cloud_voxel_m: 0.01,
+            neighbours: 30,
             std_ratio: 2.0,
             box_margin_m: 0.05,
+            every_nth_frame: 1,
         }
     }
 }
@@ -73,6 +76,44 @@ pub struct InstanceCloud {
     pub points: Vec<CloudPoint>,
     /// Points the outlier filter removed.
     pub outliers_removed: usize,
+    /// Its top: see [`top_surface`].
+    pub top: Option<TopSurface>,
+}
+
+/// The highest well-populated horizontal surface of a cloud (a desk's or a seat's top).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TopSurface {
+    /// Height of the 1-cm layer holding the most points whose normal is within 30° of up,
+    /// among the layers with at least a fifth of that most, the highest, m.
+    pub z_m: f64,
+    /// Points within 2 cm of that height.
+    pub points: usize,
+    /// Share of those whose normal is within 5° of vertical.
+    pub vertical_share: f64,
+}
+
+/// The cloud's top surface; `None` without up-facing points.
+pub fn top_surface(points: &[CloudPoint]) -> Option<TopSurface> {
+    let up = |p: &&CloudPoint, deg: f64| p.normal.z >= deg.to_radians().cos();
+    let mut layers: std::collections::BTreeMap<i64, usize> = std::collections::BTreeMap::new();
+    for p in points.iter().filter(|p| up(p, 30.0)) {
+        *layers
+            .entry((p.position_m.z / 0.01).floor() as i64)
+            .or_default() += 1;
+    }
+    let most = *layers.values().max()?;
+    let (&layer, _) = layers.iter().rev().find(|(_, n)| **n * 5 >= most)?;
+    let z_m = (layer as f64 + 0.5) * 0.01;
+    let near: Vec<&CloudPoint> = points
+        .iter()
+        .filter(|p| (p.position_m.z - z_m).abs() <= 0.02)
+        .collect();
+    let vertical = near.iter().filter(|p| up(p, 5.0)).count();
+    Some(TopSurface {
+        z_m,
+        points: near.len(),
+        vertical_share: vertical as f64 / near.len().max(1) as f64,
+    })
 }
 
 /// Everything perceived.
@@ -107,7 +148,13 @@ pub fn perceive(
     let mut frames = Vec::new();
     let mut placed_frames = Vec::new();
     let (mut inserted, mut insert_s) = (0, 0.0);
-    for (k, f) in seq.frames.iter().enumerate() {
+    let mut all_points: Vec<[f32; 3]> = Vec::new();
+    let used: Vec<_> = seq
+        .frames
+        .iter()
+        .step_by(s.every_nth_frame.max(1))
+        .collect();
+    for (k, f) in used.iter().enumerate() {
         let depth = read_depth(&f.depth, &seq.camera)?;
         let rgb = read_rgb(&f.rgb)?;
         if rgb.dimensions() != (seq.camera.width, seq.camera.height) {
@@ -146,18 +193,18 @@ pub fn perceive(
             f64::INFINITY,
         );
         let t0 = std::time::Instant::now();
-        octree.insert_scan(&pts, origin, Some(s.max_range_m));
+        octree.insert_scan_discrete(&pts, origin, Some(s.max_range_m));
         insert_s += t0.elapsed().as_secs_f64();
         inserted += pts.len();
-        progress(k + 1, seq.frames.len());
+        all_points.extend(pts);
+        progress(k + 1, used.len());
     }
     let instances = instances::merge(&placed_frames, s.min_frames, risk);
-    let occupied = octree.occupied_leaves();
-    let floor_z_m = floor_height(&occupied, s.resolution_m);
+    let floor_z_m = floor_height(&octree.occupied_leaves(), s.resolution_m);
     let clouds = instances
         .iter()
         .filter(|i| i.hotspot)
-        .map(|i| instance_cloud(i, &occupied, floor_z_m, s))
+        .map(|i| instance_cloud(i, &octree, &all_points, floor_z_m, s))
         .collect();
     let (map, hotspot_layer) = floor_maps(&octree, &instances, floor_z_m.unwrap_or(0.0));
     Ok(Perception {
@@ -186,46 +233,30 @@ pub fn floor_height(occupied: &[([f64; 3], f64)], res: f64) -> Option<f64> {
     }
     let (&low, _) = layers.first_key_value()?;
     let span = (0.5 / res).round() as i64;
-    let (best, _) = layers.range(low..=low + span).max_by_key(|(k, n)| (**n, std::cmp::Reverse(**k)))?;
+    let (best, _) = layers
+        .range(low..=low + span)
+        .max_by_key(|(k, n)| (**n, std::cmp::Reverse(**k)))?;
     Some((*best as f64 + 0.5) * res)
 }
 
-/// The finest-voxel centres of an occupied leaf (a pruned leaf stands for up to 4³ voxels;
-/// larger ones give their centre).
-fn voxel_centres(centre: [f64; 3], edge: f64, res: f64) -> Vec<Vector3<f64>> {
-    let n = (edge / res).round() as i64;
-    if n <= 1 || n > 4 {
-        return vec![Vector3::from(centre)];
-    }
-    let mut out = Vec::new();
-    let start = |c: f64| c - edge / 2.0 + res / 2.0;
-    for i in 0..n {
-        for j in 0..n {
-            for k in 0..n {
-                out.push(Vector3::new(
-                    start(centre[0]) + i as f64 * res,
-                    start(centre[1]) + j as f64 * res,
-                    start(centre[2]) + k as f64 * res,
-                ));
-            }
-        }
-    }
-    out
-}
-
+/// A hotspot instance's surface: the depth points of every frame inside its box (plus the
+/// margin, above the floor) whose voxel the octree holds occupied at the end (so that what moved
+/// or was seen once drops out), averaged per cloud voxel, outliers removed, normals and areas.
 fn instance_cloud(
     inst: &Instance,
-    occupied: &[([f64; 3], f64)],
+    octree: &Octree,
+    all_points: &[[f32; 3]],
     floor: Option<f64>,
     s: &PerceiveSettings,
 ) -> InstanceCloud {
     let m = s.box_margin_m;
     let [lo, hi] = inst.box_m;
     let above = floor.map_or(f64::NEG_INFINITY, |f| f + 2.0 * s.resolution_m);
-    let raw: Vec<Vector3<f64>> = occupied
-        .iter()
-        .flat_map(|(c, e)| voxel_centres(*c, *e, s.resolution_m))
+    let raw: Vec<Vector3<f64>> = all_points
+        .par_iter()
+        .map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
         .filter(|p| (0..3).all(|a| p[a] >= lo[a] - m && p[a] <= hi[a] + m) && p.z > above)
+        .filter(|p| octree.cell([p.x as f32, p.y as f32, p.z as f32]) == uvbot_map::Cell::Occupied)
         .collect();
     let down = cloud::voxel_downsample(&raw, s.cloud_voxel_m);
     let keep = cloud::inliers(&down, s.neighbours, s.std_ratio);
@@ -249,10 +280,12 @@ fn instance_cloud(
     } else {
         Vec::new()
     };
+    let top = top_surface(&points);
     InstanceCloud {
         instance: inst.id,
         points,
         outliers_removed,
+        top,
     }
 }
 
