@@ -2,6 +2,8 @@
 
 use std::time::Instant;
 
+mod perception;
+
 use anyhow::Result;
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
 use uvbot_mission::{PlanSettings, Progress};
@@ -403,6 +405,8 @@ pub enum Section {
     DoseMatrix,
     /// The LP: constraint generation against the direct solve.
     Lp,
+    /// The detectors per frame, the octree's insertion speed (shared real data).
+    Perception,
 }
 
 /// Runs the bench's sections (all when `only` is empty).
@@ -432,6 +436,11 @@ pub fn run(quick: bool, only: &[Section], progress: &dyn Progress) -> Result<()>
     }
     if wanted(Section::Lp) {
         lp(quick, progress)?;
+    }
+    if wanted(Section::Perception) {
+        progress.stage("bench: perception", 0);
+        perception::run(quick)?;
+        progress.finish();
     }
     Ok(())
 }
