@@ -135,7 +135,7 @@ pub fn plan_sweeps_where(
     let footprints: Vec<_> = scene
         .objects
         .iter()
-        .map(|o| stops::object_footprint(o, robot.chassis_size_m.z))
+        .flat_map(|o| stops::object_footprint(o, robot.chassis_size_m.z))
         .collect();
     // free candidate stops, once per scene
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -317,7 +317,7 @@ mod tests {
         let footprints: Vec<_> = scene
             .objects
             .iter()
-            .map(|o| stops::object_footprint(o, scene.robot.chassis_size_m.z))
+            .flat_map(|o| stops::object_footprint(o, scene.robot.chassis_size_m.z))
             .collect();
         for s in &plan.stops {
             assert!(stops::chassis_is_free(

@@ -36,21 +36,54 @@ impl BasePose {
     }
 }
 
-/// The convex footprint of an object on the floor, if it reaches below the
-/// chassis top (higher objects do not block the chassis).
-pub fn object_footprint(obj: &Object, chassis_height_m: f64) -> Option<Vec<[f64; 2]>> {
+/// The footprint of an object on the floor as convex pieces (one for a box,
+/// cylinder or mesh; a square per occupied 10-cm cell for a cloud), none if it
+/// does not reach below the chassis top (higher objects do not block the
+/// chassis).
+pub fn object_footprint(obj: &Object, chassis_height_m: f64) -> Vec<Vec<[f64; 2]>> {
     let (lo, hi) = obj.bounds();
     if lo.z >= chassis_height_m {
-        return None;
+        return Vec::new();
     }
     let pts: Vec<[f64; 2]> = match &obj.shape {
+        Shape::Cloud { voxels, .. } => return cloud_footprint(voxels, chassis_height_m),
         Shape::Box { .. } | Shape::Cylinder { .. } => {
             // the shape's vertices at its base: box corners or the prism ring
             obj.triangles.iter().flatten().map(|v| [v.x, v.y]).collect()
         }
-        Shape::Mesh { .. } => vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]],
+        Shape::Mesh { .. } => {
+            vec![[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]]
+        }
     };
-    Some(convex_hull(pts))
+    vec![convex_hull(pts)]
+}
+
+/// A cloud's footprint: one square per 10-cm floor cell under a voxel that starts below the
+/// chassis top (a scattered cloud is not its hull).
+fn cloud_footprint(
+    voxels: &uvbot_scene::cloud::Voxels,
+    chassis_height_m: f64,
+) -> Vec<Vec<[f64; 2]>> {
+    const CELL_M: f64 = 0.1;
+    let mut cells: Vec<[i64; 2]> = voxels
+        .centres()
+        .filter(|c| c.z - 0.5 * voxels.edge_m < chassis_height_m)
+        .map(|c| [(c.x / CELL_M).floor() as i64, (c.y / CELL_M).floor() as i64])
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+        .into_iter()
+        .map(|[i, j]| {
+            let (x, y) = (i as f64 * CELL_M, j as f64 * CELL_M);
+            vec![
+                [x, y],
+                [x + CELL_M, y],
+                [x + CELL_M, y + CELL_M],
+                [x, y + CELL_M],
+            ]
+        })
+        .collect()
 }
 
 /// Monotone-chain convex hull, counter-clockwise.
@@ -117,7 +150,7 @@ pub fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]], margin_m: f64) -> bool {
 /// at least `margin_m` from every object that reaches below its top.
 pub fn chassis_is_free(
     scene: &Scene,
-    footprints: &[Option<Vec<[f64; 2]>>],
+    footprints: &[Vec<[f64; 2]>],
     pose: &BasePose,
     margin_m: f64,
 ) -> bool {
@@ -138,10 +171,20 @@ pub fn chassis_is_free(
         .floor_polygon_m
         .iter()
         .any(|v| point_in_polygon(&fp, v[0], v[1]));
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for c in &fp {
+        for k in 0..2 {
+            lo[k] = lo[k].min(c[k] - margin_m);
+            hi[k] = hi[k].max(c[k] + margin_m);
+        }
+    }
+    let near = |f: &Vec<[f64; 2]>| {
+        (0..2).all(|k| f.iter().any(|v| v[k] >= lo[k]) && f.iter().any(|v| v[k] <= hi[k]))
+    };
     inside
         && footprints
             .iter()
-            .flatten()
+            .filter(|f| near(f))
             .all(|f| !convex_overlap(&fp, f, margin_m))
 }
 

@@ -90,6 +90,21 @@ pub fn patches(scene: &Scene, obj: &Object) -> Vec<Patch> {
                 &crate::patches::PatchSettings::default(),
             ));
         }
+        Shape::Cloud { samples, .. } => {
+            // the cloud's own samples (their PCA normals), grown into patches
+            let samples: Vec<_> = samples
+                .iter()
+                .map(|s| crate::patches::SurfaceSample {
+                    position_m: s.position_m,
+                    normal: s.normal.into_inner(),
+                    area_m2: s.area_m2,
+                })
+                .collect();
+            out.extend(crate::patches::surface_patches(
+                &samples,
+                &crate::patches::PatchSettings::default(),
+            ));
+        }
         Shape::Cylinder { radius_m, height_m } => {
             let (r, h) = (*radius_m, *height_m);
             // caps as their inscribed squares (the rim is lit from 30 cm anyway)

@@ -160,7 +160,7 @@ fn built_in_rooms_leave_every_free_stop_reachable() {
         let footprints: Vec<_> = scene
             .objects
             .iter()
-            .map(|o| uvbot_arm::stops::object_footprint(o, scene.robot.chassis_size_m.z))
+            .flat_map(|o| uvbot_arm::stops::object_footprint(o, scene.robot.chassis_size_m.z))
             .collect();
         let (mut free, mut grid_free, mut connected, mut admissible) = (0, 0, 0, 0);
         for i in 0..60 {

@@ -153,7 +153,7 @@ pub(crate) fn inside_room(
         None => Ok(()),
         Some((out, v, what)) => {
             let field = match obj.shape {
-                Shape::Mesh { .. } => path.key("geometry"),
+                Shape::Mesh { .. } | Shape::Cloud { .. } => path.key("geometry"),
                 _ => path.key("position_m"),
             };
             Err(c.invalid(

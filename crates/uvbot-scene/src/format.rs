@@ -178,6 +178,15 @@ pub enum GeometryFile {
         #[serde(default = "one")]
         scale: f64,
     },
+    /// A point cloud with normals and areas (binary or ASCII PLY: `x y z nx ny nz area`), in
+    /// room coordinates shifted by the object's `position_m` (its `yaw_deg` must be 0), path
+    /// relative to the scene file.
+    Cloud {
+        /// Path of the PLY.
+        file: String,
+        /// Edge of the cubes that make its solid, m (`uvbot perceive`'s octree resolution).
+        voxel_m: f64,
+    },
 }
 
 fn one() -> f64 {

@@ -14,6 +14,7 @@
 #![warn(missing_docs)]
 
 pub mod checks;
+pub mod cloud;
 pub mod format;
 pub mod locate;
 pub mod mesh;

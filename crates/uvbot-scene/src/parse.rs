@@ -2,7 +2,7 @@
 //! whole scene checked (file, line and field in every error), units turned
 //! into SI, shapes into world-space triangles, and the ray-cast BVH built.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use uvbot_core::{Isometry3, Point3, UnitVector3, Vector3};
 
@@ -320,6 +320,35 @@ fn object(
             }
             (Shape::Mesh { file: full }, tris)
         }
+        GeometryFile::Cloud {
+            file: cloud_file,
+            voxel_m,
+        } => {
+            let voxel_m = c.positive_upto(gpath.clone().key("voxel_m"), *voxel_m, 0.5)?;
+            if yaw != 0.0 {
+                return Err(c.invalid(
+                    path.key("yaw_deg"),
+                    "0: a cloud's points are in room coordinates (position_m may shift them)",
+                    format!("{}", o.yaw_deg),
+                ));
+            }
+            let full = base_dir.join(cloud_file);
+            let points = crate::cloud::load_cloud(&full).map_err(|reason| SceneError::Mesh {
+                file: c.file.to_string(),
+                line: locate(c.source, &gpath.clone().key("file")),
+                field: gpath.clone().key("file").to_string(),
+                mesh_file: full.display().to_string(),
+                reason,
+            })?;
+            let shifted: Vec<_> = points.iter().map(|&(p, n, a)| (p + pos, n, a)).collect();
+            let (shape, world) = cloud_shape(full, &shifted, voxel_m);
+            // its triangles are already in the world: undo the pose applied below
+            let local = world
+                .iter()
+                .map(|t| t.map(|v| world_from_object.inverse_transform_point(&v)))
+                .collect();
+            (shape, local)
+        }
     };
     let triangles = local
         .iter()
@@ -456,4 +485,33 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
         room_mesh,
         bvh,
     })
+}
+
+/// A cloud's shape: its voxels, their boundary faces, and its samples stepped out of them.
+fn cloud_shape(
+    file: PathBuf,
+    points: &[(Point3, Vector3, f64)],
+    voxel_m: f64,
+) -> (Shape, Vec<[Point3; 3]>) {
+    let positions: Vec<Point3> = points.iter().map(|p| p.0).collect();
+    let voxels = crate::cloud::Voxels::of(&positions, voxel_m);
+    let samples = points
+        .iter()
+        .map(|&(p, n, area_m2)| {
+            let normal = UnitVector3::new_normalize(n);
+            let position_m = voxels.step_out(&p, &normal).unwrap_or(p);
+            crate::cloud::CloudSample {
+                position_m,
+                normal,
+                area_m2,
+            }
+        })
+        .collect();
+    let tris = voxels.boundary_triangles();
+    let shape = Shape::Cloud {
+        file,
+        samples: std::sync::Arc::new(samples),
+        voxels: std::sync::Arc::new(voxels),
+    };
+    (shape, tris)
 }

@@ -32,6 +32,17 @@ pub enum Shape {
         /// Where it was read from.
         file: PathBuf,
     },
+    /// A point cloud with normals ([`crate::cloud`]), in world coordinates (the file's shifted by
+    /// the object's position): its samples are its surface, its voxels its solid (whose boundary
+    /// faces are the object's triangles).
+    Cloud {
+        /// Where it was read from.
+        file: PathBuf,
+        /// The surface samples, moved out of the voxel solid along their normals.
+        samples: Arc<Vec<crate::cloud::CloudSample>>,
+        /// The solid.
+        voxels: Arc<crate::cloud::Voxels>,
+    },
 }
 
 /// A validated object.
@@ -179,6 +190,8 @@ impl Object {
                 let turned = crate::winding::repair(&mut triangles);
                 (MeshGeometry::new(&triangles).map(Arc::new), turned)
             }
+            // outward by construction
+            Shape::Cloud { .. } => (MeshGeometry::new(&triangles).map(Arc::new), 0),
             _ => (None, 0),
         };
         Self {
@@ -253,6 +266,18 @@ impl Object {
                 .mesh
                 .as_ref()
                 .is_some_and(|g| g.within(point_in_world, m)),
+            Shape::Cloud { voxels, .. } => {
+                voxels.contains(point_in_world)
+                    || (m > 0.0
+                        && self.mesh.as_ref().is_some_and(|g| {
+                            let q = parry3d_f64::math::Vector::new(
+                                point_in_world.x,
+                                point_in_world.y,
+                                point_in_world.z,
+                            );
+                            g.trimesh.distance_to_local_point(q, false) < m
+                        }))
+            }
         }
     }
 

@@ -170,6 +170,7 @@ pub(crate) fn bounded_work(
             Shape::Box { .. } => g.key("size_m"),
             Shape::Cylinder { .. } => g,
             Shape::Mesh { .. } => g.key("scale"),
+            Shape::Cloud { .. } => g.key("file"),
         }
     };
     let (mut points, mut segments) = (0.0, 0.0);

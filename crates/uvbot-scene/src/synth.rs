@@ -66,7 +66,7 @@ fn scanned(
         GeometryFile::Cylinder { radius_m, height_m } => {
             cylinder_grid(radius_m, height_m, settings.edge_m)
         }
-        GeometryFile::Mesh { .. } => return None,
+        GeometryFile::Mesh { .. } | GeometryFile::Cloud { .. } => return None,
     };
     if settings.turned_share > 0.0 {
         for t in &mut tris {

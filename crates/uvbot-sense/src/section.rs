@@ -58,7 +58,7 @@ impl Section {
                         s.circles.push(([t.x, t.y], *radius_m));
                     }
                 }
-                Shape::Mesh { .. } => {
+                Shape::Mesh { .. } | Shape::Cloud { .. } => {
                     for t in &o.triangles {
                         if let Some(seg) = cut(t, height_m) {
                             s.segments.push(seg);

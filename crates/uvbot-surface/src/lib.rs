@@ -129,7 +129,10 @@ pub fn sample_scene(scene: &Scene) -> SurfacePoints {
         let o = p.object as usize;
         // boxes' and cylinders' normals are outward by construction: only a
         // mesh's can be wrong
-        let mesh = matches!(scene.objects[o].shape, Shape::Mesh { .. });
+        let mesh = matches!(
+            scene.objects[o].shape,
+            Shape::Mesh { .. } | Shape::Cloud { .. }
+        );
         if e == exposed::Exposure::Flipped {
             if mesh {
                 p.normal = -p.normal;
@@ -273,6 +276,17 @@ fn sample_stratified(
                 }
             }
         }
+        Shape::Cloud { samples, .. } => {
+            // the cloud's own samples, thinned to the density: each kept with probability
+            // q (its area divided by q), so the area is kept on average
+            let area: f64 = samples.iter().map(|s| s.area_m2).sum();
+            let q = (area * density_per_m2 / samples.len().max(1) as f64).min(1.0);
+            for s in samples.iter() {
+                if q >= 1.0 || rng.random::<f64>() < q {
+                    out.push((s.position_m, s.normal, s.area_m2 / q));
+                }
+            }
+        }
         Shape::Mesh { .. } => {
             let area = surface_area(obj);
             let n = ((area * density_per_m2).round() as usize).max(1);
@@ -364,7 +378,7 @@ mod tests {
                     None
                 }
             }
-            Shape::Mesh { .. } => None,
+            Shape::Mesh { .. } | Shape::Cloud { .. } => None,
         }
     }
 
@@ -383,7 +397,7 @@ mod tests {
                         radius_m: r,
                         height_m: h,
                     } => std::f64::consts::TAU * r * (r + h),
-                    Shape::Mesh { .. } => continue,
+                    Shape::Mesh { .. } | Shape::Cloud { .. } => continue,
                 };
                 let n = (pts.len() + a.dropped_contact[i]) as f64;
                 let want = area * scene.points_per_m2;

@@ -40,7 +40,7 @@ pub fn solids(scene: &Scene) -> Vec<Solid> {
                     ),
                     Box::new(Cylinder::new(0.5 * height_m, radius_m)) as Box<dyn Shape>,
                 )),
-                uvbot_scene::Shape::Mesh { .. } => None,
+                uvbot_scene::Shape::Mesh { .. } | uvbot_scene::Shape::Cloud { .. } => None,
             }
         })
         .collect()
