@@ -20,6 +20,7 @@ pub mod locate;
 pub mod mesh;
 mod parse;
 pub mod people;
+pub mod raycast;
 pub mod room_mesh;
 mod scene;
 mod settings;
