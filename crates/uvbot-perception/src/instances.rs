@@ -4,7 +4,7 @@
 //! object, not the background at its edges); its points are the box's pixels within
 //! [`FOREGROUND_M`] of that depth, back-projected; its position their per-axis median. A
 //! detection joins the instance of its class whose position is nearest, if within
-//! [`MERGE_M`]; otherwise it starts one. An instance's box is the 5th–95th percentile of all
+//! [`MERGE_M`] or within [`REACH_MARGIN_M`] of its sightings' boxes; otherwise it starts one. An instance's box is the 5th–95th percentile of all
 //! its points per axis.
 
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -14,8 +14,10 @@ use crate::Detection;
 
 /// Box pixels count as the object within this depth of its median, m.
 pub const FOREGROUND_M: f64 = 0.25;
-/// A detection joins an instance of its class whose position is within this, m.
+/// A detection joins an instance of its class whose position is within this, m ...
 pub const MERGE_M: f64 = 0.5;
+/// ... or whose sightings' boxes (10th–90th percentiles of their points) it lies within this of.
+pub const REACH_MARGIN_M: f64 = 0.1;
 
 /// A detection placed in the world.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,7 +40,8 @@ fn median(v: &mut [f64]) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
-/// A detection's depth and points; `None` when its middle has no depth reading.
+/// A detection's depth and points (those at pixels whose coordinates are multiples of
+/// `stride`); `None` when its middle has no depth reading.
 pub fn place(
     det: &Detection,
     depth: &DepthImage,
@@ -66,8 +69,10 @@ pub fn place(
     }
     let z_med = median(&mut mid)?;
     let mut points = Vec::new();
-    for v in (clamp_y(y0)..=clamp_y(y1)).step_by(stride as usize) {
-        for u in (clamp_x(x0)..=clamp_x(x1)).step_by(stride as usize) {
+    // pixels at multiples of the stride (a frame rendered every stride-th pixel has only those)
+    let aligned = |v: u32| v.div_ceil(stride) * stride;
+    for v in (aligned(clamp_y(y0))..=clamp_y(y1)).step_by(stride as usize) {
+        for u in (aligned(clamp_x(x0))..=clamp_x(x1)).step_by(stride as usize) {
             let z = depth.at(u, v) as f64;
             if z > 0.0 && (z - z_med).abs() <= FOREGROUND_M {
                 let p = Point3::new(
@@ -121,9 +126,40 @@ pub struct Instance {
     pub viewpoints: Vec<Vector3<f64>>,
     #[serde(skip)]
     score_sum: f64,
+    /// Union of its sightings' 10th–90th percentile boxes.
+    #[serde(skip)]
+    reach: Option<[[f64; 3]; 2]>,
 }
 
 impl Instance {
+    /// Whether `p` lies within [`REACH_MARGIN_M`] of the union of its sightings' boxes: a large
+    /// object seen in parts from different places is one object.
+    fn reach_contains(&self, p: &Vector3<f64>) -> bool {
+        self.reach.is_some_and(|[lo, hi]| {
+            (0..3).all(|a| p[a] >= lo[a] - REACH_MARGIN_M && p[a] <= hi[a] + REACH_MARGIN_M)
+        })
+    }
+
+    fn grow_reach(&mut self, points: &[Vector3<f64>]) {
+        if points.is_empty() {
+            return;
+        }
+        let mut b = [[0.0; 3]; 2];
+        for a in 0..3 {
+            let mut v: Vec<f64> = points.iter().map(|p| p[a]).collect();
+            v.sort_by(f64::total_cmp);
+            b[0][a] = v[(v.len() - 1) / 10];
+            b[1][a] = v[(v.len() - 1) * 9 / 10];
+        }
+        self.reach = Some(match self.reach {
+            None => b,
+            Some([lo, hi]) => [
+                [0, 1, 2].map(|a| lo[a].min(b[0][a])),
+                [0, 1, 2].map(|a| hi[a].max(b[1][a])),
+            ],
+        });
+    }
+
     fn mean(&self) -> Vector3<f64> {
         self.sightings.iter().sum::<Vector3<f64>>() / self.sightings.len() as f64
     }
@@ -164,7 +200,7 @@ pub fn merge(
                 .iter_mut()
                 .filter(|i| i.class == p.detection.class)
                 .map(|i| ((i.mean() - p.position_m).norm(), i))
-                .filter(|(d, _)| *d <= MERGE_M)
+                .filter(|(d, i)| *d <= MERGE_M || i.reach_contains(&p.position_m))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             let inst = match nearest {
                 Some((_, i)) => i,
@@ -184,11 +220,13 @@ pub fn merge(
                         points: Vec::new(),
                         viewpoints: Vec::new(),
                         score_sum: 0.0,
+                        reach: None,
                     });
                     out.last_mut().expect("just pushed")
                 }
             };
             inst.sightings.push(p.position_m);
+            inst.grow_reach(&p.points);
             inst.frames_seen += 1;
             inst.score_sum += p.detection.score;
             inst.viewpoints.push(*viewpoint);

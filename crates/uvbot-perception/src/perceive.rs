@@ -144,17 +144,12 @@ pub fn perceive(
     s: &PerceiveSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Perception, PerceptionError> {
-    let mut octree = Octree::new(s.resolution_m);
-    let mut frames = Vec::new();
-    let mut placed_frames = Vec::new();
-    let (mut inserted, mut insert_s) = (0, 0.0);
-    let mut all_points: Vec<[f32; 3]> = Vec::new();
     let used: Vec<_> = seq
         .frames
         .iter()
         .step_by(s.every_nth_frame.max(1))
         .collect();
-    for (k, f) in used.iter().enumerate() {
+    let frames = used.iter().map(|f| {
         let depth = read_depth(&f.depth, &seq.camera)?;
         let rgb = read_rgb(&f.rgb)?;
         if rgb.dimensions() != (seq.camera.width, seq.camera.height) {
@@ -169,25 +164,69 @@ pub fn perceive(
                 ),
             });
         }
-        let found = det.detect(&rgb, &s.detect, risk)?;
-        let placed: Vec<Option<Placed>> = found
-            .par_iter()
-            .map(|d| instances::place(d, &depth, &seq.camera, &f.world_from_camera, 2))
-            .collect();
-        frames.push(FrameDetections {
+        let detections = det.detect(&rgb, &s.detect, risk)?;
+        Ok(FrameInput {
             t: f.t_rgb,
             image: f.rgb.display().to_string(),
+            depth,
+            world_from_camera: f.world_from_camera,
+            detections,
+        })
+    });
+    perceive_frames(frames, used.len(), &seq.camera, risk, s, progress)
+}
+
+/// One frame as perception takes it: depth, pose and what the detector found.
+pub struct FrameInput {
+    /// Time, s.
+    pub t: f64,
+    /// Where the colour image came from (or what rendered it).
+    pub image: String,
+    /// Depth, m.
+    pub depth: crate::tum::DepthImage,
+    /// Camera to world.
+    pub world_from_camera: nalgebra::Isometry3<f64>,
+    /// The detections in this frame.
+    pub detections: Vec<Detection>,
+}
+
+/// Perception from frames however they were made (a recorded sequence, a simulated camera):
+/// detections placed and merged, depth into the octree, clouds, maps. `total` frames are
+/// expected (for `progress`).
+pub fn perceive_frames(
+    input: impl Iterator<Item = Result<FrameInput, PerceptionError>>,
+    total: usize,
+    camera: &crate::tum::Camera,
+    risk: &RiskTable,
+    s: &PerceiveSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Perception, PerceptionError> {
+    let mut octree = Octree::new(s.resolution_m);
+    let mut frames = Vec::new();
+    let mut placed_frames = Vec::new();
+    let (mut inserted, mut insert_s) = (0, 0.0);
+    let mut all_points: Vec<[f32; 3]> = Vec::new();
+    for (k, f) in input.enumerate() {
+        let f = f?;
+        let placed: Vec<Option<Placed>> = f
+            .detections
+            .par_iter()
+            .map(|d| instances::place(d, &f.depth, camera, &f.world_from_camera, s.stride_px))
+            .collect();
+        frames.push(FrameDetections {
+            t: f.t,
+            image: f.image.clone(),
             depth_m: placed
                 .iter()
                 .map(|p| p.as_ref().map(|p| p.depth_m))
                 .collect(),
-            detections: found,
+            detections: f.detections.clone(),
         });
         let centre = f.world_from_camera.translation.vector;
         placed_frames.push((centre, placed.into_iter().flatten().collect::<Vec<_>>()));
         let (pts, origin) = cloud::backproject(
-            &depth,
-            &seq.camera,
+            &f.depth,
+            camera,
             &f.world_from_camera,
             s.stride_px,
             f64::INFINITY,
@@ -197,7 +236,7 @@ pub fn perceive(
         insert_s += t0.elapsed().as_secs_f64();
         inserted += pts.len();
         all_points.extend(pts);
-        progress(k + 1, used.len());
+        progress(k + 1, total);
     }
     let instances = instances::merge(&placed_frames, s.min_frames, risk);
     let floor_z_m = floor_height(&octree.occupied_leaves(), s.resolution_m);

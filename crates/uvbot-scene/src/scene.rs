@@ -82,6 +82,12 @@ pub struct MeshGeometry {
 }
 
 impl MeshGeometry {
+    /// Distance from a world point to the nearest triangle, m.
+    pub fn distance_m(&self, p: &Point3) -> f64 {
+        self.trimesh
+            .distance_to_local_point(parry3d_f64::math::Vector::new(p.x, p.y, p.z), false)
+    }
+
     /// The BVH of world-space triangles; `None` if parry refuses them.
     pub fn new(triangles: &[[Point3; 3]]) -> Option<Self> {
         // weld vertices at 1 µm so that shared edges are seen as shared

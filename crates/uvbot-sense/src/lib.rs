@@ -12,6 +12,7 @@
 //! Units: m, rad, s.
 #![warn(missing_docs)]
 
+pub mod camera;
 pub mod lidar;
 pub mod odometry;
 pub mod section;

@@ -1,0 +1,43 @@
+//! Perception in the loop on the built-in clinic: a simulated survey (the D435 model, the
+//! simulated detector) perceives the room, and what it perceives is the truth within the
+//! camera's noise.
+#![allow(clippy::unwrap_used)]
+
+use uvbot_perception::perceive::PerceiveSettings;
+use uvbot_perception::sim::{check, survey, survey_poses, SurveySettings};
+
+#[test]
+fn the_clinic_surveyed_is_the_clinic() {
+    let truth = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+    // every 4th pixel of the 848 × 480, from a 0.6-m lattice of places at 8 headings
+    let s = SurveySettings {
+        stride_px: 4,
+        spacing_m: 0.6,
+        ..SurveySettings::default()
+    };
+    let poses = survey_poses(&truth, &s);
+    assert_eq!(poses.len(), 40);
+    let p = survey(&truth, &s, &PerceiveSettings::default(), &|_, _| {}).unwrap();
+    let points = uvbot_surface::sample_scene(&truth);
+    let c = check(&truth, &points, &p, poses.len());
+    assert!(c.missed.is_empty() && c.invented.is_empty(), "{c:#?}");
+    // σ = 5 mm at 1 m, growing with the square of range; 2-cm voxels, 1-cm cloud cells
+    assert!(
+        c.cloud_error_median_m < 0.01 && c.cloud_error_p95_m < 0.03,
+        "{c:#?}"
+    );
+    assert!(c.hotspot_area_reconstructed > 0.6, "{c:#?}");
+    assert!(
+        p.floor_z_m.unwrap().abs() < 0.02,
+        "floor at {:?}",
+        p.floor_z_m
+    );
+    // every hotspot object of the truth is a hotspot instance, of its own class
+    for o in truth.objects.iter().filter(|o| o.hotspot) {
+        assert!(
+            p.instances.iter().any(|i| i.hotspot && i.class == o.class),
+            "no {} instance",
+            o.class
+        );
+    }
+}
