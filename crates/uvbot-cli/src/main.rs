@@ -6,6 +6,7 @@ mod detect;
 mod irradiance;
 mod localize;
 mod perceive;
+mod perceived;
 mod progress;
 
 use std::path::{Path, PathBuf};
@@ -68,6 +69,11 @@ enum Command {
         /// rasterized from the scene.
         #[arg(long)]
         map: Option<PathBuf>,
+        /// Also survey the room in simulation (the D435 model and a simulated detector),
+        /// perceive it, plan on what was perceived and score that plan on the truth beside the
+        /// plan made on the truth; writes OUTPUT/perceived/ and OUTPUT/perception.json.
+        #[arg(long)]
+        perceive: bool,
         #[command(flatten)]
         opts: PlanOpts,
         #[command(flatten)]
@@ -461,9 +467,16 @@ fn main() -> std::process::ExitCode {
             scene,
             output,
             map,
+            perceive,
             opts,
             loc,
-        } => run_compare(&scene, map.as_deref(), &output, &opts, &loc),
+        } => run_compare(&scene, map.as_deref(), &output, &opts, &loc).and_then(|()| {
+            if !perceive {
+                return Ok(());
+            }
+            let scene = load(&scene, &opts)?;
+            perceived::run(&scene, &settings(&opts), &output, &Bars::new(opts.quiet))
+        }),
         Command::Demo { output, opts, loc } => uvbot_core::check_output_dir(&output)
             .map_err(anyhow::Error::msg)
             .and_then(|()| {

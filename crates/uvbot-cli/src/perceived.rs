@@ -1,0 +1,152 @@
+//! `uvbot compare --perceive`: the room surveyed in simulation and perceived (the simulated
+//! D435 and detector, the same perception as on real data), planned on what was perceived, and
+//! that plan's light scored on the truth beside the plan made on the truth.
+
+use std::path::Path;
+
+use anyhow::Result;
+use uvbot_core::{dose_mj_per_cm2, format_duration};
+use uvbot_mission::{card_doses, plan_where, Plan, PlanSettings, Progress};
+use uvbot_perception::perceive::PerceiveSettings;
+use uvbot_perception::sim::{check, survey, survey_poses, SurveySettings};
+use uvbot_scene::Scene;
+
+/// A plan's light on the truth.
+#[derive(Debug, Clone, serde::Serialize)]
+struct OnTruth {
+    planned_on: &'static str,
+    hcr: [usize; 2],
+    ocr: [usize; 2],
+    hotspot_area_at_25: f64,
+    other_area_at_5: f64,
+    uv_time_s: f64,
+}
+
+fn score(
+    truth: &Scene,
+    points: &uvbot_surface::SurfacePoints,
+    plan: &Plan,
+    s: &PlanSettings,
+    planned_on: &'static str,
+) -> Result<OnTruth> {
+    let (hcr_t, ocr_t) = (
+        truth.standards.hcr_threshold_j_per_m2,
+        truth.standards.ocr_threshold_j_per_m2,
+    );
+    let cards = card_doses(truth, &plan.emitters, &plan.solution.dwell_s, &s.dose)?;
+    let hot: Vec<f64> = truth
+        .cards
+        .iter()
+        .zip(&cards)
+        .filter(|(c, _)| truth.objects[c.object].hotspot)
+        .map(|(_, d)| *d)
+        .collect();
+    let settings = uvbot_dose::DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..s.dose.clone()
+    };
+    let (m, _) = uvbot_dose::DoseMatrix::assemble(
+        &points.positions(),
+        &points.normals(),
+        &plan.emitters,
+        truth,
+        &settings,
+        &|_| {},
+    )?;
+    let dose = m.mul(&plan.solution.dwell_s);
+    let share = |hotspot: bool, thr: f64| {
+        let (mut a, mut ok) = (0.0, 0.0);
+        for (p, d) in points.points.iter().zip(&dose) {
+            if p.hotspot == hotspot {
+                a += p.area_m2;
+                if *d >= thr {
+                    ok += p.area_m2;
+                }
+            }
+        }
+        if a > 0.0 {
+            ok / a
+        } else {
+            1.0
+        }
+    };
+    Ok(OnTruth {
+        planned_on,
+        hcr: [hot.iter().filter(|d| **d >= hcr_t).count(), hot.len()],
+        ocr: [cards.iter().filter(|d| **d >= ocr_t).count(), cards.len()],
+        hotspot_area_at_25: share(true, hcr_t),
+        other_area_at_5: share(false, ocr_t),
+        uv_time_s: plan.solution.total_s,
+    })
+}
+
+fn plan_on(scene: &Scene, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
+    let room = uvbot_mission::mission::Room::new(scene)?;
+    Ok(plan_where(scene, s, &|p| room.admissible(p), progress)?)
+}
+
+/// Runs the comparison and writes `OUT/perceived/` (perception's files and scene) and
+/// `OUT/perception.json`.
+pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress) -> Result<()> {
+    let survey_settings = SurveySettings::default();
+    let poses = survey_poses(truth, &survey_settings);
+    progress.stage("surveying in simulation, frames", poses.len() as u64);
+    let t0 = std::time::Instant::now();
+    let p = survey(
+        truth,
+        &survey_settings,
+        &PerceiveSettings::default(),
+        &|_, _| progress.inc(1),
+    )?;
+    progress.finish();
+    let survey_s = t0.elapsed().as_secs_f64();
+    let dir = out.join("perceived");
+    uvbot_perception::output::write_all(&p, &dir, Path::new("simulated detector"))?;
+    let perceived = uvbot_scene::load_scene(&dir.join("scene.toml"))?;
+    let truth_points = uvbot_surface::sample_scene(truth);
+    let c = check(truth, &truth_points, &p, poses.len());
+    let on_perceived = plan_on(&perceived, s, progress)?;
+    let on_truth = plan_on(truth, s, progress)?;
+    let rows = [
+        score(truth, &truth_points, &on_truth, s, "truth")?,
+        score(truth, &truth_points, &on_perceived, s, "perception")?,
+    ];
+    println!(
+        "perception (simulated survey: {} frames of the D435 model, {:.0} s): cloud error median {:.1} mm, p95 {:.1} mm; \
+         hotspot area reconstructed {:.1} %; missed: {}; invented: {}",
+        c.frames,
+        survey_s,
+        1e3 * c.cloud_error_median_m,
+        1e3 * c.cloud_error_p95_m,
+        100.0 * c.hotspot_area_reconstructed,
+        if c.missed.is_empty() { "none".into() } else { c.missed.join(", ") },
+        if c.invented.is_empty() { "none".into() } else { c.invented.join(", ") },
+    );
+    println!(
+        "{:<12} {:>7} {:>7} {:>14} {:>12} {:>12}",
+        "planned on", "HCR", "OCR", "hot area ≥25", "other ≥5", "UV time"
+    );
+    for r in &rows {
+        println!(
+            "{:<12} {:>7} {:>7} {:>13.1} % {:>10.1} % {:>12}",
+            r.planned_on,
+            format!("{}/{}", r.hcr[0], r.hcr[1]),
+            format!("{}/{}", r.ocr[0], r.ocr[1]),
+            100.0 * r.hotspot_area_at_25,
+            100.0 * r.other_area_at_5,
+            format_duration(r.uv_time_s)
+        );
+    }
+    println!("(scored on the truth: its surfaces, cards and shadows; the perceived scene's only targets are its hotspot clouds; UV time without driving)");
+    let json = serde_json::json!({
+        "survey": { "frames": c.frames, "seconds": survey_s, "camera": survey_settings.camera, "detector": survey_settings.detector },
+        "check": c,
+        "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),
+        "on_truth": rows,
+        "perceived_scene": dir.join("scene.toml"),
+    });
+    let path = out.join("perception.json");
+    uvbot_core::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
+    println!("wrote          {}", path.display());
+    Ok(())
+}
