@@ -12,6 +12,19 @@ pub struct DetectArgs {
     /// Colour images (PNG or JPEG).
     #[arg(required = true)]
     pub images: Vec<PathBuf>,
+    #[command(flatten)]
+    pub detector: DetectorArgs,
+    /// Suppress a box overlapping a better one of its class by more than this IoU (default: 0.7 for YOLOv8, 0.45 for YOLOX).
+    #[arg(long)]
+    pub iou: Option<f64>,
+    /// Print JSON, one object per image per line (the only output format).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The detector and what its classes mean (`detect` and `perceive`).
+#[derive(clap::Args)]
+pub struct DetectorArgs {
     /// The detector: a YOLOv8 or YOLOX COCO model in ONNX (e.g. ../shared/models/yolox_nano.onnx).
     #[arg(long)]
     pub model: PathBuf,
@@ -24,36 +37,39 @@ pub struct DetectArgs {
     /// Keep boxes scoring above this.
     #[arg(long, default_value_t = 0.25)]
     pub score: f64,
-    /// Suppress a box overlapping a better one of its class by more than this IoU (default: 0.7 for YOLOv8, 0.45 for YOLOX).
-    #[arg(long)]
-    pub iou: Option<f64>,
-    /// Print JSON, one object per image per line (the only output format).
-    #[arg(long)]
-    pub json: bool,
+}
+
+impl DetectorArgs {
+    /// The model loaded, and the risk table.
+    pub fn load(&self) -> Result<(Detector, RiskTable)> {
+        anyhow::ensure!(
+            self.score.is_finite() && (0.0..=1.0).contains(&self.score),
+            "--score is {}; expected a value from 0 to 1",
+            self.score
+        );
+        let names = self
+            .classes
+            .as_deref()
+            .map(classes::read_class_file)
+            .transpose()?;
+        let risk = match &self.risk {
+            Some(p) => RiskTable::read(p)?,
+            None => RiskTable::default(),
+        };
+        Ok((Detector::load(&self.model, names)?, risk))
+    }
 }
 
 pub fn run(a: &DetectArgs) -> Result<()> {
-    let unit = |v: f64| v.is_finite() && (0.0..=1.0).contains(&v);
-    anyhow::ensure!(
-        unit(a.score),
-        "--score is {}; expected a value from 0 to 1",
-        a.score
-    );
     if let Some(iou) = a.iou {
-        anyhow::ensure!(unit(iou), "--iou is {iou}; expected a value from 0 to 1");
+        anyhow::ensure!(
+            iou.is_finite() && (0.0..=1.0).contains(&iou),
+            "--iou is {iou}; expected a value from 0 to 1"
+        );
     }
-    let names = a
-        .classes
-        .as_deref()
-        .map(classes::read_class_file)
-        .transpose()?;
-    let risk = match &a.risk {
-        Some(p) => RiskTable::read(p)?,
-        None => RiskTable::default(),
-    };
-    let det = Detector::load(&a.model, names)?;
+    let (det, risk) = a.detector.load()?;
     let settings = DetectSettings {
-        min_score: a.score,
+        min_score: a.detector.score,
         max_iou: a.iou,
         ..DetectSettings::default()
     };

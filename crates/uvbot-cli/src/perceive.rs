@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use uvbot_mission::Progress as _;
 use uvbot_perception::perceive::{perceive, PerceiveSettings};
-use uvbot_perception::{classes, tum, Detector, RiskTable};
+use uvbot_perception::tum;
 
 /// The command's options.
 #[derive(clap::Args)]
@@ -13,18 +13,8 @@ pub struct PerceiveArgs {
     /// A TUM RGB-D folder: camera.yaml, associations.txt (or rgb.txt + depth.txt), groundtruth_at_rgb.txt (or groundtruth.txt).
     #[arg(long)]
     pub rgbd: PathBuf,
-    /// The detector (YOLOv8 or YOLOX COCO model in ONNX).
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Class names, one per line (default: the model's metadata, else COCO's 80).
-    #[arg(long)]
-    pub classes: Option<PathBuf>,
-    /// Risk table (TOML) over the default.
-    #[arg(long)]
-    pub risk: Option<PathBuf>,
-    /// Keep detections scoring above this.
-    #[arg(long, default_value_t = 0.25)]
-    pub score: f64,
+    #[command(flatten)]
+    pub detector: crate::detect::DetectorArgs,
     /// Octree voxel edge, m.
     #[arg(long, default_value_t = 0.02)]
     pub resolution: f64,
@@ -41,32 +31,20 @@ pub struct PerceiveArgs {
 
 pub fn run(a: &PerceiveArgs) -> Result<()> {
     anyhow::ensure!(
-        a.score.is_finite() && (0.0..=1.0).contains(&a.score),
-        "--score is {}; expected 0 to 1",
-        a.score
-    );
-    anyhow::ensure!(
         a.resolution.is_finite() && (0.005..=0.5).contains(&a.resolution),
         "--resolution is {} m; expected 0.005 to 0.5",
         a.resolution
     );
+    anyhow::ensure!(a.every >= 1, "--every must be at least 1");
     uvbot_core::check_output_dir(&a.output).map_err(anyhow::Error::msg)?;
     let seq = tum::read_sequence(&a.rgbd)?;
-    let names = a
-        .classes
-        .as_deref()
-        .map(classes::read_class_file)
-        .transpose()?;
-    let risk = match &a.risk {
-        Some(p) => RiskTable::read(p)?,
-        None => RiskTable::default(),
-    };
-    let det = Detector::load(&a.model, names)?;
+    let (det, risk) = a.detector.load()?;
     let mut s = PerceiveSettings {
         resolution_m: a.resolution,
+        every_nth_frame: a.every,
         ..PerceiveSettings::default()
     };
-    s.detect.min_score = a.score;
+    s.detect.min_score = a.detector.score;
     let bars = crate::progress::Bars::new(a.quiet);
     bars.stage(
         "perceiving frames (detect, place, insert)",
@@ -75,7 +53,7 @@ pub fn run(a: &PerceiveArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let p = perceive(&seq, &det, &risk, &s, &|_, _| bars.inc(1))?;
     bars.finish();
-    let files = uvbot_perception::output::write_all(&p, &a.output, &a.model)?;
+    let files = uvbot_perception::output::write_all(&p, &a.output, &a.detector.model)?;
     let detections: usize = p.frames.iter().map(|f| f.detections.len()).sum();
     println!(
         "frames {}  detections {detections}  instances {}  in {:.1} s",

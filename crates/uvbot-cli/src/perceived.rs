@@ -92,19 +92,21 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
     let poses = survey_poses(truth, &survey_settings);
     progress.stage("surveying in simulation, frames", poses.len() as u64);
     let t0 = std::time::Instant::now();
-    let p = survey(
+    let sv = survey(
         truth,
         &survey_settings,
         &PerceiveSettings::default(),
         &|_, _| progress.inc(1),
     )?;
+    let p = &sv.perception;
     progress.finish();
     let survey_s = t0.elapsed().as_secs_f64();
     let dir = out.join("perceived");
-    uvbot_perception::output::write_all(&p, &dir, Path::new("simulated detector"))?;
+    uvbot_perception::output::write_all(p, &dir, Path::new("simulated detector"))?;
     let perceived = uvbot_scene::load_scene(&dir.join("scene.toml"))?;
     let truth_points = uvbot_surface::sample_scene(truth);
-    let c = check(truth, &truth_points, &p, poses.len());
+    let c = check(truth, &truth_points, p, poses.len());
+    let pl = &sv.placement;
     let on_perceived = plan_on(&perceived, s, progress)?;
     let on_truth = plan_on(truth, s, progress)?;
     let rows = [
@@ -121,6 +123,17 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
         100.0 * c.hotspot_area_reconstructed,
         if c.missed.is_empty() { "none".into() } else { c.missed.join(", ") },
         if c.invented.is_empty() { "none".into() } else { c.invented.join(", ") },
+    );
+    println!(
+        "placing {} true detections: by depth {} (to the object's footprint: median {:.1} cm, p95 {:.1} cm); \
+         by the LiDAR's points in the box (the paper's way) {} (median {:.1} cm, p95 {:.1} cm)",
+        pl.detections,
+        pl.by_depth,
+        100.0 * pl.depth_error_median_m,
+        100.0 * pl.depth_error_p95_m,
+        pl.by_lidar,
+        100.0 * pl.lidar_error_median_m,
+        100.0 * pl.lidar_error_p95_m
     );
     println!(
         "{:<12} {:>7} {:>7} {:>14} {:>12} {:>12}",
@@ -141,6 +154,7 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
     let json = serde_json::json!({
         "survey": { "frames": c.frames, "seconds": survey_s, "camera": survey_settings.camera, "detector": survey_settings.detector },
         "check": c,
+        "placement": pl,
         "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),
         "on_truth": rows,
         "perceived_scene": dir.join("scene.toml"),

@@ -22,6 +22,8 @@ use crate::perceive::{perceive_frames, FrameInput, PerceiveSettings, Perception}
 use crate::tum::{Camera, DepthImage};
 use crate::{Detection, PerceptionError, RiskTable};
 
+pub mod placement;
+
 /// The simulated detector's model (see the module's documentation).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct DetectorModel {
@@ -85,8 +87,9 @@ impl Default for SurveySettings {
     }
 }
 
-/// The camera poses of a survey: lattice places clear of everything, each at every heading.
-pub fn survey_poses(scene: &Scene, s: &SurveySettings) -> Vec<uvbot_core::Isometry3> {
+/// The chassis poses `[x, y, yaw]` of a survey: lattice places clear of everything, each at
+/// every heading.
+pub fn survey_places(scene: &Scene, s: &SurveySettings) -> Vec<[f64; 3]> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for v in &scene.floor_polygon_m {
         for a in 0..2 {
@@ -94,7 +97,7 @@ pub fn survey_poses(scene: &Scene, s: &SurveySettings) -> Vec<uvbot_core::Isomet
             hi[a] = hi[a].max(v[a]);
         }
     }
-    let mut poses = Vec::new();
+    let mut places = Vec::new();
     let (nx, ny) = (
         ((hi[0] - lo[0]) / s.spacing_m) as usize,
         ((hi[1] - lo[1]) / s.spacing_m) as usize,
@@ -111,31 +114,43 @@ pub fn survey_poses(scene: &Scene, s: &SurveySettings) -> Vec<uvbot_core::Isomet
                 continue;
             }
             for h in 0..s.headings {
-                let yaw = h as f64 * std::f64::consts::TAU / s.headings as f64;
-                let pitch = s.pitch_deg.to_radians();
-                let forward = Vector3::new(
-                    yaw.cos() * pitch.cos(),
-                    yaw.sin() * pitch.cos(),
-                    -pitch.sin(),
-                );
-                poses.push(camera::look_at(
-                    uvbot_core::Point3::new(x, y, s.height_m),
-                    forward,
-                ));
+                places.push([x, y, h as f64 * std::f64::consts::TAU / s.headings as f64]);
             }
         }
     }
-    poses
+    places
 }
 
-/// The simulated detector on one rendered frame.
+/// The mast camera's pose on a chassis at `[x, y, yaw]`: above its centre at `height_m`,
+/// looking ahead `pitch_deg` below the horizon.
+pub fn camera_pose(s: &SurveySettings, chassis: [f64; 3]) -> uvbot_core::Isometry3 {
+    let [x, y, yaw] = chassis;
+    let pitch = s.pitch_deg.to_radians();
+    let forward = Vector3::new(
+        yaw.cos() * pitch.cos(),
+        yaw.sin() * pitch.cos(),
+        -pitch.sin(),
+    );
+    camera::look_at(uvbot_core::Point3::new(x, y, s.height_m), forward)
+}
+
+/// The camera poses of a survey ([`survey_places`], [`camera_pose`]).
+pub fn survey_poses(scene: &Scene, s: &SurveySettings) -> Vec<uvbot_core::Isometry3> {
+    survey_places(scene, s)
+        .into_iter()
+        .map(|c| camera_pose(s, c))
+        .collect()
+}
+
+/// The simulated detector on one rendered frame: each detection with the truth's object it is
+/// of (`None` for a false one).
 pub fn detect(
     scene: &Scene,
     frame: &DepthFrame,
     stride: u32,
     model: &DetectorModel,
     seed: u64,
-) -> Vec<Detection> {
+) -> Vec<(Detection, Option<usize>)> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = scene.objects.len();
     let mut bbox = vec![[u32::MAX, u32::MAX, 0, 0]; n];
@@ -174,12 +189,13 @@ pub fn detect(
             continue;
         }
         let o = &scene.objects[i];
-        out.push(Detection {
+        let d = Detection {
             class: o.class.clone(),
             score: rng.random_range(0.5..0.95),
             box_xyxy_px: b,
             hotspot: o.hotspot,
-        });
+        };
+        out.push((d, Some(i)));
     }
     if rng.random::<f64>() < model.p_false {
         let (bw, bh) = (rng.random_range(40.0..160.0), rng.random_range(40.0..160.0));
@@ -187,12 +203,13 @@ pub fn detect(
             rng.random_range(0.0..(w - bw)),
             rng.random_range(0.0..(h - bh)),
         );
-        out.push(Detection {
+        let d = Detection {
             class: "chair".into(),
             score: rng.random_range(0.25..0.5),
             box_xyxy_px: [x0, y0, x0 + bw, y0 + bh],
             hotspot: true,
-        });
+        };
+        out.push((d, None));
     }
     out
 }
@@ -211,31 +228,61 @@ pub fn camera_model(spec: &DepthCameraSpec) -> Camera {
     }
 }
 
+/// A survey's perception, and how well each way of placing a detection did.
+pub struct Survey {
+    /// What was perceived.
+    pub perception: Perception,
+    /// The frames.
+    pub frames: usize,
+    /// Both ways of placing detections, against the truth.
+    pub placement: placement::PlacementCheck,
+}
+
 /// Surveys `scene` and perceives it. The risk table is the scene's own (each class a hotspot
-/// when the scene's risk says so): the simulated detector reports scene classes.
+/// when the scene's risk says so): the simulated detector reports scene classes. Every true
+/// detection is also placed the paper's way (the LiDAR's points projected into its box, through
+/// the rig's camera ← laser extrinsic) and both placements are measured against the truth.
 pub fn survey(
     scene: &Scene,
     s: &SurveySettings,
     p: &PerceiveSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Perception, PerceptionError> {
-    let poses = survey_poses(scene, s);
+) -> Result<Survey, PerceptionError> {
+    let places = survey_places(scene, s);
     let cam = camera_model(&s.camera);
     let risk = scene_risk(scene);
-    let frames = poses.iter().enumerate().map(|(k, pose)| {
+    let mut lidar = uvbot_sense::Lidar::new(scene, uvbot_sense::LidarSpec::default(), s.seed);
+    let errors = std::cell::RefCell::new(placement::PlacementCheck::default());
+    let frames = places.iter().enumerate().map(|(k, &chassis)| {
+        let pose = camera_pose(s, chassis);
         let seed = s.seed ^ (k as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
-        let f = camera::render(scene, &s.camera, pose, s.stride_px, seed);
-        let detections = detect(scene, &f, s.stride_px, &s.detector, seed ^ 1);
+        let f = camera::render(scene, &s.camera, &pose, s.stride_px, seed);
+        let found = detect(scene, &f, s.stride_px, &s.detector, seed ^ 1);
+        let depth = DepthImage {
+            width: f.width,
+            height: f.height,
+            m: f.depth_m,
+        };
+        let laser = placement::scan_points(&mut lidar, chassis);
+        for (d, truth_object) in &found {
+            if let Some(i) = truth_object {
+                errors.borrow_mut().add(
+                    &scene.objects[*i],
+                    d,
+                    &depth,
+                    &cam,
+                    &pose,
+                    &laser,
+                    s.stride_px,
+                );
+            }
+        }
         Ok(FrameInput {
             t: k as f64,
             image: format!("simulated frame {k}"),
-            depth: DepthImage {
-                width: f.width,
-                height: f.height,
-                m: f.depth_m,
-            },
-            world_from_camera: *pose,
-            detections,
+            depth,
+            world_from_camera: pose,
+            detections: found.into_iter().map(|(d, _)| d).collect(),
         })
     });
     // perception visits the pixels the camera rendered
@@ -243,7 +290,12 @@ pub fn survey(
         stride_px: s.stride_px,
         ..p.clone()
     };
-    perceive_frames(frames, poses.len(), &cam, &risk, &p, progress)
+    let perception = perceive_frames(frames, places.len(), &cam, &risk, &p, progress)?;
+    Ok(Survey {
+        perception,
+        frames: places.len(),
+        placement: errors.into_inner().finish(),
+    })
 }
 
 /// A risk table giving each of the scene's classes its hotspot flag.

@@ -17,9 +17,10 @@ fn the_clinic_surveyed_is_the_clinic() {
     };
     let poses = survey_poses(&truth, &s);
     assert_eq!(poses.len(), 40);
-    let p = survey(&truth, &s, &PerceiveSettings::default(), &|_, _| {}).unwrap();
+    let sv = survey(&truth, &s, &PerceiveSettings::default(), &|_, _| {}).unwrap();
+    let p = &sv.perception;
     let points = uvbot_surface::sample_scene(&truth);
-    let c = check(&truth, &points, &p, poses.len());
+    let c = check(&truth, &points, p, poses.len());
     assert!(c.missed.is_empty() && c.invented.is_empty(), "{c:#?}");
     // σ = 5 mm at 1 m, growing with the square of range; 2-cm voxels, 1-cm cloud cells
     assert!(
@@ -31,6 +32,16 @@ fn the_clinic_surveyed_is_the_clinic() {
         p.floor_z_m.unwrap().abs() < 0.02,
         "floor at {:?}",
         p.floor_z_m
+    );
+    // both ways of placing a detection land on the object: by depth nearly always, by the
+    // LiDAR only what reaches its scan plane at 0.25 m
+    let pl = &sv.placement;
+    println!("{pl:#?}");
+    assert!(pl.by_depth as f64 >= 0.95 * pl.detections as f64, "{pl:#?}");
+    assert!(pl.by_lidar > 0 && pl.by_lidar < pl.by_depth, "{pl:#?}");
+    assert!(
+        pl.depth_error_median_m < 0.02 && pl.lidar_error_median_m < 0.05,
+        "{pl:#?}"
     );
     // every hotspot object of the truth is a hotspot instance, of its own class
     for o in truth.objects.iter().filter(|o| o.hotspot) {

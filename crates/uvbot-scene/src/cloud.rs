@@ -142,25 +142,13 @@ fn key(p: &Point3, e: f64) -> [i64; 3] {
 
 /// A cloud read from a PLY: `x y z nx ny nz area` per vertex (any numeric types).
 pub fn load_cloud(path: &Path) -> Result<Vec<(Point3, Vector3, f64)>, String> {
-    use ply_rs_bw::{parser::Parser, ply::Property};
+    use ply_rs_bw::parser::Parser;
     let bytes = std::fs::read(path).map_err(|e| crate::io_message(&e))?;
     let parser = Parser::<ply_rs_bw::ply::DefaultElement>::new();
     let ply = parser
         .read_ply(&mut std::io::Cursor::new(bytes))
         .map_err(|e| format!("not a PLY file: {e}"))?;
-    let num = |p: Option<&Property>| -> Option<f64> {
-        match p? {
-            Property::Float(v) => Some(*v as f64),
-            Property::Double(v) => Some(*v),
-            Property::Int(v) => Some(*v as f64),
-            Property::UInt(v) => Some(*v as f64),
-            Property::Short(v) => Some(*v as f64),
-            Property::UShort(v) => Some(*v as f64),
-            Property::Char(v) => Some(*v as f64),
-            Property::UChar(v) => Some(*v as f64),
-            _ => None,
-        }
-    };
+    let num = crate::mesh::ply_number;
     let mut out = Vec::new();
     for (i, v) in ply.payload.get("vertex").into_iter().flatten().enumerate() {
         let field = |name: &str| {

@@ -137,24 +137,28 @@ fn non_negative<T: Copy + Into<i64>>(face: usize, l: &[T]) -> Result<Vec<u32>, S
         .collect()
 }
 
+/// A PLY scalar property as a number, whatever its type (`None` for lists or when absent).
+pub(crate) fn ply_number(p: Option<&ply_rs_bw::ply::Property>) -> Option<f64> {
+    use ply_rs_bw::ply::Property;
+    match p? {
+        Property::Float(v) => Some(*v as f64),
+        Property::Double(v) => Some(*v),
+        Property::Int(v) => Some(*v as f64),
+        Property::UInt(v) => Some(*v as f64),
+        Property::Short(v) => Some(*v as f64),
+        Property::UShort(v) => Some(*v as f64),
+        Property::Char(v) => Some(*v as f64),
+        Property::UChar(v) => Some(*v as f64),
+        _ => None,
+    }
+}
+
 fn load_ply(bytes: &[u8]) -> Result<RawMesh, String> {
     use ply_rs_bw::{parser::Parser, ply::Property};
     let mut reader = std::io::Cursor::new(bytes);
     let parser = Parser::<ply_rs_bw::ply::DefaultElement>::new();
     let ply = parser.read_ply(&mut reader).map_err(|e| e.to_string())?;
-    let num = |p: Option<&Property>| -> Option<f64> {
-        match p? {
-            Property::Float(v) => Some(*v as f64),
-            Property::Double(v) => Some(*v),
-            Property::Int(v) => Some(*v as f64),
-            Property::UInt(v) => Some(*v as f64),
-            Property::Short(v) => Some(*v as f64),
-            Property::UShort(v) => Some(*v as f64),
-            Property::Char(v) => Some(*v as f64),
-            Property::UChar(v) => Some(*v as f64),
-            _ => None,
-        }
-    };
+    let num = ply_number;
     let mut out = RawMesh::default();
     for (i, v) in ply.payload.get("vertex").into_iter().flatten().enumerate() {
         let (Some(x), Some(y), Some(z)) = (num(v.get("x")), num(v.get("y")), num(v.get("z")))
