@@ -159,6 +159,35 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
         "on_truth": rows,
         "perceived_scene": dir.join("scene.toml"),
     });
+    // the report `compare` wrote gains the perception section
+    let figures = uvbot_report::perception::PerceptionFigures {
+        frames: c.frames,
+        cloud_error_m: [c.cloud_error_median_m, c.cloud_error_p95_m],
+        area_reconstructed: c.hotspot_area_reconstructed,
+        missed: c.missed.clone(),
+        invented: c.invented.clone(),
+        placed: [pl.detections, pl.by_depth, pl.by_lidar],
+        depth_error_m: [pl.depth_error_median_m, pl.depth_error_p95_m],
+        lidar_error_m: [pl.lidar_error_median_m, pl.lidar_error_p95_m],
+        plans: rows
+            .iter()
+            .map(|r| uvbot_report::perception::PlanOnTruth {
+                planned_on: r.planned_on.to_string(),
+                hcr: r.hcr,
+                ocr: r.ocr,
+                hotspot_area: r.hotspot_area_at_25,
+                other_area: r.other_area_at_5,
+                uv_time_s: r.uv_time_s,
+            })
+            .collect(),
+    };
+    let report = out.join("report.html");
+    if let Ok(html) = std::fs::read_to_string(&report) {
+        uvbot_core::write_atomic(
+            &report,
+            uvbot_report::perception::insert(&html, &figures).as_bytes(),
+        )?;
+    }
     let path = out.join("perception.json");
     uvbot_core::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
     println!("wrote          {}", path.display());

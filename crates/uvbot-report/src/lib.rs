@@ -16,6 +16,7 @@
 //! Deterministic: the same missions give the same bytes.
 #![warn(missing_docs)]
 
+pub mod perception;
 mod surfaces;
 mod topview;
 mod truth;
