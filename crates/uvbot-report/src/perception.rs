@@ -59,11 +59,11 @@ pub fn section(f: &PerceptionFigures) -> String {
     let mut h = String::from(
         "<section id=\"perception\"><h2>Perception in the loop (simulated survey)</h2>\n",
     );
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<p>{} frames of the simulated D435 (848 × 480, σ = 5 mm·(z/m)²) and the simulated detector, perceived as real \
          data is. Cloud to true surface: median {:.1} mm, 95th percentile {:.1} mm. True hotspot area reconstructed \
-         (a perceived point within 3 cm): {:.1} %. Hotspots missed: {}. Invented: {}.</p>\n",
+         (a perceived point within 3 cm): {:.1} %. Hotspots missed: {}. Invented: {}.</p>",
         f.frames,
         1e3 * f.cloud_error_m[0],
         1e3 * f.cloud_error_m[1],
