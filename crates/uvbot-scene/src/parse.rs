@@ -294,13 +294,7 @@ fn object(
         } => {
             let scale = c.positive_upto(gpath.clone().key("scale"), *scale, 1e6)?;
             let full = base_dir.join(mesh_file);
-            let mesh = load_mesh(&full).map_err(|reason| SceneError::Mesh {
-                file: c.file.to_string(),
-                line: locate(c.source, &gpath.clone().key("file")),
-                field: gpath.clone().key("file").to_string(),
-                mesh_file: full.display().to_string(),
-                reason,
-            })?;
+            let mesh = load_mesh(&full).map_err(|r| file_error(c, &gpath, &full, r))?;
             let tris = mesh
                 .triangles
                 .iter()
@@ -333,13 +327,8 @@ fn object(
                 ));
             }
             let full = base_dir.join(cloud_file);
-            let points = crate::cloud::load_cloud(&full).map_err(|reason| SceneError::Mesh {
-                file: c.file.to_string(),
-                line: locate(c.source, &gpath.clone().key("file")),
-                field: gpath.clone().key("file").to_string(),
-                mesh_file: full.display().to_string(),
-                reason,
-            })?;
+            let points =
+                crate::cloud::load_cloud(&full).map_err(|r| file_error(c, &gpath, &full, r))?;
             let shifted: Vec<_> = points.iter().map(|&(p, n, a)| (p + pos, n, a)).collect();
             let (shape, world) = cloud_shape(full, &shifted, voxel_m);
             // its triangles are already in the world: undo the pose applied below
@@ -514,4 +503,15 @@ fn cloud_shape(
         voxels: std::sync::Arc::new(voxels),
     };
     (shape, tris)
+}
+
+/// A geometry file (mesh or cloud) that could not be read, named with the field that names it.
+fn file_error(c: &Checker, gpath: &FieldPath, full: &Path, reason: String) -> SceneError {
+    SceneError::Mesh {
+        file: c.file.to_string(),
+        line: locate(c.source, &gpath.clone().key("file")),
+        field: gpath.clone().key("file").to_string(),
+        mesh_file: full.display().to_string(),
+        reason,
+    }
 }
