@@ -5,7 +5,7 @@
 //   /tmp/octomap_insert SCANS.bin RES MAXRANGE OUT.bt [discrete]    (MAXRANGE < 0: none)
 //
 // SCANS.bin (little-endian): u32 scans, then per scan f32 origin[3], u32 n, f32 xyz[n][3]
-// (what `UVBOT_PEER_SCANS=SCANS.bin cargo test -p uvbot-map --test octree` writes).
+// (what `UVBOT_PEER_SCANS=SCANS.bin cargo test -p uvbot-map --test octree -- --ignored` writes).
 #include <octomap/octomap.h>
 #include <cstdint>
 #include <cstdio>

@@ -92,12 +92,13 @@ fn golden(name: &str) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// `UVBOT_PEER_SCANS=FILE` writes the scans for `tools/peers/octomap_insert.cpp`.
+/// Not a check: writes the scans for `tools/peers/octomap_insert.cpp`, with
+/// `UVBOT_PEER_SCANS=FILE cargo test -p uvbot-map --test octree -- --ignored`.
 #[test]
+#[ignore = "writes the OctoMap peer's input file; run with UVBOT_PEER_SCANS=FILE and --ignored"]
 fn scans_for_the_peer() {
-    let Some(path) = std::env::var_os("UVBOT_PEER_SCANS") else {
-        return;
-    };
+    let path = std::env::var_os("UVBOT_PEER_SCANS")
+        .expect("UVBOT_PEER_SCANS=FILE names where to write the scans");
     let scans = room_scans();
     let mut out = (scans.len() as u32).to_le_bytes().to_vec();
     for (o, pts) in &scans {

@@ -2,36 +2,11 @@
 //! the two models agree on them.
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
-
 use uvbot_perception::decode::iou;
 use uvbot_perception::{read_rgb, DetectSettings, Detector, Family, RiskTable};
 
-/// `$UVBOT_TEST_MODELS`, else `../shared/models` beside the checkout.
-fn models() -> PathBuf {
-    let dir = std::env::var_os("UVBOT_TEST_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models")
-        });
-    assert!(
-        dir.join("yolox_nano.onnx").is_file(),
-        "the detector models are not at {} (set UVBOT_TEST_MODELS to the folder holding \
-         yolov8n_int8.onnx and yolox_nano.onnx)",
-        dir.display()
-    );
-    dir
-}
-
-fn shared_data(rel: &str) -> PathBuf {
-    let p = models().join("../data").join(rel);
-    assert!(
-        p.exists(),
-        "the shared data file {} is missing",
-        p.display()
-    );
-    p
-}
+mod common;
+use common::{models, shared_data};
 
 fn chairs(model: &str) -> Vec<uvbot_perception::Detection> {
     let det = Detector::load(&models().join(model), None).unwrap();

@@ -9,19 +9,12 @@ use uvbot_perception::perceive::{perceive, PerceiveSettings};
 use uvbot_perception::tum::read_sequence;
 use uvbot_perception::{Detector, RiskTable};
 
+mod common;
+
+/// The models' folder, checked to have the TUM slice beside it.
 fn shared() -> PathBuf {
-    let dir = std::env::var_os("UVBOT_TEST_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models")
-        });
-    let data = dir.join("../data/rgbd-seq");
-    assert!(
-        data.join("camera.yaml").is_file(),
-        "the TUM slice is not at {} (set UVBOT_TEST_MODELS)",
-        data.display()
-    );
-    dir
+    common::shared_data("rgbd-seq/camera.yaml");
+    common::models()
 }
 
 #[test]
