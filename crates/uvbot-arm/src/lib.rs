@@ -31,6 +31,11 @@ pub const STOP_GRID_M: f64 = 0.1;
 pub const STOP_HEADINGS: usize = 8;
 /// Clearance of the chassis from objects and walls, m.
 pub const CHASSIS_MARGIN_M: f64 = 0.05;
+/// Offsets across the heading tried in turn when a lattice pose cannot be
+/// stood on or driven to, m: a stop a few centimetres aside may have room
+/// to turn where the lattice's has none (a corridor beside a wall), so the
+/// base can approach and leave it.
+pub const STOP_NUDGES_M: [f64; 5] = [0.0, 0.025, -0.025, 0.05, -0.05];
 
 /// One base stop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -151,16 +156,19 @@ pub fn plan_sweeps_where(
     for i in 0..=nx {
         for j in 0..=ny {
             for h in 0..STOP_HEADINGS {
-                let pose = BasePose {
-                    x_m: lo[0] + i as f64 * STOP_GRID_M,
-                    y_m: lo[1] + j as f64 * STOP_GRID_M,
-                    yaw_rad: std::f64::consts::TAU * h as f64 / STOP_HEADINGS as f64,
+                let yaw_rad = std::f64::consts::TAU * h as f64 / STOP_HEADINGS as f64;
+                let (across_x, across_y) = (-yaw_rad.sin(), yaw_rad.cos());
+                let at = |d: &f64| BasePose {
+                    x_m: lo[0] + i as f64 * STOP_GRID_M + d * across_x,
+                    y_m: lo[1] + j as f64 * STOP_GRID_M + d * across_y,
+                    yaw_rad,
                 };
-                if stops::chassis_is_free(scene, &footprints, &pose, CHASSIS_MARGIN_M)
-                    && admissible(&pose)
-                {
-                    candidates.push(pose);
-                }
+                // the lattice pose, or the first one nudged across its
+                // heading that the chassis fits on and the base can get to
+                candidates.extend(STOP_NUDGES_M.iter().map(at).find(|pose| {
+                    stops::chassis_is_free(scene, &footprints, pose, CHASSIS_MARGIN_M)
+                        && admissible(pose)
+                }));
             }
         }
     }

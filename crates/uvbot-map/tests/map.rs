@@ -74,25 +74,58 @@ fn distance_field_matches_brute_force() {
     assert!(by_obstacle * 2 > cells, "{by_obstacle} of {cells}");
 }
 
-/// The footprint test without the distance-field shortcuts.
+/// Whether two convex polygons (counter-clockwise corners) meet, by
+/// brute geometry: a corner of one inside the other, or two edges that
+/// cross.
+fn polygons_meet(p: &[[f64; 2]], q: &[[f64; 2]]) -> bool {
+    let inside = |poly: &[[f64; 2]], [x, y]: [f64; 2]| {
+        (0..poly.len()).all(|k| {
+            let ([ax, ay], [bx, by]) = (poly[k], poly[(k + 1) % poly.len()]);
+            (bx - ax) * (y - ay) - (by - ay) * (x - ax) >= 0.0
+        })
+    };
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let edges_cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+        cross(a, b, c) * cross(a, b, d) <= 0.0 && cross(c, d, a) * cross(c, d, b) <= 0.0
+    };
+    p.iter().any(|&c| inside(q, c))
+        || q.iter().any(|&c| inside(p, c))
+        || (0..p.len()).any(|i| {
+            (0..q.len())
+                .any(|j| edges_cross(p[i], p[(i + 1) % p.len()], q[j], q[(j + 1) % q.len()]))
+        })
+}
+
+/// The footprint test without the distance-field shortcuts or the
+/// separating axes: the chassis rectangle against every blocked cell's
+/// square.
 fn collides_brute(fp: &Footprint, m: &GridMap, x: f64, y: f64, yaw: f64) -> bool {
-    let hd = 0.5 * m.resolution_m * std::f64::consts::SQRT_2;
-    let (hl, hw) = (0.5 * fp.length_m + hd, 0.5 * fp.width_m + hd);
+    let (hl, hw) = (0.5 * fp.length_m, 0.5 * fp.width_m);
     let (s, c) = yaw.sin_cos();
-    // every corner of the grown rectangle must be on the map
-    for (a, b) in [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)] {
-        if m.cell_of(x + c * a - s * b, y + s * a + c * b).is_none() {
-            return true;
-        }
+    let rect: Vec<[f64; 2]> = [(hl, -hw), (hl, hw), (-hl, hw), (-hl, -hw)]
+        .iter()
+        .map(|(a, b)| [x + c * a - s * b, y + s * a + c * b])
+        .collect();
+    // every corner must be on the map
+    if rect.iter().any(|p| m.cell_of(p[0], p[1]).is_none()) {
+        return true;
     }
+    let h = 0.5 * m.resolution_m;
     for j in 0..m.height {
         for i in 0..m.width {
             if m.is_free(i, j) {
                 continue;
             }
             let [px, py] = m.center(i, j);
-            let (dx, dy) = (px - x, py - y);
-            if (c * dx + s * dy).abs() <= hl && (-s * dx + c * dy).abs() <= hw {
+            let square = [
+                [px - h, py - h],
+                [px + h, py - h],
+                [px + h, py + h],
+                [px - h, py + h],
+            ];
+            if polygons_meet(&rect, &square) {
                 return true;
             }
         }

@@ -24,6 +24,21 @@ position_m = [0.8, 0.02, 0.0]
 geometry = { type = "box", size_m = [0.9, 0.04, 2.0] }
 "#;
 
+/// The same room with the bed's rail on the corridor side as the hotspot,
+/// and its card (issue 14's reproduction).
+const RAIL: &str = r#"
+[[objects]]
+id = "rail-back"
+class = "bed_rail"
+position_m = [2.1, 3.0, 0.6]
+geometry = { type = "box", size_m = [1.4, 0.03, 0.3] }
+[[cards]]
+id = "1"
+object = "rail-back"
+position_m = [2.1, 3.015, 0.75]
+normal = [0, 1, 0]
+"#;
+
 #[test]
 fn a_goal_behind_a_tight_start_is_reached_by_turning_first() {
     let scene =
@@ -54,4 +69,35 @@ fn a_goal_behind_a_tight_start_is_reached_by_turning_first() {
         .unwrap();
     let turned = uvbot_core::wrap_angle(leg.trajectory[moved].yaw_rad - start.yaw_rad).abs();
     assert!(turned > 2.0, "turned {turned} rad before moving");
+}
+
+#[test]
+fn every_leg_of_both_arm_robots_is_driven_in_the_corridor_room() {
+    // issue 14's scene: stops are admitted only where the base can turn
+    // (exactly: the disc of the half diagonal against the cells) or reach
+    // such a spot straight along its heading, the test the controller
+    // turns by. Once, Armbot-F was Stuck on 8 legs in a row from one stop
+    // in the gap, and Armbot-H on its last leg home from it
+    let src = format!("{SCENE}{RAIL}");
+    let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
+    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let settings = uvbot_mission::mission::MissionSettings::default();
+    for kind in [
+        uvbot_mission::mission::RobotKind::ArmbotH,
+        uvbot_mission::mission::RobotKind::ArmbotF,
+    ] {
+        let m = uvbot_mission::mission::run(&scene, &room, kind, &settings, &()).unwrap();
+        let failed: Vec<_> = m
+            .legs
+            .iter()
+            .filter(|l| l.status != LegStatus::Reached)
+            .map(|l| (l.from, l.to, l.status))
+            .collect();
+        assert!(failed.is_empty(), "{kind:?}: {failed:?}");
+        assert!(m.legs.len() > 5, "{kind:?}: {} legs", m.legs.len());
+        assert_eq!(
+            m.coverage.hotspot_cards_ok, m.coverage.hotspot_cards,
+            "{kind:?}"
+        );
+    }
 }

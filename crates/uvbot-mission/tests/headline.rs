@@ -113,8 +113,11 @@ fn patient_ward_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 91.6,
-                et_s: 37581.0,
+                hot_area_pct: 91.7,
+                // 37 581 s before turning on the spot was judged exactly
+                // (issue 14): stops beside the door and in the bed's
+                // corridor where the chassis cannot turn moved out
+                et_s: 41075.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,

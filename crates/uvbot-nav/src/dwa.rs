@@ -13,7 +13,7 @@ use crate::astar::{astar, NavGrid};
 use crate::{wrap_angle, Pose2};
 
 mod turning;
-pub use turning::{backout_index, line_exit, turnable};
+pub use turning::{backout_index, line_exit};
 
 /// Limits and tuning of the controller; every field has a documented default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -131,6 +131,7 @@ pub fn drive(
     s: &DwaSettings,
 ) -> Leg {
     let collides = |p: &Pose2| footprint.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad);
+    let turnable = |p: &Pose2| footprint.turnable(grid.map, grid.field, p.x_m, p.y_m);
     let mut leg = Leg {
         status: LegStatus::Reached,
         time_s: 0.0,
@@ -171,12 +172,12 @@ pub fn drive(
     // the goal's heading line where turning is possible, and drive the last
     // stretch straight; leave a tight start the same way
     let mut waypoints = vec![goal];
-    if let Some(pre) = line_exit(&goal, &collides) {
+    if let Some(pre) = line_exit(&goal, &collides, &turnable) {
         if pre != goal {
             waypoints.insert(0, pre);
         }
     }
-    let exit = line_exit(&start, &collides).filter(|e| *e != start);
+    let exit = line_exit(&start, &collides, &turnable).filter(|e| *e != start);
     // a stop close to furniture may sit where the inscribed circle does
     // not fit although the rectangle does: plan from the nearest cell that
     // fits and let the controller cover the last few centimetres
@@ -224,7 +225,7 @@ pub fn drive(
     // turn on the spot to face it first (the controller would back along
     // it, into places where it cannot turn round)
     if exit.is_none() {
-        if let Some(turned) = face_the_path(start, &pts, s, &collides) {
+        if let Some(turned) = face_the_path(start, &pts, s, &collides, &turnable) {
             t = (turned.len() - 1) as f64 * dt;
             pose = turned[turned.len() - 1];
             leg.trajectory = turned;
@@ -407,12 +408,13 @@ fn face_the_path(
     pts: &[[f64; 2]],
     s: &DwaSettings,
     collides: &dyn Fn(&Pose2) -> bool,
+    turnable: &dyn Fn(&Pose2) -> bool,
 ) -> Option<Vec<Pose2>> {
     let ahead = pts
         .iter()
         .find(|p| (p[0] - start.x_m).hypot(p[1] - start.y_m) >= 0.3)?;
     let yaw = (ahead[1] - start.y_m).atan2(ahead[0] - start.x_m);
-    if wrap_angle(yaw - start.yaw_rad).abs() <= 100f64.to_radians() || !turnable(&start, collides) {
+    if wrap_angle(yaw - start.yaw_rad).abs() <= 100f64.to_radians() || !turnable(&start) {
         return None;
     }
     park_directly(start, Pose2::new(start.x_m, start.y_m, yaw), s, collides)

@@ -314,13 +314,13 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
             }
             // backing out: to a turnable pose of the trajectory, the nearest
             // one to its end (within the margin), or to its start
-            let collides = |p: &Pose2| fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad);
-            let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &collides);
-            if i > 0 || uvbot_nav::dwa::turnable(&leg.trajectory[0], &collides) {
-                assert!(uvbot_nav::dwa::turnable(&leg.trajectory[i], &collides));
+            let turnable = |p: &Pose2| fp.turnable(&m, &f, p.x_m, p.y_m);
+            let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &turnable);
+            if i > 0 || turnable(&leg.trajectory[0]) {
+                assert!(turnable(&leg.trajectory[i]));
             }
             let later = (i + 6..leg.trajectory.len())
-                .filter(|&k| uvbot_nav::dwa::turnable(&leg.trajectory[k], &collides))
+                .filter(|&k| turnable(&leg.trajectory[k]))
                 .count();
             assert_eq!(later, 0, "a turnable pose nearer the end was skipped");
             match leg.status {
@@ -350,4 +350,55 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
     // of their goal, on the last turn.
     assert_eq!(legs, 24);
     assert!(reached >= 21, "{reached} of {legs} legs reached");
+}
+
+#[test]
+fn turnable_is_free_at_every_heading_and_only_then() {
+    // against the footprint checked at 3 600 tenths of a degree, on poses
+    // within centimetres of turning's limit in seeded rooms: where
+    // `turnable` says yes, every heading is free; where it says no, a
+    // slightly larger chassis (1 mm a side, more than a tenth of a degree
+    // can miss) is blocked at some heading
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let fp = Footprint {
+        length_m: 0.8,
+        width_m: 0.6,
+    };
+    let big = Footprint {
+        length_m: 0.802,
+        width_m: 0.602,
+    };
+    let headings = |fp: &Footprint, m: &GridMap, f: &DistanceField, p: &Pose2| {
+        (0..3600).all(|k| {
+            let yaw = k as f64 * std::f64::consts::TAU / 3600.0;
+            !fp.collides(m, f, p.x_m, p.y_m, yaw)
+        })
+    };
+    let (mut yes, mut no) = (0, 0);
+    for _ in 0..8 {
+        let m = random_room(&mut rng, 120, 100, 6);
+        let f = DistanceField::new(&m);
+        let mut here = 0;
+        while here < 40 {
+            let p = Pose2::new(rng.random_range(0.3..5.7), rng.random_range(0.3..4.7), 0.0);
+            let Some((i, j)) = m.cell_of(p.x_m, p.y_m) else {
+                continue;
+            };
+            if !(0.5..0.6).contains(&f.at(i, j)) {
+                continue;
+            }
+            here += 1;
+            if fp.turnable(&m, &f, p.x_m, p.y_m) {
+                yes += 1;
+                assert!(headings(&fp, &m, &f, &p), "turnable at {p:?} but blocked");
+            } else {
+                no += 1;
+                assert!(
+                    !headings(&big, &m, &f, &p),
+                    "not turnable at {p:?} but free"
+                );
+            }
+        }
+    }
+    assert!(yes >= 40 && no >= 40, "{yes} turnable, {no} not");
 }

@@ -76,6 +76,12 @@ pub struct RoomMeshFile {
     /// `["floor*", "wall*", "ceiling*", "room*", "shell*"]`.
     #[serde(default = "shell_patterns")]
     pub shell: Vec<String>,
+    /// How the mesh is cut into parts: `"groups"` (an OBJ's objects and
+    /// groups, `o` / `g`), `"materials"` (an OBJ's `usemtl`) or
+    /// `"components"` (connected triangles). Default: groups when the file
+    /// has more than one, else components.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<String>,
     /// How parts become objects: the first rule that matches a part gives
     /// its class (and hotspot, target); a part no rule matches is class
     /// `unknown`.

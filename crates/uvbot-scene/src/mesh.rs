@@ -16,6 +16,10 @@ pub struct RawMesh {
     /// (`o`, `g`), each a name and its run of triangles; empty for STL and
     /// PLY, which have none.
     pub parts: Vec<(String, std::ops::Range<usize>)>,
+    /// An OBJ's material runs in order (`usemtl`), each the material's name
+    /// and its run of triangles (faces before any `usemtl` have the name
+    /// ""); empty for STL and PLY, and for an OBJ without `usemtl`.
+    pub materials: Vec<(String, std::ops::Range<usize>)>,
 }
 
 /// Most triangles one mesh file may hold.
@@ -100,7 +104,50 @@ fn load_obj(bytes: &[u8]) -> Result<RawMesh, String> {
         );
         out.parts.push((m.name, first..out.triangles.len()));
     }
+    out.materials = material_runs(bytes, out.triangles.len())?;
     Ok(out)
+}
+
+/// The runs of triangles by the `usemtl` in force at each face, read from
+/// the OBJ's text (tobj gives material ids only when the `.mtl` file
+/// loads, and no names without it). A face of n corners is n − 2
+/// triangles, in file order, as tobj triangulates; the count must agree
+/// with tobj's.
+fn material_runs(
+    bytes: &[u8],
+    triangles: usize,
+) -> Result<Vec<(String, std::ops::Range<usize>)>, String> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut runs: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+    let (mut current, mut seen, mut n) = (String::new(), false, 0usize);
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("usemtl") => {
+                current = words.collect::<Vec<_>>().join(" ");
+                seen = true;
+            }
+            Some("f") => {
+                let k = words.count().saturating_sub(2);
+                match runs.last_mut() {
+                    Some((name, r)) if *name == current => r.end += k,
+                    _ => runs.push((current.clone(), n..n + k)),
+                }
+                n += k;
+            }
+            _ => {}
+        }
+    }
+    if !seen {
+        return Ok(Vec::new());
+    }
+    if n != triangles {
+        return Err(format!(
+            "its faces make {n} triangles by `usemtl` but {triangles} as read; \
+             cannot tell the materials apart"
+        ));
+    }
+    Ok(runs)
 }
 
 fn load_stl(bytes: &[u8]) -> Result<RawMesh, String> {
@@ -124,6 +171,7 @@ fn load_stl(bytes: &[u8]) -> Result<RawMesh, String> {
             })
             .collect(),
         parts: Vec::new(),
+        materials: Vec::new(),
     })
 }
 

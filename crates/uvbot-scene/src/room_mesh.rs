@@ -122,9 +122,30 @@ pub(crate) fn derive(
         ok
     };
     // parts by the file's names (merged by name), else by components
-    let (mut parts, split_by) = if mesh.parts.len() > 1 {
+    let split_path = path.clone().key("split");
+    let named_runs = match m.split.as_deref() {
+        None if mesh.parts.len() > 1 => Some((&mesh.parts, "OBJ objects and groups")),
+        None | Some("components") => None,
+        Some("groups") => Some((&mesh.parts, "OBJ objects and groups")),
+        Some("materials") if mesh.materials.is_empty() => {
+            return Err(c.invalid(
+                split_path,
+                "an OBJ file with materials (`usemtl`) to split by",
+                format!("\"materials\", but {} has none", full.display()),
+            ));
+        }
+        Some("materials") => Some((&mesh.materials, "OBJ materials")),
+        Some(other) => {
+            return Err(c.invalid(
+                split_path,
+                "\"groups\", \"materials\" or \"components\"",
+                format!("{other:?}"),
+            ));
+        }
+    };
+    let (mut parts, split_by) = if let Some((runs, split_by)) = named_runs {
         let mut named: Vec<Part> = Vec::new();
-        for (name, range) in &mesh.parts {
+        for (name, range) in runs {
             let name = if name.trim().is_empty() {
                 stem.clone()
             } else {
@@ -143,7 +164,7 @@ pub(crate) fn derive(
                 }),
             }
         }
-        (named, "OBJ objects and groups")
+        (named, split_by)
     } else {
         let tris: Vec<[Point3; 3]> = mesh
             .triangles

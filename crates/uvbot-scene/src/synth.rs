@@ -449,6 +449,7 @@ pub fn room_mesh(
         file: "room.obj".into(),
         scale: 1.0,
         shell: vec!["floor".into(), "wall-*".into(), "ceiling".into()],
+        split: None,
         parts: rules,
     });
     Ok((text, scene))

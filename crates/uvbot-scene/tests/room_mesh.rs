@@ -218,3 +218,111 @@ fn what_cannot_be_derived_is_an_error_naming_the_field() {
     assert_eq!(field, "room.mesh.parts[0]", "{msg}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_obj_is_split_by_its_materials_when_asked() {
+    let dir = temp("materials");
+    // the room's faces are listed first, then the boxes': reorder so that
+    // the room's first half, the boxes, then its second half follow
+    let text = ungrouped_room();
+    let verts: Vec<&str> = text.lines().filter(|l| l.starts_with("v ")).collect();
+    let faces: Vec<&str> = text.lines().filter(|l| l.starts_with("f ")).collect();
+    let n_room = box_grid([5.0, 4.0, 2.6], 0.5).len();
+    let n_first = box_grid([1.0, 0.6, 0.8], 0.2).len();
+    let mut obj = String::from("mtllib room.mtl\n");
+    for v in &verts {
+        let _ = writeln!(obj, "{v}");
+    }
+    let half = n_room / 2;
+    let runs: [(&str, std::ops::Range<usize>); 4] = [
+        ("paint", 0..half),
+        ("wood", n_room..n_room + n_first),
+        ("steel", n_room + n_first..faces.len()),
+        ("paint", half..n_room),
+    ];
+    for (m, r) in &runs {
+        let _ = writeln!(obj, "usemtl {m}");
+        for f in &faces[r.clone()] {
+            let _ = writeln!(obj, "{f}");
+        }
+    }
+    // a quad and a pentagon (2 and 3 triangles) under the wood, on the
+    // first box's top
+    let n = verts.len();
+    let _ = writeln!(
+        obj,
+        "usemtl wood\nv 0.8 0.8 0.8\nv 1.2 0.8 0.8\nv 1.2 1.2 0.8\nv 0.8 1.2 0.8\nv 1.0 0.7 0.8\n\
+         f {} {} {} {}\nf {} {} {} {} {}",
+        n + 1,
+        n + 2,
+        n + 3,
+        n + 4,
+        n + 1,
+        n + 5,
+        n + 2,
+        n + 3,
+        n + 4
+    );
+    std::fs::write(dir.join("scan.obj"), &obj).unwrap();
+    let mesh = uvbot_scene::mesh::load_mesh(&dir.join("scan.obj")).unwrap();
+    let names: Vec<(&str, usize)> = mesh
+        .materials
+        .iter()
+        .map(|(m, r)| (m.as_str(), r.len()))
+        .collect();
+    let n_second = faces.len() - n_room - n_first;
+    assert_eq!(
+        names,
+        [
+            ("paint", half),
+            ("wood", n_first),
+            ("steel", n_second),
+            ("paint", n_room - half),
+            ("wood", 5)
+        ]
+    );
+    let scene = "name = \"scan\"\n[room.mesh]\nfile = \"scan.obj\"\nsplit = \"materials\"\n\
+                 shell = [\"paint\"]\n\
+                 [[room.mesh.parts]]\nname = \"wood\"\nclass = \"bed\"\n\
+                 [[room.mesh.parts]]\nname = \"steel\"\nclass = \"iv_pole\"\n";
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let s = load_scene(&dir.join("scene.toml")).unwrap();
+    let report = s.room_mesh.as_ref().unwrap();
+    assert_eq!(report.split_by, "OBJ materials");
+    assert_eq!(report.shell_parts, ["paint"]);
+    assert!((report.floor_area_m2 - 20.0).abs() < 1e-9);
+    let ids: Vec<(&str, &str, bool)> = s
+        .objects
+        .iter()
+        .map(|o| (o.id.as_str(), o.class.as_str(), o.hotspot))
+        .collect();
+    assert_eq!(ids, [("wood", "bed", false), ("steel", "iv_pole", true)]);
+    // the wood's two runs are one object: the box and the two extra faces
+    assert_eq!(s.objects[0].triangles.len(), n_first + 5);
+    // without `split`, an OBJ without groups is still cut into components
+    std::fs::write(
+        dir.join("scene.toml"),
+        "name = \"scan\"\n[room.mesh]\nfile = \"scan.obj\"\n",
+    )
+    .unwrap();
+    let s = load_scene(&dir.join("scene.toml")).unwrap();
+    assert_eq!(s.room_mesh.unwrap().split_by, "connected components");
+    // asked of a file without materials, or a split that does not exist
+    std::fs::write(dir.join("plain.obj"), ungrouped_room()).unwrap();
+    for (split, file, want) in [
+        ("materials", "plain.obj", "has none"),
+        (
+            "layers",
+            "scan.obj",
+            "\"groups\", \"materials\" or \"components\"",
+        ),
+    ] {
+        let (msg, field) = refused(
+            &dir,
+            &format!("name = \"x\"\n[room.mesh]\nfile = \"{file}\"\nsplit = \"{split}\"\n"),
+        );
+        assert_eq!(field, "room.mesh.split", "{msg}");
+        assert!(msg.contains(want), "{msg}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

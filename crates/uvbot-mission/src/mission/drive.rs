@@ -101,12 +101,12 @@ pub(super) fn drive_tour(
     // out goes to the last pose where the chassis could turn, however many
     // legs ago (a row of stops along a corridor is left through its end).
     let mut history: Vec<Pose2> = vec![at];
-    let collides = |p: &Pose2| {
+    let turnable = |p: &Pose2| {
         room.footprint
-            .collides(&room.map, &room.field, p.x_m, p.y_m, p.yaw_rad)
+            .turnable(&room.map, &room.field, p.x_m, p.y_m)
     };
     let back_out = |history: &mut Vec<Pose2>| -> Vec<Pose2> {
-        let i = uvbot_nav::dwa::backout_index(history, &collides);
+        let i = uvbot_nav::dwa::backout_index(history, &turnable);
         let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
         history.truncate(i + 1);
         back

@@ -60,11 +60,7 @@ impl Room {
             let (lo, hi) = o.bounds();
             [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
         });
-        let turnable = |x: f64, y: f64| {
-            (0..16).all(|k| {
-                !footprint.collides(&map, &field, x, y, k as f64 * std::f64::consts::TAU / 16.0)
-            })
-        };
+        let turnable = |x: f64, y: f64| footprint.turnable(&map, &field, x, y);
         if let Some([x, y, yaw]) = scene.start_pose {
             if footprint.collides(&map, &field, x, y, yaw) {
                 return Err(MissionError::StartOccupied {
@@ -150,9 +146,13 @@ impl Room {
             self.footprint
                 .collides(&self.map, &self.field, p.x_m, p.y_m, p.yaw_rad)
         };
+        let turnable = |p: &Pose2| {
+            self.footprint
+                .turnable(&self.map, &self.field, p.x_m, p.y_m)
+        };
         let p = pose2(pose);
         !collides(&p)
-            && uvbot_nav::dwa::line_exit(&p, &collides)
+            && uvbot_nav::dwa::line_exit(&p, &collides, &turnable)
                 .is_some_and(|e| self.near_connected(e.x_m, e.y_m))
     }
 

@@ -1,37 +1,24 @@
-//! Turning on the spot: where the chassis can, where to back out to, and
-//! the straight line exit of a tight pose.
+//! Turning on the spot: where to back out to, and the straight line exit
+//! of a tight pose. Whether a pose can be turned on is the footprint's
+//! exact answer ([`uvbot_map::Footprint::turnable`]), passed in.
 
 use crate::Pose2;
-
-/// Whether the chassis can turn on the spot at `p`: free at 16 headings.
-/// (Optimistic by up to 1.9 cm beside a wall at R = 0.5 m: a corner between
-/// two checked headings reaches further. 64 headings would be exact to
-/// 0.6 mm but drop stops the built-in rooms need; see issue 14's note.)
-pub fn turnable(p: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> bool {
-    (0..16).all(|k| {
-        !collides(&Pose2::new(
-            p.x_m,
-            p.y_m,
-            k as f64 * std::f64::consts::TAU / 16.0,
-        ))
-    })
-}
 
 /// Where to back out to from the end of a driven trajectory: the pose
 /// nearest its end (a few steps further back, for a margin, where they are
 /// also turnable) at which the chassis can turn on the spot; its start if
 /// none is. Driving the trajectory backwards to it is collision-free.
-pub fn backout_index(trajectory: &[Pose2], collides: &dyn Fn(&Pose2) -> bool) -> usize {
+pub fn backout_index(trajectory: &[Pose2], turnable: &dyn Fn(&Pose2) -> bool) -> usize {
     const MARGIN_STEPS: usize = 5;
     let Some(last) = (0..trajectory.len())
         .rev()
-        .find(|&i| turnable(&trajectory[i], collides))
+        .find(|&i| turnable(&trajectory[i]))
     else {
         return 0;
     };
     let mut best = last;
     for i in (last.saturating_sub(MARGIN_STEPS)..last).rev() {
-        if !turnable(&trajectory[i], collides) {
+        if !turnable(&trajectory[i]) {
             break;
         }
         best = i;
@@ -43,8 +30,11 @@ pub fn backout_index(trajectory: &[Pose2], collides: &dyn Fn(&Pose2) -> bool) ->
 /// same heading) where the chassis can turn on the spot and that is
 /// reached from `pose` by a straight, collision-free move; `pose` itself
 /// if it is turnable. Tight stops are approached and left through it.
-pub fn line_exit(pose: &Pose2, collides: &dyn Fn(&Pose2) -> bool) -> Option<Pose2> {
-    let turnable = |p: &Pose2| turnable(p, collides);
+pub fn line_exit(
+    pose: &Pose2,
+    collides: &dyn Fn(&Pose2) -> bool,
+    turnable: &dyn Fn(&Pose2) -> bool,
+) -> Option<Pose2> {
     if turnable(pose) {
         return Some(*pose);
     }
