@@ -279,11 +279,10 @@ impl Arm {
     }
 
     /// Whether the arm's links and head body at `q` keep clear of each
-    /// other ([`Chain::self_collides`]), of the scene (objects, walls, floor, ceiling, by `radius + clearance`) and
-    /// of the chassis (the links beyond the shoulder; the chassis box
-    /// inflated by each capsule's radius). Capsules are checked by spheres
-    /// along their axes, spaced a third of the radius apart (the gap between
-    /// spheres is then under 1.5 % of the radius).
+    /// other ([`Chain::self_collides`]), of the scene (objects, walls,
+    /// floor, ceiling, by `radius + clearance`; exact capsule queries,
+    /// [`uvbot_scene::Scene::capsule_is_clear`]) and of the chassis (the
+    /// links beyond the shoulder, against the chassis box).
     pub fn is_clear(
         &self,
         scene: &uvbot_scene::Scene,
@@ -299,29 +298,17 @@ impl Arm {
         }
         let robot = &scene.robot;
         let chassis_from_world = pose.world_from_chassis().inverse();
-        let half = robot.chassis_size_m * 0.5;
-        for (k, c) in caps.iter().enumerate() {
+        caps.iter().enumerate().all(|(k, c)| {
             let (a, b) = (world_from_base * c.a, world_from_base * c.b);
-            let n = (((b - a).norm() / (c.radius_m / 3.0)).ceil() as usize).max(1);
-            for i in 0..=n {
-                let p = a + (b - a) * (i as f64 / n as f64);
-                if !scene.is_clear_of_everything(&p, c.radius_m + robot.clearance_m.min(0.02)) {
-                    return false;
-                }
+            scene.capsule_is_clear(&a, &b, c.radius_m + robot.clearance_m.min(0.02))
                 // the first capsule (joint 1's housing) stands on the chassis
-                if k > 0 {
-                    let l = chassis_from_world * p;
-                    let r = c.radius_m;
-                    if l.x.abs() < half.x + r
-                        && l.y.abs() < half.y + r
-                        && l.z < robot.chassis_size_m.z + r - 1e-9
-                    {
-                        return false;
-                    }
-                }
-            }
-        }
-        true
+                && (k == 0
+                    || !robot.chassis_meets_capsule(
+                        &(chassis_from_world * a),
+                        &(chassis_from_world * b),
+                        c.radius_m,
+                    ))
+        })
     }
 
     /// Whether the straight joint-space move from `a` to `b` is clear at

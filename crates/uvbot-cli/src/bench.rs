@@ -28,7 +28,8 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
 /// Plan time against room size: the patient ward with every solid a
 /// scanned-like mesh ([`uvbot_scene::synth`]) at three triangle counts;
 /// each stage's time and the cost of one clearance query (a point against
-/// every object, the arm's collision check) at that size; then the clinic
+/// every object) and of one link capsule query (the arm's collision check)
+/// at that size; then the clinic
 /// (15 objects) and the ward (21) at three sampling densities.
 fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
     use rand::{Rng, SeedableRng};
@@ -68,10 +69,30 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             .filter(|p| scene.is_clear_of_everything(p, 0.05))
             .count();
         let query_us = 1e6 * t.elapsed().as_secs_f64() / probes.len() as f64;
+        // one capsule query, as for each arm link: 30 cm from each probe,
+        // 5 cm in radius
+        let links: Vec<(uvbot_core::Point3, uvbot_core::Point3)> = probes
+            .iter()
+            .map(|a| {
+                let d = uvbot_core::Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                (*a, a + d.normalize() * 0.3)
+            })
+            .collect();
+        let t = Instant::now();
+        let links_clear = links
+            .iter()
+            .filter(|(a, b)| scene.capsule_is_clear(a, b, 0.05))
+            .count();
+        let capsule_us = 1e6 * t.elapsed().as_secs_f64() / links.len() as f64;
         let tm = &plan.timings;
         println!(
             "mesh ward, {triangles:>6} triangles, {:>5} points, {:>4} segments: plan {total:.1} s \
-             (sampling {:.2}, sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1}); clearance query {query_us:.2} µs ({clear} of {} probes clear)",
+             (sampling {:.2}, sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1}); clearance query {query_us:.2} µs ({clear} of {} probes clear); \
+             link capsule query {capsule_us:.2} µs ({links_clear} of {} clear)",
             plan.points.points.len(),
             plan.arm.segments.len(),
             tm.sampling_s,
@@ -79,6 +100,7 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             tm.matrix_s,
             tm.lp_s,
             probes.len(),
+            links.len(),
         );
     }
     // against sampled points and against objects, at the smallest mesh

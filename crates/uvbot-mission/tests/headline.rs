@@ -81,8 +81,9 @@ fn clinic_room_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 82.0,
-                et_s: 23225.0,
+                hot_area_pct: 83.0,
+                // 23 225 s before issue 14's exact turning and capsules
+                et_s: 25045.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -113,20 +114,24 @@ fn patient_ward_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 91.7,
-                // 37 581 s before turning on the spot was judged exactly
-                // (issue 14): stops beside the door and in the bed's
-                // corridor where the chassis cannot turn moved out
-                et_s: 41075.0,
+                hot_area_pct: 91.2,
+                // issue 14: 37 581 s → 41 075 s when turning on the spot
+                // was judged exactly (stops beside the door and in the
+                // bed's corridor moved out), → 28 939 s when the links
+                // were checked as exact capsules (more segments reached,
+                // from more stops, whose back lamps stand closer)
+                et_s: 28939.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 82.1,
-                et_s: 21983.0,
+                hot_area_pct: 82.2,
+                et_s: 22191.0,
             },
         ],
-        38.0,
+        // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
+        // more (see its note; issue 11 is where Armbot-H catches up)
+        21.0,
     );
 }

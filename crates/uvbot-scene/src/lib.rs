@@ -13,6 +13,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod capsule;
 pub mod checks;
 pub mod cloud;
 pub mod format;
