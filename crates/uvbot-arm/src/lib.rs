@@ -40,8 +40,9 @@ pub const STOP_NUDGES_M: [f64; 5] = [0.0, 0.025, -0.025, 0.05, -0.05];
 /// One base stop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stop {
-    /// The object this stop serves.
-    pub object: usize,
+    /// The object this stop serves; `None` at a stop where only the back
+    /// lamps work.
+    pub object: Option<usize>,
     /// Chassis pose.
     pub pose: BasePose,
 }
@@ -123,6 +124,54 @@ pub struct ArmPlan {
     pub unswept: Vec<Unswept>,
 }
 
+/// The poses of a lattice over the floor (`grid_m` apart, `headings`
+/// headings) where the chassis stands free by [`CHASSIS_MARGIN_M`] and
+/// `admissible` accepts it; a pose that fails is nudged across its heading
+/// ([`STOP_NUDGES_M`]) and the first nudge that passes is kept.
+pub fn lattice_stops(
+    scene: &Scene,
+    grid_m: f64,
+    headings: usize,
+    admissible: &dyn Fn(&BasePose) -> bool,
+) -> Vec<BasePose> {
+    let robot = &scene.robot;
+    let footprints: Vec<_> = scene
+        .objects
+        .iter()
+        .flat_map(|o| stops::object_footprint(o, robot.chassis_size_m.z))
+        .collect();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for v in &scene.floor_polygon_m {
+        for k in 0..2 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    let nx = ((hi[0] - lo[0]) / grid_m).floor() as usize;
+    let ny = ((hi[1] - lo[1]) / grid_m).floor() as usize;
+    let mut candidates = Vec::new();
+    for i in 0..=nx {
+        for j in 0..=ny {
+            for h in 0..headings {
+                let yaw_rad = std::f64::consts::TAU * h as f64 / headings as f64;
+                let (across_x, across_y) = (-yaw_rad.sin(), yaw_rad.cos());
+                let at = |d: &f64| BasePose {
+                    x_m: lo[0] + i as f64 * grid_m + d * across_x,
+                    y_m: lo[1] + j as f64 * grid_m + d * across_y,
+                    yaw_rad,
+                };
+                // the lattice pose, or the first one nudged across its
+                // heading that the chassis fits on and the base can get to
+                candidates.extend(STOP_NUDGES_M.iter().map(at).find(|pose| {
+                    stops::chassis_is_free(scene, &footprints, pose, CHASSIS_MARGIN_M)
+                        && admissible(pose)
+                }));
+            }
+        }
+    }
+    candidates
+}
+
 /// Plans stops and sweep segments for each object in `objects` (scene indices).
 pub fn plan_sweeps(scene: &Scene, arm: &Arm, objects: &[usize]) -> ArmPlan {
     plan_sweeps_where(scene, arm, objects, &|_| true)
@@ -137,41 +186,7 @@ pub fn plan_sweeps_where(
     admissible: &dyn Fn(&BasePose) -> bool,
 ) -> ArmPlan {
     let robot = &scene.robot;
-    let footprints: Vec<_> = scene
-        .objects
-        .iter()
-        .flat_map(|o| stops::object_footprint(o, robot.chassis_size_m.z))
-        .collect();
-    // free candidate stops, once per scene
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for v in &scene.floor_polygon_m {
-        for k in 0..2 {
-            lo[k] = lo[k].min(v[k]);
-            hi[k] = hi[k].max(v[k]);
-        }
-    }
-    let nx = ((hi[0] - lo[0]) / STOP_GRID_M).floor() as usize;
-    let ny = ((hi[1] - lo[1]) / STOP_GRID_M).floor() as usize;
-    let mut candidates = Vec::new();
-    for i in 0..=nx {
-        for j in 0..=ny {
-            for h in 0..STOP_HEADINGS {
-                let yaw_rad = std::f64::consts::TAU * h as f64 / STOP_HEADINGS as f64;
-                let (across_x, across_y) = (-yaw_rad.sin(), yaw_rad.cos());
-                let at = |d: &f64| BasePose {
-                    x_m: lo[0] + i as f64 * STOP_GRID_M + d * across_x,
-                    y_m: lo[1] + j as f64 * STOP_GRID_M + d * across_y,
-                    yaw_rad,
-                };
-                // the lattice pose, or the first one nudged across its
-                // heading that the chassis fits on and the base can get to
-                candidates.extend(STOP_NUDGES_M.iter().map(at).find(|pose| {
-                    stops::chassis_is_free(scene, &footprints, pose, CHASSIS_MARGIN_M)
-                        && admissible(pose)
-                }));
-            }
-        }
-    }
+    let candidates = lattice_stops(scene, STOP_GRID_M, STOP_HEADINGS, admissible);
 
     let mut plan = ArmPlan::default();
     for &oi in objects {
@@ -258,7 +273,7 @@ pub fn plan_sweeps_where(
             }
             let stop = plan.stops.len();
             plan.stops.push(Stop {
-                object: oi,
+                object: Some(oi),
                 pose: candidates[ci],
             });
             for (s, patch, start, end, joints) in done {
@@ -339,7 +354,7 @@ mod tests {
         let mut worst_off: f64 = 0.0;
         for seg in &plan.segments {
             let stop = &plan.stops[seg.stop];
-            assert_eq!(stop.object, seg.object);
+            assert_eq!(stop.object, Some(seg.object));
             let world_from_base = arm.world_from_base(&stop.pose);
             for q in &seg.joints.q {
                 assert!(arm.is_clear(&scene, &world_from_base, &stop.pose, q));

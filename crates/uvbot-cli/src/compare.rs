@@ -122,7 +122,7 @@ pub fn run(
         }
         if m.unreachable_points > 0 {
             println!(
-                "{:<10} {} of {} points no column can dose to target ({}): {}",
+                "{:<10} {} of {} points no arm stop can dose to target ({}): {}",
                 m.robot.name(),
                 m.unreachable_points,
                 m.points,

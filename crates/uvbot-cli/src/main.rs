@@ -156,6 +156,10 @@ struct PlanOpts {
     /// Solve the LP directly instead of by constraint generation.
     #[arg(long)]
     direct_lp: bool,
+    /// Offer the LP no stops where only the back lamps work: the arm's
+    /// stops only.
+    #[arg(long)]
+    no_lamp_stops: bool,
     /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
@@ -195,6 +199,9 @@ fn settings(opts: &PlanOpts) -> PlanSettings {
     s.dose.occlusion = !opts.no_occlusion;
     if opts.direct_lp {
         s.lp.strategy = uvbot_optimize::Strategy::Direct;
+    }
+    if opts.no_lamp_stops {
+        s.lamp_stops = uvbot_mission::LampStops::Off;
     }
     s
 }
@@ -332,8 +339,18 @@ fn print_summary(
     print_exposure(s);
     println!(
         "arm            {} segments from {} stops: reach map, then IK along each segment, {:.2} s",
-        s.segments, s.stops, t.sweeps_s
+        s.segments,
+        s.stops - s.lamp_only_stops,
+        t.sweeps_s
     );
+    if s.lamp_only_stops > 0 {
+        println!(
+            "lamp stops     {} more stops where only the back lamps work, each given ≥ {:.0} s (kept of a {:.1} m lattice)",
+            s.lamp_only_stops,
+            uvbot_mission::LAMP_STOP_WORTH_S,
+            uvbot_mission::LAMP_STOP_GRID_M
+        );
+    }
     println!(
         "dose matrix    {:>8} nonzeros, {} pairs, {} shadow rays, {:.2} s",
         s.lp_nonzeros, st.pairs_evaluated, st.rays_cast, t.matrix_s
@@ -350,7 +367,7 @@ fn print_summary(
                 .to_string()
         }
         DwellStatus::Optimal => format!(
-            "every surface point the lamps can reach planned to its target, in the shortest UV time; \
+            "every surface point the arm's stops can reach planned to its target, in the shortest UV time; \
              {unreachable} points ({:.1} %) cannot be reached (see below)",
             100.0 * unreachable as f64 / s.points.max(1) as f64
         ),
@@ -436,7 +453,7 @@ fn print_summary(
     );
     if unreachable > 0 {
         println!(
-            "PARTIAL COVERAGE: {unreachable} of {} surface points ({:.1} %) cannot reach their target from any planned segment or stop; per object: {}",
+            "PARTIAL COVERAGE: {unreachable} of {} surface points ({:.1} %) cannot reach their target from the arm's segments and stops; per object: {}",
             s.points,
             100.0 * unreachable as f64 / s.points.max(1) as f64,
             s.objects

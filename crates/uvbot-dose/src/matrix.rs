@@ -154,6 +154,33 @@ impl DoseMatrix {
         m
     }
 
+    /// The matrix of the columns `keep` (increasing), renumbered in that
+    /// order; the kept entries are unchanged.
+    pub fn select_columns(&self, keep: &[usize]) -> DoseMatrix {
+        let mut new_index = vec![u32::MAX; self.cols];
+        for (n, &j) in keep.iter().enumerate() {
+            new_index[j] = n as u32;
+        }
+        let mut m = DoseMatrix {
+            rows: self.rows,
+            cols: keep.len(),
+            row_start: Vec::with_capacity(self.rows + 1),
+            col: Vec::new(),
+            value_w_per_m2: Vec::new(),
+        };
+        m.row_start.push(0);
+        for i in 0..self.rows {
+            for (j, v) in self.row(i) {
+                if new_index[j] != u32::MAX {
+                    m.col.push(new_index[j]);
+                    m.value_w_per_m2.push(v);
+                }
+            }
+            m.row_start.push(m.col.len());
+        }
+        m
+    }
+
     /// Assembles the matrix for points (with unit normals) and emitters.
     /// `progress` is called with the number of rows finished (from many threads).
     pub fn assemble(
@@ -319,4 +346,41 @@ fn occluded_mean(
                 .sum::<f64>()
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DoseMatrix;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn selected_columns_are_the_dense_matrix_columns() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..20 {
+            let (rows, cols) = (rng.random_range(1..30), rng.random_range(1..30));
+            let dense: Vec<Vec<f64>> = (0..rows)
+                .map(|_| {
+                    (0..cols)
+                        .map(|_| {
+                            if rng.random_bool(0.4) {
+                                rng.random_range(0.1..5.0)
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let keep: Vec<usize> = (0..cols).filter(|_| rng.random_bool(0.6)).collect();
+            let picked: Vec<Vec<f64>> = dense
+                .iter()
+                .map(|r| keep.iter().map(|&j| r[j]).collect())
+                .collect();
+            let got = DoseMatrix::from_dense(&dense).select_columns(&keep);
+            let mut want = DoseMatrix::from_dense(&picked);
+            // an all-zero selection has no columns to tell from_dense
+            want.cols = keep.len();
+            assert_eq!(got, want);
+        }
+    }
 }

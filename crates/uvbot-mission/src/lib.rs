@@ -10,8 +10,11 @@
 //! Units: SI inside; mJ/cm² only in [`output`].
 #![warn(missing_docs)]
 
+mod lamp_stops;
 pub mod mission;
 pub mod output;
+
+pub use lamp_stops::{LampStops, LAMP_STOP_GRID_M, LAMP_STOP_WORTH_S};
 
 use std::time::Instant;
 
@@ -69,6 +72,8 @@ pub struct PlanSettings {
     pub arm_objects: ArmObjects,
     /// Tiered or uniform dosing.
     pub dosing: Dosing,
+    /// Whether the LP is also offered stops where only the back lamps work.
+    pub lamp_stops: LampStops,
 }
 
 /// What an LP column is.
@@ -255,65 +260,19 @@ pub fn plan_where(
 
     let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
     let back = back_tubes(robot);
-    let mut emitters = Vec::new();
-    let mut columns = Vec::new();
-    let mut lower_bound_s = Vec::new();
-    let mut upper_bound_s = Vec::new();
-    for (k, s) in arm.segments.iter().enumerate() {
-        emitters.push(Emitter {
-            tubes_in_body: head.clone(),
-            world_from_body_start: s.start,
-            world_from_body_end: s.end,
-        });
-        columns.push(Column::Segment(k));
-        // the head-speed cap and the joint speed limits are lower bounds on
-        // the dwell, not clamps afterwards
-        let lb = scene
-            .standards
-            .min_segment_dwell_s
-            .max(s.length_m() / robot.max_head_speed_m_per_s)
-            .max(s.joints.min_dwell_s);
-        lower_bound_s.push(lb);
-        upper_bound_s.push(scene.standards.max_segment_dwell_s.max(lb));
+    let mut arm = arm;
+    if !back.is_empty() && settings.lamp_stops == LampStops::Offered {
+        let extra = lamp_stops::candidates(scene, &arm, admissible);
+        arm.stops.extend(extra);
     }
-    // with back lamps, each stop is a column of its own: its time covers the
-    // arm's dwell there (lamps on throughout) plus any extra standing time,
-    // and the objective is the stops' total time
-    let mut couplings = Vec::new();
-    let mut cost = Vec::new();
-    if !back.is_empty() {
-        cost = vec![SWEEP_COST; columns.len()];
-        for (k, s) in arm.stops.iter().enumerate() {
-            let parts: Vec<(usize, f64)> = arm
-                .segments
-                .iter()
-                .enumerate()
-                .filter(|(_, seg)| seg.stop == k)
-                .map(|(j, _)| (j, 1.0))
-                .collect();
-            let lb: f64 = parts.iter().map(|&(j, _)| lower_bound_s[j]).sum();
-            let ub: f64 = parts.iter().map(|&(j, _)| upper_bound_s[j]).sum();
-            // a stop lasts as long as its sweeps, plus at most
-            // max_stop_dwell_s of the back lamps burning alone
-            couplings.push(uvbot_optimize::Coupling {
-                total: columns.len(),
-                parts,
-                cap_s: Some(scene.standards.max_stop_dwell_s),
-            });
-            emitters.push(Emitter::standing(back.clone(), s.pose.world_from_chassis()));
-            columns.push(Column::Stop(k));
-            cost.push(1.0);
-            lower_bound_s.push(lb);
-            upper_bound_s.push(ub + scene.standards.max_stop_dwell_s);
-        }
-    }
+    let mut layout = columns_of(scene, &arm, &head, &back);
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
-    let (matrix, matrix_stats) = DoseMatrix::assemble(
+    let (mut matrix, matrix_stats) = DoseMatrix::assemble(
         &points.positions(),
         &points.normals(),
-        &emitters,
+        &layout.emitters,
         scene,
         &settings.dose,
         &|n| progress.inc(n),
@@ -343,33 +302,75 @@ pub fn plan_where(
             })
             .collect(),
     };
-    let problem = DwellProblem {
-        matrix: &matrix,
-        target_j_per_m2: &target_j_per_m2,
-        lower_bound_s: &lower_bound_s,
-        upper_bound_s: &upper_bound_s,
-        cost: &cost,
-        couplings: &couplings,
-    };
-    let solution = match settings.dosing {
-        Dosing::Tiered => uvbot_optimize::solve_observed(&problem, &settings.lp, &observe)?,
-        Dosing::Uniform => {
-            let groups: Vec<(usize, f64)> = columns
-                .iter()
-                .map(|c| match *c {
-                    Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
-                    Column::Stop(k) => (scene.objects.len() + k, 1.0),
-                })
-                .collect();
-            solve_grouped(&problem, &groups, &settings.lp, &observe)?
+    // lamp-only stops shorten the work on what the arm's stops can dose;
+    // they do not take on points only they reach (a rail dosed from
+    // across the room by the back lamps alone takes hours): those stay
+    // unreachable, as without them
+    let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, &target_j_per_m2);
+    let mut lp_target = target_j_per_m2.clone();
+    for &i in &not_taken {
+        lp_target[i] = 0.0;
+    }
+    let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan| {
+        let problem = DwellProblem {
+            matrix,
+            target_j_per_m2: &lp_target,
+            lower_bound_s: &l.lower_bound_s,
+            upper_bound_s: &l.upper_bound_s,
+            cost: &l.cost,
+            couplings: &l.couplings,
+        };
+        match settings.dosing {
+            Dosing::Tiered => Ok(uvbot_optimize::solve_observed(
+                &problem,
+                &settings.lp,
+                &observe,
+            )?),
+            Dosing::Uniform => {
+                let groups: Vec<(usize, f64)> = l
+                    .columns
+                    .iter()
+                    .map(|c| match *c {
+                        Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
+                        Column::Stop(k) => (scene.objects.len() + k, 1.0),
+                    })
+                    .collect();
+                solve_grouped(&problem, &groups, &settings.lp, &observe)
+            }
         }
     };
+    let mut solution = solve(&matrix, &layout, &arm)?;
+    // lamp-only stops the LP gives too little to be worth the drive are
+    // dropped, and the rest solved again
+    for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
+        let Some((keep, stops)) = lamp_stops::drop_weak(&arm, &layout, &solution.dwell_s) else {
+            break;
+        };
+        matrix = matrix.select_columns(&keep);
+        layout = layout.select(&keep, &stops);
+        arm.stops = stops.iter().map(|&k| arm.stops[k]).collect();
+        solution = solve(&matrix, &layout, &arm)?;
+    }
+    if !not_taken.is_empty() {
+        solution.unreachable_rows.extend(not_taken);
+        solution.unreachable_rows.sort_unstable();
+        solution.unreachable_rows.dedup();
+    }
     progress.finish();
     timings.lp_s = t.elapsed().as_secs_f64();
 
     let point_dose_j_per_m2 = matrix.mul(&solution.dwell_s);
-    let card_dose_j_per_m2 = card_doses(scene, &emitters, &solution.dwell_s, &settings.dose)?;
+    let card_dose_j_per_m2 =
+        card_doses(scene, &layout.emitters, &solution.dwell_s, &settings.dose)?;
 
+    let lamp_stops::Layout {
+        columns,
+        emitters,
+        lower_bound_s,
+        upper_bound_s,
+        cost,
+        couplings,
+    } = layout;
     Ok(Plan {
         points,
         arm,
@@ -387,6 +388,67 @@ pub fn plan_where(
         card_dose_j_per_m2,
         timings,
     })
+}
+
+/// The LP's columns: one per arm segment (the head's tubes moving along
+/// it), then, with back lamps, one per stop (its whole time: the lamps
+/// burn throughout, the arm's sweeps there fit inside it, and at most
+/// `max_stop_dwell_s` more of the lamps alone).
+fn columns_of(
+    scene: &Scene,
+    arm: &ArmPlan,
+    head: &[uvbot_dose::Tube],
+    back: &[uvbot_dose::Tube],
+) -> lamp_stops::Layout {
+    let robot = &scene.robot;
+    let mut l = lamp_stops::Layout::default();
+    for (k, s) in arm.segments.iter().enumerate() {
+        l.emitters.push(Emitter {
+            tubes_in_body: head.to_vec(),
+            world_from_body_start: s.start,
+            world_from_body_end: s.end,
+        });
+        l.columns.push(Column::Segment(k));
+        // the head-speed cap and the joint speed limits are lower bounds on
+        // the dwell, not clamps afterwards
+        let lb = scene
+            .standards
+            .min_segment_dwell_s
+            .max(s.length_m() / robot.max_head_speed_m_per_s)
+            .max(s.joints.min_dwell_s);
+        l.lower_bound_s.push(lb);
+        l.upper_bound_s
+            .push(scene.standards.max_segment_dwell_s.max(lb));
+    }
+    if back.is_empty() {
+        return l;
+    }
+    l.cost = vec![SWEEP_COST; l.columns.len()];
+    for (k, s) in arm.stops.iter().enumerate() {
+        let parts: Vec<(usize, f64)> = arm
+            .segments
+            .iter()
+            .enumerate()
+            .filter(|(_, seg)| seg.stop == k)
+            .map(|(j, _)| (j, 1.0))
+            .collect();
+        let lb: f64 = parts.iter().map(|&(j, _)| l.lower_bound_s[j]).sum();
+        let ub: f64 = parts.iter().map(|&(j, _)| l.upper_bound_s[j]).sum();
+        l.couplings.push(uvbot_optimize::Coupling {
+            total: l.columns.len(),
+            parts,
+            cap_s: Some(scene.standards.max_stop_dwell_s),
+        });
+        l.emitters.push(Emitter::standing(
+            back.to_vec(),
+            s.pose.world_from_chassis(),
+        ));
+        l.columns.push(Column::Stop(k));
+        l.cost.push(1.0);
+        l.lower_bound_s.push(lb);
+        l.upper_bound_s.push(ub + scene.standards.max_stop_dwell_s);
+    }
+    l
 }
 
 /// Solves the LP with the columns tied in groups: column `j` dwells

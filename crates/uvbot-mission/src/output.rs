@@ -39,7 +39,8 @@ pub struct ObjectSummary {
     pub normals_flipped: usize,
     /// Faces of its mesh whose winding was repaired at load.
     pub faces_turned: usize,
-    /// Points no column can dose.
+    /// Points the arm's segments and stops cannot dose (lamp-only stops
+    /// take on no others).
     pub unreachable_points: usize,
     /// Smallest planned dose over its reachable points, mJ/cm².
     pub min_dose_mj_per_cm2: f64,
@@ -73,6 +74,9 @@ pub struct Summary {
     pub segments: usize,
     /// Stops.
     pub stops: usize,
+    /// Of them, stops where only the back lamps work (the arm sweeps
+    /// nothing there).
+    pub lamp_only_stops: usize,
     /// LP columns.
     pub lp_columns: usize,
     /// Stored dose-matrix entries.
@@ -130,7 +134,12 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             segments: 0,
             segments_head_collision: 0,
             segments_out_of_reach: 0,
-            stops: plan.arm.stops.iter().filter(|s| s.object == i).count(),
+            stops: plan
+                .arm
+                .stops
+                .iter()
+                .filter(|s| s.object == Some(i))
+                .count(),
             arm_time_s: 0.0,
             stop_time_s: 0.0,
         })
@@ -176,7 +185,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
                 arm += dt;
             }
             Column::Stop(k) => {
-                objects[plan.arm.stops[k].object].stop_time_s += dt;
+                if let Some(o) = plan.arm.stops[k].object {
+                    objects[o].stop_time_s += dt;
+                }
                 back += dt;
             }
         }
@@ -202,6 +213,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         points: plan.points.points.len(),
         segments: plan.arm.segments.len(),
         stops: plan.arm.stops.len(),
+        lamp_only_stops: plan.arm.stops.iter().filter(|s| s.object.is_none()).count(),
         lp_columns: plan.columns.len(),
         lp_nonzeros: plan.matrix.nnz(),
         lp_active_rows: sol.active_rows,
@@ -221,7 +233,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
 
 #[derive(Serialize)]
 struct StopOut {
-    object: String,
+    /// The object the arm works on from here; null at a stop where only
+    /// the back lamps work.
+    object: Option<String>,
     x_m: f64,
     y_m: f64,
     yaw_rad: f64,
@@ -374,7 +388,7 @@ pub fn write_plan(
         .iter()
         .enumerate()
         .map(|(k, s)| StopOut {
-            object: scene.objects[s.object].id.clone(),
+            object: s.object.map(|o| scene.objects[o].id.clone()),
             x_m: s.pose.x_m,
             y_m: s.pose.y_m,
             yaw_rad: s.pose.yaw_rad,

@@ -119,19 +119,21 @@ fn patient_ward_headline_figures() {
                 // was judged exactly (stops beside the door and in the
                 // bed's corridor moved out), → 28 939 s when the links
                 // were checked as exact capsules (more segments reached,
-                // from more stops, whose back lamps stand closer)
-                et_s: 28939.0,
+                // from more stops, whose back lamps stand closer); issue
+                // 11: 28 313 s with lamp-only stops
+                et_s: 28313.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 82.2,
-                et_s: 22191.0,
+                hot_area_pct: 81.7,
+                // 22 191 s before lamp-only stops (issue 11)
+                et_s: 16505.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
-        // more (see its note; issue 11 is where Armbot-H catches up)
-        21.0,
+        // more (23.3 %), 41.7 % with lamp-only stops
+        38.0,
     );
 }

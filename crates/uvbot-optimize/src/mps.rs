@@ -36,7 +36,7 @@ pub fn write_mps(
     )?;
     writeln!(
         out,
-        "* {} of {} points are rows P<i>; {} unreachable points (no column can bring them",
+        "* {} of {} points are rows P<i>; {} unreachable points (that the plan's arm stops cannot bring",
         kept,
         m.rows,
         unreachable_rows.len()

@@ -492,7 +492,7 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
-    html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments left out, by reason</th><th>surface points no column can dose</th></tr>\n");
+    html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments left out, by reason</th><th>surface points no arm stop can dose</th></tr>\n");
     for m in missions {
         // one row per object: its reasons together, its points once
         let mut objects: Vec<&str> = Vec::new();

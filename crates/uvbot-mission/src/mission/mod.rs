@@ -276,9 +276,9 @@ pub struct Mission {
     pub objects: Vec<ObjectVerdict>,
     /// LP status, or `fixed` for the Towerbot.
     pub status: String,
-    /// Points no column can dose to target.
+    /// Points the arm's segments and stops cannot dose to target.
     pub unreachable_points: usize,
-    /// Points no column can dose to target, per object id (objects with any).
+    /// Points the arm's segments and stops cannot dose to target, per object id (objects with any).
     pub unreachable_by_object: Vec<(String, usize)>,
     /// What the arm's sweep leaves out, per object: `(object id, reason,
     /// segments)`.
@@ -431,7 +431,7 @@ pub enum CardWhy {
         /// Stops missed in the mission.
         missed: usize,
     },
-    /// The surface under the card is one no column can dose to its target:
+    /// The surface under the card is one the arm's stops cannot dose to its target:
     /// the arm's sweep of the object leaves it out (the object's unswept
     /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do
     /// not make up for it.

@@ -1,0 +1,67 @@
+//! Stops where only the back lamps work (issue 11): offered beside the
+//! arm's stops, they never lengthen the plan, take on no point the arm's
+//! stops cannot dose, and each one kept is given at least the time it is
+//! worth; on the ward, Armbot-H's plan (hotspots swept) gets shorter.
+#![allow(clippy::unwrap_used)]
+
+use uvbot_mission::{plan_where, ArmObjects, LampStops, PlanSettings, LAMP_STOP_WORTH_S};
+
+#[test]
+fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
+    let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
+    scene.points_per_m2 = 100.0;
+    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let plan_with = |lamp_stops| {
+        let s = PlanSettings {
+            arm_objects: ArmObjects::Hotspots,
+            lamp_stops,
+            ..Default::default()
+        };
+        plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap()
+    };
+    let (off, on) = (plan_with(LampStops::Off), plan_with(LampStops::Offered));
+    let lamp_only: Vec<usize> = (0..on.arm.stops.len())
+        .filter(|&k| on.arm.stops[k].object.is_none())
+        .collect();
+    assert!(off.arm.stops.iter().all(|s| s.object.is_some()));
+    assert!(!lamp_only.is_empty(), "no lamp-only stop kept");
+    // the arm's stops are the same, in the same order, lamp-only ones after
+    assert_eq!(&on.arm.stops[..off.arm.stops.len()], &off.arm.stops[..]);
+    // each kept one is worth its drive
+    for (c, col) in on.columns.iter().enumerate() {
+        if let uvbot_mission::Column::Stop(k) = *col {
+            if lamp_only.contains(&k) {
+                assert!(
+                    on.solution.dwell_s[c] >= LAMP_STOP_WORTH_S,
+                    "{}",
+                    on.solution.dwell_s[c]
+                );
+            }
+        }
+    }
+    // the same points are taken on (up to entries dropped below 1e-3 of a
+    // row's largest, which the lamp-only columns can change)
+    let a: std::collections::BTreeSet<_> = off.solution.unreachable_rows.iter().collect();
+    let b: std::collections::BTreeSet<_> = on.solution.unreachable_rows.iter().collect();
+    let differ = a.symmetric_difference(&b).count();
+    assert!(
+        differ * 200 <= a.len().max(1) + 200,
+        "{differ} rows differ of {}",
+        a.len()
+    );
+    // every point taken on meets its target, on the plan's own matrix
+    let dose = on.matrix.mul(&on.solution.dwell_s);
+    for (i, d) in dose.iter().enumerate() {
+        if !b.contains(&i) {
+            assert!(*d >= on.target_j_per_m2[i] * (1.0 - 1e-6), "row {i}: {d}");
+        }
+    }
+    // never longer (a superset of columns on the same rows), here shorter
+    let (t_off, t_on) = (off.uv_time_s(), on.uv_time_s());
+    eprintln!(
+        "Armbot-H plan of the ward: {t_off:.0} s without lamp-only stops, {t_on:.0} s with {}",
+        lamp_only.len()
+    );
+    assert!(t_on <= t_off * (1.0 + 1e-3), "{t_on} > {t_off}");
+    assert!(t_on < 0.95 * t_off, "{t_on} vs {t_off}");
+}
