@@ -254,22 +254,21 @@ pub fn plan_where(
         .collect();
     progress.stage("planning sweeps and stops", targets.len() as u64);
     let kinematics = uvbot_arm::Arm::for_robot(robot)?;
-    let arm = uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible);
+    let mut arm = uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible);
     progress.finish();
     timings.sweeps_s = t.elapsed().as_secs_f64();
 
     let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
     let back = back_tubes(robot);
-    let mut arm = arm;
     if !back.is_empty() && settings.lamp_stops == LampStops::Offered {
         let extra = lamp_stops::candidates(scene, &arm, admissible);
         arm.stops.extend(extra);
     }
-    let mut layout = columns_of(scene, &arm, &head, &back);
+    let layout = columns_of(scene, &arm, &head, &back);
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
-    let (mut matrix, matrix_stats) = DoseMatrix::assemble(
+    let (matrix, matrix_stats) = DoseMatrix::assemble(
         &points.positions(),
         &points.normals(),
         &layout.emitters,
@@ -283,12 +282,54 @@ pub fn plan_where(
     let t = Instant::now();
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
-    let observe = |e: &uvbot_optimize::LpEvent| {
-        if let uvbot_optimize::LpEvent::Iteration { .. } = e {
-            progress.inc(1);
-        }
-    };
-    let target_j_per_m2: Vec<f64> = match settings.dosing {
+    let target_j_per_m2 = point_targets(scene, &points, settings.dosing);
+    let (solution, matrix, layout, arm) = solve_dwell(
+        scene,
+        settings,
+        &target_j_per_m2,
+        matrix,
+        layout,
+        arm,
+        progress,
+    )?;
+    progress.finish();
+    timings.lp_s = t.elapsed().as_secs_f64();
+
+    let point_dose_j_per_m2 = matrix.mul(&solution.dwell_s);
+    let card_dose_j_per_m2 =
+        card_doses(scene, &layout.emitters, &solution.dwell_s, &settings.dose)?;
+
+    let lamp_stops::Layout {
+        columns,
+        emitters,
+        lower_bound_s,
+        upper_bound_s,
+        cost,
+        couplings,
+    } = layout;
+    Ok(Plan {
+        points,
+        arm,
+        emitters,
+        columns,
+        lower_bound_s,
+        upper_bound_s,
+        target_j_per_m2,
+        cost,
+        couplings,
+        matrix,
+        matrix_stats,
+        solution,
+        point_dose_j_per_m2,
+        card_dose_j_per_m2,
+        timings,
+    })
+}
+
+/// Each point's dose target, J/m²: its own (tiered), or the hotspot
+/// target on every target point (uniform).
+fn point_targets(scene: &Scene, points: &SurfacePoints, dosing: Dosing) -> Vec<f64> {
+    match dosing {
         Dosing::Tiered => points.points.iter().map(|p| p.target_j_per_m2).collect(),
         Dosing::Uniform => points
             .points
@@ -301,13 +342,33 @@ pub fn plan_where(
                 }
             })
             .collect(),
+    }
+}
+
+/// Solves the dwell-time LP; then drops the lamp-only stops it gives too
+/// little to be worth the drive ([`lamp_stops`]) and solves it again on the
+/// rest. The rows only lamp-only stops could dose are not taken on: they
+/// join the unreachable rows.
+fn solve_dwell(
+    scene: &Scene,
+    settings: &PlanSettings,
+    target_j_per_m2: &[f64],
+    mut matrix: DoseMatrix,
+    mut layout: lamp_stops::Layout,
+    mut arm: ArmPlan,
+    progress: &dyn Progress,
+) -> Result<(DwellSolution, DoseMatrix, lamp_stops::Layout, ArmPlan), MissionError> {
+    let observe = |e: &uvbot_optimize::LpEvent| {
+        if let uvbot_optimize::LpEvent::Iteration { .. } = e {
+            progress.inc(1);
+        }
     };
     // lamp-only stops shorten the work on what the arm's stops can dose;
     // they do not take on points only they reach (a rail dosed from
     // across the room by the back lamps alone takes hours): those stay
     // unreachable, as without them
-    let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, &target_j_per_m2);
-    let mut lp_target = target_j_per_m2.clone();
+    let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, target_j_per_m2);
+    let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
         lp_target[i] = 0.0;
     }
@@ -356,38 +417,7 @@ pub fn plan_where(
         solution.unreachable_rows.sort_unstable();
         solution.unreachable_rows.dedup();
     }
-    progress.finish();
-    timings.lp_s = t.elapsed().as_secs_f64();
-
-    let point_dose_j_per_m2 = matrix.mul(&solution.dwell_s);
-    let card_dose_j_per_m2 =
-        card_doses(scene, &layout.emitters, &solution.dwell_s, &settings.dose)?;
-
-    let lamp_stops::Layout {
-        columns,
-        emitters,
-        lower_bound_s,
-        upper_bound_s,
-        cost,
-        couplings,
-    } = layout;
-    Ok(Plan {
-        points,
-        arm,
-        emitters,
-        columns,
-        lower_bound_s,
-        upper_bound_s,
-        target_j_per_m2,
-        cost,
-        couplings,
-        matrix,
-        matrix_stats,
-        solution,
-        point_dose_j_per_m2,
-        card_dose_j_per_m2,
-        timings,
-    })
+    Ok((solution, matrix, layout, arm))
 }
 
 /// The LP's columns: one per arm segment (the head's tubes moving along
