@@ -3,6 +3,7 @@
 //! segment without changing IK branch.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
@@ -11,6 +12,20 @@ use uvbot_kinematics::{Chain, Facing, IkSettings, ReachMap, ReachSettings};
 use uvbot_scene::Robot;
 
 use crate::BasePose;
+
+/// [`Arm::is_clear`] calls and the time spent in them (over all threads),
+/// since the process started: the collision check's share of a plan.
+static CLEAR_CHECKS: AtomicU64 = AtomicU64::new(0);
+static CLEAR_NANOS: AtomicU64 = AtomicU64::new(0);
+
+/// How many arm collision checks ([`Arm::is_clear`]) ran so far in this
+/// process, and their summed time over all threads, s.
+pub fn collision_checks() -> (u64, f64) {
+    (
+        CLEAR_CHECKS.load(Ordering::Relaxed),
+        CLEAR_NANOS.load(Ordering::Relaxed) as f64 * 1e-9,
+    )
+}
 
 /// Step of the joint-space check along a segment, m.
 pub const FOLLOW_STEP_M: f64 = 0.02;
@@ -284,6 +299,20 @@ impl Arm {
     /// [`uvbot_scene::Scene::capsule_is_clear`]) and of the chassis (the
     /// links beyond the shoulder, against the chassis box).
     pub fn is_clear(
+        &self,
+        scene: &uvbot_scene::Scene,
+        world_from_base: &Isometry3,
+        pose: &BasePose,
+        q: &[f64; 6],
+    ) -> bool {
+        let started = std::time::Instant::now();
+        let clear = self.is_clear_untimed(scene, world_from_base, pose, q);
+        CLEAR_CHECKS.fetch_add(1, Ordering::Relaxed);
+        CLEAR_NANOS.fetch_add(started.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        clear
+    }
+
+    fn is_clear_untimed(
         &self,
         scene: &uvbot_scene::Scene,
         world_from_base: &Isometry3,

@@ -52,9 +52,12 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             uvbot_scene::synth::meshed_builtin("patient-ward", &dir, &settings)
                 .map_err(anyhow::Error::msg)?;
         let _ = std::fs::remove_dir_all(&dir);
+        let (checks0, check_s0) = uvbot_arm::joints::collision_checks();
         let t = Instant::now();
         let plan = uvbot_mission::plan(&scene, &PlanSettings::default(), progress)?;
         let total = t.elapsed().as_secs_f64();
+        let (checks1, check_s1) = uvbot_arm::joints::collision_checks();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
         // one clearance query: random points within 30 cm of the objects
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let probes: Vec<uvbot_core::Point3> = (0..20_000)
@@ -92,7 +95,8 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
         println!(
             "mesh ward, {triangles:>6} triangles, {:>5} points, {:>4} segments: plan {total:.1} s \
              (sampling {:.2}, sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1}); clearance query {query_us:.2} µs ({clear} of {} probes clear); \
-             link capsule query {capsule_us:.2} µs ({links_clear} of {} clear)",
+             link capsule query {capsule_us:.2} µs ({links_clear} of {} clear); \
+             arm collision checks {} in {:.1} s over all threads, {:.0} % of the sweeps stage's {:.1} s × {threads} threads",
             plan.points.points.len(),
             plan.arm.segments.len(),
             tm.sampling_s,
@@ -101,6 +105,10 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             tm.lp_s,
             probes.len(),
             links.len(),
+            checks1 - checks0,
+            check_s1 - check_s0,
+            100.0 * (check_s1 - check_s0) / (tm.sweeps_s * threads),
+            tm.sweeps_s,
         );
     }
     // against sampled points and against objects, at the smallest mesh
