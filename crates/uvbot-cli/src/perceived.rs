@@ -152,7 +152,8 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
     }
     println!("(scored on the truth: its surfaces, cards and shadows; the perceived scene's only targets are its hotspot clouds; UV time without driving)");
     let json = serde_json::json!({
-        "survey": { "frames": c.frames, "seconds": survey_s, "camera": survey_settings.camera, "detector": survey_settings.detector },
+        // no wall times in files: the same seed writes the same bytes
+        "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector },
         "check": c,
         "placement": pl,
         "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),

@@ -252,3 +252,51 @@ fn a_room_given_as_one_scanned_mesh_plans_and_says_what_was_derived() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn compare_with_perceive_surveys_reconstructs_plans_and_scores_on_the_truth() {
+    // the simulated loop end to end, as a user runs it (issue 13, item 6)
+    let dir = tempdir("perceive");
+    let (code, out, err) = uvbot(&[
+        "compare",
+        "clinic-room",
+        "--perceive",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("perception (simulated survey"), "{out}");
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("perception.json")).unwrap()).unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let check = &j["check"];
+    assert!(f(&check["cloud_error_median_m"]) < 0.01, "{check}");
+    assert!(f(&check["cloud_error_p95_m"]) < 0.05, "{check}");
+    assert!(f(&check["hotspot_area_reconstructed"]) > 0.6, "{check}");
+    assert_eq!(check["missed"].as_array().unwrap().len(), 0, "{check}");
+    let pl = &j["placement"];
+    assert_eq!(pl["by_depth"], pl["detections"], "{pl}");
+    // planned on what was perceived, scored on the truth: every hotspot card
+    let rows = j["on_truth"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["planned_on"], "perception");
+    let hcr = rows[1]["hcr"].as_array().unwrap();
+    assert_eq!(hcr[0], hcr[1], "{}", rows[1]);
+    assert!(f(&rows[1]["uv_time_s"]) > 0.0);
+    assert!(!j.to_string().contains("seconds"), "a wall time in a file");
+    // what was perceived is a scene that loads, of cloud objects, and an
+    // octree in OctoMap's format
+    let perceived = dir.join("perceived");
+    let scene = uvbot_scene::load_scene(&perceived.join("scene.toml")).unwrap();
+    assert!(!scene.objects.is_empty());
+    assert!(scene
+        .objects
+        .iter()
+        .filter(|o| o.hotspot)
+        .all(|o| matches!(o.shape, uvbot_scene::Shape::Cloud { .. })));
+    let bt = std::fs::read(perceived.join("octree.bt")).unwrap();
+    assert!(bt.starts_with(b"# Octomap OcTree binary file"));
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.contains("id=\"perception\""));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
