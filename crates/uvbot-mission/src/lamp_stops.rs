@@ -16,7 +16,7 @@ use uvbot_scene::Scene;
 use crate::Column;
 
 /// Spacing of the candidates' lattice, m.
-pub const LAMP_STOP_GRID_M: f64 = 0.2;
+pub const LAMP_STOP_GRID_M: f64 = 0.5;
 /// Headings per candidate position.
 pub const LAMP_STOP_HEADINGS: usize = 4;
 /// Least lamp time a lamp-only stop must be given to be kept, s: about

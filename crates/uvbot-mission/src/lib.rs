@@ -268,7 +268,7 @@ pub fn plan_where(
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
-    let (matrix, matrix_stats) = DoseMatrix::assemble(
+    let (matrix, mut matrix_stats) = DoseMatrix::assemble(
         &points.positions(),
         &points.normals(),
         &layout.emitters,
@@ -283,7 +283,8 @@ pub fn plan_where(
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
     let target_j_per_m2 = point_targets(scene, &points, settings.dosing);
-    let (solution, matrix, layout, arm) = solve_dwell(
+    let mut columns_before = layout.columns.len();
+    let (mut solution, mut matrix, mut layout, mut arm) = solve_dwell(
         scene,
         settings,
         &target_j_per_m2,
@@ -292,6 +293,31 @@ pub fn plan_where(
         arm,
         progress,
     )?;
+    // columns dropped from the matrix leave entries cut against the larger
+    // matrix's row maxima: assemble the kept columns' matrix afresh and
+    // solve on it, so that every entry left out is under the drop
+    // threshold of the plan's own matrix
+    while layout.columns.len() < columns_before {
+        columns_before = layout.columns.len();
+        let (fresh, stats) = DoseMatrix::assemble(
+            &points.positions(),
+            &points.normals(),
+            &layout.emitters,
+            scene,
+            &settings.dose,
+            &|_| {},
+        )?;
+        matrix_stats = stats;
+        (solution, matrix, layout, arm) = solve_dwell(
+            scene,
+            settings,
+            &target_j_per_m2,
+            fresh,
+            layout,
+            arm,
+            progress,
+        )?;
+    }
     progress.finish();
     timings.lp_s = t.elapsed().as_secs_f64();
 

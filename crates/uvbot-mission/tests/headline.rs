@@ -81,18 +81,16 @@ fn clinic_room_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 82.8,
-                // 23 225 s before issue 14; 25 045 s with its exact turning
-                // and capsules; 23 223 s with lamp-only stops (issue 11)
-                et_s: 23223.0,
+                hot_area_pct: 83.0,
+                // 23 225 s before issue 14's exact turning and capsules
+                et_s: 25045.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 78.8,
-                // 13 145 s before lamp-only stops (issue 11)
-                et_s: 11851.0,
+                hot_area_pct: 79.3,
+                et_s: 13145.0,
             },
         ],
         40.0,
@@ -122,8 +120,8 @@ fn patient_ward_headline_figures() {
                 // bed's corridor moved out), → 28 939 s when the links
                 // were checked as exact capsules (more segments reached,
                 // from more stops, whose back lamps stand closer); issue
-                // 11: 26 911 s with lamp-only stops
-                et_s: 26911.0,
+                // 11: 28 313 s with lamp-only stops
+                et_s: 28313.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -131,11 +129,11 @@ fn patient_ward_headline_figures() {
                 ocr_pct: 100.0,
                 hot_area_pct: 81.7,
                 // 22 191 s before lamp-only stops (issue 11)
-                et_s: 14611.0,
+                et_s: 16505.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
-        // more (23.3 %), 45.7 % with lamp-only stops
-        40.0,
+        // more (23.3 %), 41.7 % with lamp-only stops
+        38.0,
     );
 }
