@@ -10,6 +10,7 @@
 //! Units: SI inside; mJ/cm² only in [`output`].
 #![warn(missing_docs)]
 
+mod dwell;
 mod lamp_stops;
 pub mod mission;
 pub mod output;
@@ -264,7 +265,7 @@ pub fn plan_where(
         let extra = lamp_stops::candidates(scene, &arm, admissible);
         arm.stops.extend(extra);
     }
-    let layout = columns_of(scene, &arm, &head, &back);
+    let layout = dwell::columns_of(scene, &arm, &head, &back);
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
@@ -282,9 +283,9 @@ pub fn plan_where(
     let t = Instant::now();
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
-    let target_j_per_m2 = point_targets(scene, &points, settings.dosing);
+    let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
     let mut columns_before = layout.columns.len();
-    let (mut solution, mut matrix, mut layout, mut arm) = solve_dwell(
+    let (mut solution, mut matrix, mut layout, mut arm) = dwell::solve_dwell(
         scene,
         settings,
         &target_j_per_m2,
@@ -308,7 +309,7 @@ pub fn plan_where(
             &|_| {},
         )?;
         matrix_stats = stats;
-        (solution, matrix, layout, arm) = solve_dwell(
+        (solution, matrix, layout, arm) = dwell::solve_dwell(
             scene,
             settings,
             &target_j_per_m2,
@@ -350,161 +351,6 @@ pub fn plan_where(
         card_dose_j_per_m2,
         timings,
     })
-}
-
-/// Each point's dose target, J/m²: its own (tiered), or the hotspot
-/// target on every target point (uniform).
-fn point_targets(scene: &Scene, points: &SurfacePoints, dosing: Dosing) -> Vec<f64> {
-    match dosing {
-        Dosing::Tiered => points.points.iter().map(|p| p.target_j_per_m2).collect(),
-        Dosing::Uniform => points
-            .points
-            .iter()
-            .map(|p| {
-                if p.target_j_per_m2 > 0.0 {
-                    scene.standards.hotspot_target_j_per_m2
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
-    }
-}
-
-/// Solves the dwell-time LP; then drops the lamp-only stops it gives too
-/// little to be worth the drive ([`lamp_stops`]) and solves it again on the
-/// rest. The rows only lamp-only stops could dose are not taken on: they
-/// join the unreachable rows.
-fn solve_dwell(
-    scene: &Scene,
-    settings: &PlanSettings,
-    target_j_per_m2: &[f64],
-    mut matrix: DoseMatrix,
-    mut layout: lamp_stops::Layout,
-    mut arm: ArmPlan,
-    progress: &dyn Progress,
-) -> Result<(DwellSolution, DoseMatrix, lamp_stops::Layout, ArmPlan), MissionError> {
-    let observe = |e: &uvbot_optimize::LpEvent| {
-        if let uvbot_optimize::LpEvent::Iteration { .. } = e {
-            progress.inc(1);
-        }
-    };
-    // lamp-only stops shorten the work on what the arm's stops can dose;
-    // they do not take on points only they reach (a rail dosed from
-    // across the room by the back lamps alone takes hours): those stay
-    // unreachable, as without them
-    let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, target_j_per_m2);
-    let mut lp_target = target_j_per_m2.to_vec();
-    for &i in &not_taken {
-        lp_target[i] = 0.0;
-    }
-    let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan| {
-        let problem = DwellProblem {
-            matrix,
-            target_j_per_m2: &lp_target,
-            lower_bound_s: &l.lower_bound_s,
-            upper_bound_s: &l.upper_bound_s,
-            cost: &l.cost,
-            couplings: &l.couplings,
-        };
-        match settings.dosing {
-            Dosing::Tiered => Ok(uvbot_optimize::solve_observed(
-                &problem,
-                &settings.lp,
-                &observe,
-            )?),
-            Dosing::Uniform => {
-                let groups: Vec<(usize, f64)> = l
-                    .columns
-                    .iter()
-                    .map(|c| match *c {
-                        Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
-                        Column::Stop(k) => (scene.objects.len() + k, 1.0),
-                    })
-                    .collect();
-                solve_grouped(&problem, &groups, &settings.lp, &observe)
-            }
-        }
-    };
-    let mut solution = solve(&matrix, &layout, &arm)?;
-    // lamp-only stops the LP gives too little to be worth the drive are
-    // dropped, and the rest solved again
-    for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
-        let Some((keep, stops)) = lamp_stops::drop_weak(&arm, &layout, &solution.dwell_s) else {
-            break;
-        };
-        matrix = matrix.select_columns(&keep);
-        layout = layout.select(&keep, &stops);
-        arm.stops = stops.iter().map(|&k| arm.stops[k]).collect();
-        solution = solve(&matrix, &layout, &arm)?;
-    }
-    if !not_taken.is_empty() {
-        solution.unreachable_rows.extend(not_taken);
-        solution.unreachable_rows.sort_unstable();
-        solution.unreachable_rows.dedup();
-    }
-    Ok((solution, matrix, layout, arm))
-}
-
-/// The LP's columns: one per arm segment (the head's tubes moving along
-/// it), then, with back lamps, one per stop (its whole time: the lamps
-/// burn throughout, the arm's sweeps there fit inside it, and at most
-/// `max_stop_dwell_s` more of the lamps alone).
-fn columns_of(
-    scene: &Scene,
-    arm: &ArmPlan,
-    head: &[uvbot_dose::Tube],
-    back: &[uvbot_dose::Tube],
-) -> lamp_stops::Layout {
-    let robot = &scene.robot;
-    let mut l = lamp_stops::Layout::default();
-    for (k, s) in arm.segments.iter().enumerate() {
-        l.emitters.push(Emitter {
-            tubes_in_body: head.to_vec(),
-            world_from_body_start: s.start,
-            world_from_body_end: s.end,
-        });
-        l.columns.push(Column::Segment(k));
-        // the head-speed cap and the joint speed limits are lower bounds on
-        // the dwell, not clamps afterwards
-        let lb = scene
-            .standards
-            .min_segment_dwell_s
-            .max(s.length_m() / robot.max_head_speed_m_per_s)
-            .max(s.joints.min_dwell_s);
-        l.lower_bound_s.push(lb);
-        l.upper_bound_s
-            .push(scene.standards.max_segment_dwell_s.max(lb));
-    }
-    if back.is_empty() {
-        return l;
-    }
-    l.cost = vec![SWEEP_COST; l.columns.len()];
-    for (k, s) in arm.stops.iter().enumerate() {
-        let parts: Vec<(usize, f64)> = arm
-            .segments
-            .iter()
-            .enumerate()
-            .filter(|(_, seg)| seg.stop == k)
-            .map(|(j, _)| (j, 1.0))
-            .collect();
-        let lb: f64 = parts.iter().map(|&(j, _)| l.lower_bound_s[j]).sum();
-        let ub: f64 = parts.iter().map(|&(j, _)| l.upper_bound_s[j]).sum();
-        l.couplings.push(uvbot_optimize::Coupling {
-            total: l.columns.len(),
-            parts,
-            cap_s: Some(scene.standards.max_stop_dwell_s),
-        });
-        l.emitters.push(Emitter::standing(
-            back.to_vec(),
-            s.pose.world_from_chassis(),
-        ));
-        l.columns.push(Column::Stop(k));
-        l.cost.push(1.0);
-        l.lower_bound_s.push(lb);
-        l.upper_bound_s.push(ub + scene.standards.max_stop_dwell_s);
-    }
-    l
 }
 
 /// Solves the LP with the columns tied in groups: column `j` dwells
