@@ -250,21 +250,26 @@ fn run_compare(
         );
     }
     let scene = load(scene_name, opts)?;
+    let settings = mission_settings(opts, loc);
+    let bars = Bars::new(opts.quiet);
+    uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
+    compare::run(&scene, map, &settings, out, &bars)?;
+    Ok(())
+}
+
+/// A mission's settings from the plan and localization options.
+fn mission_settings(opts: &PlanOpts, loc: &LocOpts) -> uvbot_mission::mission::MissionSettings {
     let localization = (!loc.no_localization).then(|| {
         let mut l = uvbot_localize::OnboardSettings::default();
         l.dead_reckoning.odometry_noise = loc.odometry_noise;
         l
     });
-    let settings = uvbot_mission::mission::MissionSettings {
+    uvbot_mission::mission::MissionSettings {
         plan: settings(opts),
         localization,
         localization_seed: loc.localization_seed,
         ..Default::default()
-    };
-    let bars = Bars::new(opts.quiet);
-    uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
-    compare::run(&scene, map, &settings, out, &bars)?;
-    Ok(())
+    }
 }
 
 /// What the sampler left out or turned, per object, when anything.
@@ -492,7 +497,12 @@ fn main() -> std::process::ExitCode {
                 return Ok(());
             }
             let scene = load(&scene, &opts)?;
-            perceived::run(&scene, &settings(&opts), &output, &Bars::new(opts.quiet))
+            perceived::run(
+                &scene,
+                &mission_settings(&opts, &loc),
+                &output,
+                &Bars::new(opts.quiet),
+            )
         }),
         Command::Demo { output, opts, loc } => uvbot_core::check_output_dir(&output)
             .map_err(anyhow::Error::msg)

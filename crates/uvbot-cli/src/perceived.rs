@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use uvbot_core::{dose_mj_per_cm2, format_duration};
+use uvbot_mission::mission::{execute, Execution, MissionSettings, Room};
 use uvbot_mission::{card_doses, plan_where, Plan, PlanSettings, Progress};
 use uvbot_perception::perceive::PerceiveSettings;
 use uvbot_perception::sim::{check, survey, survey_poses, SurveySettings};
@@ -20,12 +21,20 @@ struct OnTruth {
     hotspot_area_at_25: f64,
     other_area_at_5: f64,
     uv_time_s: f64,
+    /// The tour driven in the true room: legs reached, of all.
+    legs: [usize; 2],
+    drive_time_s: f64,
+    execution_time_s: f64,
+    /// Hotspot cards at the HCR threshold at the true poses (localization on).
+    hcr_true_pose: Option<[usize; 2]>,
 }
 
+/// The plan's light on the truth, as carried out (`ex`: stops not reached are not lit).
 fn score(
     truth: &Scene,
     points: &uvbot_surface::SurfacePoints,
     plan: &Plan,
+    ex: &Execution,
     s: &PlanSettings,
     planned_on: &'static str,
 ) -> Result<OnTruth> {
@@ -33,7 +42,7 @@ fn score(
         truth.standards.hcr_threshold_j_per_m2,
         truth.standards.ocr_threshold_j_per_m2,
     );
-    let cards = card_doses(truth, &plan.emitters, &plan.solution.dwell_s, &s.dose)?;
+    let cards = card_doses(truth, &plan.emitters, &ex.dwell_s, &s.dose)?;
     let hot: Vec<f64> = truth
         .cards
         .iter()
@@ -53,7 +62,7 @@ fn score(
         &settings,
         &|_| {},
     )?;
-    let dose = m.mul(&plan.solution.dwell_s);
+    let dose = m.mul(&ex.dwell_s);
     let share = |hotspot: bool, thr: f64| {
         let (mut a, mut ok) = (0.0, 0.0);
         for (p, d) in points.points.iter().zip(&dose) {
@@ -76,18 +85,32 @@ fn score(
         ocr: [cards.iter().filter(|d| **d >= ocr_t).count(), cards.len()],
         hotspot_area_at_25: share(true, hcr_t),
         other_area_at_5: share(false, ocr_t),
-        uv_time_s: plan.solution.total_s,
+        uv_time_s: ex.time.arm_sweeping_s + ex.time.lamps_alone_s,
+        legs: [ex.legs_reached(), ex.legs.len()],
+        drive_time_s: ex.time.driving_s,
+        execution_time_s: ex.execution_time_s,
+        hcr_true_pose: ex
+            .truth
+            .as_ref()
+            .map(|t| [t.coverage.hotspot_cards_ok, t.coverage.hotspot_cards]),
     })
 }
 
+/// A plan on `scene`'s own map (belief: for the perceived scene, the map perception made).
 fn plan_on(scene: &Scene, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
-    let room = uvbot_mission::mission::Room::new(scene)?;
+    let room = Room::new(scene)?;
     Ok(plan_where(scene, s, &|p| room.admissible(p), progress)?)
 }
 
 /// Runs the comparison and writes `OUT/perceived/` (perception's files and scene) and
 /// `OUT/perception.json`.
-pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress) -> Result<()> {
+pub fn run(
+    truth: &Scene,
+    settings: &MissionSettings,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<()> {
+    let s = &settings.plan;
     let survey_settings = SurveySettings::default();
     let poses = survey_poses(truth, &survey_settings);
     progress.stage("surveying in simulation, frames", poses.len() as u64);
@@ -109,10 +132,13 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
     let pl = &sv.placement;
     let on_perceived = plan_on(&perceived, s, progress)?;
     let on_truth = plan_on(truth, s, progress)?;
-    let rows = [
-        score(truth, &truth_points, &on_truth, s, "truth")?,
-        score(truth, &truth_points, &on_perceived, s, "perception")?,
-    ];
+    // both plans carried out in the true room
+    let room = Room::new(truth)?;
+    let mut rows = Vec::new();
+    for (plan, on) in [(&on_truth, "truth"), (&on_perceived, "perception")] {
+        let ex = execute(truth, &room, plan, &truth_points, settings, progress)?;
+        rows.push(score(truth, &truth_points, plan, &ex, s, on)?);
+    }
     println!(
         "perception (simulated survey: {} frames of the D435 model, {:.0} s): cloud error median {:.1} mm, p95 {:.1} mm; \
          hotspot area reconstructed {:.1} %; missed: {}; invented: {}",
@@ -136,21 +162,38 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
         100.0 * pl.lidar_error_p95_m
     );
     println!(
-        "{:<12} {:>7} {:>7} {:>14} {:>12} {:>12}",
-        "planned on", "HCR", "OCR", "hot area ≥25", "other ≥5", "UV time"
+        "{:<12} {:>7} {:>7} {:>14} {:>12} {:>12} {:>12} {:>12} {:>7} {:>9}",
+        "planned on",
+        "HCR",
+        "OCR",
+        "hot area ≥25",
+        "other ≥5",
+        "UV time",
+        "drive",
+        "ET",
+        "legs",
+        "HCR true"
     );
     for r in &rows {
         println!(
-            "{:<12} {:>7} {:>7} {:>13.1} % {:>10.1} % {:>12}",
+            "{:<12} {:>7} {:>7} {:>13.1} % {:>10.1} % {:>12} {:>12} {:>12} {:>7} {:>9}",
             r.planned_on,
             format!("{}/{}", r.hcr[0], r.hcr[1]),
             format!("{}/{}", r.ocr[0], r.ocr[1]),
             100.0 * r.hotspot_area_at_25,
             100.0 * r.other_area_at_5,
-            format_duration(r.uv_time_s)
+            format_duration(r.uv_time_s),
+            format_duration(r.drive_time_s),
+            format_duration(r.execution_time_s),
+            format!("{}/{}", r.legs[0], r.legs[1]),
+            r.hcr_true_pose
+                .map_or("—".into(), |[a, b]| format!("{a}/{b}"))
         );
     }
-    println!("(scored on the truth: its surfaces, cards and shadows; the perceived scene's only targets are its hotspot clouds; UV time without driving)");
+    println!(
+        "(scored on the truth: its surfaces, cards and shadows; the perceived scene's only targets are its hotspot clouds; \
+         each tour driven in the true room, stops not reached not lit; \"HCR true\" at the true poses)"
+    );
     let json = serde_json::json!({
         // no wall times in files: the same seed writes the same bytes
         "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector },
@@ -179,6 +222,9 @@ pub fn run(truth: &Scene, s: &PlanSettings, out: &Path, progress: &dyn Progress)
                 hotspot_area: r.hotspot_area_at_25,
                 other_area: r.other_area_at_5,
                 uv_time_s: r.uv_time_s,
+                legs: r.legs,
+                execution_time_s: r.execution_time_s,
+                hcr_true_pose: r.hcr_true_pose,
             })
             .collect(),
     };

@@ -283,6 +283,21 @@ fn compare_with_perceive_surveys_reconstructs_plans_and_scores_on_the_truth() {
     let hcr = rows[1]["hcr"].as_array().unwrap();
     assert_eq!(hcr[0], hcr[1], "{}", rows[1]);
     assert!(f(&rows[1]["uv_time_s"]) > 0.0);
+    // both tours driven in the true room: every leg reached here, and ET is
+    // the UV time, the driving and the arm's transit
+    for r in rows {
+        let legs = r["legs"].as_array().unwrap();
+        assert!(legs[1].as_u64().unwrap() > 2, "{r}");
+        assert_eq!(legs[0], legs[1], "{r}");
+        let (uv, drive, et) = (
+            f(&r["uv_time_s"]),
+            f(&r["drive_time_s"]),
+            f(&r["execution_time_s"]),
+        );
+        assert!(drive > 0.0 && et > uv + drive, "{r}");
+        assert!(et < 1.2 * (uv + drive), "{r}");
+        assert!(r["hcr_true_pose"].is_array(), "{r}");
+    }
     assert!(!j.to_string().contains("seconds"), "a wall time in a file");
     // what was perceived is a scene that loads, of cloud objects, and an
     // octree in OctoMap's format

@@ -104,3 +104,46 @@ fn every_leg_of_both_arm_robots_is_driven_in_the_corridor_room() {
         );
     }
 }
+
+#[test]
+fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
+    // `execute` takes a plan as given (in `compare --perceive`, one made on
+    // the perceived scene) and drives, lights and scores it on the truth.
+    // Given the plan a mission makes, it must be that mission, figure for
+    // figure: the same tour, ET, cards and cards at the true poses
+    use uvbot_mission::mission::{self, MissionSettings, RobotKind};
+    let src = format!("{SCENE}{RAIL}");
+    let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
+    let room = mission::Room::new(&scene).unwrap();
+    let mut settings = MissionSettings::default();
+    settings.plan.arm_objects = uvbot_mission::ArmObjects::Hotspots;
+    settings.plan.dosing = uvbot_mission::Dosing::Tiered;
+    let m = mission::run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
+    let plan =
+        uvbot_mission::plan_where(&scene, &settings.plan, &|p| room.admissible(p), &()).unwrap();
+    let ex = mission::execute(&scene, &room, &plan, &plan.points, &settings, &()).unwrap();
+    assert_eq!(ex.legs.len(), m.legs.len());
+    assert_eq!(ex.legs_reached(), m.legs_reached());
+    assert_eq!(ex.missed_stops, m.missed_stops);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    assert!(
+        close(ex.execution_time_s, m.execution_time_s),
+        "{} against {}",
+        ex.execution_time_s,
+        m.execution_time_s
+    );
+    assert!(close(ex.time.driving_s, m.drive_time_s));
+    assert!(close(ex.time.arm_transit_s, m.arm_transit_s));
+    assert!(close(
+        ex.time.arm_sweeping_s + ex.time.lamps_alone_s,
+        m.uv_time_s
+    ));
+    let (a, b) = (ex.truth.as_ref().unwrap(), m.truth.as_ref().unwrap());
+    assert_eq!(a.card_dose_j_per_m2.len(), b.card_dose_j_per_m2.len());
+    for (x, y) in a.card_dose_j_per_m2.iter().zip(&b.card_dose_j_per_m2) {
+        assert!(close(*x, *y), "{x} against {y}");
+    }
+    assert_eq!(a.stop_error_m, b.stop_error_m);
+    assert!(close(a.margin, b.margin));
+    assert_eq!(ex.cards.hotspot_cards_ok, m.coverage.hotspot_cards_ok);
+}

@@ -19,8 +19,15 @@ pub struct PlanOnTruth {
     pub hotspot_area: f64,
     /// Share of the other true area at ≥ the OCR threshold.
     pub other_area: f64,
-    /// UV time (no driving), s.
+    /// UV time, s.
     pub uv_time_s: f64,
+    /// Its tour driven in the true room: legs reached, of all.
+    pub legs: [usize; 2],
+    /// ET in the true room (UV, driving, arm transit), s.
+    pub execution_time_s: f64,
+    /// Hotspot cards at ≥ the HCR threshold at the true poses, with
+    /// localization simulated.
+    pub hcr_true_pose: Option<[usize; 2]>,
 }
 
 /// The section's figures.
@@ -76,7 +83,7 @@ pub fn section(f: &PerceptionFigures) -> String {
         "<p>Placing the {} true detections (distance to the object's footprint): by the depth image {} placed, median \
          {:.1} cm, p95 {:.1} cm; by the LiDAR's points in the box (the paper's way) {} placed, median {:.1} cm, p95 \
          {:.1} cm.</p>\n<table>\n<tr><th>planned on</th><th>HCR</th><th>OCR</th><th>hotspot area ≥ 25</th>\
-         <th>other area ≥ 5</th><th>UV time</th></tr>\n",
+         <th>other area ≥ 5</th><th>UV time</th><th>legs reached</th><th>ET</th><th>HCR at the true poses</th></tr>\n",
         f.placed[0],
         f.placed[1],
         100.0 * f.depth_error_m[0],
@@ -88,7 +95,8 @@ pub fn section(f: &PerceptionFigures) -> String {
     for p in &f.plans {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}/{}</td><td>{}/{}</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}/{}</td><td>{}/{}</td><td>{:.1} %</td><td>{:.1} %</td><td>{}</td><td>{}/{}</td>\
+             <td>{}</td><td>{}</td></tr>",
             escape(&p.planned_on),
             p.hcr[0],
             p.hcr[1],
@@ -96,12 +104,18 @@ pub fn section(f: &PerceptionFigures) -> String {
             p.ocr[1],
             100.0 * p.hotspot_area,
             100.0 * p.other_area,
-            uvbot_core::format_duration(p.uv_time_s)
+            uvbot_core::format_duration(p.uv_time_s),
+            p.legs[0],
+            p.legs[1],
+            uvbot_core::format_duration(p.execution_time_s),
+            p.hcr_true_pose
+                .map_or("—".into(), |[a, b]| format!("{a}/{b}"))
         );
     }
     h.push_str(
         "</table>\n<p>Scored on the truth: its surfaces, cards and shadows. The perceived scene's only targets are its \
-         hotspot clouds; UV time without driving.</p>\n</section>\n",
+         hotspot clouds. Each plan's tour is driven on the true room's map (on the robot's estimate, with \
+         localization simulated); stops not reached are not lit. ET is UV time, driving and arm transit.</p>\n</section>\n",
     );
     h
 }
@@ -136,6 +150,9 @@ mod tests {
                 hotspot_area: 0.769,
                 other_area: 0.708,
                 uv_time_s: 18240.0,
+                legs: [17, 18],
+                execution_time_s: 19_500.0,
+                hcr_true_pose: Some([7, 8]),
             }],
         };
         let html = insert("<html><body><h1>x</h1></body></html>", &f);
@@ -149,6 +166,9 @@ mod tests {
             "8/8",
             "14/14",
             "5 h 04 min",
+            "17/18",
+            "5 h 25 min",
+            "7/8",
         ] {
             assert!(html.contains(want), "no {want:?} in {html}");
         }

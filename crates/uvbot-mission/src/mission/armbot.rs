@@ -25,25 +25,15 @@ pub(super) fn run_armbot(
     };
     let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
-    let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
-    let mut true_robot = settings.localization.map(|l| {
-        let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
-    });
-    let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
+    let Carried {
+        stops,
+        true_robot,
+        driven,
+        dwell,
+        at_stop,
+        transit_at,
+    } = carry_out(scene, room, &plan, &kinematics, settings, progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
-    // a stop the robot never reached disinfects nothing: its columns
-    // are off in what is evaluated
-    let mut dwell = plan.solution.dwell_s.clone();
-    for (c, col) in plan.columns.iter().enumerate() {
-        let stop = match *col {
-            crate::Column::Stop(k) => k,
-            crate::Column::Segment(j) => plan.arm.segments[j].stop,
-        };
-        if driven.missed[stop] {
-            dwell[c] = 0.0;
-        }
-    }
     let any_missed = driven.missed.iter().any(|m| *m);
     let (point_dose, card_dose) = if any_missed {
         (
@@ -56,8 +46,6 @@ pub(super) fn run_armbot(
             plan.card_dose_j_per_m2.clone(),
         )
     };
-    let at_stop = lamps_on_per_stop(&plan, &dwell);
-    let transit_at = transit_per_stop(scene, &plan, &kinematics, &driven.missed);
     let transit: f64 = transit_at.iter().sum();
     let mut per_object = vec![0.0; scene.objects.len()];
     for (c, col) in plan.columns.iter().enumerate() {
@@ -78,7 +66,7 @@ pub(super) fn run_armbot(
                 &dwell,
                 &card_dose,
                 (&at_stop, &transit_at),
-                t,
+                (t, &plan.points),
                 settings,
             )?;
             (Some(truth), safety)
@@ -86,14 +74,7 @@ pub(super) fn run_armbot(
         None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
-    // the arm sweeps inside the stops' time; the rest of it the back lamps burn alone
-    let sweeping: f64 = plan
-        .columns
-        .iter()
-        .zip(&dwell)
-        .filter(|(c, _)| matches!(c, crate::Column::Segment(_)))
-        .map(|(_, d)| d)
-        .sum();
+    let sweeping = sweeping_s(&plan, &dwell);
     let r = &scene.robot;
     let head = uvbot_dose::LampSpec {
         length_m: r.head_lamp.length_m,
@@ -188,6 +169,82 @@ pub(super) fn run_armbot(
     })
 }
 
+/// A plan's stops driven to (on the estimate, the true robot beside it,
+/// when localization is on), with each column's dwell as carried out.
+pub(super) struct Carried {
+    /// The planned stop poses.
+    pub(super) stops: Vec<Pose2>,
+    /// The true robot, when localization is simulated.
+    pub(super) true_robot: Option<TrueRobot>,
+    /// The tour as driven.
+    pub(super) driven: super::drive::Driven,
+    /// Each column's dwell, 0 at stops not reached, s.
+    pub(super) dwell: Vec<f64>,
+    /// Lamps-on time per stop, s.
+    pub(super) at_stop: Vec<f64>,
+    /// Arm transit per stop, s.
+    pub(super) transit_at: Vec<f64>,
+}
+
+/// Drives a plan's tour in `room` and lights what was reached.
+pub(super) fn carry_out(
+    scene: &Scene,
+    room: &Room,
+    plan: &crate::Plan,
+    kinematics: &uvbot_arm::Arm,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Carried {
+    let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
+    let mut true_robot = settings.localization.map(|l| {
+        let dt = 1.0 / settings.dwa.control_rate_hz;
+        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
+    });
+    let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
+    // a stop the robot never reached disinfects nothing: its columns
+    // are off in what is evaluated
+    let column_stop = column_stops(plan);
+    let dwell: Vec<f64> = plan
+        .solution
+        .dwell_s
+        .iter()
+        .zip(&column_stop)
+        .map(|(&d, &k)| if driven.missed[k] { 0.0 } else { d })
+        .collect();
+    let at_stop = lamps_on_per_stop(plan, &dwell);
+    let transit_at = transit_per_stop(scene, plan, kinematics, &driven.missed);
+    Carried {
+        stops,
+        true_robot,
+        driven,
+        dwell,
+        at_stop,
+        transit_at,
+    }
+}
+
+/// The stop of each column.
+pub(super) fn column_stops(plan: &crate::Plan) -> Vec<usize> {
+    plan.columns
+        .iter()
+        .map(|c| match *c {
+            crate::Column::Stop(k) => k,
+            crate::Column::Segment(j) => plan.arm.segments[j].stop,
+        })
+        .collect()
+}
+
+/// The arm sweeps inside the stops' time; the rest of it the back lamps
+/// burn alone.
+pub(super) fn sweeping_s(plan: &crate::Plan, dwell: &[f64]) -> f64 {
+    plan.columns
+        .iter()
+        .zip(dwell)
+        .filter(|(c, _)| matches!(c, crate::Column::Segment(_)))
+        .map(|(_, d)| d)
+        .sum()
+}
+
 /// Lamps-on time per stop: the stop column where there is one (the arm
 /// sweeps inside it), else the arm's dwell there.
 fn lamps_on_per_stop(plan: &crate::Plan, dwell: &[f64]) -> Vec<f64> {
@@ -232,10 +289,10 @@ fn transit_per_stop(
     transit_at
 }
 
-/// The mission at the true poses (cards, area, margin) and, with people in
-/// the scene, the interlock's account.
+/// The mission at the true poses (cards, area, margin, on `scene` and its
+/// sampled `points`) and, with people in the scene, the interlock's account.
 #[allow(clippy::too_many_arguments)]
-fn at_the_true_pose(
+pub(super) fn at_the_true_pose(
     scene: &Scene,
     plan: &crate::Plan,
     plan_settings: &PlanSettings,
@@ -244,17 +301,10 @@ fn at_the_true_pose(
     dwell: &[f64],
     card_dose: &[f64],
     (at_stop, transit_at): (&[f64], &[f64]),
-    t: &TrueRobot,
+    (t, points): (&TrueRobot, &uvbot_surface::SurfacePoints),
     settings: &MissionSettings,
 ) -> Result<(TruthOutcome, Option<Safety>), MissionError> {
-    let column_stop: Vec<usize> = plan
-        .columns
-        .iter()
-        .map(|c| match *c {
-            crate::Column::Stop(k) => k,
-            crate::Column::Segment(j) => plan.arm.segments[j].stop,
-        })
-        .collect();
+    let column_stop = column_stops(plan);
     let uv: f64 = at_stop.iter().sum();
     let truth = truth::evaluate(
         scene,
@@ -267,7 +317,7 @@ fn at_the_true_pose(
             uv_s: uv,
             planned_cards: card_dose,
             with_margin: true,
-            points: &plan.points,
+            points,
         },
         &plan_settings.dose,
         t.summary(),

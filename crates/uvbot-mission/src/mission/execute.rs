@@ -1,0 +1,104 @@
+//! A plan carried out in the true room. The plan may have been made on what
+//! the robot perceived (belief: `compare --perceive` plans on the perceived
+//! scene); the tour is driven on the true room's map, the lamps are lit
+//! where the robot got to, and everything is scored on the truth.
+
+use super::armbot::{at_the_true_pose, carry_out, sweeping_s, Carried};
+use super::truth::card_coverage;
+use super::*;
+
+/// A plan driven and lit in the true room.
+#[derive(Debug, Clone, Serialize)]
+pub struct Execution {
+    /// The legs, start → stops → start.
+    pub legs: Vec<LegSummary>,
+    /// The plan's stops.
+    pub stops: usize,
+    /// Stops never reached: nothing is lit there.
+    pub missed_stops: usize,
+    /// Each column's dwell as carried out (0 at stops missed), s.
+    #[serde(skip)]
+    pub dwell_s: Vec<f64>,
+    /// Where ET goes.
+    pub time: TimeBreakdown,
+    /// ET, s.
+    pub execution_time_s: f64,
+    /// The true room's cards at the planned poses (stops reached only).
+    pub cards: CardCoverage,
+    /// With localization simulated: the cards and area at the true poses.
+    pub truth: Option<TruthOutcome>,
+}
+
+impl Execution {
+    /// Legs that ended at their goal.
+    pub fn legs_reached(&self) -> usize {
+        self.legs
+            .iter()
+            .filter(|l| l.status == LegStatus::Reached)
+            .count()
+    }
+}
+
+/// Carries `plan` out in the true room (`truth`, its `room` and sampled
+/// `points`): the same driving, lighting and evaluation as a mission of
+/// `plan`'s robot, with the plan taken as given.
+pub fn execute(
+    truth: &Scene,
+    room: &Room,
+    plan: &crate::Plan,
+    points: &uvbot_surface::SurfacePoints,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Execution, MissionError> {
+    let kinematics = uvbot_arm::Arm::for_robot(&truth.robot)?;
+    let Carried {
+        stops,
+        true_robot,
+        driven,
+        dwell,
+        at_stop,
+        transit_at,
+    } = carry_out(truth, room, plan, &kinematics, settings, progress);
+    let card_dose = crate::card_doses(truth, &plan.emitters, &dwell, &settings.plan.dose)?;
+    let (outcome, safety) = match &true_robot {
+        Some(t) => {
+            let (o, s) = at_the_true_pose(
+                truth,
+                plan,
+                &settings.plan,
+                &stops,
+                &driven,
+                &dwell,
+                &card_dose,
+                (&at_stop, &transit_at),
+                (t, points),
+                settings,
+            )?;
+            (Some(o), s)
+        }
+        None => (None, None),
+    };
+    let uv: f64 = at_stop.iter().sum();
+    let sweeping = sweeping_s(plan, &dwell);
+    let time = TimeBreakdown {
+        arm_sweeping_s: sweeping,
+        lamps_alone_s: (uv - sweeping).max(0.0),
+        driving_s: driven.drive_s,
+        arm_transit_s: transit_at.iter().sum(),
+        paused_s: safety.as_ref().map_or(0.0, |s| s.paused_s),
+    };
+    Ok(Execution {
+        stops: stops.len(),
+        missed_stops: driven.missed.iter().filter(|m| **m).count(),
+        legs: driven.legs,
+        dwell_s: dwell,
+        execution_time_s: time.arm_sweeping_s
+            + time.lamps_alone_s
+            + time.driving_s
+            + time.arm_transit_s
+            + time.paused_s,
+        time,
+        cards: card_coverage(truth, &card_dose),
+        truth: outcome,
+    })
+}
