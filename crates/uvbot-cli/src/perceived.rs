@@ -9,7 +9,7 @@ use uvbot_core::{dose_mj_per_cm2, format_duration};
 use uvbot_mission::mission::{execute, Execution, MissionSettings, Room};
 use uvbot_mission::{card_doses, plan_where, Plan, PlanSettings, Progress};
 use uvbot_perception::perceive::PerceiveSettings;
-use uvbot_perception::sim::{check, survey, survey_poses, SurveySettings};
+use uvbot_perception::sim::{check, survey_places, survey_views, SurveySettings, View};
 use uvbot_scene::Scene;
 
 /// A plan's light on the truth.
@@ -96,6 +96,128 @@ fn score(
     })
 }
 
+/// The survey as the robot drives it.
+#[derive(Debug, Clone, serde::Serialize)]
+struct SurveyDriven {
+    places: usize,
+    /// Lattice places with no spot to turn on within 0.3 m (dropped).
+    places_without_spot: usize,
+    places_reached: usize,
+    /// Places never reached `[x, y]`, with how their leg ended.
+    not_reached: Vec<([f64; 2], String)>,
+    frames: usize,
+    /// At the places reached, the estimate's error: position (mean, largest), m.
+    arrival_error_m: [f64; 2],
+    /// … heading (mean, largest), degrees.
+    arrival_error_deg: [f64; 2],
+    driving_s: f64,
+    turning_s: f64,
+    capture_s: f64,
+    total_s: f64,
+}
+
+/// Offsets tried, nearest first, to move a survey place to where the chassis can turn on the
+/// spot: a 5-cm grid out to 0.3 m, ordered by distance (ties in a fixed order).
+fn spin_nudges() -> Vec<[f64; 2]> {
+    let mut ij: Vec<(i32, i32)> = (-6..=6)
+        .flat_map(|i| (-6..=6).map(move |j| (i, j)))
+        .filter(|(i, j)| i * i + j * j <= 36)
+        .collect();
+    ij.sort_by_key(|&(i, j)| (i * i + j * j, i, j));
+    ij.into_iter()
+        .map(|(i, j)| [0.05 * f64::from(i), 0.05 * f64::from(j)])
+        .collect()
+}
+
+/// Time to turn on the spot by `angle` from rest to rest, at most `w` rad/s and `a` rad/s².
+fn turn_time_s(angle: f64, w: f64, a: f64) -> f64 {
+    if angle * a <= w * w {
+        2.0 * (angle / a).sqrt()
+    } else {
+        angle / w + w / a
+    }
+}
+
+/// The survey's lattice places (`survey_places`), visited by the robot's tour in the true room;
+/// at each place reached it turns on the spot through the headings, one frame at each. The
+/// views: where each frame was truly taken, and where the robot believed it was.
+fn driven_survey(
+    truth: &Scene,
+    room: &Room,
+    ss: &SurveySettings,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> (Vec<View>, SurveyDriven) {
+    let h = ss.headings.max(1);
+    // the robot turns on the spot at each place: a lattice place where it
+    // cannot is moved to the nearest spot within 0.3 m where it can
+    let lattice = survey_places(truth, ss);
+    let nudges = spin_nudges();
+    let places: Vec<uvbot_nav::Pose2> = lattice
+        .chunks(h)
+        .filter_map(|c| {
+            let (x, y) = (c[0][0], c[0][1]);
+            nudges
+                .iter()
+                .map(|d| (x + d[0], y + d[1]))
+                .find(|&(x, y)| room.spin_spot(x, y))
+                .map(|(x, y)| uvbot_nav::Pose2::new(x, y, c[0][2]))
+        })
+        .collect();
+    let no_spot = lattice.len() / h - places.len();
+    let tour = uvbot_mission::mission::drive_through(truth, room, &places, settings, progress);
+    let step = std::f64::consts::TAU / h as f64;
+    let mut views = Vec::new();
+    for &k in &tour.order {
+        if let Some(a) = tour.arrivals[k] {
+            for j in 0..h {
+                let turn = |p: [f64; 3]| [p[0], p[1], p[2] + j as f64 * step];
+                views.push(View {
+                    truth: turn(a.truth),
+                    believed: turn(a.estimate),
+                });
+            }
+        }
+    }
+    let reached = views.len() / h;
+    let (mut pos, mut yaw) = (Vec::new(), Vec::new());
+    for a in tour.arrivals.iter().flatten() {
+        pos.push((a.truth[0] - a.estimate[0]).hypot(a.truth[1] - a.estimate[1]));
+        let d = (a.truth[2] - a.estimate[2]).rem_euclid(std::f64::consts::TAU);
+        yaw.push(d.min(std::f64::consts::TAU - d).to_degrees());
+    }
+    let mean_max = |v: &[f64]| {
+        [
+            v.iter().sum::<f64>() / v.len().max(1) as f64,
+            v.iter().fold(0.0f64, |a, b| a.max(*b)),
+        ]
+    };
+    let not_reached = tour
+        .legs
+        .iter()
+        .filter(|l| l.to > 0 && tour.arrivals[l.to - 1].is_none())
+        .map(|l| ([l.goal[0], l.goal[1]], format!("{:?}", l.status)))
+        .collect();
+    let dwa = &settings.dwa;
+    let turning_s = (reached * (h - 1)) as f64
+        * turn_time_s(step, dwa.max_turn_rad_per_s, dwa.max_turn_accel_rad_per_s2);
+    let capture_s = views.len() as f64 * ss.capture_s;
+    let d = SurveyDriven {
+        places: places.len(),
+        places_without_spot: no_spot,
+        places_reached: reached,
+        not_reached,
+        frames: views.len(),
+        arrival_error_m: mean_max(&pos),
+        arrival_error_deg: mean_max(&yaw),
+        driving_s: tour.drive_s,
+        turning_s,
+        capture_s,
+        total_s: tour.drive_s + turning_s + capture_s,
+    };
+    (views, d)
+}
+
 /// A plan on `scene`'s own map (belief: for the perceived scene, the map perception made).
 fn plan_on(scene: &Scene, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
     let room = Room::new(scene)?;
@@ -112,13 +234,15 @@ pub fn run(
 ) -> Result<()> {
     let s = &settings.plan;
     let survey_settings = SurveySettings::default();
-    let poses = survey_poses(truth, &survey_settings);
-    progress.stage("surveying in simulation, frames", poses.len() as u64);
+    let room = Room::new(truth)?;
+    let (views, driven) = driven_survey(truth, &room, &survey_settings, settings, progress);
+    progress.stage("surveying in simulation, frames", views.len() as u64);
     let t0 = std::time::Instant::now();
-    let sv = survey(
+    let sv = survey_views(
         truth,
         &survey_settings,
         &PerceiveSettings::default(),
+        &views,
         &|_, _| progress.inc(1),
     )?;
     let p = &sv.perception;
@@ -128,16 +252,45 @@ pub fn run(
     uvbot_perception::output::write_all(p, &dir, Path::new("simulated detector"))?;
     let perceived = uvbot_scene::load_scene(&dir.join("scene.toml"))?;
     let truth_points = uvbot_surface::sample_scene(truth);
-    let c = check(truth, &truth_points, p, poses.len());
+    let c = check(truth, &truth_points, p, views.len());
     let pl = &sv.placement;
     let on_perceived = plan_on(&perceived, s, progress)?;
     let on_truth = plan_on(truth, s, progress)?;
     // both plans carried out in the true room
-    let room = Room::new(truth)?;
     let mut rows = Vec::new();
     for (plan, on) in [(&on_truth, "truth"), (&on_perceived, "perception")] {
         let ex = execute(truth, &room, plan, &truth_points, settings, progress)?;
         rows.push(score(truth, &truth_points, plan, &ex, s, on)?);
+    }
+    if driven.places_without_spot > 0 {
+        println!(
+            "survey: {} lattice places dropped, no spot within 0.3 m where the chassis can turn",
+            driven.places_without_spot
+        );
+    }
+    println!(
+        "survey driven: {} of {} places reached, {} frames; driving {}, turning {}, frames {}: {} on the robot",
+        driven.places_reached,
+        driven.places,
+        driven.frames,
+        format_duration(driven.driving_s),
+        format_duration(driven.turning_s),
+        format_duration(driven.capture_s),
+        format_duration(driven.total_s)
+    );
+    println!(
+        "survey localization at the places: position error mean {:.1} cm, largest {:.1} cm; heading mean {:.2}°, largest {:.2}° \
+         (frames are perceived at the estimate)",
+        100.0 * driven.arrival_error_m[0],
+        100.0 * driven.arrival_error_m[1],
+        driven.arrival_error_deg[0],
+        driven.arrival_error_deg[1]
+    );
+    for (at, why) in &driven.not_reached {
+        println!(
+            "survey place ({:.2}, {:.2}) not reached: {why}",
+            at[0], at[1]
+        );
     }
     println!(
         "perception (simulated survey: {} frames of the D435 model, {:.0} s): cloud error median {:.1} mm, p95 {:.1} mm; \
@@ -194,9 +347,17 @@ pub fn run(
         "(scored on the truth: its surfaces, cards and shadows; the perceived scene's only targets are its hotspot clouds; \
          each tour driven in the true room, stops not reached not lit; \"HCR true\" at the true poses)"
     );
+    if let Some(r) = rows.iter().find(|r| r.planned_on == "perception") {
+        println!(
+            "perception's ET with its survey: {} (survey {} + disinfection {})",
+            format_duration(driven.total_s + r.execution_time_s),
+            format_duration(driven.total_s),
+            format_duration(r.execution_time_s)
+        );
+    }
     let json = serde_json::json!({
         // no wall times in files: the same seed writes the same bytes
-        "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector },
+        "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector, "driven": driven },
         "check": c,
         "placement": pl,
         "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),
@@ -206,6 +367,8 @@ pub fn run(
     // the report `compare` wrote gains the perception section
     let figures = uvbot_report::perception::PerceptionFigures {
         frames: c.frames,
+        survey: [driven.places_reached, driven.places],
+        survey_time_s: driven.total_s,
         cloud_error_m: [c.cloud_error_median_m, c.cloud_error_p95_m],
         area_reconstructed: c.hotspot_area_reconstructed,
         missed: c.missed.clone(),

@@ -269,9 +269,22 @@ fn compare_with_perceive_surveys_reconstructs_plans_and_scores_on_the_truth() {
     let j: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("perception.json")).unwrap()).unwrap();
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    // the survey is the robot's tour: every place reached, a frame at each
+    // heading, perceived at the estimate
+    let driven = &j["survey"]["driven"];
+    assert!(driven["places"].as_u64().unwrap() >= 3, "{driven}");
+    assert_eq!(driven["places_reached"], driven["places"], "{driven}");
+    assert_eq!(
+        driven["frames"].as_u64().unwrap(),
+        8 * driven["places"].as_u64().unwrap()
+    );
+    assert!(f(&driven["total_s"]) > f(&driven["driving_s"]), "{driven}");
+    assert!(f(&driven["arrival_error_m"][0]) > 0.0, "{driven}");
+    // localization's error reaches the clouds: 3.8 mm median and 18.6 mm
+    // p95 with localization off, 11.2 and 42.8 mm with it (seed 1)
     let check = &j["check"];
-    assert!(f(&check["cloud_error_median_m"]) < 0.01, "{check}");
-    assert!(f(&check["cloud_error_p95_m"]) < 0.05, "{check}");
+    assert!(f(&check["cloud_error_median_m"]) < 0.02, "{check}");
+    assert!(f(&check["cloud_error_p95_m"]) < 0.06, "{check}");
     assert!(f(&check["hotspot_area_reconstructed"]) > 0.6, "{check}");
     assert_eq!(check["missed"].as_array().unwrap().len(), 0, "{check}");
     let pl = &j["placement"];

@@ -67,6 +67,8 @@ pub struct SurveySettings {
     pub clearance_m: f64,
     /// The detector.
     pub detector: DetectorModel,
+    /// Time the robot holds still for one frame, s (0.5: settling and a frame at 30 fps).
+    pub capture_s: f64,
     /// Seed of the camera noise and the detector.
     pub seed: u64,
 }
@@ -82,6 +84,7 @@ impl Default for SurveySettings {
             headings: 8,
             clearance_m: 0.45,
             detector: DetectorModel::default(),
+            capture_s: 0.5,
             seed: 1,
         }
     }
@@ -248,22 +251,56 @@ pub fn survey(
     p: &PerceiveSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Survey, PerceptionError> {
-    let places = survey_places(scene, s);
+    let views: Vec<View> = survey_places(scene, s)
+        .into_iter()
+        .map(|c| View {
+            truth: c,
+            believed: c,
+        })
+        .collect();
+    survey_views(scene, s, p, &views, progress)
+}
+
+/// Where the chassis stood for one frame `[x, y, yaw]`: truly (where the camera renders and
+/// the laser scans from) and by the robot's estimate (what perception is told).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// The true pose.
+    pub truth: [f64; 3],
+    /// The estimate.
+    pub believed: [f64; 3],
+}
+
+/// [`survey`] from given views: each frame rendered at its true pose and perceived at the
+/// believed one, so that localization error reaches the reconstruction as it would on a robot.
+pub fn survey_views(
+    scene: &Scene,
+    s: &SurveySettings,
+    p: &PerceiveSettings,
+    views: &[View],
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Survey, PerceptionError> {
     let cam = camera_model(&s.camera);
     let risk = scene_risk(scene);
     let mut lidar = uvbot_sense::Lidar::new(scene, uvbot_sense::LidarSpec::default(), s.seed);
     let errors = std::cell::RefCell::new(placement::PlacementCheck::default());
-    let frames = places.iter().enumerate().map(|(k, &chassis)| {
-        let pose = camera_pose(s, chassis);
+    let frames = views.iter().enumerate().map(|(k, view)| {
+        let pose = camera_pose(s, view.believed);
         let seed = s.seed ^ (k as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
-        let f = camera::render(scene, &s.camera, &pose, s.stride_px, seed);
+        let f = camera::render(
+            scene,
+            &s.camera,
+            &camera_pose(s, view.truth),
+            s.stride_px,
+            seed,
+        );
         let found = detect(scene, &f, s.stride_px, &s.detector, seed ^ 1);
         let depth = DepthImage {
             width: f.width,
             height: f.height,
             m: f.depth_m,
         };
-        let laser = placement::scan_points(&mut lidar, chassis);
+        let laser = placement::scan_points(&mut lidar, view.truth, view.believed);
         for (d, truth_object) in &found {
             if let Some(i) = truth_object {
                 errors.borrow_mut().add(
@@ -290,10 +327,10 @@ pub fn survey(
         stride_px: s.stride_px,
         ..p.clone()
     };
-    let perception = perceive_frames(frames, places.len(), &cam, &risk, &p, progress)?;
+    let perception = perceive_frames(frames, views.len(), &cam, &risk, &p, progress)?;
     Ok(Survey {
         perception,
-        frames: places.len(),
+        frames: views.len(),
         placement: errors.into_inner().finish(),
     })
 }

@@ -35,6 +35,10 @@ pub struct PlanOnTruth {
 pub struct PerceptionFigures {
     /// Survey frames.
     pub frames: usize,
+    /// Survey places reached, of all.
+    pub survey: [usize; 2],
+    /// The survey's time on the robot (driving, turning, frames), s.
+    pub survey_time_s: f64,
     /// Median and 95th percentile of the cloud-to-true-surface distance, m.
     pub cloud_error_m: [f64; 2],
     /// Share of the true hotspot area reconstructed.
@@ -68,9 +72,13 @@ pub fn section(f: &PerceptionFigures) -> String {
     );
     let _ = writeln!(
         h,
-        "<p>{} frames of the simulated D435 (848 × 480, σ = 5 mm·(z/m)²) and the simulated detector, perceived as real \
-         data is. Cloud to true surface: median {:.1} mm, 95th percentile {:.1} mm. True hotspot area reconstructed \
+        "<p>The survey: {} of {} places reached by the robot's tour, {} on the robot. {} frames of the simulated D435 \
+         (848 × 480, σ = 5 mm·(z/m)²) and the simulated detector, each rendered at the true pose and perceived at the \
+         robot's estimate, as real data is. Cloud to true surface: median {:.1} mm, 95th percentile {:.1} mm. True hotspot area reconstructed \
          (a perceived point within 3 cm): {:.1} %. Hotspots missed: {}. Invented: {}.</p>",
+        f.survey[0],
+        f.survey[1],
+        uvbot_core::format_duration(f.survey_time_s),
         f.frames,
         1e3 * f.cloud_error_m[0],
         1e3 * f.cloud_error_m[1],
@@ -136,6 +144,8 @@ mod tests {
     fn the_section_goes_before_the_end_and_says_the_figures() {
         let f = PerceptionFigures {
             frames: 32,
+            survey: [4, 5],
+            survey_time_s: 400.0,
             cloud_error_m: [0.0042, 0.0208],
             area_reconstructed: 0.763,
             missed: vec![],
@@ -158,6 +168,8 @@ mod tests {
         let html = insert("<html><body><h1>x</h1></body></html>", &f);
         assert!(html.ends_with("</section>\n</body></html>"), "{html}");
         for want in [
+            "4 of 5 places",
+            "6 min 40 s on the robot",
             "median 4.2 mm",
             "percentile 20.8 mm",
             "76.3 %",

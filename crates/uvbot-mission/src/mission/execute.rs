@@ -102,3 +102,73 @@ pub fn execute(
         truth: outcome,
     })
 }
+
+/// Where the robot came to rest at a place it reached `[x, y, yaw]`: truly,
+/// and by its estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Arrival {
+    /// The true pose.
+    pub truth: [f64; 3],
+    /// The robot's estimate (the true pose with localization off).
+    pub estimate: [f64; 3],
+}
+
+/// A tour through given places, driven in the true room from its start and
+/// back.
+#[derive(Debug, Clone, Serialize)]
+pub struct Tour {
+    /// Visiting order (indices into the places).
+    pub order: Vec<usize>,
+    /// The legs, start → places → start.
+    pub legs: Vec<LegSummary>,
+    /// Driving time, s.
+    pub drive_s: f64,
+    /// Per place: where the robot came to rest, or `None` when it never got
+    /// there.
+    #[serde(skip)]
+    pub arrivals: Vec<Option<Arrival>>,
+}
+
+/// Drives through `places` in the true room (e.g. a survey's), the same way
+/// a mission drives its stops: ordered by the tour solver, on the estimate
+/// with localization on.
+pub fn drive_through(
+    truth: &Scene,
+    room: &Room,
+    places: &[Pose2],
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Tour {
+    let mut true_robot = settings.localization.map(|l| {
+        let dt = 1.0 / settings.dwa.control_rate_hz;
+        TrueRobot::new(truth, room.start, &l, settings.localization_seed, dt)
+    });
+    let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);
+    let mut arrivals: Vec<Option<Arrival>> = driven
+        .parked
+        .iter()
+        .map(|p| {
+            p.map(|q| Arrival {
+                truth: q.truth,
+                estimate: q.estimate,
+            })
+        })
+        .collect();
+    if true_robot.is_none() {
+        // belief is truth: where each leg ended
+        for l in &driven.legs {
+            if l.to > 0 && l.status == LegStatus::Reached {
+                arrivals[l.to - 1] = Some(Arrival {
+                    truth: l.end,
+                    estimate: l.end,
+                });
+            }
+        }
+    }
+    Tour {
+        order: driven.order,
+        legs: driven.legs,
+        drive_s: driven.drive_s,
+        arrivals,
+    }
+}

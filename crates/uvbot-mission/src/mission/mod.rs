@@ -47,7 +47,7 @@ use tower::run_tower;
 
 pub use belief::LocalizationStats;
 pub use drive::LEG_ATTEMPTS;
-pub use execute::{execute, Execution};
+pub use execute::{drive_through, execute, Arrival, Execution, Tour};
 pub use interlock::{InterlockSettings, PersonSafety, Safety, EXPOSURE_LIMIT_J_PER_M2};
 pub use room::{Access, Room};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};

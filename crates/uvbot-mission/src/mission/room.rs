@@ -156,6 +156,12 @@ impl Room {
                 .is_some_and(|e| self.near_connected(e.x_m, e.y_m))
     }
 
+    /// Whether the chassis can stand at `(x, y)` and turn on the spot through
+    /// every heading, at a spot connected to the start (a survey's place).
+    pub fn spin_spot(&self, x_m: f64, y_m: f64) -> bool {
+        self.footprint.turnable(&self.map, &self.field, x_m, y_m) && self.near_connected(x_m, y_m)
+    }
+
     /// Whether a traversable cell connected to the start lies within the
     /// controller's hand-over distance (the circumscribed radius) of a point.
     pub fn near_connected(&self, x_m: f64, y_m: f64) -> bool {

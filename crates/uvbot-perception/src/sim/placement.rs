@@ -16,10 +16,15 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use crate::tum::{Camera, DepthImage};
 use crate::Detection;
 
-/// The LiDAR's returns of one scan from a chassis at `[x, y, yaw]`, in the world.
-pub fn scan_points(lidar: &mut uvbot_sense::Lidar, chassis: [f64; 3]) -> Vec<Point3<f64>> {
-    let scan = lidar.scan(chassis);
-    let [x, y, yaw] = chassis;
+/// The LiDAR's returns of one scan from a chassis truly at `truth` `[x, y, yaw]`, put into the
+/// world from where the robot believes it is.
+pub fn scan_points(
+    lidar: &mut uvbot_sense::Lidar,
+    truth: [f64; 3],
+    believed: [f64; 3],
+) -> Vec<Point3<f64>> {
+    let scan = lidar.scan(truth);
+    let [x, y, yaw] = believed;
     let (f, h, max) = (
         lidar.spec.mount_forward_m,
         lidar.spec.mount_height_m,
