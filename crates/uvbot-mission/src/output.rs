@@ -275,17 +275,8 @@ pub fn write_points_ply(
     comment: &str,
     path: &Path,
 ) -> std::io::Result<()> {
-    use ply_rs_bw::ply::{
-        Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
-        ScalarType,
-    };
-    let mut ply = Ply::<DefaultElement>::new();
-    ply.header.encoding = Encoding::BinaryLittleEndian;
-    ply.header.comments.push(comment.to_string());
-    let mut vertex = ElementDef::new("vertex".to_string());
-    let scalar =
-        |name: &str, t: ScalarType| PropertyDef::new(name.to_string(), PropertyType::Scalar(t));
-    for name in [
+    use uvbot_scene::ply_out::{write_vertices, Kind, Value};
+    let mut columns: Vec<(&str, Kind)> = [
         "x",
         "y",
         "z",
@@ -294,60 +285,43 @@ pub fn write_points_ply(
         "nz",
         "dose_mj_per_cm2",
         "target_mj_per_cm2",
-    ] {
-        vertex.properties.add(scalar(name, ScalarType::Float));
-    }
-    vertex.properties.add(scalar("status", ScalarType::UChar));
-    vertex.properties.add(scalar("object", ScalarType::Int));
-    for name in ["hotspot", "red", "green", "blue"] {
-        vertex.properties.add(scalar(name, ScalarType::UChar));
-    }
-    ply.header.elements.add(vertex);
-    let points: Vec<DefaultElement> = points
-        .points
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            // + 0.0: no negative zero in the files
-            let dose = dose_mj_per_cm2(dose_j_per_m2[k]) + 0.0;
-            let target = dose_mj_per_cm2(p.target_j_per_m2);
-            let status: u8 = if unreachable[k] {
-                2
-            } else if dose >= target * (1.0 - 1e-6) {
-                0
-            } else {
-                1
-            };
-            let rgb = [[40, 170, 60], [240, 150, 30], [210, 30, 30]][status as usize];
-            let mut e = DefaultElement::new();
-            let f = |v: f64| Property::Float(v as f32);
-            for (name, v) in [
-                ("x", p.position_m.x),
-                ("y", p.position_m.y),
-                ("z", p.position_m.z),
-                ("nx", p.normal.x),
-                ("ny", p.normal.y),
-                ("nz", p.normal.z),
-                ("dose_mj_per_cm2", dose),
-                ("target_mj_per_cm2", target),
-            ] {
-                e.insert(name.to_string(), f(v));
-            }
-            e.insert("status".to_string(), Property::UChar(status));
-            e.insert("object".to_string(), Property::Int(p.object as i32));
-            e.insert("hotspot".to_string(), Property::UChar(u8::from(p.hotspot)));
-            for (name, c) in ["red", "green", "blue"].iter().zip(rgb) {
-                e.insert(name.to_string(), Property::UChar(c));
-            }
-            e
-        })
-        .collect();
-    ply.payload.insert("vertex".to_string(), points);
-    ply.make_consistent()
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
-    let mut bytes = Vec::new();
-    ply_rs_bw::writer::Writer::new().write_ply(&mut bytes, &mut ply)?;
-    uvbot_core::write_atomic(path, &bytes)
+    ]
+    .map(|n| (n, Kind::Float))
+    .to_vec();
+    columns.extend([("status", Kind::UChar), ("object", Kind::Int)]);
+    columns.extend(["hotspot", "red", "green", "blue"].map(|n| (n, Kind::UChar)));
+    let rows = points.points.iter().enumerate().map(|(k, p)| {
+        let dose = dose_mj_per_cm2(dose_j_per_m2[k]);
+        let target = dose_mj_per_cm2(p.target_j_per_m2);
+        let status: u8 = if unreachable[k] {
+            2
+        } else if dose >= target * (1.0 - 1e-6) {
+            0
+        } else {
+            1
+        };
+        let rgb = [[40, 170, 60], [240, 150, 30], [210, 30, 30]][status as usize];
+        let mut r: Vec<Value> = [
+            p.position_m.x,
+            p.position_m.y,
+            p.position_m.z,
+            p.normal.x,
+            p.normal.y,
+            p.normal.z,
+            dose,
+            target,
+        ]
+        .map(Value::Float)
+        .to_vec();
+        r.extend([
+            Value::UChar(status),
+            Value::Int(p.object as i32),
+            Value::UChar(u8::from(p.hotspot)),
+        ]);
+        r.extend(rgb.map(Value::UChar));
+        r
+    });
+    write_vertices(path, comment, &columns, rows)
 }
 
 /// Writes `plan.json`, `points.csv`, `points.ply` and `cards.csv` into `dir` (created).

@@ -146,49 +146,27 @@ pub fn write_ply(
     instance: i32,
     comment: &str,
 ) -> std::io::Result<()> {
-    use ply_rs_bw::ply::{
-        Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
-        ScalarType,
-    };
-    let mut ply = Ply::<DefaultElement>::new();
-    ply.header.encoding = Encoding::BinaryLittleEndian;
-    ply.header.comments.push(comment.to_string());
-    let mut vertex = ElementDef::new("vertex".to_string());
-    let scalar =
-        |name: &str, t: ScalarType| PropertyDef::new(name.to_string(), PropertyType::Scalar(t));
-    for name in ["x", "y", "z", "nx", "ny", "nz", "area"] {
-        vertex.properties.add(scalar(name, ScalarType::Float));
-    }
-    vertex.properties.add(scalar("hotspot", ScalarType::UChar));
-    vertex.properties.add(scalar("instance", ScalarType::Int));
-    ply.header.elements.add(vertex);
-    let rows: Vec<DefaultElement> = points
-        .iter()
-        .map(|p| {
-            let mut e = DefaultElement::new();
-            let vals = [
-                p.position_m.x,
-                p.position_m.y,
-                p.position_m.z,
-                p.normal.x,
-                p.normal.y,
-                p.normal.z,
-                p.area_m2,
-            ];
-            for (name, v) in ["x", "y", "z", "nx", "ny", "nz", "area"].iter().zip(vals) {
-                e.insert(name.to_string(), Property::Float(v as f32 + 0.0));
-            }
-            e.insert("hotspot".to_string(), Property::UChar(u8::from(hotspot)));
-            e.insert("instance".to_string(), Property::Int(instance));
-            e
-        })
-        .collect();
-    ply.payload.insert("vertex".to_string(), rows);
-    ply.make_consistent()
-        .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
-    let mut bytes = Vec::new();
-    ply_rs_bw::writer::Writer::new().write_ply(&mut bytes, &mut ply)?;
-    uvbot_core::write_atomic(path, &bytes)
+    use uvbot_scene::ply_out::{write_vertices, Kind, Value};
+    let mut columns: Vec<(&str, Kind)> = ["x", "y", "z", "nx", "ny", "nz", "area"]
+        .map(|n| (n, Kind::Float))
+        .to_vec();
+    columns.extend([("hotspot", Kind::UChar), ("instance", Kind::Int)]);
+    let rows = points.iter().map(|p| {
+        let mut r: Vec<Value> = [
+            p.position_m.x,
+            p.position_m.y,
+            p.position_m.z,
+            p.normal.x,
+            p.normal.y,
+            p.normal.z,
+            p.area_m2,
+        ]
+        .map(Value::Float)
+        .to_vec();
+        r.extend([Value::UChar(u8::from(hotspot)), Value::Int(instance)]);
+        r
+    });
+    write_vertices(path, comment, &columns, rows)
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ pub mod locate;
 pub mod mesh;
 mod parse;
 pub mod people;
+pub mod ply_out;
 pub mod raycast;
 pub mod room_mesh;
 mod scene;
