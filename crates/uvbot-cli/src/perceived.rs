@@ -27,6 +27,8 @@ struct OnTruth {
     execution_time_s: f64,
     /// Hotspot cards at the HCR threshold at the true poses (localization on).
     hcr_true_pose: Option<[usize; 2]>,
+    /// Cards below their threshold: `card id on object id`.
+    cards_below: Vec<String>,
 }
 
 /// The plan's light on the truth, as carried out (`ex`: stops not reached are not lit).
@@ -79,7 +81,21 @@ fn score(
             1.0
         }
     };
+    let cards_below = truth
+        .cards
+        .iter()
+        .zip(&cards)
+        .filter(|(c, d)| {
+            **d < if truth.objects[c.object].hotspot {
+                hcr_t
+            } else {
+                ocr_t
+            }
+        })
+        .map(|(c, _)| format!("{} on {}", c.id, truth.objects[c.object].id))
+        .collect();
     Ok(OnTruth {
+        cards_below,
         planned_on,
         hcr: [hot.iter().filter(|d| **d >= hcr_t).count(), hot.len()],
         ocr: [cards.iter().filter(|d| **d >= ocr_t).count(), cards.len()],
@@ -218,9 +234,8 @@ fn driven_survey(
     (views, d)
 }
 
-/// A plan on `scene`'s own map (belief: for the perceived scene, the map perception made).
-fn plan_on(scene: &Scene, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
-    let room = Room::new(scene)?;
+/// A plan on `scene` with stops admissible on `room`'s map.
+fn plan_on(scene: &Scene, room: &Room, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
     Ok(plan_where(scene, s, &|p| room.admissible(p), progress)?)
 }
 
@@ -254,8 +269,11 @@ pub fn run(
     let truth_points = uvbot_surface::sample_scene(truth);
     let c = check(truth, &truth_points, p, views.len());
     let pl = &sv.placement;
-    let on_perceived = plan_on(&perceived, s, progress)?;
-    let on_truth = plan_on(truth, s, progress)?;
+    // belief: the perceived scene, parked on the map perception made (its
+    // unknown cells are not free floor)
+    let map = uvbot_map::ros::read(&dir.join("map.yaml"))?;
+    let on_perceived = plan_on(&perceived, &Room::with_map(&perceived, map)?, s, progress)?;
+    let on_truth = plan_on(truth, &room, s, progress)?;
     // both plans carried out in the true room
     let mut rows = Vec::new();
     for (plan, on) in [(&on_truth, "truth"), (&on_perceived, "perception")] {
@@ -341,6 +359,13 @@ pub fn run(
             format!("{}/{}", r.legs[0], r.legs[1]),
             r.hcr_true_pose
                 .map_or("—".into(), |[a, b]| format!("{a}/{b}"))
+        );
+    }
+    for r in rows.iter().filter(|r| !r.cards_below.is_empty()) {
+        println!(
+            "planned on {}: cards below their threshold: {}",
+            r.planned_on,
+            r.cards_below.join(", ")
         );
     }
     println!(

@@ -328,12 +328,18 @@ fn instance_cloud(
     }
 }
 
-/// The floor map at 5 cm from the octree's leaves between 5 cm and 1.8 m above the floor
-/// (occupied where any occupied leaf is, else free where a free one is, else unknown), and the
-/// hotspot layer (occupied under each hotspot instance's box).
-fn floor_maps(octree: &Octree, instances: &[Instance], floor: f64) -> (GridMap, GridMap) {
+/// Floor-map cells are occupied by occupied voxels from this high above the floor, m: over the
+/// floor's own depth noise (σ = 5 mm·(z/m)² puts floor voxels 5–10 cm up at 3–4 m; counted from
+/// 5 cm, a third of the clinic's free cells read occupied, from 10 cm a ninth, at 93 % of its
+/// occupied cells found either way).
+pub const MAP_FLOOR_CLEARANCE_M: f64 = 0.10;
+
+/// The floor map at 5 cm from the octree's leaves between [`MAP_FLOOR_CLEARANCE_M`] and 1.8 m
+/// above the floor (occupied where any occupied leaf is, else free where a free one is, else
+/// unknown), and the hotspot layer (occupied under each hotspot instance's box).
+pub fn floor_maps(octree: &Octree, instances: &[Instance], floor: f64) -> (GridMap, GridMap) {
     let res = 0.05;
-    let (z0, z1) = (floor + 0.05, floor + 1.8);
+    let (z0, z1) = (floor + MAP_FLOOR_CLEARANCE_M, floor + 1.8);
     let leaves: Vec<_> = octree
         .leaves()
         .into_iter()

@@ -33,6 +33,37 @@ fn the_clinic_surveyed_is_the_clinic() {
         "floor at {:?}",
         p.floor_z_m
     );
+    // the floor map is the truth's: free where it is free, occupied where it is
+    // occupied (the perceived map's 5-cm cells read at the truth's cell centres)
+    let t = uvbot_map::GridMap::from_scene(&truth, &uvbot_map::RasterSettings::for_scene(&truth))
+        .unwrap();
+    let (mut free, mut false_occupied, mut occupied, mut found) = (0, 0, 0, 0);
+    for j in 0..t.height {
+        for i in 0..t.width {
+            let c = t.center(i, j);
+            let Some((pi, pj)) = p.map.cell_of(c[0], c[1]) else {
+                continue;
+            };
+            let seen = p.map.get(pi, pj) == uvbot_map::Occupancy::Occupied;
+            match t.get(i, j) {
+                uvbot_map::Occupancy::Free => {
+                    free += 1;
+                    false_occupied += usize::from(seen);
+                }
+                uvbot_map::Occupancy::Occupied => {
+                    occupied += 1;
+                    found += usize::from(seen);
+                }
+                uvbot_map::Occupancy::Unknown => {}
+            }
+        }
+    }
+    let (fo, fd) = (
+        false_occupied as f64 / free as f64,
+        found as f64 / occupied as f64,
+    );
+    println!("floor map: {fo:.3} of the free cells read occupied, {fd:.3} of the occupied found");
+    assert!(fo < 0.2 && fd > 0.85, "{fo} {fd}");
     // both ways of placing a detection land on the object: by depth nearly always, by the
     // LiDAR only what reaches its scan plane at 0.25 m
     let pl = &sv.placement;
