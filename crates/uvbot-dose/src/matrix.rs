@@ -191,6 +191,32 @@ impl DoseMatrix {
         settings: &DoseMatrixSettings,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(DoseMatrix, AssemblyStats), DoseError> {
+        Self::assemble_kept_against(
+            points,
+            normals,
+            emitters,
+            emitters.len(),
+            world,
+            settings,
+            progress,
+        )
+    }
+
+    /// As [`DoseMatrix::assemble`], with each row's drop threshold taken
+    /// against its largest entry among the first `reference` emitters only
+    /// (against the whole row where those have none). Columns past
+    /// `reference` may then be removed ([`DoseMatrix::select_columns`])
+    /// without re-assembly: every entry left out stays under `relative_drop`
+    /// of the largest entry the row keeps.
+    pub fn assemble_kept_against(
+        points: &[Point3],
+        normals: &[UnitVector3],
+        emitters: &[Emitter],
+        reference: usize,
+        world: &dyn LineOfSight,
+        settings: &DoseMatrixSettings,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(DoseMatrix, AssemblyStats), DoseError> {
         settings.validate()?;
         if points.len() != normals.len() {
             return Err(DoseError::Mismatch {
@@ -205,7 +231,7 @@ impl DoseMatrix {
             .par_iter()
             .zip(normals.par_iter())
             .map(|(p, n)| {
-                let r = assemble_row(p, n, emitters, world, settings);
+                let r = assemble_row(p, n, emitters, reference, world, settings);
                 progress(1);
                 r
             })
@@ -242,6 +268,7 @@ fn assemble_row(
     p: &Point3,
     n: &UnitVector3,
     emitters: &[Emitter],
+    reference: usize,
     world: &dyn LineOfSight,
     settings: &DoseMatrixSettings,
 ) -> (Vec<(u32, f64)>, AssemblyStats) {
@@ -259,6 +286,7 @@ fn assemble_row(
     // falls below the threshold of the running maximum, so does everything after it.
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut kept = Vec::new();
+    // the largest kept entry among the reference emitters (it only grows)
     let mut row_max = 0.0f64;
     for (j, unoccluded) in candidates {
         if unoccluded < settings.relative_drop * row_max {
@@ -280,8 +308,13 @@ fn assemble_row(
         };
         if value > 0.0 {
             kept.push((j, value));
-            row_max = row_max.max(value);
+            if (j as usize) < reference {
+                row_max = row_max.max(value);
+            }
         }
+    }
+    if row_max == 0.0 {
+        row_max = kept.iter().fold(0.0, |m: f64, &(_, v)| m.max(v));
     }
     kept.retain(|&(_, v)| v >= settings.relative_drop * row_max);
     kept.sort_by_key(|&(j, _)| j);
@@ -352,6 +385,94 @@ fn occluded_mean(
 mod tests {
     use super::DoseMatrix;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn columns_past_the_reference_drop_out_within_the_threshold() {
+        // 200 points on the floor, 12 tubes standing above it at random:
+        // the first 6 the reference. Any columns past the reference removed,
+        // every entry of the full (no-drop) matrix the selection lacks is
+        // under the drop threshold of the selection's own row maximum
+        use crate::{DoseMatrixSettings, Emitter, Tube};
+        use uvbot_core::{EmptyWorld, Isometry3, Point3, UnitVector3, Vector3};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let points: Vec<Point3> = (0..200)
+            .map(|_| Point3::new(rng.random_range(0.0..6.0), rng.random_range(0.0..6.0), 0.0))
+            .collect();
+        let normals = vec![UnitVector3::new_normalize(Vector3::z()); points.len()];
+        let emitters: Vec<Emitter> = (0..12)
+            .map(|_| {
+                let tube = Tube {
+                    center_m: Point3::new(0.0, 0.0, 0.0),
+                    axis: UnitVector3::new_normalize(Vector3::z()),
+                    length_m: 0.4,
+                    uvc_flux_w: 10.0,
+                };
+                let at = Vector3::new(rng.random_range(0.0..6.0), rng.random_range(0.0..6.0), 0.5);
+                Emitter::standing(vec![tube], Isometry3::translation(at.x, at.y, at.z))
+            })
+            .collect();
+        let s = DoseMatrixSettings {
+            relative_drop: 0.05,
+            occlusion: false,
+            ..Default::default()
+        };
+        let none = DoseMatrixSettings {
+            relative_drop: 0.0,
+            ..s.clone()
+        };
+        let (full, _) =
+            DoseMatrix::assemble(&points, &normals, &emitters, &EmptyWorld, &none, &|_| {})
+                .unwrap();
+        let (plain, _) =
+            DoseMatrix::assemble(&points, &normals, &emitters, &EmptyWorld, &s, &|_| {}).unwrap();
+        let all = DoseMatrix::assemble_kept_against(
+            &points,
+            &normals,
+            &emitters,
+            12,
+            &EmptyWorld,
+            &s,
+            &|_| {},
+        )
+        .unwrap()
+        .0;
+        assert_eq!(all, plain);
+        let (m, _) = DoseMatrix::assemble_kept_against(
+            &points,
+            &normals,
+            &emitters,
+            6,
+            &EmptyWorld,
+            &s,
+            &|_| {},
+        )
+        .unwrap();
+        let mut checked = 0;
+        for round in 0..30 {
+            let keep: Vec<usize> = (0..12)
+                .filter(|&j| j < 6 || (round >> (j - 6)) & 1 == 1)
+                .collect();
+            let sel = m.select_columns(&keep);
+            for i in 0..points.len() {
+                let got: Vec<(usize, f64)> = sel.row(i).collect();
+                let row_max = got.iter().map(|e| e.1).fold(0.0, f64::max);
+                for (n, &j) in keep.iter().enumerate() {
+                    let want = full.row(i).find(|e| e.0 == j).map_or(0.0, |e| e.1);
+                    match got.iter().find(|e| e.0 == n) {
+                        Some(&(_, v)) => assert!((v - want).abs() <= 1e-12 * want),
+                        None => {
+                            assert!(
+                                want < s.relative_drop * row_max * (1.0 + 1e-12) || row_max == 0.0,
+                                "row {i} column {j}: {want} left out of {row_max}"
+                            );
+                            checked += usize::from(want > 0.0);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100, "{checked} entries left out");
+    }
 
     #[test]
     fn selected_columns_are_the_dense_matrix_columns() {

@@ -261,18 +261,25 @@ pub fn plan_where(
 
     let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
     let back = back_tubes(robot);
+    let mut lamp_only = 0;
     if !back.is_empty() && settings.lamp_stops == LampStops::Offered {
         let extra = lamp_stops::candidates(scene, &arm, admissible);
+        lamp_only = extra.len();
         arm.stops.extend(extra);
     }
     let layout = dwell::columns_of(scene, &arm, &head, &back);
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
-    let (matrix, mut matrix_stats) = DoseMatrix::assemble(
+    // the lamp-only stops' columns come last; each row's entries are kept
+    // against its largest among the others, so that dropping lamp-only
+    // stops leaves every entry left out under the drop threshold of the
+    // plan's own matrix, with no re-assembly
+    let (matrix, matrix_stats) = DoseMatrix::assemble_kept_against(
         &points.positions(),
         &points.normals(),
         &layout.emitters,
+        layout.columns.len() - lamp_only,
         scene,
         &settings.dose,
         &|n| progress.inc(n),
@@ -284,8 +291,7 @@ pub fn plan_where(
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
     let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
-    let mut columns_before = layout.columns.len();
-    let (mut solution, mut matrix, mut layout, mut arm) = dwell::solve_dwell(
+    let (solution, matrix, layout, arm) = dwell::solve_dwell(
         scene,
         settings,
         &target_j_per_m2,
@@ -294,31 +300,6 @@ pub fn plan_where(
         arm,
         progress,
     )?;
-    // columns dropped from the matrix leave entries cut against the larger
-    // matrix's row maxima: assemble the kept columns' matrix afresh and
-    // solve on it, so that every entry left out is under the drop
-    // threshold of the plan's own matrix
-    while layout.columns.len() < columns_before {
-        columns_before = layout.columns.len();
-        let (fresh, stats) = DoseMatrix::assemble(
-            &points.positions(),
-            &points.normals(),
-            &layout.emitters,
-            scene,
-            &settings.dose,
-            &|_| {},
-        )?;
-        matrix_stats = stats;
-        (solution, matrix, layout, arm) = dwell::solve_dwell(
-            scene,
-            settings,
-            &target_j_per_m2,
-            fresh,
-            layout,
-            arm,
-            progress,
-        )?;
-    }
     progress.finish();
     timings.lp_s = t.elapsed().as_secs_f64();
 
