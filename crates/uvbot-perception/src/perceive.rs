@@ -130,7 +130,7 @@ pub struct Perception {
     pub clouds: Vec<InstanceCloud>,
     /// Floor height: the centre of the most populated layer of occupied voxels in the lowest 0.5 m, m.
     pub floor_z_m: Option<f64>,
-    /// The floor map (free/occupied between 5 cm and 1.8 m above the floor).
+    /// The floor map (free/occupied from `MAP_FLOOR_CLEARANCE_M` to 1.8 m above the floor).
     pub map: GridMap,
     /// The hotspot layer on the same grid: occupied where a hotspot instance stands.
     pub hotspot_layer: GridMap,
