@@ -124,6 +124,40 @@ pub struct ArmPlan {
     pub unswept: Vec<Unswept>,
 }
 
+impl ArmPlan {
+    /// The part of this plan for `objects`, a subsequence (in the same
+    /// order) of the objects it was planned for. Each object's stops and
+    /// segments are planned on their own, so this is what
+    /// [`plan_sweeps_where`] gives for `objects` alone.
+    pub fn restricted_to(&self, objects: &[usize]) -> ArmPlan {
+        let keep = |o: usize| objects.contains(&o);
+        let mut new_stop = vec![usize::MAX; self.stops.len()];
+        let mut out = ArmPlan::default();
+        for (k, s) in self.stops.iter().enumerate() {
+            if s.object.is_some_and(keep) {
+                new_stop[k] = out.stops.len();
+                out.stops.push(*s);
+            }
+        }
+        out.segments = self
+            .segments
+            .iter()
+            .filter(|s| keep(s.object))
+            .map(|s| Segment {
+                stop: new_stop[s.stop],
+                ..s.clone()
+            })
+            .collect();
+        out.unswept = self
+            .unswept
+            .iter()
+            .filter(|u| keep(u.object))
+            .copied()
+            .collect();
+        out
+    }
+}
+
 /// The poses of a lattice over the floor (`grid_m` apart, `headings`
 /// headings) where the chassis stands free by [`CHASSIS_MARGIN_M`] and
 /// `admissible` accepts it; a pose that fails is nudged across its heading

@@ -23,10 +23,7 @@ pub fn run(
             .with_context(|| format!("driving on the map {}", yaml.display()))?,
     };
     uvbot_map::ros::write(&room.map, out, "map")?;
-    let mut missions = Vec::new();
-    for robot in RobotKind::ALL {
-        missions.push(mission::run(scene, &room, robot, settings, progress)?);
-    }
+    let missions = mission::run_all(scene, &room, settings, progress)?;
     println!(
         "== {} — start ({:.2}, {:.2}) ==",
         scene.name, room.start.x_m, room.start.y_m

@@ -239,6 +239,28 @@ pub fn plan_where(
     admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
     progress: &dyn Progress,
 ) -> Result<Plan, MissionError> {
+    plan_with_sweeps(scene, settings, admissible, None, progress)
+}
+
+/// The objects the arm sweeps under `settings`, in scene order.
+pub fn arm_targets(scene: &Scene, settings: &PlanSettings) -> Vec<usize> {
+    (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].target)
+        .filter(|&i| settings.arm_objects == ArmObjects::All || scene.objects[i].hotspot)
+        .collect()
+}
+
+/// [`plan_where`], with the arm's sweeps taken from `sweeps` when given: a
+/// plan of [`uvbot_arm::plan_sweeps_where`] for (at least) the objects
+/// [`arm_targets`] names, with the same `admissible` (as `compare` shares
+/// Armbot-F's sweeps with Armbot-H).
+pub fn plan_with_sweeps(
+    scene: &Scene,
+    settings: &PlanSettings,
+    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
+    sweeps: Option<&uvbot_arm::ArmPlan>,
+    progress: &dyn Progress,
+) -> Result<Plan, MissionError> {
     let robot = &scene.robot;
     let mut timings = Timings::default();
 
@@ -249,13 +271,15 @@ pub fn plan_where(
     timings.sampling_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let targets: Vec<usize> = (0..scene.objects.len())
-        .filter(|&i| scene.objects[i].target)
-        .filter(|&i| settings.arm_objects == ArmObjects::All || scene.objects[i].hotspot)
-        .collect();
+    let targets = arm_targets(scene, settings);
     progress.stage("planning sweeps and stops", targets.len() as u64);
-    let kinematics = uvbot_arm::Arm::for_robot(robot)?;
-    let mut arm = uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible);
+    let mut arm = match sweeps {
+        Some(s) => s.restricted_to(&targets),
+        None => {
+            let kinematics = uvbot_arm::Arm::for_robot(robot)?;
+            uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible)
+        }
+    };
     progress.finish();
     timings.sweeps_s = t.elapsed().as_secs_f64();
 

@@ -8,6 +8,7 @@ pub(super) fn run_armbot(
     room: &Room,
     robot: RobotKind,
     settings: &MissionSettings,
+    sweeps: Option<&uvbot_arm::ArmPlan>,
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
     let plan_settings = PlanSettings {
@@ -23,7 +24,13 @@ pub(super) fn run_armbot(
         },
         ..settings.plan.clone()
     };
-    let plan = plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?;
+    let plan = crate::plan_with_sweeps(
+        scene,
+        &plan_settings,
+        &|p| room.admissible(p),
+        sweeps,
+        progress,
+    )?;
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
     let Carried {
         stops,

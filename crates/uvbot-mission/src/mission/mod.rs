@@ -26,7 +26,7 @@ use uvbot_nav::tour::{self, TourSettings};
 use uvbot_nav::Pose2;
 use uvbot_scene::Scene;
 
-use crate::{plan_where, ArmObjects, Dosing, MissionError, PlanSettings, Progress};
+use crate::{ArmObjects, Dosing, MissionError, PlanSettings, Progress};
 
 mod armbot;
 mod belief;
@@ -476,7 +476,41 @@ pub fn run(
     match robot {
         RobotKind::Towerbot => run_tower(scene, room, settings, progress),
         RobotKind::ArmbotH | RobotKind::ArmbotF => {
-            run_armbot(scene, room, robot, settings, progress)
+            run_armbot(scene, room, robot, settings, None, progress)
         }
     }
+}
+
+/// The missions of all three robots ([`RobotKind::ALL`]), each as [`run`]
+/// gives it; the arm's sweeps are planned once, for every target object,
+/// and Armbot-H takes its hotspots' part of them (each object's sweep is
+/// planned on its own, so it is the same).
+pub fn run_all(
+    scene: &Scene,
+    room: &Room,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Vec<Mission>, MissionError> {
+    let all = PlanSettings {
+        arm_objects: ArmObjects::All,
+        ..settings.plan.clone()
+    };
+    let targets = crate::arm_targets(scene, &all);
+    progress.stage(
+        "planning sweeps and stops (both arm robots)",
+        targets.len() as u64,
+    );
+    let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+    let sweeps =
+        uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, &|p| room.admissible(p));
+    progress.finish();
+    RobotKind::ALL
+        .iter()
+        .map(|&robot| match robot {
+            RobotKind::Towerbot => run_tower(scene, room, settings, progress),
+            RobotKind::ArmbotH | RobotKind::ArmbotF => {
+                run_armbot(scene, room, robot, settings, Some(&sweeps), progress)
+            }
+        })
+        .collect()
 }
