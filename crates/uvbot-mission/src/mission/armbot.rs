@@ -73,7 +73,7 @@ pub(super) fn run_armbot(
                 &dwell,
                 &card_dose,
                 (&at_stop, &transit_at),
-                (t, &plan.points),
+                (t, &plan.points, Some(&point_dose)),
                 settings,
             )?;
             (Some(truth), safety)
@@ -308,7 +308,7 @@ pub(super) fn at_the_true_pose(
     dwell: &[f64],
     card_dose: &[f64],
     (at_stop, transit_at): (&[f64], &[f64]),
-    (t, points): (&TrueRobot, &uvbot_surface::SurfacePoints),
+    (t, points, planned_dose): (&TrueRobot, &uvbot_surface::SurfacePoints, Option<&[f64]>),
     settings: &MissionSettings,
 ) -> Result<(TruthOutcome, Option<Safety>), MissionError> {
     let column_stop = column_stops(plan);
@@ -325,6 +325,7 @@ pub(super) fn at_the_true_pose(
             planned_cards: card_dose,
             with_margin: true,
             points,
+            planned_dose,
         },
         &plan_settings.dose,
         t.summary(),

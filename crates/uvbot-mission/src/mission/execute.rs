@@ -71,7 +71,7 @@ pub fn execute(
                 &dwell,
                 &card_dose,
                 (&at_stop, &transit_at),
-                (t, points),
+                (t, points, None),
                 settings,
             )?;
             (Some(o), s)

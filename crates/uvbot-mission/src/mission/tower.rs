@@ -144,6 +144,7 @@ pub(super) fn run_tower(
                 planned_cards: &cards,
                 with_margin: false,
                 points: &points,
+                planned_dose: None,
             },
             &settings.plan.dose,
             tr.summary(),

@@ -157,6 +157,9 @@ pub(super) struct Evaluation<'a> {
     pub(super) with_margin: bool,
     /// The sampled surface.
     pub(super) points: &'a uvbot_surface::SurfacePoints,
+    /// The dose of each of `points` at the planned poses, when the plan has
+    /// it (its own matrix); else it is computed.
+    pub(super) planned_dose: Option<&'a [f64]>,
 }
 
 /// Most surface points on which the area shares at the true poses are
@@ -187,20 +190,20 @@ fn area_at_truth(
 ) -> Result<AreaAtTruth, MissionError> {
     let all = &ev.points.points;
     let stride = all.len().div_ceil(AREA_SAMPLE).max(1);
-    let pick: Vec<&uvbot_surface::SurfacePoint> = all
-        .iter()
+    let picked: Vec<usize> = (0..all.len())
         .step_by(stride)
-        .filter(|p| p.target_j_per_m2 > 0.0)
+        .filter(|&k| all[k].target_j_per_m2 > 0.0)
         .collect();
+    let pick: Vec<&uvbot_surface::SurfacePoint> = picked.iter().map(|&k| &all[k]).collect();
     let pos: Vec<Point3> = pick.iter().map(|p| p.position_m).collect();
     let nor: Vec<_> = pick.iter().map(|p| p.normal).collect();
-    let full = DoseMatrixSettings {
-        relative_drop: 0.0,
-        ..dose.clone()
-    };
-    let shares = |emitters: &[Emitter]| -> Result<(f64, f64), MissionError> {
+    let full = dose.clone();
+    // the plan's dose rule (its drop threshold) at both poses
+    let dose_at = |emitters: &[Emitter]| -> Result<Vec<f64>, MissionError> {
         let (m, _) = DoseMatrix::assemble(&pos, &nor, emitters, scene, &full, &|_| {})?;
-        let d = m.mul(ev.dwell);
+        Ok(m.mul(ev.dwell))
+    };
+    let shares = |d: Vec<f64>| -> (f64, f64) {
         let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
         for (p, &d) in pick.iter().zip(&d) {
             a += p.area_m2;
@@ -219,10 +222,14 @@ fn area_at_truth(
             }
         }
         let share = |ok: f64, of: f64| if of > 0.0 { ok / of } else { 1.0 };
-        Ok((share(hok, ha), share(aok, a)))
+        (share(hok, ha), share(aok, a))
     };
-    let (hp, ap) = shares(ev.emitters)?;
-    let (ht, at) = shares(true_emitters)?;
+    let planned = match ev.planned_dose {
+        Some(d) => picked.iter().map(|&k| d[k]).collect(),
+        None => dose_at(ev.emitters)?,
+    };
+    let (hp, ap) = shares(planned);
+    let (ht, at) = shares(dose_at(true_emitters)?);
     Ok(AreaAtTruth {
         points: pick.len(),
         hotspot_share_planned: hp,
@@ -250,6 +257,7 @@ pub(super) fn evaluate(
         planned_cards,
         with_margin,
         points: _,
+        planned_dose: _,
     } = *ev;
     let actual: Vec<Option<[f64; 3]>> = parked.iter().map(|p| p.map(|q| q.truth)).collect();
     let actual = actual.as_slice();
@@ -447,6 +455,7 @@ mod tests {
             planned_cards: &planned_cards,
             with_margin: true,
             points: &points,
+            planned_dose: None,
         };
         let out = evaluate(&scene, &ev, &dose, stats, 7).unwrap();
         // parked exactly as planned: the true cards are the planned ones
