@@ -280,6 +280,39 @@ pub fn run(
         let ex = execute(truth, &room, plan, &truth_points, settings, progress)?;
         rows.push(score(truth, &truth_points, plan, &ex, s, on)?);
     }
+    print_survey(&driven, &c, survey_s, pl);
+    print_plans(&rows, &driven);
+    let json = serde_json::json!({
+        // no wall times in files: the same seed writes the same bytes
+        "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector, "driven": driven },
+        "check": c,
+        "placement": pl,
+        "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),
+        "on_truth": rows,
+        "perceived_scene": dir.join("scene.toml"),
+    });
+    // the report `compare` wrote gains the perception section
+    let figures = report_figures(&c, pl, &driven, &rows);
+    let report = out.join("report.html");
+    if let Ok(html) = std::fs::read_to_string(&report) {
+        uvbot_core::write_atomic(
+            &report,
+            uvbot_report::perception::insert(&html, &figures).as_bytes(),
+        )?;
+    }
+    let path = out.join("perception.json");
+    uvbot_core::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
+    println!("wrote          {}", path.display());
+    Ok(())
+}
+
+/// The survey's and perception's figures, on stdout.
+fn print_survey(
+    driven: &SurveyDriven,
+    c: &uvbot_perception::sim::TruthCheck,
+    survey_s: f64,
+    pl: &uvbot_perception::sim::placement::PlacementCheck,
+) {
     if driven.places_without_spot > 0 {
         println!(
             "survey: {} lattice places dropped, no spot within 0.3 m where the chassis can turn",
@@ -332,6 +365,10 @@ pub fn run(
         100.0 * pl.lidar_error_median_m,
         100.0 * pl.lidar_error_p95_m
     );
+}
+
+/// Both plans' figures on the truth, on stdout.
+fn print_plans(rows: &[OnTruth], driven: &SurveyDriven) {
     println!(
         "{:<12} {:>7} {:>7} {:>14} {:>12} {:>12} {:>12} {:>12} {:>7} {:>9}",
         "planned on",
@@ -345,7 +382,7 @@ pub fn run(
         "legs",
         "HCR true"
     );
-    for r in &rows {
+    for r in rows {
         println!(
             "{:<12} {:>7} {:>7} {:>13.1} % {:>10.1} % {:>12} {:>12} {:>12} {:>7} {:>9}",
             r.planned_on,
@@ -380,17 +417,16 @@ pub fn run(
             format_duration(r.execution_time_s)
         );
     }
-    let json = serde_json::json!({
-        // no wall times in files: the same seed writes the same bytes
-        "survey": { "frames": c.frames, "camera": survey_settings.camera, "detector": survey_settings.detector, "driven": driven },
-        "check": c,
-        "placement": pl,
-        "hcr_threshold_mj_per_cm2": dose_mj_per_cm2(truth.standards.hcr_threshold_j_per_m2),
-        "on_truth": rows,
-        "perceived_scene": dir.join("scene.toml"),
-    });
-    // the report `compare` wrote gains the perception section
-    let figures = uvbot_report::perception::PerceptionFigures {
+}
+
+/// The report section's figures.
+fn report_figures(
+    c: &uvbot_perception::sim::TruthCheck,
+    pl: &uvbot_perception::sim::placement::PlacementCheck,
+    driven: &SurveyDriven,
+    rows: &[OnTruth],
+) -> uvbot_report::perception::PerceptionFigures {
+    uvbot_report::perception::PerceptionFigures {
         frames: c.frames,
         survey: [driven.places_reached, driven.places],
         survey_time_s: driven.total_s,
@@ -415,16 +451,5 @@ pub fn run(
                 hcr_true_pose: r.hcr_true_pose,
             })
             .collect(),
-    };
-    let report = out.join("report.html");
-    if let Ok(html) = std::fs::read_to_string(&report) {
-        uvbot_core::write_atomic(
-            &report,
-            uvbot_report::perception::insert(&html, &figures).as_bytes(),
-        )?;
     }
-    let path = out.join("perception.json");
-    uvbot_core::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
-    println!("wrote          {}", path.display());
-    Ok(())
 }
