@@ -293,13 +293,7 @@ pub fn write_points_ply(
     let rows = points.points.iter().enumerate().map(|(k, p)| {
         let dose = dose_mj_per_cm2(dose_j_per_m2[k]);
         let target = dose_mj_per_cm2(p.target_j_per_m2);
-        let status: u8 = if unreachable[k] {
-            2
-        } else if dose >= target * (1.0 - 1e-6) {
-            0
-        } else {
-            1
-        };
+        let status = point_status(unreachable[k], dose, target);
         let rgb = [[40, 170, 60], [240, 150, 30], [210, 30, 30]][status as usize];
         let mut r: Vec<Value> = [
             p.position_m.x,
@@ -322,6 +316,20 @@ pub fn write_points_ply(
         r
     });
     write_vertices(path, comment, &columns, rows)
+}
+
+/// A point's status in `points.ply` (0, 1, 2) and `points.csv` (its name):
+/// at its target (within 1e-6), short of it, or beyond every column.
+const POINT_STATUS: [&str; 3] = ["met", "short", "unreachable"];
+
+fn point_status(unreachable: bool, dose_mj_per_cm2: f64, target_mj_per_cm2: f64) -> u8 {
+    if unreachable {
+        2
+    } else if dose_mj_per_cm2 >= target_mj_per_cm2 * (1.0 - 1e-6) {
+        0
+    } else {
+        1
+    }
 }
 
 /// Writes `plan.json`, `points.csv`, `points.ply` and `cards.csv` into `dir` (created).
@@ -386,13 +394,7 @@ pub fn write_plan(
         // + 0.0: no negative zero in the files
         let dose = dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0;
         let target = dose_mj_per_cm2(p.target_j_per_m2);
-        let status = if unreachable[k] {
-            "unreachable"
-        } else if dose >= target * (1.0 - 1e-6) {
-            "met"
-        } else {
-            "short"
-        };
+        let status = POINT_STATUS[point_status(unreachable[k], dose, target) as usize];
         let _ = writeln!(
             csv,
             "{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.6e},{},{},{},{:.4},{}",
