@@ -131,6 +131,19 @@ pub fn run(
                     .join(", ")
             );
         }
+        if !m.short_by_object.is_empty() {
+            println!(
+                "{:<10} {} of {} points left short at the surface price (meeting them costs more): {}",
+                m.robot.name(),
+                m.short_by_object.iter().map(|(_, k)| k).sum::<usize>(),
+                m.points,
+                m.short_by_object
+                    .iter()
+                    .map(|(o, k)| format!("{o} {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
     }
     print_truth(&missions);
     print_safety(&missions);

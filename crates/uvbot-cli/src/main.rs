@@ -160,6 +160,14 @@ struct PlanOpts {
     /// stops only.
     #[arg(long)]
     no_lamp_stops: bool,
+    /// Soft hotspot targets: spend at most this many minutes of lamp time
+    /// to bring one m² of hotspot surface to its target; points that cost
+    /// more are left short, and listed. Default: hard targets.
+    #[arg(long, value_name = "MIN_PER_M2")]
+    hotspot_price: Option<f64>,
+    /// Soft targets on the other surfaces, as --hotspot-price.
+    #[arg(long, value_name = "MIN_PER_M2")]
+    other_price: Option<f64>,
     /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
@@ -194,8 +202,21 @@ fn load(scene: &str, opts: &PlanOpts) -> Result<uvbot_scene::Scene> {
     Ok(s)
 }
 
-fn settings(opts: &PlanOpts) -> PlanSettings {
+fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
     let mut s = PlanSettings::default();
+    let price = |flag: &str, v: Option<f64>| -> Result<f64> {
+        match v {
+            None => Ok(f64::INFINITY),
+            Some(m) if m.is_finite() && m > 0.0 => Ok(m * 60.0),
+            Some(m) => anyhow::bail!("{flag} must be a positive number of minutes per m², got {m}"),
+        }
+    };
+    if opts.hotspot_price.is_some() || opts.other_price.is_some() {
+        s.surface_price = Some(uvbot_mission::SurfacePrice {
+            hotspot_s_per_m2: price("--hotspot-price", opts.hotspot_price)?,
+            other_s_per_m2: price("--other-price", opts.other_price)?,
+        });
+    }
     s.dose.occlusion = !opts.no_occlusion;
     if opts.direct_lp {
         s.lp.strategy = uvbot_optimize::Strategy::Direct;
@@ -203,7 +224,7 @@ fn settings(opts: &PlanOpts) -> PlanSettings {
     if opts.no_lamp_stops {
         s.lamp_stops = uvbot_mission::LampStops::Off;
     }
-    s
+    Ok(s)
 }
 
 /// The plan `uvbot plan` makes and `uvbot export-lp` exports: only stops
@@ -212,7 +233,7 @@ fn make_plan(
     scene: &uvbot_scene::Scene,
     opts: &PlanOpts,
 ) -> Result<(uvbot_mission::Plan, PlanSettings)> {
-    let settings = settings(opts);
+    let settings = settings(opts)?;
     let bars = Bars::new(opts.quiet);
     let room = uvbot_mission::mission::Room::new(scene)?;
     let plan = uvbot_mission::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
@@ -250,7 +271,7 @@ fn run_compare(
         );
     }
     let scene = load(scene_name, opts)?;
-    let settings = mission_settings(opts, loc);
+    let settings = mission_settings(opts, loc)?;
     let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
     compare::run(&scene, map, &settings, out, &bars)?;
@@ -258,18 +279,21 @@ fn run_compare(
 }
 
 /// A mission's settings from the plan and localization options.
-fn mission_settings(opts: &PlanOpts, loc: &LocOpts) -> uvbot_mission::mission::MissionSettings {
+fn mission_settings(
+    opts: &PlanOpts,
+    loc: &LocOpts,
+) -> Result<uvbot_mission::mission::MissionSettings> {
     let localization = (!loc.no_localization).then(|| {
         let mut l = uvbot_localize::OnboardSettings::default();
         l.dead_reckoning.odometry_noise = loc.odometry_noise;
         l
     });
-    uvbot_mission::mission::MissionSettings {
-        plan: settings(opts),
+    Ok(uvbot_mission::mission::MissionSettings {
+        plan: settings(opts)?,
         localization,
         localization_seed: loc.localization_seed,
         ..Default::default()
-    }
+    })
 }
 
 /// What the sampler left out or turned, per object, when anything.
@@ -469,6 +493,20 @@ fn print_summary(
                 .join(", ")
         );
     }
+    let short = plan.solution.short_rows.len();
+    if short > 0 {
+        println!(
+            "LEFT SHORT: {short} of {} surface points ({:.1} %) stay below target because meeting them costs more than the surface price; per object: {}",
+            s.points,
+            100.0 * short as f64 / s.points.max(1) as f64,
+            s.objects
+                .iter()
+                .filter(|o| o.short_points > 0)
+                .map(|o| format!("{} {}", o.id, o.short_points))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     println!(
         "wrote          {}/{{plan.json, points.csv, points.ply, cards.csv}}",
         out.display()
@@ -499,7 +537,7 @@ fn main() -> std::process::ExitCode {
             let scene = load(&scene, &opts)?;
             perceived::run(
                 &scene,
-                &mission_settings(&opts, &loc),
+                &mission_settings(&opts, &loc)?,
                 &output,
                 &Bars::new(opts.quiet),
             )

@@ -9,7 +9,8 @@ use uvbot_scene::Scene;
 use uvbot_surface::SurfacePoints;
 
 use crate::{
-    lamp_stops, solve_grouped, Column, Dosing, MissionError, PlanSettings, Progress, SWEEP_COST,
+    lamp_stops, solve_grouped, Column, Dosing, MissionError, PlanSettings, Progress, SurfacePrice,
+    SWEEP_COST,
 };
 
 /// Each point's dose target, J/m²: its own (tiered), or the hotspot
@@ -31,6 +32,45 @@ pub(crate) fn point_targets(scene: &Scene, points: &SurfacePoints, dosing: Dosin
     }
 }
 
+/// The shortfall price of each row under `price` (s per J/m²: the
+/// tier's price per m² times the point's area over its target), or none
+/// (every target hard).
+pub(crate) fn shortfall_prices(
+    points: &SurfacePoints,
+    target_j_per_m2: &[f64],
+    price: Option<SurfacePrice>,
+) -> Vec<f64> {
+    let Some(price) = price else {
+        return Vec::new();
+    };
+    points
+        .points
+        .iter()
+        .zip(target_j_per_m2)
+        .map(|(p, &t)| {
+            let per_m2 = if p.hotspot {
+                price.hotspot_s_per_m2
+            } else {
+                price.other_s_per_m2
+            };
+            if t > 0.0 && per_m2.is_finite() {
+                per_m2 * p.area_m2 / t
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
+/// What the LP asks of each row: its target and the price of its
+/// shortfall ([`shortfall_prices`]).
+pub(crate) struct RowGoals<'a> {
+    /// J/m².
+    pub target_j_per_m2: &'a [f64],
+    /// s per J/m² (empty: hard targets).
+    pub shortfall_price: &'a [f64],
+}
+
 /// Solves the dwell-time LP; then drops the lamp-only stops it gives too
 /// little to be worth the drive ([`lamp_stops`]) and solves it again on the
 /// rest. The rows only lamp-only stops could dose are not taken on: they
@@ -38,7 +78,7 @@ pub(crate) fn point_targets(scene: &Scene, points: &SurfacePoints, dosing: Dosin
 pub(crate) fn solve_dwell(
     scene: &Scene,
     settings: &PlanSettings,
-    target_j_per_m2: &[f64],
+    goals: RowGoals,
     mut matrix: DoseMatrix,
     mut layout: lamp_stops::Layout,
     mut arm: ArmPlan,
@@ -53,6 +93,10 @@ pub(crate) fn solve_dwell(
     // they do not take on points only they reach (a rail dosed from
     // across the room by the back lamps alone takes hours): those stay
     // unreachable, as without them
+    let RowGoals {
+        target_j_per_m2,
+        shortfall_price,
+    } = goals;
     let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, target_j_per_m2);
     let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
@@ -66,6 +110,7 @@ pub(crate) fn solve_dwell(
             upper_bound_s: &l.upper_bound_s,
             cost: &l.cost,
             couplings: &l.couplings,
+            shortfall_price,
         };
         match settings.dosing {
             Dosing::Tiered => Ok(uvbot_optimize::solve_observed(

@@ -75,6 +75,21 @@ pub struct PlanSettings {
     pub dosing: Dosing,
     /// Whether the LP is also offered stops where only the back lamps work.
     pub lamp_stops: LampStops,
+    /// Soft targets at this price; `None` (default): every point that can
+    /// be dosed meets its target, at whatever cost (the paper's LP).
+    pub surface_price: Option<SurfacePrice>,
+}
+
+/// What a plan may spend to bring one m² of surface to its target, s of
+/// the LP's objective (the robot's time with the lamps on) per m². Where a
+/// point's target costs more, the LP leaves it short (partly dosed, or not
+/// at all), and the plan says so ([`uvbot_optimize::DwellSolution::short_rows`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SurfacePrice {
+    /// On hotspot surfaces, s/m² (`∞`: hard targets there).
+    pub hotspot_s_per_m2: f64,
+    /// On the other target surfaces, s/m² (`∞`: hard targets there).
+    pub other_s_per_m2: f64,
 }
 
 /// What an LP column is.
@@ -118,6 +133,8 @@ pub struct Plan {
     pub upper_bound_s: Vec<f64>,
     /// Dose target of each point (row), J/m².
     pub target_j_per_m2: Vec<f64>,
+    /// Shortfall price of each row, s per J/m² (empty: hard targets).
+    pub shortfall_price: Vec<f64>,
     /// Objective weight of each column (empty: all 1).
     pub cost: Vec<f64>,
     /// Stop columns covering their segments.
@@ -315,10 +332,15 @@ pub fn plan_with_sweeps(
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
     let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
+    let shortfall_price =
+        dwell::shortfall_prices(&points, &target_j_per_m2, settings.surface_price);
     let (solution, matrix, layout, arm) = dwell::solve_dwell(
         scene,
         settings,
-        &target_j_per_m2,
+        dwell::RowGoals {
+            target_j_per_m2: &target_j_per_m2,
+            shortfall_price: &shortfall_price,
+        },
         matrix,
         layout,
         arm,
@@ -347,6 +369,7 @@ pub fn plan_with_sweeps(
         lower_bound_s,
         upper_bound_s,
         target_j_per_m2,
+        shortfall_price,
         cost,
         couplings,
         matrix,
@@ -453,6 +476,7 @@ pub fn solve_grouped(
         upper_bound_s: &ub,
         cost: &cost,
         couplings: &couplings,
+        shortfall_price: problem.shortfall_price,
     };
     let mut sol = uvbot_optimize::solve_observed(&sub, lp, observe)?;
     let dwell_s: Vec<f64> = groups
@@ -464,8 +488,15 @@ pub fn solve_grouped(
         })
         .collect();
     if sol.status == uvbot_optimize::DwellStatus::Optimal {
-        sol.verification =
-            uvbot_optimize::verify(problem, &dwell_s, &sol.unreachable_rows, lp.verify_rel_tol)?;
+        sol.verification = {
+            let skipped: Vec<usize> = sol
+                .unreachable_rows
+                .iter()
+                .chain(&sol.short_rows)
+                .copied()
+                .collect();
+            uvbot_optimize::verify(problem, &dwell_s, &skipped, lp.verify_rel_tol)?
+        };
     }
     sol.total_s = dwell_s
         .iter()
@@ -486,6 +517,7 @@ impl Plan {
             upper_bound_s: &self.upper_bound_s,
             cost: &self.cost,
             couplings: &self.couplings,
+            shortfall_price: &self.shortfall_price,
         }
     }
 

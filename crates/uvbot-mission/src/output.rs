@@ -42,6 +42,9 @@ pub struct ObjectSummary {
     /// Points the arm's segments and stops cannot dose (lamp-only stops
     /// take on no others).
     pub unreachable_points: usize,
+    /// Points the plan leaves below target because meeting it costs more
+    /// than the surface price (soft targets only; 0 otherwise).
+    pub short_points: usize,
     /// Smallest planned dose over its reachable points, mJ/cm².
     pub min_dose_mj_per_cm2: f64,
     /// Smallest planned dose over all its points, those no column can
@@ -100,6 +103,8 @@ pub struct Summary {
     pub stop_time_s: f64,
     /// Verification: smallest dose/target − 1.
     pub verified_min_relative_slack: f64,
+    /// Points left below target at the surface price (soft targets; 0 with hard targets).
+    pub short_points: usize,
     /// Per object.
     pub objects: Vec<ObjectSummary>,
     /// What was derived from a room mesh, if the room was one.
@@ -129,6 +134,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             normals_flipped: plan.points.normals_flipped.get(i).copied().unwrap_or(0),
             faces_turned: o.faces_turned(),
             unreachable_points: 0,
+            short_points: 0,
             min_dose_mj_per_cm2: f64::INFINITY,
             lowest_dose_mj_per_cm2: f64::INFINITY,
             segments: 0,
@@ -147,6 +153,9 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
     let mut unreachable = vec![false; plan.points.points.len()];
     for &r in &sol.unreachable_rows {
         unreachable[r] = true;
+    }
+    for &r in &sol.short_rows {
+        objects[plan.points.points[r].object as usize].short_points += 1;
     }
     for (k, p) in plan.points.points.iter().enumerate() {
         let o = &mut objects[p.object as usize];
@@ -227,6 +236,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         arm_dwell_s: arm,
         stop_time_s: back,
         verified_min_relative_slack: sol.verification.min_relative_slack,
+        short_points: sol.short_rows.len(),
         objects,
     }
 }

@@ -104,6 +104,7 @@ fn the_grouped_lp_is_the_lp_of_one_speed_per_group() {
             upper_bound_s: &ub,
             cost: &[],
             couplings: &[],
+            shortfall_price: &[],
         };
         let lp = LpSettings::default();
         let sol = solve_grouped(&problem, &groups, &lp, &|_| {}).unwrap();
@@ -156,6 +157,7 @@ fn the_grouped_lp_is_the_lp_of_one_speed_per_group() {
                 upper_bound_s: &gub,
                 cost: &gcost,
                 couplings: &[],
+                shortfall_price: &[],
             },
             &lp,
         )

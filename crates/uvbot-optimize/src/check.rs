@@ -13,6 +13,23 @@ pub(crate) fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             m.rows
         )));
     }
+    if !problem.shortfall_price.is_empty() && problem.shortfall_price.len() != m.rows {
+        return Err(OptimizeError::Malformed(format!(
+            "{} shortfall prices for {} rows",
+            problem.shortfall_price.len(),
+            m.rows
+        )));
+    }
+    if let Some((i, p)) = problem
+        .shortfall_price
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p.is_nan() || **p <= 0.0)
+    {
+        return Err(OptimizeError::Malformed(format!(
+            "shortfall price of row {i} is {p} (expected > 0, or ∞ for a hard target)"
+        )));
+    }
     if problem.lower_bound_s.len() != m.cols {
         return Err(OptimizeError::Malformed(format!(
             "{} lower bounds for {} columns",

@@ -8,6 +8,11 @@
 //!
 //! (`c_j = 1` unless given: the total dwell.)
 //!
+//! **Soft targets.** Where a row has a shortfall price `p_i`, its target
+//! is soft: `A_i·Δt + u_i ≥ D_i`, `u_i ≥ 0`, and `p_i u_i` joins the
+//! objective. The LP then leaves a point short exactly where meeting it
+//! would cost more than its price, and says which ([`DwellSolution::short_rows`]).
+//!
 //! with `A` the dose matrix (W/m²), `D_min` the per-point targets (J/m²),
 //! `lb_j` the per-segment lower bounds (0.1 s, or longer where the head
 //! speed limit binds; 0 for standing lamps) and `ub_j` the longest dwell a
@@ -77,12 +82,22 @@ pub struct DwellProblem<'a> {
     /// upper bounds (`lb_total ≥ Σ w·lb_part`, `ub_total ≥ Σ w·ub_part`),
     /// which keeps the screening and the feasibility test exact.
     pub couplings: &'a [Coupling],
+    /// Price of each row's shortfall, objective units per J/m² left below
+    /// its target (> 0; `∞`, or an empty slice for all rows: a hard target).
+    pub shortfall_price: &'a [f64],
 }
 
 impl DwellProblem<'_> {
     /// The objective weight of column `j`.
     pub fn cost_of(&self, j: usize) -> f64 {
         self.cost.get(j).copied().unwrap_or(1.0)
+    }
+    /// The shortfall price of row `i` (`∞`: a hard target).
+    pub fn price_of(&self, i: usize) -> f64 {
+        self.shortfall_price
+            .get(i)
+            .copied()
+            .unwrap_or(f64::INFINITY)
     }
 }
 
@@ -171,6 +186,14 @@ pub struct DwellSolution {
     pub total_s: f64,
     /// Rows that cannot reach their target with every column at its upper bound.
     pub unreachable_rows: Vec<usize>,
+    /// Rows with soft targets the optimum leaves below target, because
+    /// meeting them costs more than their shortfall price.
+    pub short_rows: Vec<usize>,
+    /// The LP's dual value of every row's target, s per J/m²: how much the
+    /// optimal time grows per unit of that target (0 for rows met at the
+    /// lower bounds, outside the last working set or unreachable). An
+    /// optimal dual of the full LP, as the last working set's is.
+    pub row_dual_s_per_j_m2: Vec<f64>,
     /// Rows not already met at the lower bounds.
     pub active_rows: usize,
     /// Rows in the last LP.
@@ -289,10 +312,14 @@ pub fn solve_observed(
     let room: Vec<f64> = lb.iter().zip(ub).map(|(l, u)| u - l).collect();
     let n = m.cols;
     let mut y = vec![0.0; n];
+    let mut row_dual_s_per_j_m2 = vec![0.0; m.rows];
+    // the last LP's shortfall of each soft row in its working set, J/m²
+    let mut shortfall: Vec<(usize, f64)> = Vec::new();
     let mut rounds = 0;
     let mut iterations = 0;
     let mut rows_in_lp = 0;
     let mut status = DwellStatus::Optimal;
+    let mut is_short = vec![false; m.rows];
     if !active.is_empty() {
         let mut working: Vec<usize> = match settings.strategy {
             Strategy::Direct => (0..active.len()).collect(),
@@ -331,9 +358,14 @@ pub fn solve_observed(
             match solve_subset(
                 problem, &active, &working, &room, settings, rounds, &observed,
             ) {
-                Ok((sol, iters)) => {
-                    iterations += iters;
-                    y = sol;
+                Ok(sol) => {
+                    iterations += sol.iterations;
+                    y = sol.y;
+                    shortfall = sol.shortfall;
+                    row_dual_s_per_j_m2.iter_mut().for_each(|d| *d = 0.0);
+                    for (&k, &z) in working.iter().zip(&sol.duals) {
+                        row_dual_s_per_j_m2[active[k].0] = z.max(0.0);
+                    }
                 }
                 Err(Failure::Status(s)) => {
                     status = if s == "PrimalInfeasible" {
@@ -377,9 +409,20 @@ pub fn solve_observed(
         for v in &mut y {
             *v = v.max(0.0);
         }
+        // a soft row the LP left short by more than its tolerance stays
+        // short; every other row is met
+        let mut need_of = vec![0.0; m.rows];
+        for &(i, need) in &active {
+            need_of[i] = need;
+        }
+        for &(i, u) in &shortfall {
+            if u > SHORT_REL * need_of[i] {
+                is_short[i] = true;
+            }
+        }
         if status == DwellStatus::Optimal {
             let mut scale = 1.0f64;
-            for &(i, need) in &active {
+            for &(i, need) in active.iter().filter(|a| !is_short[a.0]) {
                 let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
                 if got > 0.0 {
                     scale = scale.max(need / got);
@@ -404,6 +447,7 @@ pub fn solve_observed(
             }
         }
     }
+    let short_rows: Vec<usize> = (0..m.rows).filter(|&i| is_short[i]).collect();
     let dwell_s: Vec<f64> = lb.iter().zip(&y).map(|(l, v)| l + v).collect();
     let total_s = dwell_s
         .iter()
@@ -417,18 +461,20 @@ pub fn solve_observed(
             columns_checked: 0,
         }
     } else {
-        verify(
-            problem,
-            &dwell_s,
-            &unreachable_rows,
-            settings.verify_rel_tol,
-        )?
+        let skipped: Vec<usize> = unreachable_rows
+            .iter()
+            .chain(&short_rows)
+            .copied()
+            .collect();
+        verify(problem, &dwell_s, &skipped, settings.verify_rel_tol)?
     };
     Ok(DwellSolution {
         status,
         dwell_s,
         total_s,
         unreachable_rows,
+        short_rows,
+        row_dual_s_per_j_m2,
         active_rows: active.len(),
         rows_in_lp,
         rounds,
@@ -437,6 +483,10 @@ pub fn solve_observed(
         verification,
     })
 }
+
+/// A soft row is short when the LP leaves it more than this share of its
+/// need below target (interior-point solutions carry ~1e-9 slack).
+const SHORT_REL: f64 = 1e-6;
 
 /// Entries sorted by column, repeated columns summed.
 fn merge_entries(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
@@ -449,6 +499,18 @@ fn merge_entries(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
         }
     }
     merged
+}
+
+/// One working-set LP's answer ([`solve_subset`]).
+struct SubsetSolution {
+    /// The shifted dwell `y = Δt − lb`, s.
+    y: Vec<f64>,
+    /// The dual of each working-set dose row, s per J/m².
+    duals: Vec<f64>,
+    /// Each soft working-set row's shortfall: (row, J/m²).
+    shortfall: Vec<(usize, f64)>,
+    /// Interior-point iterations.
+    iterations: u32,
 }
 
 enum Failure {
@@ -476,7 +538,10 @@ fn log_event(event: &LpEvent) {
     }
 }
 
-/// One clarabel solve of `min c·y  s.t.  A_W y ≥ b'_W, couplings, 0 ≤ y ≤ room`.
+/// One clarabel solve of `min c·y  s.t.  A_W y ≥ b'_W, couplings, 0 ≤ y ≤ room`:
+/// its solution, the duals of its dose rows, the shortfall of each soft
+/// row (row index, J/m²) and its iterations. A soft row `r` of the working
+/// set has its own variable `u_r ≥ 0` at its price: `A_r y + u_r ≥ b'_r`.
 fn solve_subset(
     problem: &DwellProblem,
     active: &[(usize, f64)],
@@ -485,7 +550,7 @@ fn solve_subset(
     lp: &LpSettings,
     round: usize,
     observe: &(dyn Fn(&LpEvent) + Sync),
-) -> Result<(Vec<f64>, u32), Failure> {
+) -> Result<SubsetSolution, Failure> {
     let m = problem.matrix;
     let n = room.len();
     // link rows come right after the dose rows: each coupling
@@ -544,14 +609,29 @@ fn solve_subset(
         }
         colptr.push(rowval.len());
     }
-    let total_rows = rows + n + bounded.len();
-    let a = CscMatrix::new(total_rows, n, colptr, rowval, nzval);
+    // one shortfall variable per soft row: −u_r in its row, u_r ≥ 0
+    let soft: Vec<usize> = (0..working.len())
+        .filter(|&r| problem.price_of(active[working[r]].0).is_finite())
+        .collect();
+    let first_soft_row = rows + n + bounded.len();
+    for (q, &r) in soft.iter().enumerate() {
+        rowval.push(r);
+        nzval.push(-1.0);
+        rowval.push(first_soft_row + q);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    let total_rows = first_soft_row + soft.len();
+    let a = CscMatrix::new(total_rows, n + soft.len(), colptr, rowval, nzval);
     let mut b: Vec<f64> = working.iter().map(|&k| -active[k].1).collect();
     b.extend(coupling_rhs);
     b.extend(std::iter::repeat_n(0.0, n));
     b.extend(bounded.iter().map(|&j| room[j]));
-    let p = CscMatrix::<f64>::zeros((n, n));
-    let q: Vec<f64> = (0..n).map(|j| problem.cost_of(j)).collect();
+    b.extend(std::iter::repeat_n(0.0, soft.len()));
+    let vars = n + soft.len();
+    let p = CscMatrix::<f64>::zeros((vars, vars));
+    let mut q: Vec<f64> = (0..n).map(|j| problem.cost_of(j)).collect();
+    q.extend(soft.iter().map(|&r| problem.price_of(active[working[r]].0)));
     let cones = [NonnegativeConeT(total_rows)];
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
@@ -587,7 +667,19 @@ fn solve_subset(
     });
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            Ok((solver.solution.x.clone(), solver.solution.iterations))
+            let x = &solver.solution.x;
+            let duals = solver.solution.z[..working.len()].to_vec();
+            let short = soft
+                .iter()
+                .enumerate()
+                .map(|(q, &r)| (active[working[r]].0, x[n + q].max(0.0)))
+                .collect();
+            Ok(SubsetSolution {
+                y: x[..n].to_vec(),
+                duals,
+                shortfall: short,
+                iterations: solver.solution.iterations,
+            })
         }
         s => Err(Failure::Status(format!("{s:?}"))),
     }

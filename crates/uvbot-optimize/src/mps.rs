@@ -49,6 +49,12 @@ pub fn write_mps(
         out,
         "* leaves them out; points with no entry and no target are always met."
     )?;
+    if problem.shortfall_price.iter().any(|p| p.is_finite()) {
+        writeln!(
+            out,
+            "* Soft targets: U<i> is point i's shortfall (J/m^2), priced in TIME (s per J/m^2)."
+        )?;
+    }
     writeln!(out, "NAME {name}")?;
     writeln!(out, "ROWS")?;
     writeln!(out, " N TIME")?;
@@ -111,6 +117,11 @@ pub fn write_mps(
             }
             k += 1;
         }
+    }
+    // a soft target's shortfall U<i> ≥ 0 (MPS's default bounds), at its price
+    for i in (0..m.rows).filter(|&i| keep[i] && problem.price_of(i).is_finite()) {
+        writeln!(out, " U{i} TIME {:e}", problem.price_of(i))?;
+        writeln!(out, " U{i} P{i} 1")?;
     }
     writeln!(out, "RHS")?;
     for i in (0..m.rows).filter(|&i| keep[i]) {

@@ -523,7 +523,22 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
-    html.push_str("</table>\n</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
+    html.push_str("</table>\n");
+    if missions.iter().any(|m| !m.short_by_object.is_empty()) {
+        html.push_str("<h3>What is left short at the surface price</h3>\n<p>Soft targets: these points stay below target because meeting them would cost more lamp time than the price set for the plan.</p>\n<table id=\"short\">\n<tr><th>robot</th><th>object</th><th>surface points left short</th></tr>\n");
+        for m in missions {
+            for (object, n) in &m.short_by_object {
+                let _ = writeln!(
+                    html,
+                    "<tr><td>{}</td><td>{}</td><td>{n}</td></tr>",
+                    m.robot.name(),
+                    escape(object),
+                );
+            }
+        }
+        html.push_str("</table>\n");
+    }
+    html.push_str("</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
     html.push_str(&object_bars(missions)?);
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
     html.push_str(&timeline(missions)?);

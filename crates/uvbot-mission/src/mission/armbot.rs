@@ -139,19 +139,12 @@ pub(super) fn run_armbot(
                 )
             })
             .collect(),
-        unreachable_by_object: {
-            let mut n = vec![0usize; scene.objects.len()];
-            for &r in &plan.solution.unreachable_rows {
-                n[plan.points.points[r].object as usize] += 1;
-            }
-            scene
-                .objects
-                .iter()
-                .zip(n)
-                .filter(|(_, k)| *k > 0)
-                .map(|(o, k)| (o.id.clone(), k))
-                .collect()
-        },
+        unreachable_by_object: count_by_object(
+            scene,
+            &plan.points,
+            &plan.solution.unreachable_rows,
+        ),
+        short_by_object: count_by_object(scene, &plan.points, &plan.solution.short_rows),
         inaccessible_hotspots: inaccessible(scene, room, &kinematics),
         points: plan.points.points.len(),
         card_notes: card_notes(
@@ -360,4 +353,23 @@ pub(super) fn at_the_true_pose(
         settings.localization_seed,
     )?;
     Ok((truth, Some(safety)))
+}
+
+/// How many of `rows` fall on each object, by object id (objects with any).
+fn count_by_object(
+    scene: &Scene,
+    points: &uvbot_surface::SurfacePoints,
+    rows: &[usize],
+) -> Vec<(String, usize)> {
+    let mut n = vec![0usize; scene.objects.len()];
+    for &r in rows {
+        n[points.points[r].object as usize] += 1;
+    }
+    scene
+        .objects
+        .iter()
+        .zip(n)
+        .filter(|(_, k)| *k > 0)
+        .map(|(o, k)| (o.id.clone(), k))
+        .collect()
 }

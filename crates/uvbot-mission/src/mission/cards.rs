@@ -40,6 +40,9 @@ pub(super) fn card_notes(
                     .map(|(k, p)| (k, (p.position_m - card.position_m).norm()))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 match nearest {
+                    Some((k, _)) if plan.solution.short_rows.binary_search(&k).is_ok() => {
+                        CardWhy::LeftShort
+                    }
                     Some((k, _)) if plan.solution.unreachable_rows.binary_search(&k).is_ok() => {
                         let unswept: Vec<String> = plan
                             .arm
@@ -92,6 +95,10 @@ impl std::fmt::Display for CardWhy {
             CardWhy::StopsMissed { missed } => write!(
                 f,
                 "planned above it, but {missed} stops the robot could not drive to were not dosed"
+            ),
+            CardWhy::LeftShort => write!(
+                f,
+                "the surface under it is left short: meeting it costs more than the surface price"
             ),
             CardWhy::NotReached { unswept } => {
                 write!(f, "the surface under it cannot reach its target even with every column at its dwell cap (the object's sweep leaves out: {unswept})")

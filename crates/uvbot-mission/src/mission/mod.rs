@@ -282,6 +282,9 @@ pub struct Mission {
     pub unreachable_points: usize,
     /// Points the arm's segments and stops cannot dose to target, per object id (objects with any).
     pub unreachable_by_object: Vec<(String, usize)>,
+    /// Points the plan leaves short at the surface price (soft targets), per
+    /// object id (objects with any).
+    pub short_by_object: Vec<(String, usize)>,
     /// What the arm's sweep leaves out, per object: `(object id, reason,
     /// segments)`.
     pub unswept: Vec<(String, String, usize)>,
@@ -433,6 +436,9 @@ pub enum CardWhy {
         /// Stops missed in the mission.
         missed: usize,
     },
+    /// The surface under the card is left short on purpose: with soft
+    /// targets, meeting it costs more than the surface price.
+    LeftShort,
     /// The surface under the card is one the arm's stops cannot dose to its target:
     /// the arm's sweep of the object leaves it out (the object's unswept
     /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do

@@ -219,6 +219,7 @@ pub(super) fn run_tower(
         status: "fixed".into(),
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
+        short_by_object: Vec::new(),
         unswept: Vec::new(),
         inaccessible_hotspots: inaccessible(scene, room, &uvbot_arm::Arm::for_robot(&scene.robot)?),
         points: points.points.len(),
