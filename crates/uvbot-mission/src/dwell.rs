@@ -9,8 +9,8 @@ use uvbot_scene::Scene;
 use uvbot_surface::SurfacePoints;
 
 use crate::{
-    lamp_stops, solve_grouped, Column, Dosing, MissionError, PlanSettings, Progress, SurfacePrice,
-    SWEEP_COST,
+    lamp_stops, solve_grouped, ArmObjects, Column, Dosing, MissionError, PlanSettings, Progress,
+    SurfacePrice, SWEEP_COST,
 };
 
 /// Each point's dose target, J/m²: its own (tiered), or the hotspot
@@ -69,6 +69,8 @@ pub(crate) struct RowGoals<'a> {
     pub target_j_per_m2: &'a [f64],
     /// s per J/m² (empty: hard targets).
     pub shortfall_price: &'a [f64],
+    /// Whether each row is on a hotspot.
+    pub hotspot: &'a [bool],
 }
 
 /// Solves the dwell-time LP; then drops the lamp-only stops it gives too
@@ -96,8 +98,34 @@ pub(crate) fn solve_dwell(
     let RowGoals {
         target_j_per_m2,
         shortfall_price,
+        hotspot: points_hotspot,
     } = goals;
-    let not_taken = lamp_stops::beyond_arm_stops(&matrix, &layout, &arm, target_j_per_m2);
+    let lamp_only = |c: Column| matches!(c, Column::Stop(k) if arm.stops[k].object.is_none());
+    let mut not_taken = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &lamp_only);
+    // offered stops take on the hotspot points their arm's sweeps reach,
+    // and nothing else the hotspots' own stops cannot dose: a point only
+    // their back lamps reach, from across the room, would take hours
+    if settings.arm_objects == ArmObjects::Offered {
+        let stop_offered = |k: usize| {
+            arm.stops[k]
+                .object
+                .is_some_and(|o| !scene.objects[o].hotspot)
+        };
+        let hotspot_work = |c: Column| match c {
+            Column::Stop(k) => arm.stops[k].object.is_none() || stop_offered(k),
+            Column::Segment(j) => stop_offered(arm.segments[j].stop),
+        };
+        let back_lamps = |c: Column| match c {
+            Column::Stop(k) => arm.stops[k].object.is_none() || stop_offered(k),
+            Column::Segment(_) => false,
+        };
+        let others = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &hotspot_work);
+        let hot = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &back_lamps);
+        not_taken.extend(others.into_iter().filter(|&i| !points_hotspot[i]));
+        not_taken.extend(hot.into_iter().filter(|&i| points_hotspot[i]));
+        not_taken.sort_unstable();
+        not_taken.dedup();
+    }
     let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
         lp_target[i] = 0.0;
@@ -132,15 +160,30 @@ pub(crate) fn solve_dwell(
         }
     };
     let mut solution = solve(&matrix, &layout, &arm)?;
-    // lamp-only stops the LP gives too little to be worth the drive are
-    // dropped, and the rest solved again
+    // lamp-only and offered stops the LP gives too little to be worth the
+    // drive are dropped; the offered stops kept take their arm's lower
+    // bounds (it sweeps there, at least at the head's speed cap); the rest
+    // is solved again
+    let offered = |arm: &ArmPlan, k: usize| {
+        settings.arm_objects == ArmObjects::Offered
+            && arm.stops[k]
+                .object
+                .is_some_and(|o| !scene.objects[o].hotspot)
+    };
+    let mut settled = layout.lower_bound_s == layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
-        let Some((keep, stops)) = lamp_stops::drop_weak(&arm, &layout, &solution.dwell_s) else {
+        let droppable = |k: usize| arm.stops[k].object.is_none() || offered(&arm, k);
+        let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable);
+        if weak.is_none() && settled {
             break;
-        };
-        matrix = matrix.select_columns(&keep);
-        layout = layout.select(&keep, &stops);
-        arm.stops = stops.iter().map(|&k| arm.stops[k]).collect();
+        }
+        if let Some(drop) = weak {
+            (arm, layout, matrix) = lamp_stops::drop_stops(&arm, &layout, &matrix, &drop);
+        }
+        if !settled {
+            layout.lower_bound_s = layout.kept_lower_bound_s.clone();
+            settled = true;
+        }
         solution = solve(&matrix, &layout, &arm)?;
     }
     if !not_taken.is_empty() {
@@ -154,15 +197,21 @@ pub(crate) fn solve_dwell(
 /// The LP's columns: one per arm segment (the head's tubes moving along
 /// it), then, with back lamps, one per stop (its whole time: the lamps
 /// burn throughout, the arm's sweeps there fit inside it, and at most
-/// `max_stop_dwell_s` more of the lamps alone).
+/// `max_stop_dwell_s` more of the lamps alone). With `offered`, the
+/// segments on objects that are not hotspots start at no lower bound
+/// (the LP may leave their stops out), and take their own once their stop
+/// is kept (`kept_lower_bound_s`).
 pub(crate) fn columns_of(
     scene: &Scene,
     arm: &ArmPlan,
     head: &[uvbot_dose::Tube],
     back: &[uvbot_dose::Tube],
+    offered: bool,
 ) -> lamp_stops::Layout {
     let robot = &scene.robot;
     let mut l = lamp_stops::Layout::default();
+    // with no back lamps there are no stop columns to keep or drop
+    let offered = offered && !back.is_empty();
     for (k, s) in arm.segments.iter().enumerate() {
         l.emitters.push(Emitter {
             tubes_in_body: head.to_vec(),
@@ -177,7 +226,9 @@ pub(crate) fn columns_of(
             .min_segment_dwell_s
             .max(s.length_m() / robot.max_head_speed_m_per_s)
             .max(s.joints.min_dwell_s);
-        l.lower_bound_s.push(lb);
+        let optional = offered && !scene.objects[s.object].hotspot;
+        l.lower_bound_s.push(if optional { 0.0 } else { lb });
+        l.kept_lower_bound_s.push(lb);
         l.upper_bound_s
             .push(scene.standards.max_segment_dwell_s.max(lb));
     }
@@ -194,6 +245,7 @@ pub(crate) fn columns_of(
             .map(|(j, _)| (j, 1.0))
             .collect();
         let lb: f64 = parts.iter().map(|&(j, _)| l.lower_bound_s[j]).sum();
+        let kept_lb: f64 = parts.iter().map(|&(j, _)| l.kept_lower_bound_s[j]).sum();
         let ub: f64 = parts.iter().map(|&(j, _)| l.upper_bound_s[j]).sum();
         l.couplings.push(uvbot_optimize::Coupling {
             total: l.columns.len(),
@@ -207,6 +259,7 @@ pub(crate) fn columns_of(
         l.columns.push(Column::Stop(k));
         l.cost.push(1.0);
         l.lower_bound_s.push(lb);
+        l.kept_lower_bound_s.push(kept_lb);
         l.upper_bound_s.push(ub + scene.standards.max_stop_dwell_s);
     }
     l

@@ -66,57 +66,89 @@ pub(crate) struct Layout {
     pub upper_bound_s: Vec<f64>,
     pub cost: Vec<f64>,
     pub couplings: Vec<Coupling>,
+    /// The lower bound each column takes once its stop is kept: the head's
+    /// speed cap on an offered stop's segments, which start at 0 (equal to
+    /// `lower_bound_s` elsewhere).
+    pub kept_lower_bound_s: Vec<f64>,
 }
 
-/// The columns to keep and the stops to keep, once the lamp-only stops
-/// given less than [`LAMP_STOP_WORTH_S`] are dropped; `None` if every one
+/// The stops to drop: those `droppable` (lamp-only stops, offered stops)
+/// that the LP gives less than [`LAMP_STOP_WORTH_S`]; `None` if every one
 /// is worth it.
-pub(crate) fn drop_weak(
+pub(crate) fn weak_stops(
+    layout: &Layout,
+    stops: usize,
+    dwell_s: &[f64],
+    droppable: &dyn Fn(usize) -> bool,
+) -> Option<Vec<bool>> {
+    let mut drop = vec![false; stops];
+    for (c, col) in layout.columns.iter().enumerate() {
+        if let Column::Stop(k) = *col {
+            drop[k] = droppable(k) && dwell_s[c] < LAMP_STOP_WORTH_S;
+        }
+    }
+    drop.contains(&true).then_some(drop)
+}
+
+/// The plan without the stops marked in `drop`, their segments and their
+/// columns: the arm plan, the layout and the matrix, renumbered.
+pub(crate) fn drop_stops(
     arm: &ArmPlan,
     layout: &Layout,
-    dwell_s: &[f64],
-) -> Option<(Vec<usize>, Vec<usize>)> {
-    let weak = |c: usize| match layout.columns[c] {
-        Column::Stop(k) => arm.stops[k].object.is_none() && dwell_s[c] < LAMP_STOP_WORTH_S,
-        Column::Segment(_) => false,
+    matrix: &DoseMatrix,
+    drop: &[bool],
+) -> (ArmPlan, Layout, DoseMatrix) {
+    let mut new_stop = vec![usize::MAX; arm.stops.len()];
+    let mut out = ArmPlan {
+        unswept: arm.unswept.clone(),
+        ..ArmPlan::default()
     };
-    let columns: Vec<usize> = (0..layout.columns.len()).filter(|&c| !weak(c)).collect();
-    if columns.len() == layout.columns.len() {
-        return None;
+    for (k, s) in arm.stops.iter().enumerate() {
+        if !drop[k] {
+            new_stop[k] = out.stops.len();
+            out.stops.push(*s);
+        }
     }
-    let mut stops: Vec<usize> = (0..arm.stops.len())
-        .filter(|&k| arm.stops[k].object.is_some())
+    let mut new_segment = vec![usize::MAX; arm.segments.len()];
+    for (j, s) in arm.segments.iter().enumerate() {
+        if !drop[s.stop] {
+            new_segment[j] = out.segments.len();
+            out.segments.push(uvbot_arm::Segment {
+                stop: new_stop[s.stop],
+                ..s.clone()
+            });
+        }
+    }
+    let keep: Vec<usize> = (0..layout.columns.len())
+        .filter(|&c| match layout.columns[c] {
+            Column::Stop(k) => !drop[k],
+            Column::Segment(j) => !drop[arm.segments[j].stop],
+        })
         .collect();
-    stops.extend(columns.iter().filter_map(|&c| match layout.columns[c] {
-        Column::Stop(k) if arm.stops[k].object.is_none() => Some(k),
-        _ => None,
-    }));
-    Some((columns, stops))
+    let layout = layout.select(&keep, &new_stop, &new_segment);
+    (out, layout, matrix.select_columns(&keep))
 }
 
 impl Layout {
-    /// The layout of the columns `keep` (increasing), with stops renumbered
-    /// to their places in `stops` (the kept stops' old indices, in order).
-    pub(crate) fn select(&self, keep: &[usize], stops: &[usize]) -> Layout {
+    /// The layout of the columns `keep` (increasing), with stops and
+    /// segments renumbered by `new_stop` and `new_segment`.
+    fn select(&self, keep: &[usize], new_stop: &[usize], new_segment: &[usize]) -> Layout {
         let mut new_column = vec![usize::MAX; self.columns.len()];
         for (n, &c) in keep.iter().enumerate() {
             new_column[c] = n;
-        }
-        let mut new_stop = std::collections::HashMap::new();
-        for (n, &k) in stops.iter().enumerate() {
-            new_stop.insert(k, n);
         }
         let pick = |v: &[f64]| keep.iter().map(|&c| v[c]).collect::<Vec<_>>();
         Layout {
             columns: keep
                 .iter()
                 .map(|&c| match self.columns[c] {
-                    Column::Stop(k) => Column::Stop(new_stop[&k]),
-                    seg => seg,
+                    Column::Stop(k) => Column::Stop(new_stop[k]),
+                    Column::Segment(j) => Column::Segment(new_segment[j]),
                 })
                 .collect(),
             emitters: keep.iter().map(|&c| self.emitters[c].clone()).collect(),
             lower_bound_s: pick(&self.lower_bound_s),
+            kept_lower_bound_s: pick(&self.kept_lower_bound_s),
             upper_bound_s: pick(&self.upper_bound_s),
             cost: if self.cost.is_empty() {
                 Vec::new()
@@ -137,26 +169,27 @@ impl Layout {
     }
 }
 
-/// The rows with a target that the arm's stops and segments cannot bring
-/// to it even at their upper bounds (with the lamp-only stops' columns
-/// left out), increasing.
-pub(crate) fn beyond_arm_stops(
+/// The rows with a target that the columns not `left_out` cannot bring
+/// to it even at their upper bounds, increasing (none if no column is
+/// left out).
+pub(crate) fn beyond_columns(
     matrix: &DoseMatrix,
     layout: &Layout,
-    arm: &ArmPlan,
     target_j_per_m2: &[f64],
+    left_out: &dyn Fn(Column) -> bool,
 ) -> Vec<usize> {
-    let mut lamp_only = false;
+    let mut any = false;
     let ub: Vec<f64> = (0..layout.columns.len())
-        .map(|c| match layout.columns[c] {
-            Column::Stop(k) if arm.stops[k].object.is_none() => {
-                lamp_only = true;
+        .map(|c| {
+            if left_out(layout.columns[c]) {
+                any = true;
                 0.0
+            } else {
+                layout.upper_bound_s[c]
             }
-            _ => layout.upper_bound_s[c],
         })
         .collect();
-    if !lamp_only {
+    if !any {
         return Vec::new();
     }
     let at_ub = matrix.mul(&ub);

@@ -46,8 +46,15 @@ pub enum ArmObjects {
     #[default]
     All,
     /// Hotspot objects only; the rest is left to the back lamps and the
-    /// arm's incidental light (Armbot-H).
+    /// arm's incidental light.
     Hotspots,
+    /// Hotspot objects swept; the other target objects' stops and sweeps
+    /// are offered to the LP at no lower bound, and a stop is kept only
+    /// where the LP gives it at least [`LAMP_STOP_WORTH_S`] (its arm then
+    /// sweeps every segment there, at least at the head's speed cap), as
+    /// lamp-only stops are (Armbot-H: the arm passes over other surfaces
+    /// where that is cheaper than the back lamps).
+    Offered,
 }
 
 /// How dose targets and dwell times are set.
@@ -263,7 +270,7 @@ pub fn plan_where(
 pub fn arm_targets(scene: &Scene, settings: &PlanSettings) -> Vec<usize> {
     (0..scene.objects.len())
         .filter(|&i| scene.objects[i].target)
-        .filter(|&i| settings.arm_objects == ArmObjects::All || scene.objects[i].hotspot)
+        .filter(|&i| settings.arm_objects != ArmObjects::Hotspots || scene.objects[i].hotspot)
         .collect()
 }
 
@@ -308,7 +315,13 @@ pub fn plan_with_sweeps(
         lamp_only = extra.len();
         arm.stops.extend(extra);
     }
-    let layout = dwell::columns_of(scene, &arm, &head, &back);
+    let layout = dwell::columns_of(
+        scene,
+        &arm,
+        &head,
+        &back,
+        settings.arm_objects == ArmObjects::Offered,
+    );
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
@@ -340,6 +353,7 @@ pub fn plan_with_sweeps(
         dwell::RowGoals {
             target_j_per_m2: &target_j_per_m2,
             shortfall_price: &shortfall_price,
+            hotspot: &points.points.iter().map(|p| p.hotspot).collect::<Vec<_>>(),
         },
         matrix,
         layout,
@@ -360,6 +374,7 @@ pub fn plan_with_sweeps(
         upper_bound_s,
         cost,
         couplings,
+        kept_lower_bound_s: _,
     } = layout;
     Ok(Plan {
         points,

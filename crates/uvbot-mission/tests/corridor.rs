@@ -116,7 +116,8 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
     let room = mission::Room::new(&scene).unwrap();
     let mut settings = MissionSettings::default();
-    settings.plan.arm_objects = uvbot_mission::ArmObjects::Hotspots;
+    // as `run` plans for Armbot-H
+    settings.plan.arm_objects = uvbot_mission::ArmObjects::Offered;
     settings.plan.dosing = uvbot_mission::Dosing::Tiered;
     let m = mission::run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
     let plan =

@@ -89,11 +89,13 @@ fn clinic_room_headline_figures() {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 79.3,
-                et_s: 13145.0,
+                hot_area_pct: 79.2,
+                // 13 145 s before the other objects' stops were offered (issue 11)
+                et_s: 12005.0,
             },
         ],
-        40.0,
+        // 47.5 % before the other objects' stops were offered, 52.1 % after
+        48.0,
     );
 }
 
@@ -127,13 +129,17 @@ fn patient_ward_headline_figures() {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 81.7,
-                // 22 191 s before lamp-only stops (issue 11)
-                et_s: 16505.0,
+                // 81.7 % before the other objects' stops were offered: the
+                // bed's stops reach the rails
+                hot_area_pct: 89.8,
+                // 22 191 s before lamp-only stops (issue 11), 16 505 s
+                // before the other objects' stops were offered
+                et_s: 13672.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
-        // more (23.3 %), 41.7 % with lamp-only stops
-        38.0,
+        // more (23.3 %), 41.7 % with lamp-only stops, 51.7 % with the
+        // other objects' stops offered
+        48.0,
     );
 }

@@ -1,8 +1,12 @@
 //! The UV interlock on a mission: a nurse walks into the clinic at 600 s,
 //! stands a minute and leaves. Armbot-H finds her in its own scans, turns
-//! every lamp off at that tick, resumes 30 s after she has gone, makes the
-//! dose up; her exposure stays far under the limit; the same seed gives
-//! the same account.
+//! every lamp off at that tick; she walks out of its view (it last sees
+//! her 0.6 m in from the door), so she is presumed in the room and the
+//! lamps stay off until she is seen leaving (before, they came back on
+//! while she stood hidden: 2.5 of her 6 mJ/cm² in 30 s); they resume 30 s
+//! after she has gone, the dose is made up (the cards at the true poses
+//! are those of the mission with nobody walking in); her exposure stays
+//! far under the limit; the same seed gives the same account.
 #![allow(clippy::unwrap_used)]
 
 use std::path::Path;
@@ -10,11 +14,16 @@ use std::path::Path;
 use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
 
 fn clinic_with_nurse() -> uvbot_scene::Scene {
+    clinic(true)
+}
+
+fn clinic(nurse: bool) -> uvbot_scene::Scene {
     let mut src = uvbot_scene::builtin_source("clinic-room")
         .unwrap()
         .to_string();
-    src.push_str(
-        r#"
+    if nurse {
+        src.push_str(
+            r#"
 [[people]]
 id = "nurse"
 path = [
@@ -24,7 +33,8 @@ path = [
   { t_s = 666, position_m = [1.0, 0.3] },
 ]
 "#,
-    );
+        );
+    }
     let mut s = uvbot_scene::parse_scene(&src, "clinic-nurse.toml", Path::new(".")).unwrap();
     s.points_per_m2 = 40.0;
     s
@@ -74,8 +84,20 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
         (m.execution_time_s - (m.uv_time_s + m.drive_time_s + m.arm_transit_s + s.paused_s)).abs()
             < 1e-6
     );
-    let t = m.truth.as_ref().unwrap();
-    assert_eq!(t.coverage.hcr_percent(), m.coverage.hcr_percent());
+    // the cards at the true poses are those of the same mission with
+    // nobody walking in
+    let empty = clinic(false);
+    let alone = run(
+        &empty,
+        &Room::new(&empty).unwrap(),
+        RobotKind::ArmbotH,
+        &settings,
+        &(),
+    )
+    .unwrap();
+    let (t, t_alone) = (m.truth.as_ref().unwrap(), alone.truth.as_ref().unwrap());
+    assert_eq!(t.coverage.hcr_percent(), t_alone.coverage.hcr_percent());
+    assert_eq!(t.coverage.ocr_percent(), t_alone.coverage.ocr_percent());
     // the same seed, the same account
     let again = run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
     assert_eq!(

@@ -65,3 +65,76 @@ fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
     assert!(t_on <= t_off * (1.0 + 1e-3), "{t_on} > {t_off}");
     assert!(t_on < 0.95 * t_off, "{t_on} vs {t_off}");
 }
+
+#[test]
+fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
+    // Armbot-H with the other objects' stops offered: the bed's stops reach
+    // the rails, which the rails' own stops leave out
+    let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
+    scene.points_per_m2 = 100.0;
+    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let plan_with = |arm_objects| {
+        let s = PlanSettings {
+            arm_objects,
+            ..Default::default()
+        };
+        plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap()
+    };
+    let (own, offered) = (
+        plan_with(ArmObjects::Hotspots),
+        plan_with(ArmObjects::Offered),
+    );
+    let robot = &scene.robot;
+    let mut kept = 0;
+    for (c, col) in offered.columns.iter().enumerate() {
+        match *col {
+            uvbot_mission::Column::Stop(k) => {
+                let Some(o) = offered.arm.stops[k].object else {
+                    continue;
+                };
+                if !scene.objects[o].hotspot {
+                    kept += 1;
+                    assert!(offered.solution.dwell_s[c] >= LAMP_STOP_WORTH_S);
+                }
+            }
+            uvbot_mission::Column::Segment(j) => {
+                // every segment of a kept stop is swept, at most at the head's speed cap
+                let s = &offered.arm.segments[j];
+                let floor = (s.length_m() / robot.max_head_speed_m_per_s)
+                    .max(scene.standards.min_segment_dwell_s);
+                assert!(offered.solution.dwell_s[c] >= floor * (1.0 - 1e-9));
+            }
+        }
+    }
+    assert!(kept > 0, "no offered stop kept");
+    // hotspot points: the offered stops take on more, never fewer
+    let unreachable_hot = |p: &uvbot_mission::Plan| {
+        p.solution
+            .unreachable_rows
+            .iter()
+            .filter(|&&i| p.points.points[i].hotspot)
+            .copied()
+            .collect::<std::collections::BTreeSet<_>>()
+    };
+    let (a, b) = (unreachable_hot(&own), unreachable_hot(&offered));
+    let newly = b.difference(&a).count();
+    eprintln!(
+        "offered stops kept: {kept}; hotspot points no column can dose: {} → {} ({newly} new)",
+        a.len(),
+        b.len()
+    );
+    assert!(newly * 100 <= a.len(), "{newly} hotspot points lost");
+    assert!(b.len() * 2 < a.len(), "{} against {}", b.len(), a.len());
+    // other surfaces: nothing taken on that the hotspots' own stops cannot dose
+    let taken_other = |p: &uvbot_mission::Plan| {
+        (0..p.points.points.len())
+            .filter(|i| !p.points.points[*i].hotspot && p.target_j_per_m2[*i] > 0.0)
+            .filter(|i| p.solution.unreachable_rows.binary_search(i).is_err())
+            .collect::<std::collections::BTreeSet<_>>()
+    };
+    let extra = taken_other(&offered).difference(&taken_other(&own)).count();
+    assert!(
+        extra * 100 <= taken_other(&own).len(),
+        "{extra} other points taken on"
+    );
+}

@@ -13,7 +13,7 @@ pub(super) fn run_armbot(
 ) -> Result<Mission, MissionError> {
     let plan_settings = PlanSettings {
         arm_objects: if robot == RobotKind::ArmbotH {
-            ArmObjects::Hotspots
+            ArmObjects::Offered
         } else {
             ArmObjects::All
         },

@@ -4,6 +4,14 @@
 //! come back on once the room has looked clear for `resume_after_s`, and
 //! the stop's schedule goes on from where it stopped.
 //!
+//! **Lost from view is not gone.** A person the robot last saw farther
+//! than `exit_radius_m` from every exit (the scene's `door` objects, else
+//! the mission's start, which is beside the door) may only have walked
+//! behind furniture: they are presumed in the room, and the lamps stay off
+//! (at this stop and the next) until they are seen again and lost at an
+//! exit, or the wait passes `max_wait_s` and the stop's rest is given up.
+//! (One person at a time: a second one leaving clears the presumption.)
+//!
 //! **The make-up dose.** Resuming the schedule delivers exactly the dwell
 //! the plan wanted, so every dose (and HCR) is the plan's; only ET grows
 //! by the pause. Re-solving the rest of the LP with the dose delivered so
@@ -48,6 +56,10 @@ pub struct InterlockSettings {
     /// The longest wait for the room to clear at one stop, s; past it the
     /// stop's remaining dose is given up (and reported). Default 3600.
     pub max_wait_s: f64,
+    /// A person lost from view nearer than this to an exit has left; one
+    /// lost farther in is presumed still in the room, m. Default 0.5 (about
+    /// a stride: a person walking out is last seen in the doorway).
+    pub exit_radius_m: f64,
 }
 
 impl Default for InterlockSettings {
@@ -58,6 +70,7 @@ impl Default for InterlockSettings {
             detector: DetectorSettings::default(),
             skin_height_m: 1.1,
             max_wait_s: 3600.0,
+            exit_radius_m: 0.5,
         }
     }
 }
@@ -191,12 +204,17 @@ fn watch_stop(
     log: &mut Watch,
 ) -> (f64, Option<f64>) {
     detector.tracks.clear();
+    // someone in view as the robot left the last stop is lost from view here
+    if std::mem::take(&mut log.was_seen) {
+        log.lost_inside = log.lost_far_from_exits(scene, s);
+    }
     let static_ranges = lidar.static_ranges(at.truth);
     let sensor = lidar.sensor_pose(at.estimate);
     let (mut t, mut tau) = (t0, 0.0);
-    let mut off: Option<f64> = None;
+    // a person presumed in the room keeps the lamps off from the start
+    let mut off: Option<f64> = log.lost_inside.then_some(t0);
     let mut clear_since: Option<f64> = None;
-    let mut first_pause_tau = None;
+    let mut first_pause_tau = off.map(|_| 0.0);
     while tau < lamps.uv_s {
         let present: Vec<(usize, [f64; 2], f64)> = scene
             .people
@@ -210,6 +228,18 @@ fn watch_stop(
         let scan = lidar.noisy(&ranges);
         let seen = detector.update(sensor, &scan);
         if seen {
+            log.last_seen = detector
+                .tracks
+                .iter()
+                .filter(|k| k.hits >= detector.settings.confirm_scans)
+                .map(|k| k.position_m)
+                .collect();
+            log.lost_inside = false;
+        } else if std::mem::take(&mut log.was_seen) {
+            log.lost_inside = log.lost_far_from_exits(scene, s);
+        }
+        log.was_seen = seen;
+        if seen {
             for (k, _, _) in &present {
                 log.people[*k].detected_s.get_or_insert(t);
             }
@@ -217,7 +247,7 @@ fn watch_stop(
                 log.false_alarms += 1;
             }
             clear_since = None;
-        } else if off.is_some() {
+        } else if off.is_some() && !log.lost_inside {
             clear_since.get_or_insert(t);
         }
         let mut step = s.tick_s;
@@ -279,6 +309,55 @@ struct Watch {
     pauses: Vec<[f64; 2]>,
     false_alarms: usize,
     gave_up: usize,
+    /// Whether a person was in view at the last tick.
+    was_seen: bool,
+    /// Where the confirmed tracks were when a person was last in view.
+    last_seen: Vec<[f64; 2]>,
+    /// A person lost from view away from the exits: presumed in the room.
+    lost_inside: bool,
+}
+
+impl Watch {
+    /// Whether any person last seen was farther than the exit radius from
+    /// every exit (with no exit known, a person lost from view has left).
+    fn lost_far_from_exits(&self, scene: &Scene, s: &InterlockSettings) -> bool {
+        let exits = exits(scene);
+        !exits.is_empty()
+            && self.last_seen.iter().any(|p| {
+                exits
+                    .iter()
+                    .all(|(lo, hi)| box_distance_m(p, lo, hi) > s.exit_radius_m)
+            })
+    }
+}
+
+/// The room's exits as floor boxes `(min, max)`: its `door` objects'
+/// footprints, else the mission's start (beside the door).
+fn exits(scene: &Scene) -> Vec<([f64; 2], [f64; 2])> {
+    let doors: Vec<_> = scene
+        .objects
+        .iter()
+        .filter(|o| o.class == "door")
+        .map(|o| {
+            let (lo, hi) = o.bounds();
+            ([lo.x, lo.y], [hi.x, hi.y])
+        })
+        .collect();
+    if !doors.is_empty() {
+        return doors;
+    }
+    scene
+        .start_pose
+        .map(|p| ([p[0], p[1]], [p[0], p[1]]))
+        .into_iter()
+        .collect()
+}
+
+/// Distance from `p` to the box `[lo, hi]` on the floor, m.
+fn box_distance_m(p: &[f64; 2], lo: &[f64; 2], hi: &[f64; 2]) -> f64 {
+    let dx = (lo[0] - p[0]).max(p[0] - hi[0]).max(0.0);
+    let dy = (lo[1] - p[1]).max(p[1] - hi[1]).max(0.0);
+    dx.hypot(dy)
 }
 
 /// A mission as driven, for [`run_interlock`].
@@ -325,6 +404,9 @@ pub(super) fn run_interlock(
         pauses: Vec::new(),
         false_alarms: 0,
         gave_up: 0,
+        was_seen: false,
+        last_seen: Vec::new(),
+        lost_inside: false,
     };
     let mut share = vec![1.0; columns];
     let (mut t, mut paused) = (0.0, 0.0);
