@@ -130,7 +130,9 @@ pub(crate) fn solve_dwell(
     for &i in &not_taken {
         lp_target[i] = 0.0;
     }
-    let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan| {
+    // each solve after the first starts from the last one's working set:
+    // the rows that bound there bind here too, mostly
+    let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan, first: &[usize]| {
         let problem = DwellProblem {
             matrix,
             target_j_per_m2: &lp_target,
@@ -141,10 +143,11 @@ pub(crate) fn solve_dwell(
             shortfall_price,
         };
         match settings.dosing {
-            Dosing::Tiered => Ok(uvbot_optimize::solve_observed(
+            Dosing::Tiered => Ok(uvbot_optimize::solve_from(
                 &problem,
                 &settings.lp,
                 &observe,
+                first,
             )?),
             Dosing::Uniform => {
                 let groups: Vec<(usize, f64)> = l
@@ -155,11 +158,11 @@ pub(crate) fn solve_dwell(
                         Column::Stop(k) => (scene.objects.len() + k, 1.0),
                     })
                     .collect();
-                solve_grouped(&problem, &groups, &settings.lp, &observe)
+                solve_grouped(&problem, &groups, &settings.lp, &observe, first)
             }
         }
     };
-    let mut solution = solve(&matrix, &layout, &arm)?;
+    let mut solution = solve(&matrix, &layout, &arm, &[])?;
     // lamp-only and offered stops the LP gives too little to be worth the
     // drive are dropped; the offered stops kept take their arm's lower
     // bounds (it sweeps there, at least at the head's speed cap); the rest
@@ -184,7 +187,7 @@ pub(crate) fn solve_dwell(
             layout.lower_bound_s = layout.kept_lower_bound_s.clone();
             settled = true;
         }
-        solution = solve(&matrix, &layout, &arm)?;
+        solution = solve(&matrix, &layout, &arm, &solution.working_rows)?;
     }
     if !not_taken.is_empty() {
         solution.unreachable_rows.extend(not_taken);

@@ -285,6 +285,34 @@ pub fn plan_with_sweeps(
     sweeps: Option<&uvbot_arm::ArmPlan>,
     progress: &dyn Progress,
 ) -> Result<Plan, MissionError> {
+    let assembly = assemble(scene, settings, admissible, sweeps, progress)?;
+    plan_assembled(scene, settings, assembly, progress)
+}
+
+/// A plan before its LP: the surface points, the arm's stops and
+/// segments with the lamp-only candidates after them, and the dose
+/// matrix of every column. It depends on the settings only through the
+/// objects the arm sweeps ([`arm_targets`]) and the dose settings, so
+/// plans that share those share it (`compare`'s Armbot-F and Armbot-H).
+#[derive(Debug, Clone)]
+pub struct Assembly {
+    points: SurfacePoints,
+    arm: ArmPlan,
+    objects: Vec<usize>,
+    matrix: DoseMatrix,
+    matrix_stats: AssemblyStats,
+    timings: Timings,
+}
+
+/// The first half of [`plan_with_sweeps`]: points, sweeps, stops and the
+/// dose matrix.
+pub fn assemble(
+    scene: &Scene,
+    settings: &PlanSettings,
+    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
+    sweeps: Option<&uvbot_arm::ArmPlan>,
+    progress: &dyn Progress,
+) -> Result<Assembly, MissionError> {
     let robot = &scene.robot;
     let mut timings = Timings::default();
 
@@ -315,13 +343,8 @@ pub fn plan_with_sweeps(
         lamp_only = extra.len();
         arm.stops.extend(extra);
     }
-    let layout = dwell::columns_of(
-        scene,
-        &arm,
-        &head,
-        &back,
-        settings.arm_objects == ArmObjects::Offered,
-    );
+    // the emitters do not depend on which stops are offered
+    let layout = dwell::columns_of(scene, &arm, &head, &back, false);
 
     let t = Instant::now();
     progress.stage("assembling the dose matrix", points.points.len() as u64);
@@ -340,6 +363,44 @@ pub fn plan_with_sweeps(
     )?;
     progress.finish();
     timings.matrix_s = t.elapsed().as_secs_f64();
+    Ok(Assembly {
+        points,
+        arm,
+        objects: targets,
+        matrix,
+        matrix_stats,
+        timings,
+    })
+}
+
+/// The second half of [`plan_with_sweeps`]: the LP's columns under
+/// `settings`, its solve, and the plan. `assembly` must have been made for
+/// the same objects ([`arm_targets`]) and dose settings.
+pub fn plan_assembled(
+    scene: &Scene,
+    settings: &PlanSettings,
+    assembly: Assembly,
+    progress: &dyn Progress,
+) -> Result<Plan, MissionError> {
+    let Assembly {
+        points,
+        arm,
+        objects,
+        matrix,
+        matrix_stats,
+        mut timings,
+    } = assembly;
+    debug_assert_eq!(objects, arm_targets(scene, settings));
+    let robot = &scene.robot;
+    let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
+    let back = back_tubes(robot);
+    let layout = dwell::columns_of(
+        scene,
+        &arm,
+        &head,
+        &back,
+        settings.arm_objects == ArmObjects::Offered,
+    );
 
     let t = Instant::now();
     // an unknown number of steps: one per interior-point iteration
@@ -400,12 +461,14 @@ pub fn plan_with_sweeps(
 /// `weight_j · s_g` for its group's one variable `s_g` (for arm segments:
 /// seconds per metre, i.e. one head speed per object). The expanded
 /// solution is verified on the full problem. `observe` hears the solve's
-/// rounds and iterations ([`uvbot_optimize::solve_observed`]).
+/// rounds and iterations ([`uvbot_optimize::solve_observed`]); constraint
+/// generation starts from `first_rows` when given ([`uvbot_optimize::solve_from`]).
 pub fn solve_grouped(
     problem: &DwellProblem,
     groups: &[(usize, f64)],
     lp: &LpSettings,
     observe: &(dyn Fn(&uvbot_optimize::LpEvent) + Sync),
+    first_rows: &[usize],
 ) -> Result<DwellSolution, MissionError> {
     let m = problem.matrix;
     let mut ids: Vec<usize> = groups.iter().map(|g| g.0).collect();
@@ -493,7 +556,7 @@ pub fn solve_grouped(
         couplings: &couplings,
         shortfall_price: problem.shortfall_price,
     };
-    let mut sol = uvbot_optimize::solve_observed(&sub, lp, observe)?;
+    let mut sol = uvbot_optimize::solve_from(&sub, lp, observe, first_rows)?;
     let dwell_s: Vec<f64> = groups
         .iter()
         .enumerate()

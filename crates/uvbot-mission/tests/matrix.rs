@@ -107,7 +107,7 @@ fn the_grouped_lp_is_the_lp_of_one_speed_per_group() {
             shortfall_price: &[],
         };
         let lp = LpSettings::default();
-        let sol = solve_grouped(&problem, &groups, &lp, &|_| {}).unwrap();
+        let sol = solve_grouped(&problem, &groups, &lp, &|_| {}, &[]).unwrap();
         assert_eq!(sol.status, DwellStatus::Optimal, "case {case}");
         // one speed per group: dwell / weight is the group's one variable
         for j in 0..cols {

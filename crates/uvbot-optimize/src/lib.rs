@@ -189,6 +189,9 @@ pub struct DwellSolution {
     /// Rows with soft targets the optimum leaves below target, because
     /// meeting them costs more than their shortfall price.
     pub short_rows: Vec<usize>,
+    /// The rows of the last LP's working set, increasing (a start for a
+    /// nearby LP's solve, [`solve_from`]).
+    pub working_rows: Vec<usize>,
     /// The LP's dual value of every row's target, s per J/m²: how much the
     /// optimal time grows per unit of that target (0 for rows met at the
     /// lower bounds, outside the last working set or unreachable). An
@@ -288,6 +291,20 @@ pub fn solve_observed(
     settings: &LpSettings,
     observe: &(dyn Fn(&LpEvent) + Sync),
 ) -> Result<DwellSolution, OptimizeError> {
+    solve_from(problem, settings, observe, &[])
+}
+
+/// [`solve_observed`], with constraint generation starting from the rows
+/// `first_rows` (e.g. the last working set of a solve of a nearby LP,
+/// [`DwellSolution::working_rows`]) instead of the hardest
+/// `initial_rows`; empty: as [`solve_observed`]. The optimum is the same
+/// either way; only the rounds differ.
+pub fn solve_from(
+    problem: &DwellProblem,
+    settings: &LpSettings,
+    observe: &(dyn Fn(&LpEvent) + Sync),
+    first_rows: &[usize],
+) -> Result<DwellSolution, OptimizeError> {
     check(problem)?;
     let started = Instant::now();
     let m = problem.matrix;
@@ -320,9 +337,16 @@ pub fn solve_observed(
     let mut rows_in_lp = 0;
     let mut status = DwellStatus::Optimal;
     let mut is_short = vec![false; m.rows];
+    let mut last_working: Vec<usize> = Vec::new();
     if !active.is_empty() {
+        let mut hinted = vec![false; m.rows];
+        for &i in first_rows.iter().filter(|&&i| i < m.rows) {
+            hinted[i] = true;
+        }
+        let from_hint: Vec<usize> = (0..active.len()).filter(|&k| hinted[active[k].0]).collect();
         let mut working: Vec<usize> = match settings.strategy {
             Strategy::Direct => (0..active.len()).collect(),
+            Strategy::ConstraintGeneration if !from_hint.is_empty() => from_hint,
             Strategy::ConstraintGeneration => {
                 // hardest rows first: largest need per unit of total irradiance
                 let mut order: Vec<(usize, f64)> = active
@@ -344,6 +368,7 @@ pub fn solve_observed(
         loop {
             rounds += 1;
             rows_in_lp = working.len();
+            last_working.clone_from(&working);
             let round = LpEvent::Round {
                 round: rounds,
                 rows: rows_in_lp,
@@ -448,6 +473,7 @@ pub fn solve_observed(
         }
     }
     let short_rows: Vec<usize> = (0..m.rows).filter(|&i| is_short[i]).collect();
+    let working_rows = last_working.iter().map(|&k| active[k].0).collect();
     let dwell_s: Vec<f64> = lb.iter().zip(&y).map(|(l, v)| l + v).collect();
     let total_s = dwell_s
         .iter()
@@ -474,6 +500,7 @@ pub fn solve_observed(
         total_s,
         unreachable_rows,
         short_rows,
+        working_rows,
         row_dual_s_per_j_m2,
         active_rows: active.len(),
         rows_in_lp,

@@ -8,7 +8,7 @@ pub(super) fn run_armbot(
     room: &Room,
     robot: RobotKind,
     settings: &MissionSettings,
-    sweeps: Option<&uvbot_arm::ArmPlan>,
+    shared: Option<&crate::Assembly>,
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
     let plan_settings = PlanSettings {
@@ -24,13 +24,10 @@ pub(super) fn run_armbot(
         },
         ..settings.plan.clone()
     };
-    let plan = crate::plan_with_sweeps(
-        scene,
-        &plan_settings,
-        &|p| room.admissible(p),
-        sweeps,
-        progress,
-    )?;
+    let plan = match shared {
+        Some(a) => crate::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
+        None => crate::plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?,
+    };
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
     let Carried {
         stops,

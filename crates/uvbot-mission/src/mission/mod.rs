@@ -488,9 +488,9 @@ pub fn run(
 }
 
 /// The missions of all three robots ([`RobotKind::ALL`]), each as [`run`]
-/// gives it; the arm's sweeps are planned once, for every target object,
-/// and Armbot-H takes its hotspots' part of them (each object's sweep is
-/// planned on its own, so it is the same).
+/// gives it; the arm's sweeps of every target object, the stops and the
+/// dose matrix are made once and shared by both arm robots (Armbot-H is
+/// offered every object's stops: its columns are Armbot-F's).
 pub fn run_all(
     scene: &Scene,
     room: &Room,
@@ -510,12 +510,19 @@ pub fn run_all(
     let sweeps =
         uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, &|p| room.admissible(p));
     progress.finish();
+    let assembly = crate::assemble(
+        scene,
+        &all,
+        &|p| room.admissible(p),
+        Some(&sweeps),
+        progress,
+    )?;
     RobotKind::ALL
         .iter()
         .map(|&robot| match robot {
             RobotKind::Towerbot => run_tower(scene, room, settings, progress),
             RobotKind::ArmbotH | RobotKind::ArmbotF => {
-                run_armbot(scene, room, robot, settings, Some(&sweeps), progress)
+                run_armbot(scene, room, robot, settings, Some(&assembly), progress)
             }
         })
         .collect()
