@@ -480,17 +480,21 @@ fn print_summary(
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );
+    let per_object = |count: fn(&output::ObjectSummary) -> usize| {
+        s.objects
+            .iter()
+            .filter(|o| count(o) > 0)
+            .map(|o| format!("{} {}", o.id, count(o)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let share = |n: usize| 100.0 * n as f64 / s.points.max(1) as f64;
     if unreachable > 0 {
         println!(
             "PARTIAL COVERAGE: {unreachable} of {} surface points ({:.1} %) cannot reach their target from the arm's segments and stops; per object: {}",
             s.points,
-            100.0 * unreachable as f64 / s.points.max(1) as f64,
-            s.objects
-                .iter()
-                .filter(|o| o.unreachable_points > 0)
-                .map(|o| format!("{} {}", o.id, o.unreachable_points))
-                .collect::<Vec<_>>()
-                .join(", ")
+            share(unreachable),
+            per_object(|o| o.unreachable_points)
         );
     }
     let short = plan.solution.short_rows.len();
@@ -498,13 +502,8 @@ fn print_summary(
         println!(
             "LEFT SHORT: {short} of {} surface points ({:.1} %) stay below target because meeting them costs more than the surface price; per object: {}",
             s.points,
-            100.0 * short as f64 / s.points.max(1) as f64,
-            s.objects
-                .iter()
-                .filter(|o| o.short_points > 0)
-                .map(|o| format!("{} {}", o.id, o.short_points))
-                .collect::<Vec<_>>()
-                .join(", ")
+            share(short),
+            per_object(|o| o.short_points)
         );
     }
     println!(

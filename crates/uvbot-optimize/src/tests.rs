@@ -62,33 +62,44 @@ fn brute_force_general(
     }
 }
 
+/// A small random instance: `m` rows over `n` columns, 30 % zeros and
+/// never an empty row; targets; lower bounds of 0 or 0.1 s.
+fn random_instance(
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    m: usize,
+) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+    let dense: Vec<Vec<f64>> = (0..m)
+        .map(|_| {
+            let mut r: Vec<f64> = (0..n)
+                .map(|_| {
+                    if rng.random::<f64>() < 0.3 {
+                        0.0
+                    } else {
+                        rng.random_range(0.01..2.0)
+                    }
+                })
+                .collect();
+            if r.iter().all(|v| *v == 0.0) {
+                r[rng.random_range(0..n)] = rng.random_range(0.01..2.0);
+            }
+            r
+        })
+        .collect();
+    let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
+    let lb: Vec<f64> = (0..n)
+        .map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 })
+        .collect();
+    (dense, b, lb)
+}
+
 #[test]
 fn matches_brute_force_on_small_random_instances() {
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     for case in 0..300 {
         let n = rng.random_range(1..=4);
         let m = rng.random_range(1..=7);
-        let dense: Vec<Vec<f64>> = (0..m)
-            .map(|_| {
-                let mut r: Vec<f64> = (0..n)
-                    .map(|_| {
-                        if rng.random::<f64>() < 0.3 {
-                            0.0
-                        } else {
-                            rng.random_range(0.01..2.0)
-                        }
-                    })
-                    .collect();
-                if r.iter().all(|v| *v == 0.0) {
-                    r[rng.random_range(0..n)] = rng.random_range(0.01..2.0);
-                }
-                r
-            })
-            .collect();
-        let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
-        let lb: Vec<f64> = (0..n)
-            .map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 })
-            .collect();
+        let (dense, b, lb) = random_instance(&mut rng, n, m);
         let ub = vec![f64::INFINITY; n];
         let matrix = DoseMatrix::from_dense(&dense);
         let problem = DwellProblem {
@@ -587,27 +598,7 @@ fn soft_targets_match_brute_force_on_small_random_instances() {
     for case in 0..200 {
         let n = rng.random_range(1..=3);
         let m = rng.random_range(1..=4);
-        let dense: Vec<Vec<f64>> = (0..m)
-            .map(|_| {
-                let mut r: Vec<f64> = (0..n)
-                    .map(|_| {
-                        if rng.random::<f64>() < 0.3 {
-                            0.0
-                        } else {
-                            rng.random_range(0.01..2.0)
-                        }
-                    })
-                    .collect();
-                if r.iter().all(|v| *v == 0.0) {
-                    r[rng.random_range(0..n)] = rng.random_range(0.01..2.0);
-                }
-                r
-            })
-            .collect();
-        let b: Vec<f64> = (0..m).map(|_| rng.random_range(0.5..50.0)).collect();
-        let lb: Vec<f64> = (0..n)
-            .map(|_| if rng.random::<bool>() { 0.1 } else { 0.0 })
-            .collect();
+        let (dense, b, lb) = random_instance(&mut rng, n, m);
         let ub = vec![f64::INFINITY; n];
         let price: Vec<f64> = (0..m)
             .map(|_| {
