@@ -517,13 +517,27 @@ pub fn run_all(
         Some(&sweeps),
         progress,
     )?;
-    RobotKind::ALL
-        .iter()
-        .map(|&robot| match robot {
-            RobotKind::Towerbot => run_tower(scene, room, settings, progress),
-            RobotKind::ArmbotH | RobotKind::ArmbotF => {
-                run_armbot(scene, room, robot, settings, Some(&assembly), progress)
-            }
+    // the three missions are independent (each its own seeded sensors and
+    // filters): they run side by side, each stage of theirs unseen, one
+    // step of this stage each as it ends; the order is RobotKind::ALL's
+    progress.stage(
+        "the robots' missions (plan, drive, evaluate; side by side)",
+        RobotKind::ALL.len() as u64,
+    );
+    use rayon::prelude::*;
+    let missions = RobotKind::ALL
+        .par_iter()
+        .map(|&robot| {
+            let m = match robot {
+                RobotKind::Towerbot => run_tower(scene, room, settings, &()),
+                RobotKind::ArmbotH | RobotKind::ArmbotF => {
+                    run_armbot(scene, room, robot, settings, Some(&assembly), &())
+                }
+            };
+            progress.inc(1);
+            m
         })
-        .collect()
+        .collect();
+    progress.finish();
+    missions
 }
