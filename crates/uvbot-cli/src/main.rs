@@ -593,6 +593,21 @@ fn export_lp(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         unreachable.len()
     );
     println!("status: {:?}", plan.solution.status);
-    println!("objective: {:.9}", plan.solution.total_s);
+    // with soft targets the file's objective also prices each shortfall
+    let dose = &plan.point_dose_j_per_m2;
+    let penalty: f64 = (0..plan.matrix.rows)
+        .filter(|i| unreachable.binary_search(i).is_err())
+        .map(|i| (i, problem.price_of(i)))
+        .filter(|(_, p)| p.is_finite())
+        .map(|(i, p)| p * (plan.target_j_per_m2[i] - dose[i]).max(0.0))
+        .sum();
+    println!("objective: {:.9}", plan.solution.total_s + penalty);
+    if !problem.shortfall_price.is_empty() {
+        println!(
+            "of it: lamp time {:.3} s, shortfall price {penalty:.3} s ({} points short)",
+            plan.solution.total_s,
+            plan.solution.short_rows.len()
+        );
+    }
     Ok(())
 }
