@@ -66,33 +66,46 @@ fn the_exported_lp_has_the_printed_optimum() {
     )
     .unwrap();
     let mps = dir.join("office.mps");
-    let (code, out, err) = uvbot(&[
-        "export-lp",
-        scene.to_str().unwrap(),
-        "-o",
-        mps.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
-    assert!(out.contains("status: Optimal"), "{out}");
-    let printed: f64 = out
-        .lines()
-        .find_map(|l| l.strip_prefix("objective: "))
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    let text = std::fs::read_to_string(&mps).unwrap();
-    assert!(
-        text.starts_with("* uvbot dwell-time LP"),
-        "the header says what was left out"
-    );
-    let lp = uvbot_optimize::read_mps(&text).unwrap();
-    assert!(lp.rows.len() > 100, "{} rows", lp.rows.len());
-    let (optimum, _) = uvbot_optimize::solve_program(&lp).unwrap();
-    assert!(
-        (optimum - printed).abs() <= 1e-6 * printed,
-        "file {optimum} vs printed {printed}"
-    );
+    // hard targets, then soft ones (the file prices each shortfall)
+    for prices in [
+        &[][..],
+        &["--hotspot-price", "60", "--other-price", "20"][..],
+    ] {
+        let mut args = vec![
+            "export-lp",
+            scene.to_str().unwrap(),
+            "-o",
+            mps.to_str().unwrap(),
+        ];
+        args.extend_from_slice(prices);
+        let (code, out, err) = uvbot(&args);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(out.contains("status: Optimal"), "{out}");
+        let printed: f64 = out
+            .lines()
+            .find_map(|l| l.strip_prefix("objective: "))
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap();
+        let text = std::fs::read_to_string(&mps).unwrap();
+        assert!(
+            text.starts_with("* uvbot dwell-time LP"),
+            "the header says what was left out"
+        );
+        let shortfall_columns = text.lines().any(|l| {
+            l.strip_prefix(" U")
+                .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit()))
+        });
+        assert_eq!(shortfall_columns, !prices.is_empty());
+        let lp = uvbot_optimize::read_mps(&text).unwrap();
+        assert!(lp.rows.len() > 100, "{} rows", lp.rows.len());
+        let (optimum, _) = uvbot_optimize::solve_program(&lp).unwrap();
+        assert!(
+            (optimum - printed).abs() <= 1e-6 * printed,
+            "{prices:?}: file {optimum} vs printed {printed}"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 
