@@ -131,9 +131,9 @@ impl KktSolver {
 pub struct LpSettings {
     /// Default [`Strategy::ConstraintGeneration`].
     pub strategy: Strategy,
-    /// Rows in the first working set. Default 500.
+    /// Rows in the first working set. Default 300 (500 made the ward's plan LP 6.4 s, 300 makes it 4.5 s: the dense dose rows make each row dear).
     pub initial_rows: usize,
-    /// Most violated rows added per round. Default 500.
+    /// Most violated rows added per round. Default 300.
     pub rows_per_round: usize,
     /// KKT factorisation. Default [`KktSolver::Qdldl`].
     pub kkt: KktSolver,
@@ -150,8 +150,8 @@ impl Default for LpSettings {
     fn default() -> Self {
         LpSettings {
             strategy: Strategy::ConstraintGeneration,
-            initial_rows: 500,
-            rows_per_round: 500,
+            initial_rows: 300,
+            rows_per_round: 300,
             kkt: KktSolver::Qdldl,
             time_limit_s: None,
             max_rounds: 100,
