@@ -91,41 +91,21 @@ pub(crate) fn solve_dwell(
             progress.inc(1);
         }
     };
-    // lamp-only stops shorten the work on what the arm's stops can dose;
-    // they do not take on points only they reach (a rail dosed from
-    // across the room by the back lamps alone takes hours): those stay
-    // unreachable, as without them
+    // the rows not taken on stay unreachable, as without the stops that
+    // alone could reach them ([`not_taken`])
+    // a stop offered to Armbot-H on an object that is not a hotspot
+    let offered = |arm: &ArmPlan, k: usize| {
+        settings.arm_objects == ArmObjects::Offered
+            && arm.stops[k]
+                .object
+                .is_some_and(|o| !scene.objects[o].hotspot)
+    };
+    let not_taken = not_taken(&matrix, &layout, &arm, &goals, &|k| offered(&arm, k));
     let RowGoals {
         target_j_per_m2,
         shortfall_price,
-        hotspot: points_hotspot,
+        ..
     } = goals;
-    let lamp_only = |c: Column| matches!(c, Column::Stop(k) if arm.stops[k].object.is_none());
-    let mut not_taken = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &lamp_only);
-    // offered stops take on the hotspot points their arm's sweeps reach,
-    // and nothing else the hotspots' own stops cannot dose: a point only
-    // their back lamps reach, from across the room, would take hours
-    if settings.arm_objects == ArmObjects::Offered {
-        let stop_offered = |k: usize| {
-            arm.stops[k]
-                .object
-                .is_some_and(|o| !scene.objects[o].hotspot)
-        };
-        let hotspot_work = |c: Column| match c {
-            Column::Stop(k) => arm.stops[k].object.is_none() || stop_offered(k),
-            Column::Segment(j) => stop_offered(arm.segments[j].stop),
-        };
-        let back_lamps = |c: Column| match c {
-            Column::Stop(k) => arm.stops[k].object.is_none() || stop_offered(k),
-            Column::Segment(_) => false,
-        };
-        let others = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &hotspot_work);
-        let hot = lamp_stops::beyond_columns(&matrix, &layout, target_j_per_m2, &back_lamps);
-        not_taken.extend(others.into_iter().filter(|&i| !points_hotspot[i]));
-        not_taken.extend(hot.into_iter().filter(|&i| points_hotspot[i]));
-        not_taken.sort_unstable();
-        not_taken.dedup();
-    }
     let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
         lp_target[i] = 0.0;
@@ -167,12 +147,6 @@ pub(crate) fn solve_dwell(
     // drive are dropped; the offered stops kept take their arm's lower
     // bounds (it sweeps there, at least at the head's speed cap); the rest
     // is solved again
-    let offered = |arm: &ArmPlan, k: usize| {
-        settings.arm_objects == ArmObjects::Offered
-            && arm.stops[k]
-                .object
-                .is_some_and(|o| !scene.objects[o].hotspot)
-    };
     let mut settled = layout.lower_bound_s == layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
         let droppable = |k: usize| arm.stops[k].object.is_none() || offered(&arm, k);
@@ -195,6 +169,40 @@ pub(crate) fn solve_dwell(
         solution.unreachable_rows.dedup();
     }
     Ok((solution, matrix, layout, arm))
+}
+
+/// The rows the LP does not take on, increasing. Lamp-only stops take on
+/// no point the arm's stops cannot dose (a rail dosed from across the room
+/// by the back lamps alone takes hours). Offered stops take on the hotspot
+/// points their arm's sweeps reach, and nothing else the hotspots' own
+/// stops cannot dose: a point only their back lamps reach, from across the
+/// room, would take hours too.
+fn not_taken(
+    matrix: &DoseMatrix,
+    layout: &lamp_stops::Layout,
+    arm: &ArmPlan,
+    goals: &RowGoals,
+    offered: &dyn Fn(usize) -> bool,
+) -> Vec<usize> {
+    let target = goals.target_j_per_m2;
+    let back_lamps_only = |k: usize| arm.stops[k].object.is_none() || offered(k);
+    let lamp_only = |c: Column| matches!(c, Column::Stop(k) if arm.stops[k].object.is_none());
+    let mut rows = lamp_stops::beyond_columns(matrix, layout, target, &lamp_only);
+    if !(0..arm.stops.len()).any(offered) {
+        return rows;
+    }
+    let back_lamps = |c: Column| matches!(c, Column::Stop(k) if back_lamps_only(k));
+    let not_hotspot_work = |c: Column| match c {
+        Column::Stop(k) => back_lamps_only(k),
+        Column::Segment(j) => offered(arm.segments[j].stop),
+    };
+    let others = lamp_stops::beyond_columns(matrix, layout, target, &not_hotspot_work);
+    let hot = lamp_stops::beyond_columns(matrix, layout, target, &back_lamps);
+    rows.extend(others.into_iter().filter(|&i| !goals.hotspot[i]));
+    rows.extend(hot.into_iter().filter(|&i| goals.hotspot[i]));
+    rows.sort_unstable();
+    rows.dedup();
+    rows
 }
 
 /// The LP's columns: one per arm segment (the head's tubes moving along
