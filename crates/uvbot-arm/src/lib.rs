@@ -12,6 +12,7 @@
 //! Units: metres, radians.
 #![warn(missing_docs)]
 
+mod cover;
 pub mod joints;
 pub mod patches;
 pub mod stops;
@@ -60,6 +61,8 @@ pub struct Segment {
     pub start: Isometry3,
     /// Head pose at the end.
     pub end: Isometry3,
+    /// How the head is held over the surface.
+    pub aim: sweep::Aim,
     /// The arm's joints along it.
     pub joints: JointMotion,
 }
@@ -224,7 +227,7 @@ pub fn plan_sweeps_where(
     // parallel, then joined in the order given (stops renumbered)
     let parts: Vec<ArmPlan> = objects
         .par_iter()
-        .map(|&oi| plan_object(scene, arm, &candidates, oi))
+        .map(|&oi| cover::plan_object(scene, arm, &candidates, oi))
         .collect();
     let mut plan = ArmPlan::default();
     for part in parts {
@@ -236,145 +239,6 @@ pub fn plan_sweeps_where(
                 ..s
             }));
         plan.unswept.extend(part.unswept);
-    }
-    plan
-}
-
-/// One object's stops (chosen greedily from `candidates` by the segments
-/// they carry) and segments, and what is left unswept, by why.
-fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi: usize) -> ArmPlan {
-    let robot = &scene.robot;
-    let mut plan = ArmPlan::default();
-    let obj = &scene.objects[oi];
-    let rows = sweep::sweep_rows(scene, obj);
-    let mut pending: Vec<(u32, Isometry3, Isometry3)> = Vec::new();
-    let mut collided = 0;
-    for row in &rows {
-        for w in row.waypoints.windows(2) {
-            if w[0].clear && w[1].clear {
-                pending.push((row.patch, w[0].world_from_head, w[1].world_from_head));
-            } else {
-                collided += 1;
-            }
-        }
-    }
-    if collided > 0 {
-        plan.unswept.push(Unswept {
-            object: oi,
-            reason: UnsweptReason::HeadCollision,
-            segments: collided,
-        });
-    }
-    // coverage of each candidate by the map: the pending segments whose
-    // both ends it reaches (the joint motion is checked when chosen)
-    let reach = arm.horizontal_reach_m();
-    let mut cover: Vec<Vec<u32>> = candidates
-        .par_iter()
-        .map(|c| {
-            let base_from_world = arm.world_from_base(c).inverse();
-            let centre = uvbot_core::Point3::new(c.x_m, c.y_m, 0.0);
-            pending
-                .iter()
-                .enumerate()
-                .filter(|(_, (_, a, b))| {
-                    [a, b].iter().all(|h| {
-                        let p: uvbot_core::Point3 = h.translation.vector.into();
-                        (p.xy() - centre.xy()).norm() < reach
-                            && stops::head_clear_of_chassis(robot, c, &p)
-                            && arm.map_reaches(&base_from_world, h)
-                    })
-                })
-                .map(|(k, _)| k as u32)
-                .collect()
-        })
-        .collect();
-    let mut covered = vec![false; pending.len()];
-    let mut arm_collided = vec![false; pending.len()];
-    loop {
-        let best = cover
-            .iter()
-            .enumerate()
-            .map(|(ci, segs)| (ci, segs.iter().filter(|&&s| !covered[s as usize]).count()))
-            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)));
-        let Some((ci, gain)) = best else { break };
-        if gain == 0 {
-            break;
-        }
-        // the joint motions, in sweep order, continuing from the last
-        let pose = candidates[ci];
-        let world_from_base = arm.world_from_base(&pose);
-        let base_from_world = world_from_base.inverse();
-        let clear = |q: &[f64; 6]| arm.is_clear(scene, &world_from_base, &pose, q);
-        let mut previous: Option<[f64; 6]> = None;
-        let mut done = Vec::new();
-        for &s in &cover[ci] {
-            if covered[s as usize] {
-                continue;
-            }
-            let (patch, start, end) = pending[s as usize];
-            match arm.follow(&base_from_world, &start, &end, previous.as_ref(), &clear) {
-                Ok(m) => {
-                    previous = Some(m.q_end());
-                    done.push((s, patch, start, end, m));
-                }
-                Err(FollowFailure::ArmCollision) => arm_collided[s as usize] = true,
-                Err(FollowFailure::NoBranch) => {}
-            }
-        }
-        // what the joints could not carry is not this stop's
-        cover[ci].clear();
-        if done.is_empty() {
-            continue;
-        }
-        let stop = plan.stops.len();
-        plan.stops.push(Stop {
-            object: Some(oi),
-            pose: candidates[ci],
-        });
-        for (s, patch, start, end, joints) in done {
-            covered[s as usize] = true;
-            plan.segments.push(Segment {
-                object: oi,
-                stop,
-                patch,
-                start,
-                end,
-                joints,
-            });
-        }
-    }
-    // what is left, by why
-    let (z_lo, z_hi) = arm.height_range_m();
-    let mut left = [0usize; 4];
-    for (k, (_, a, b)) in pending.iter().enumerate() {
-        if covered[k] {
-            continue;
-        }
-        let z = a.translation.z.max(b.translation.z);
-        let zl = a.translation.z.min(b.translation.z);
-        left[if arm_collided[k] {
-            3
-        } else if z > z_hi {
-            0
-        } else if zl < z_lo {
-            1
-        } else {
-            2
-        }] += 1;
-    }
-    for (n, reason) in left.into_iter().zip([
-        UnsweptReason::TooHigh,
-        UnsweptReason::TooLow,
-        UnsweptReason::OutOfReach,
-        UnsweptReason::ArmCollision,
-    ]) {
-        if n > 0 {
-            plan.unswept.push(Unswept {
-                object: oi,
-                reason,
-                segments: n,
-            });
-        }
     }
     plan
 }
@@ -406,7 +270,17 @@ mod tests {
         }
         let thr = arm.map.settings.min_manipulability;
         let mut worst_off: f64 = 0.0;
+        // the fallback aims carry what the paper's leaves, and only those
+        let aims = sweep::aims(scene.robot.standoff_m);
+        let fallback = plan.segments.iter().filter(|s| s.aim != aims[0]).count();
+        eprintln!(
+            "{fallback} of {} segments at a fallback aim",
+            plan.segments.len()
+        );
+        assert!(fallback > 20, "{fallback}");
         for seg in &plan.segments {
+            assert!(aims.contains(&seg.aim), "{:?}", seg.aim);
+            assert!((0.15..=0.45).contains(&seg.aim.standoff_m));
             let stop = &plan.stops[seg.stop];
             assert_eq!(stop.object, Some(seg.object));
             let world_from_base = arm.world_from_base(&stop.pose);
@@ -429,9 +303,9 @@ mod tests {
                 let p: Point3 = pose.translation.vector.into();
                 assert!(stops::head_clear_of_chassis(&scene.robot, &stop.pose, &p));
                 assert!(scene.is_clear_of_everything(&p, scene.robot.clearance_m));
-                // the head looks along its +z at the surface 30 cm away
+                // the head looks along its +z at the surface, its standoff away
                 let facing = pose.rotation * uvbot_core::Vector3::z();
-                let hit = p + facing * scene.robot.standoff_m;
+                let hit = p + facing * seg.aim.standoff_m;
                 let obj = &scene.objects[seg.object];
                 assert!(obj.contains_inflated(&hit, 1e-6), "{} at {hit}", obj.id);
             }

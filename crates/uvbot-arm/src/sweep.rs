@@ -154,24 +154,119 @@ pub fn head_pose(position: Point3, normal: &Vector3, v: &Vector3) -> Isometry3 {
     )
 }
 
-/// The rows of the sweep over one object, serpentine over each patch.
+/// Where the head is held over the surface: how far from it, and how far
+/// its facing leans off the surface normal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Aim {
+    /// Distance from the surface point aimed at to the head, m.
+    pub standoff_m: f64,
+    /// Lean of the facing toward the patch's row direction `u`, rad.
+    pub lean_u_rad: f64,
+    /// Lean of the facing toward the patch's across-row direction `v`, rad.
+    pub lean_v_rad: f64,
+}
+
+impl Aim {
+    /// Straight over the surface at `standoff_m` (the paper's sweep).
+    pub fn straight(standoff_m: f64) -> Aim {
+        Aim {
+            standoff_m,
+            lean_u_rad: 0.0,
+            lean_v_rad: 0.0,
+        }
+    }
+
+    /// The direction from the surface to the head (unit) over `patch`.
+    pub fn direction(&self, patch: &Patch) -> Vector3 {
+        (patch.normal + patch.u * self.lean_u_rad.tan() + patch.v * self.lean_v_rad.tan())
+            .normalize()
+    }
+}
+
+/// Standoffs tried, in turn, where the paper's is blocked or out of reach, m.
+pub const FALLBACK_STANDOFFS_M: [f64; 4] = [0.20, 0.40, 0.15, 0.45];
+/// Leans off the normal tried (each way, toward `u` and toward `v`) at the
+/// robot's standoff and at the shorter fallback, rad.
+pub const FALLBACK_LEANS_RAD: [f64; 2] = [std::f64::consts::FRAC_PI_6, std::f64::consts::FRAC_PI_4];
+
+/// The aims a sweep tries, best first: the robot's own standoff straight over
+/// the surface (the paper's), then [`FALLBACK_STANDOFFS_M`] straight, then
+/// [`FALLBACK_LEANS_RAD`] each way at the robot's standoff and at 20 cm.
+pub fn aims(standoff_m: f64) -> Vec<Aim> {
+    let mut out = vec![Aim::straight(standoff_m)];
+    out.extend(FALLBACK_STANDOFFS_M.map(Aim::straight));
+    for d in [standoff_m, FALLBACK_STANDOFFS_M[0]] {
+        for lean in FALLBACK_LEANS_RAD {
+            for (su, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                out.push(Aim {
+                    standoff_m: d,
+                    lean_u_rad: su * lean,
+                    lean_v_rad: sv * lean,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// One segment of a sweep, as each aim would hold the head over it.
+#[derive(Debug, Clone)]
+pub struct Slot {
+    /// Index of the patch on its object.
+    pub patch: u32,
+    /// For each aim (in the order given): the head's start and end poses,
+    /// or `None` where the head would not be clear at either end.
+    pub ends: Vec<Option<(Isometry3, Isometry3)>>,
+}
+
+/// The segments of the sweep over one object (serpentine rows over each
+/// patch, in travel order), each as every aim in `aims` would hold it.
+pub fn sweep_slots(scene: &Scene, obj: &Object, aims: &[Aim]) -> Vec<Slot> {
+    let per_aim: Vec<Vec<Row>> = aims.iter().map(|a| sweep_rows_at(scene, obj, a)).collect();
+    let mut slots = Vec::new();
+    for (r, row) in per_aim[0].iter().enumerate() {
+        for i in 0..row.waypoints.len().saturating_sub(1) {
+            let ends = per_aim
+                .iter()
+                .map(|rows| {
+                    let w = &rows[r].waypoints[i..i + 2];
+                    (w[0].clear && w[1].clear)
+                        .then_some((w[0].world_from_head, w[1].world_from_head))
+                })
+                .collect();
+            slots.push(Slot {
+                patch: row.patch,
+                ends,
+            });
+        }
+    }
+    slots
+}
+
+/// The rows of the sweep over one object, serpentine over each patch, at
+/// the robot's standoff straight over the surface.
 pub fn sweep_rows(scene: &Scene, obj: &Object) -> Vec<Row> {
+    sweep_rows_at(scene, obj, &Aim::straight(scene.robot.standoff_m))
+}
+
+/// The rows of the sweep over one object, serpentine over each patch, the
+/// head held by `aim`. The rows of every aim have the same shape: row `r`'s
+/// waypoint `i` aims at the same surface point.
+pub fn sweep_rows_at(scene: &Scene, obj: &Object, aim: &Aim) -> Vec<Row> {
     let robot = &scene.robot;
     let mut rows = Vec::new();
     for (pi, patch) in patches(scene, obj).iter().enumerate() {
         let n_rows = ((patch.len_v_m / robot.row_spacing_m).ceil() as usize).max(1);
         let n_seg = ((patch.len_u_m / robot.segment_length_m).ceil() as usize).max(1);
+        let out = aim.direction(patch);
         for r in 0..n_rows {
             let v_off = -0.5 * patch.len_v_m + (r as f64 + 0.5) * patch.len_v_m / n_rows as f64;
             let mut waypoints: Vec<Waypoint> = (0..=n_seg)
                 .map(|i| {
                     let u_off = -0.5 * patch.len_u_m + i as f64 * patch.len_u_m / n_seg as f64;
-                    let p = patch.center
-                        + patch.normal * robot.standoff_m
-                        + patch.u * u_off
-                        + patch.v * v_off;
+                    let p = patch.center + out * aim.standoff_m + patch.u * u_off + patch.v * v_off;
                     Waypoint {
-                        world_from_head: head_pose(p, &patch.normal, &patch.v),
+                        world_from_head: head_pose(p, &out, &patch.v),
                         clear: scene.is_clear_of_everything(&p, robot.clearance_m),
                     }
                 })

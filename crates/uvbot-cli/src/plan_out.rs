@@ -78,9 +78,10 @@ pub(crate) fn print_summary(
     );
     print_exposure(s);
     println!(
-        "arm            {} segments from {} stops: reach map, then IK along each segment, {:.2} s",
+        "arm            {} segments from {} stops ({} at a fallback aim: 15-45 cm, or leaning 30-45°): reach map, then IK along each segment, {:.2} s",
         s.segments,
         s.stops - s.lamp_only_stops,
+        s.fallback_segments,
         t.sweeps_s
     );
     if s.lamp_only_stops > 0 {

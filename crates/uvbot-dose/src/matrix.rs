@@ -96,6 +96,10 @@ pub struct DoseMatrix {
     pub col: Vec<u32>,
     /// Value of each stored entry, W/m².
     pub value_w_per_m2: Vec<f64>,
+    /// Each row's drop threshold at assembly, W/m²: every entry left out
+    /// of the row was under it (`relative_drop` × the row's largest entry
+    /// then). Kept as it was when columns are removed; 0 for a dense build.
+    pub drop_below_w_per_m2: Vec<f64>,
 }
 
 /// Counters of an assembly, for benchmarks and reports.
@@ -141,6 +145,7 @@ impl DoseMatrix {
             row_start: vec![0],
             col: vec![],
             value_w_per_m2: vec![],
+            drop_below_w_per_m2: vec![0.0; rows.len()],
         };
         for r in rows {
             for (j, &v) in r.iter().enumerate() {
@@ -167,6 +172,7 @@ impl DoseMatrix {
             row_start: Vec::with_capacity(self.rows + 1),
             col: Vec::new(),
             value_w_per_m2: Vec::new(),
+            drop_below_w_per_m2: self.drop_below_w_per_m2.clone(),
         };
         m.row_start.push(0);
         for i in 0..self.rows {
@@ -227,7 +233,7 @@ impl DoseMatrix {
         if emitters.len() > u32::MAX as usize {
             return Err(DoseError::TooManyEmitters(emitters.len()));
         }
-        let rows: Vec<(Vec<(u32, f64)>, AssemblyStats)> = points
+        let rows: Vec<AssembledRow> = points
             .par_iter()
             .zip(normals.par_iter())
             .map(|(p, n)| {
@@ -242,10 +248,12 @@ impl DoseMatrix {
             row_start: Vec::with_capacity(points.len() + 1),
             col: vec![],
             value_w_per_m2: vec![],
+            drop_below_w_per_m2: Vec::with_capacity(points.len()),
         };
         let mut stats = AssemblyStats::default();
         m.row_start.push(0);
-        for (row, s) in rows {
+        for (row, drop_below, s) in rows {
+            m.drop_below_w_per_m2.push(drop_below);
             for (c, v) in row {
                 if !v.is_finite() {
                     return Err(DoseError::PointOnTube {
@@ -264,6 +272,9 @@ impl DoseMatrix {
     }
 }
 
+/// One row's kept entries (column, W/m²), its drop threshold (W/m²) and counters.
+type AssembledRow = (Vec<(u32, f64)>, f64, AssemblyStats);
+
 fn assemble_row(
     p: &Point3,
     n: &UnitVector3,
@@ -271,7 +282,7 @@ fn assemble_row(
     reference: usize,
     world: &dyn LineOfSight,
     settings: &DoseMatrixSettings,
-) -> (Vec<(u32, f64)>, AssemblyStats) {
+) -> AssembledRow {
     let mut stats = AssemblyStats::default();
     let mut candidates: Vec<(u32, f64)> = emitters
         .iter()
@@ -316,9 +327,10 @@ fn assemble_row(
     if row_max == 0.0 {
         row_max = kept.iter().fold(0.0, |m: f64, &(_, v)| m.max(v));
     }
-    kept.retain(|&(_, v)| v >= settings.relative_drop * row_max);
+    let drop_below = settings.relative_drop * row_max;
+    kept.retain(|&(_, v)| v >= drop_below);
     kept.sort_by_key(|&(j, _)| j);
-    (kept, stats)
+    (kept, drop_below, stats)
 }
 
 /// Mean irradiance of one emitter with shadows.

@@ -130,12 +130,22 @@ pub(crate) fn solve_dwell(
                 first,
             )?),
             Dosing::Uniform => {
+                // one speed per object and aim: the head sweeps the paper's
+                // rows at one speed, and each fallback aim's at its own
+                let aims = uvbot_arm::sweep::aims(scene.robot.standoff_m);
+                let aim_of = |a: &uvbot_arm::sweep::Aim| {
+                    aims.iter().position(|b| b == a).unwrap_or(aims.len())
+                };
+                let per_object = aims.len() + 1;
                 let groups: Vec<(usize, f64)> = l
                     .columns
                     .iter()
                     .map(|c| match *c {
-                        Column::Segment(k) => (arm.segments[k].object, arm.segments[k].length_m()),
-                        Column::Stop(k) => (scene.objects.len() + k, 1.0),
+                        Column::Segment(k) => {
+                            let s = &arm.segments[k];
+                            (s.object * per_object + aim_of(&s.aim), s.length_m())
+                        }
+                        Column::Stop(k) => (scene.objects.len() * per_object + k, 1.0),
                     })
                     .collect();
                 solve_grouped(&problem, &groups, &settings.lp, &observe, first)
@@ -149,7 +159,11 @@ pub(crate) fn solve_dwell(
     // is solved again
     let mut settled = layout.lower_bound_s == layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
-        let droppable = |k: usize| arm.stops[k].object.is_none() || offered(&arm, k);
+        let droppable = |k: usize| {
+            arm.stops[k].object.is_none()
+                || offered(&arm, k)
+                || fallback_only(&arm, k, scene.robot.standoff_m)
+        };
         let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable);
         if weak.is_none() && settled {
             break;
@@ -169,6 +183,14 @@ pub(crate) fn solve_dwell(
         solution.unreachable_rows.dedup();
     }
     Ok((solution, matrix, layout, arm))
+}
+
+/// Whether stop `k` has segments and all of them at a fallback aim (the LP
+/// may leave it out, as an offered stop).
+fn fallback_only(arm: &ArmPlan, k: usize, standoff_m: f64) -> bool {
+    let primary = uvbot_arm::sweep::Aim::straight(standoff_m);
+    let mut segs = arm.segments.iter().filter(|s| s.stop == k).peekable();
+    segs.peek().is_some() && segs.all(|s| s.aim != primary)
 }
 
 /// The rows the LP does not take on, increasing. Lamp-only stops take on
@@ -223,6 +245,7 @@ pub(crate) fn columns_of(
     let mut l = lamp_stops::Layout::default();
     // with no back lamps there are no stop columns to keep or drop
     let offered = offered && !back.is_empty();
+    let primary = uvbot_arm::sweep::Aim::straight(robot.standoff_m);
     for (k, s) in arm.segments.iter().enumerate() {
         l.emitters.push(Emitter {
             tubes_in_body: head.to_vec(),
@@ -238,7 +261,12 @@ pub(crate) fn columns_of(
             .max(s.length_m() / robot.max_head_speed_m_per_s)
             .max(s.joints.min_dwell_s);
         let optional = offered && !scene.objects[s.object].hotspot;
-        l.lower_bound_s.push(if optional { 0.0 } else { lb });
+        // a fallback aim's pass starts at no lower bound, so that a stop
+        // with nothing else may be left out; once its stop is kept the arm
+        // sweeps it (the joints' motion runs through every segment there)
+        let fallback = !back.is_empty() && s.aim != primary;
+        l.lower_bound_s
+            .push(if optional || fallback { 0.0 } else { lb });
         l.kept_lower_bound_s.push(lb);
         l.upper_bound_s
             .push(scene.standards.max_segment_dwell_s.max(lb));

@@ -76,6 +76,7 @@ pub fn solve_grouped(
         row_start: vec![0],
         col: Vec::new(),
         value_w_per_m2: Vec::new(),
+        drop_below_w_per_m2: m.drop_below_w_per_m2.clone(),
     };
     let mut acc = vec![0.0f64; n];
     let mut touched: Vec<usize> = Vec::new();

@@ -80,6 +80,9 @@ pub struct Summary {
     /// Of them, stops where only the back lamps work (the arm sweeps
     /// nothing there).
     pub lamp_only_stops: usize,
+    /// Of the segments, those at a fallback aim (another standoff, or
+    /// leaning off the normal), where the paper's aim is blocked or out of reach.
+    pub fallback_segments: usize,
     /// LP columns.
     pub lp_columns: usize,
     /// Stored dose-matrix entries.
@@ -93,7 +96,7 @@ pub struct Summary {
     /// Relative drop threshold of the matrix.
     pub relative_drop: f64,
     /// Upper bound of the dose any point's planned figure leaves out, mJ/cm²
-    /// (`relative_drop × largest entry × total time`).
+    /// (the largest of the rows' drop thresholds at assembly × total time).
     pub dropped_dose_bound_mj_per_cm2: f64,
     /// Lamps-on time: the stops' total time (the arm sweeps inside them), s.
     pub total_dwell_s: f64,
@@ -209,9 +212,11 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             o.lowest_dose_mj_per_cm2 = 0.0;
         }
     }
-    let max_entry = plan
+    // every entry left out of a row was under its threshold at assembly
+    // (columns dropped since do not lower it)
+    let drop_below = plan
         .matrix
-        .value_w_per_m2
+        .drop_below_w_per_m2
         .iter()
         .copied()
         .fold(0.0, f64::max);
@@ -223,6 +228,14 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         segments: plan.arm.segments.len(),
         stops: plan.arm.stops.len(),
         lamp_only_stops: plan.arm.stops.iter().filter(|s| s.object.is_none()).count(),
+        fallback_segments: {
+            let primary = uvbot_arm::sweep::Aim::straight(scene.robot.standoff_m);
+            plan.arm
+                .segments
+                .iter()
+                .filter(|s| s.aim != primary)
+                .count()
+        },
         lp_columns: plan.columns.len(),
         lp_nonzeros: plan.matrix.nnz(),
         lp_active_rows: sol.active_rows,
@@ -230,7 +243,7 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         lp_rounds: sol.rounds,
         relative_drop,
         dropped_dose_bound_mj_per_cm2: dose_mj_per_cm2(
-            relative_drop * max_entry * sol.dwell_s.iter().sum::<f64>(),
+            drop_below * sol.dwell_s.iter().sum::<f64>(),
         ),
         total_dwell_s: plan.uv_time_s(),
         arm_dwell_s: arm,
@@ -260,6 +273,10 @@ struct SegmentOut {
     end_m: [f64; 3],
     facing: [f64; 3],
     tube_axis: [f64; 3],
+    /// Distance from the surface to the head, m.
+    standoff_m: f64,
+    /// Lean of the facing off the surface normal, rad.
+    lean_rad: f64,
     dwell_s: f64,
     min_dwell_s: f64,
     speed_m_per_s: f64,
@@ -367,6 +384,8 @@ pub fn write_plan(
                     end_m: end,
                     facing,
                     tube_axis: axis,
+                    standoff_m: s.aim.standoff_m,
+                    lean_rad: s.aim.lean_u_rad.abs().max(s.aim.lean_v_rad.abs()),
                     dwell_s: sol.dwell_s[c],
                     min_dwell_s: plan.lower_bound_s[c],
                     speed_m_per_s: segment_speed_m_per_s(plan, c).unwrap_or(0.0),

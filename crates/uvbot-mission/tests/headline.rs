@@ -81,21 +81,27 @@ fn clinic_room_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 83.0,
-                // 23 225 s before issue 14's exact turning and capsules
-                et_s: 25045.0,
+                // 83.0 % before the fallback aims (issue 11)
+                hot_area_pct: 88.1,
+                // 23 225 s before issue 14's exact turning and capsules;
+                // 25 045 s before the fallback aims: its one speed per
+                // object and aim slows for the hardest points they reach
+                et_s: 30690.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 79.2,
-                // 13 145 s before the other objects' stops were offered (issue 11)
-                et_s: 12005.0,
+                // 79.2 % before the fallback aims (issue 11)
+                hot_area_pct: 82.9,
+                // 13 145 s before the other objects' stops were offered
+                // (issue 11), 12 005 s before the fallback aims
+                et_s: 11945.0,
             },
         ],
-        // 47.5 % before the other objects' stops were offered, 52.1 % after
-        48.0,
+        // 47.5 % before the other objects' stops were offered, 52.1 % after,
+        // 61.1 % with the fallback aims
+        55.0,
     );
 }
 
@@ -116,14 +122,16 @@ fn patient_ward_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                hot_area_pct: 91.2,
+                // 91.2 % before the fallback aims (issue 11)
+                hot_area_pct: 94.3,
                 // issue 14: 37 581 s → 41 075 s when turning on the spot
                 // was judged exactly (stops beside the door and in the
                 // bed's corridor moved out), → 28 939 s when the links
                 // were checked as exact capsules (more segments reached,
                 // from more stops, whose back lamps stand closer); issue
-                // 11: 28 313 s with lamp-only stops
-                et_s: 28313.0,
+                // 11: 28 313 s with lamp-only stops, 31 655 s with the
+                // fallback aims (more surface reached, at one speed per aim)
+                et_s: 31655.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -131,15 +139,17 @@ fn patient_ward_headline_figures() {
                 ocr_pct: 100.0,
                 // 81.7 % before the other objects' stops were offered: the
                 // bed's stops reach the rails
-                hot_area_pct: 89.8,
+                // → 92.5 % with the fallback aims
+                hot_area_pct: 92.5,
                 // 22 191 s before lamp-only stops (issue 11), 16 505 s
-                // before the other objects' stops were offered
-                et_s: 13672.0,
+                // before the other objects' stops were offered, 13 672 s
+                // before the fallback aims
+                et_s: 10083.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
         // more (23.3 %), 41.7 % with lamp-only stops, 51.7 % with the
-        // other objects' stops offered
-        48.0,
+        // other objects' stops offered, 68.1 % with the fallback aims
+        60.0,
     );
 }

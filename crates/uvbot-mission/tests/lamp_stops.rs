@@ -25,8 +25,31 @@ fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
         .collect();
     assert!(off.arm.stops.iter().all(|s| s.object.is_some()));
     assert!(!lamp_only.is_empty(), "no lamp-only stop kept");
-    // the arm's stops are the same, in the same order, lamp-only ones after
-    assert_eq!(&on.arm.stops[..off.arm.stops.len()], &off.arm.stops[..]);
+    // the arm's stops at the paper's aim are the same, in the same order,
+    // lamp-only ones after (stops with only fallback-aim segments are the
+    // LP's to drop, as lamp-only ones)
+    let primary = uvbot_arm::sweep::Aim::straight(scene.robot.standoff_m);
+    let paper_stops = |p: &uvbot_mission::Plan| {
+        let mut k: Vec<usize> = p
+            .arm
+            .segments
+            .iter()
+            .filter(|s| s.aim == primary)
+            .map(|s| s.stop)
+            .collect();
+        k.dedup();
+        k.iter().map(|&k| p.arm.stops[k]).collect::<Vec<_>>()
+    };
+    assert_eq!(paper_stops(&on), paper_stops(&off));
+    let first_lamp_only = on
+        .arm
+        .stops
+        .iter()
+        .position(|s| s.object.is_none())
+        .unwrap();
+    assert!(on.arm.stops[first_lamp_only..]
+        .iter()
+        .all(|s| s.object.is_none()));
     // each kept one is worth its drive
     for (c, col) in on.columns.iter().enumerate() {
         if let uvbot_mission::Column::Stop(k) = *col {
@@ -124,7 +147,14 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
         b.len()
     );
     assert!(newly * 100 <= a.len(), "{newly} hotspot points lost");
-    assert!(b.len() * 2 < a.len(), "{} against {}", b.len(), a.len());
+    // 121 → 60 before the fallback aims, which leave the hotspots' own
+    // stops 48 (the offered ones take 36)
+    assert!(
+        b.len() * 4 <= a.len() * 3,
+        "{} against {}",
+        b.len(),
+        a.len()
+    );
     // other surfaces: nothing taken on that the hotspots' own stops cannot dose
     let taken_other = |p: &uvbot_mission::Plan| {
         (0..p.points.points.len())

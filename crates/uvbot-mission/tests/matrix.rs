@@ -43,9 +43,13 @@ fn the_sparse_matrix_is_the_dense_one_less_entries_under_the_drop_bound() {
                     kept += 1;
                 }
                 None => {
+                    // under the row's threshold at assembly: relative_drop
+                    // of its largest entry then, which a stop dropped since
+                    // may have held
+                    let below = p.matrix.drop_below_w_per_m2[i];
                     assert!(
-                        v < settings.dose.relative_drop * row_max * (1.0 + 1e-12),
-                        "row {i}: dropped {v} of {row_max}"
+                        v < below * (1.0 + 1e-12),
+                        "row {i}: dropped {v} (largest left {row_max}), threshold {below}"
                     );
                     lost += v * x[j];
                     dropped += 1;

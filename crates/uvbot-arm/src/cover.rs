@@ -1,0 +1,248 @@
+//! One object's stops and segments: the sweep's segments covered by base
+//! stops chosen greedily (a set cover), first at the paper's aim, then —
+//! for what that leaves — at the fallback aims ([`crate::sweep::aims`]):
+//! from the stops already chosen, then from new ones.
+
+use rayon::prelude::*;
+use uvbot_core::{Isometry3, Point3};
+use uvbot_scene::Scene;
+
+use crate::sweep::{self, Slot};
+use crate::{stops, Arm, ArmPlan, BasePose, FollowFailure, Segment, Stop, Unswept, UnsweptReason};
+
+/// The fewest segments a new stop must carry at the fallback aims: a stop
+/// for one or two segments a few centimetres long is rarely worth its drive.
+pub const MIN_FALLBACK_STOP_SEGMENTS: usize = 4;
+
+/// The greedy cover's state over one object's slots.
+struct Cover<'a> {
+    scene: &'a Scene,
+    arm: &'a Arm,
+    object: usize,
+    aims: Vec<sweep::Aim>,
+    slots: Vec<Slot>,
+    covered: Vec<bool>,
+    arm_collided: Vec<bool>,
+    /// Stops from which the joints failed to carry each slot.
+    failed: Vec<u8>,
+    plan: ArmPlan,
+}
+
+/// Stops a slot is tried from at the fallback aims before it is given up:
+/// the reachability map is coarse, and each failed try is a full IK.
+const FALLBACK_TRIES: u8 = 2;
+
+/// One object's stops (chosen greedily from `candidates` by the segments
+/// they carry) and segments, and what is left unswept, by why.
+pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi: usize) -> ArmPlan {
+    let aims = sweep::aims(scene.robot.standoff_m);
+    let slots = sweep::sweep_slots(scene, &scene.objects[oi], &aims);
+    let n = slots.len();
+    let mut c = Cover {
+        scene,
+        arm,
+        object: oi,
+        aims,
+        slots,
+        covered: vec![false; n],
+        arm_collided: vec![false; n],
+        failed: vec![0; n],
+        plan: ArmPlan::default(),
+    };
+    let all = 0..c.aims.len();
+    // the paper's aim from new stops; then the fallbacks, from the stops
+    // already chosen (no drive) before new ones
+    c.greedy(candidates, false, 0..1, 1);
+    c.failed.fill(0);
+    let chosen: Vec<BasePose> = c.plan.stops.iter().map(|s| s.pose).collect();
+    c.greedy(&chosen, true, 1..all.end, 1);
+    c.greedy(candidates, false, 1..all.end, MIN_FALLBACK_STOP_SEGMENTS);
+    // each stop's segments together, in the order they were carried
+    let mut plan = c.plan;
+    plan.segments.sort_by_key(|s| s.stop);
+    plan.unswept = unswept(arm, oi, &c.slots, &c.covered, &c.arm_collided);
+    plan
+}
+
+impl Cover<'_> {
+    /// For each pose, the slots not yet covered it reaches (both ends by the
+    /// reachability map) with a mask of the aims in `aims` by which it does.
+    fn reach(&self, poses: &[BasePose], aims: &std::ops::Range<usize>) -> Vec<Vec<(u32, u32)>> {
+        let robot = &self.scene.robot;
+        let reach = self.arm.horizontal_reach_m();
+        poses
+            .par_iter()
+            .map(|c| {
+                let base_from_world = self.arm.world_from_base(c).inverse();
+                let centre = Point3::new(c.x_m, c.y_m, 0.0);
+                let reaches = |h: &Isometry3| {
+                    let p: Point3 = h.translation.vector.into();
+                    (p.xy() - centre.xy()).norm() < reach
+                        && stops::head_clear_of_chassis(robot, c, &p)
+                        && self.arm.map_reaches(&base_from_world, h)
+                };
+                self.slots
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| !self.covered[*k])
+                    .filter_map(|(k, slot)| {
+                        let mask = aims.clone().fold(0u32, |m, a| match &slot.ends[a] {
+                            Some((s, e)) if reaches(s) && reaches(e) => m | 1 << a,
+                            _ => m,
+                        });
+                        (mask != 0).then_some((k as u32, mask))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Chooses stops among `poses` greedily, by the uncovered slots each
+    /// carries at `aims`, until none carries `min_segments`. With
+    /// `existing`, `poses` are this plan's stops, in order, and carry more
+    /// segments as they are. At the fallback aims a slot is given up after
+    /// [`FALLBACK_TRIES`] stops failed it.
+    fn greedy(
+        &mut self,
+        poses: &[BasePose],
+        existing: bool,
+        aims: std::ops::Range<usize>,
+        min_segments: usize,
+    ) {
+        let mut cover = self.reach(poses, &aims);
+        loop {
+            let open = |k: u32| {
+                !self.covered[k as usize]
+                    && (aims.start == 0 || self.failed[k as usize] < FALLBACK_TRIES)
+            };
+            let best = cover
+                .iter()
+                .enumerate()
+                .map(|(ci, s)| (ci, s.iter().filter(|(k, _)| open(*k)).count()))
+                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)));
+            let Some((ci, gain)) = best else { break };
+            if gain < min_segments.max(1) {
+                break;
+            }
+            let list = std::mem::take(&mut cover[ci]);
+            let fallback = aims.start > 0;
+            self.carry(
+                poses[ci],
+                existing.then_some(ci),
+                &list,
+                fallback,
+                min_segments,
+            );
+        }
+    }
+
+    /// The joint motions from `pose` for the slots of `list` (each by the
+    /// first aim of its mask the joints carry), in sweep order, continuing
+    /// from the last; a stop for them (if at least `min_segments`), or more
+    /// segments for stop `existing`.
+    fn carry(
+        &mut self,
+        pose: BasePose,
+        existing: Option<usize>,
+        list: &[(u32, u32)],
+        fallback: bool,
+        min_segments: usize,
+    ) {
+        let (scene, arm) = (self.scene, self.arm);
+        let world_from_base = arm.world_from_base(&pose);
+        let base_from_world = world_from_base.inverse();
+        let clear = |q: &[f64; 6]| arm.is_clear(scene, &world_from_base, &pose, q);
+        let stop = existing.unwrap_or(self.plan.stops.len());
+        let mut previous = existing.and_then(|k| {
+            let last = self.plan.segments.iter().rfind(|s| s.stop == k);
+            last.map(|s| s.joints.q_end())
+        });
+        let mut done = Vec::new();
+        for &(k, mask) in list {
+            if self.covered[k as usize] || (fallback && self.failed[k as usize] >= FALLBACK_TRIES) {
+                continue;
+            }
+            let mut carried = false;
+            let slot = &self.slots[k as usize];
+            for a in (0..self.aims.len()).filter(|a| mask & 1 << a != 0) {
+                let (start, end) = slot.ends[a].expect("an aim in the mask is clear");
+                match arm.follow(&base_from_world, &start, &end, previous.as_ref(), &clear) {
+                    Ok(m) => {
+                        previous = Some(m.q_end());
+                        done.push((
+                            k as usize,
+                            Segment {
+                                object: self.object,
+                                stop,
+                                patch: slot.patch,
+                                start,
+                                end,
+                                aim: self.aims[a],
+                                joints: m,
+                            },
+                        ));
+                        carried = true;
+                        break;
+                    }
+                    Err(FollowFailure::ArmCollision) => self.arm_collided[k as usize] = true,
+                    Err(FollowFailure::NoBranch) => {}
+                }
+            }
+            if !carried {
+                self.failed[k as usize] = self.failed[k as usize].saturating_add(1);
+            }
+        }
+        if done.len() < min_segments.max(1) {
+            return;
+        }
+        for (k, _) in &done {
+            self.covered[*k] = true;
+        }
+        if existing.is_none() {
+            self.plan.stops.push(Stop {
+                object: Some(self.object),
+                pose,
+            });
+        }
+        self.plan.segments.extend(done.into_iter().map(|(_, s)| s));
+    }
+}
+
+/// What no aim from any stop carries, by why (judged at the paper's aim).
+fn unswept(
+    arm: &Arm,
+    object: usize,
+    slots: &[Slot],
+    covered: &[bool],
+    arm_collided: &[bool],
+) -> Vec<Unswept> {
+    let (z_lo, z_hi) = arm.height_range_m();
+    let mut left = [0usize; 5];
+    for (k, slot) in slots.iter().enumerate() {
+        if covered[k] {
+            continue;
+        }
+        left[match slot.ends[0] {
+            None => 0,
+            Some(_) if arm_collided[k] => 4,
+            Some((a, b)) if a.translation.z.max(b.translation.z) > z_hi => 1,
+            Some((a, b)) if a.translation.z.min(b.translation.z) < z_lo => 2,
+            Some(_) => 3,
+        }] += 1;
+    }
+    left.into_iter()
+        .zip([
+            UnsweptReason::HeadCollision,
+            UnsweptReason::TooHigh,
+            UnsweptReason::TooLow,
+            UnsweptReason::OutOfReach,
+            UnsweptReason::ArmCollision,
+        ])
+        .filter(|(n, _)| *n > 0)
+        .map(|(segments, reason)| Unswept {
+            object,
+            reason,
+            segments,
+        })
+        .collect()
+}
