@@ -35,7 +35,11 @@ const FALLBACK_TRIES: u8 = 2;
 /// One object's stops (chosen greedily from `candidates` by the segments
 /// they carry) and segments, and what is left unswept, by why.
 pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi: usize) -> ArmPlan {
-    let aims = sweep::aims(scene.robot.standoff_m);
+    let aims = if arm.fallback_aims {
+        sweep::aims(scene.robot.standoff_m)
+    } else {
+        vec![sweep::Aim::straight(scene.robot.standoff_m)]
+    };
     let slots = sweep::sweep_slots(scene, &scene.objects[oi], &aims);
     let n = slots.len();
     let mut c = Cover {

@@ -56,6 +56,9 @@ pub struct Arm {
     pub map: Arc<ReachMap>,
     /// The link-capsule pairs checked for self-collision.
     pub self_pairs: Vec<(usize, usize)>,
+    /// Whether sweeps try the fallback aims ([`crate::sweep::aims`]) where
+    /// the paper's is blocked or out of reach (default true).
+    pub fallback_aims: bool,
 }
 
 /// Where reachability maps are cached: `$UVBOT_CACHE_DIR`, else
@@ -92,6 +95,7 @@ impl Arm {
         if let Some((_, m)) = maps.iter().find(|(k, _)| *k == key) {
             return Ok(Arm {
                 self_pairs: chain.self_collision_pairs(),
+                fallback_aims: true,
                 chain,
                 map: m.clone(),
             });
@@ -107,6 +111,7 @@ impl Arm {
         let map = Arc::new(map);
         maps.push((key, map.clone()));
         Ok(Arm {
+            fallback_aims: true,
             self_pairs: chain.self_collision_pairs(),
             chain,
             map,

@@ -159,6 +159,11 @@ struct PlanOpts {
     /// stops only.
     #[arg(long)]
     no_lamp_stops: bool,
+    /// Sweep only at the paper's aim (the robot's standoff, straight over
+    /// the surface): no fallback standoffs (15-45 cm) or leans (30°, 45°)
+    /// where it is blocked or out of reach.
+    #[arg(long)]
+    paper_aim_only: bool,
     /// Soft hotspot targets: spend at most this many minutes of lamp time
     /// to bring one m² of hotspot surface to its target; points that cost
     /// more are left short, and listed. Default: hard targets.
@@ -223,6 +228,7 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
     if opts.no_lamp_stops {
         s.lamp_stops = uvbot_mission::LampStops::Off;
     }
+    s.paper_aim_only = opts.paper_aim_only;
     Ok(s)
 }
 

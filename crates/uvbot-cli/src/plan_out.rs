@@ -102,13 +102,18 @@ pub(crate) fn print_summary(
     );
     // plain words here; the solver's own (status, slack, bounds) are in plan.json
     let unreachable = plan.solution.unreachable_rows.len();
+    // with soft targets, points may be left short at the surface price
+    let priced = if s.short_points > 0 {
+        " (or left short at the surface price)"
+    } else {
+        ""
+    };
     let verdict = match &s.status {
-        DwellStatus::Optimal if unreachable == 0 => {
-            "every surface point planned to its target, in the shortest UV time (checked point by point)"
-                .to_string()
-        }
+        DwellStatus::Optimal if unreachable == 0 => format!(
+            "every surface point planned to its target{priced}, in the shortest UV time (checked point by point)"
+        ),
         DwellStatus::Optimal => format!(
-            "every surface point the arm's stops can reach planned to its target, in the shortest UV time; \
+            "every surface point the arm's stops can reach planned to its target{priced}, in the shortest UV time; \
              {unreachable} points ({:.1} %) cannot be reached (see below)",
             100.0 * unreachable as f64 / s.points.max(1) as f64
         ),

@@ -87,6 +87,9 @@ pub struct PlanSettings {
     /// Soft targets at this price; `None` (default): every point that can
     /// be dosed meets its target, at whatever cost (the paper's LP).
     pub surface_price: Option<SurfacePrice>,
+    /// Sweep only at the paper's aim (30 cm, straight over the surface):
+    /// no fallback standoffs or leans (default false).
+    pub paper_aim_only: bool,
 }
 
 /// What a plan may spend to bring one m² of surface to its target, s of
@@ -330,7 +333,8 @@ pub fn assemble(
     let mut arm = match sweeps {
         Some(s) => s.restricted_to(&targets),
         None => {
-            let kinematics = uvbot_arm::Arm::for_robot(robot)?;
+            let mut kinematics = uvbot_arm::Arm::for_robot(robot)?;
+            kinematics.fallback_aims = !settings.paper_aim_only;
             uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible)
         }
     };

@@ -506,7 +506,8 @@ pub fn run_all(
         "planning sweeps and stops (both arm robots)",
         targets.len() as u64,
     );
-    let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+    let mut kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+    kinematics.fallback_aims = !settings.plan.paper_aim_only;
     let sweeps =
         uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, &|p| room.admissible(p));
     progress.finish();
