@@ -32,6 +32,9 @@ struct Cover<'a> {
 /// the reachability map is coarse, and each failed try is a full IK.
 const FALLBACK_TRIES: u8 = 2;
 
+/// Aims tried for one segment from one stop, in order (each failed one is a full IK).
+const AIMS_PER_TRY: usize = 3;
+
 /// One object's stops (chosen greedily from `candidates` by the segments
 /// they carry) and segments, and what is left unswept, by why.
 pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi: usize) -> ArmPlan {
@@ -168,7 +171,10 @@ impl Cover<'_> {
             }
             let mut carried = false;
             let slot = &self.slots[k as usize];
-            for a in (0..self.aims.len()).filter(|a| mask & 1 << a != 0) {
+            for a in (0..self.aims.len())
+                .filter(|a| mask & 1 << a != 0)
+                .take(AIMS_PER_TRY)
+            {
                 let (start, end) = slot.ends[a].expect("an aim in the mask is clear");
                 match arm.follow(&base_from_world, &start, &end, previous.as_ref(), &clear) {
                     Ok(m) => {
