@@ -159,11 +159,9 @@ pub(crate) fn solve_dwell(
     // is solved again
     let mut settled = layout.lower_bound_s == layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
-        let droppable = |k: usize| {
-            arm.stops[k].object.is_none()
-                || offered(&arm, k)
-                || fallback_only(&arm, k, scene.robot.standoff_m)
-        };
+        let fallback_only = fallback_only_stops(&arm, scene.robot.standoff_m);
+        let droppable =
+            |k: usize| arm.stops[k].object.is_none() || offered(&arm, k) || fallback_only[k];
         let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable);
         if weak.is_none() && settled {
             break;
@@ -185,12 +183,16 @@ pub(crate) fn solve_dwell(
     Ok((solution, matrix, layout, arm))
 }
 
-/// Whether stop `k` has segments and all of them at a fallback aim (the LP
-/// may leave it out, as an offered stop).
-fn fallback_only(arm: &ArmPlan, k: usize, standoff_m: f64) -> bool {
+/// For each stop, whether it has segments and all of them at a fallback
+/// aim (the LP may leave it out, as an offered stop).
+fn fallback_only_stops(arm: &ArmPlan, standoff_m: f64) -> Vec<bool> {
     let primary = uvbot_arm::sweep::Aim::straight(standoff_m);
-    let mut segs = arm.segments.iter().filter(|s| s.stop == k).peekable();
-    segs.peek().is_some() && segs.all(|s| s.aim != primary)
+    let (mut any, mut paper) = (vec![false; arm.stops.len()], vec![false; arm.stops.len()]);
+    for s in &arm.segments {
+        any[s.stop] = true;
+        paper[s.stop] |= s.aim == primary;
+    }
+    any.iter().zip(&paper).map(|(&a, &p)| a && !p).collect()
 }
 
 /// The rows the LP does not take on, increasing. Lamp-only stops take on
