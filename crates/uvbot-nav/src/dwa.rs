@@ -262,17 +262,26 @@ pub fn drive(
         }
         let (cv, cw) = if let Some(e) = leaving {
             // out of a tight start: straight along its heading line
-            park(&pose, &e, v, w, dt, s)
+            park(&pose, &e, s.goal_tolerance_m, v, w, dt, s)
         } else if parking {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
+            // a pre-goal is met closely: the goal beyond it may allow no
+            // turn, so the last stretch must start on its heading line
+            let tol = |k: usize| {
+                if k + 1 < waypoints.len() {
+                    PRE_GOAL_TOLERANCE_M
+                } else {
+                    s.goal_tolerance_m
+                }
+            };
             if wp + 1 < waypoints.len()
-                && pose.distance(&waypoints[wp]) <= s.goal_tolerance_m
+                && pose.distance(&waypoints[wp]) <= tol(wp)
                 && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
             {
                 wp += 1;
             }
-            let cmd = park(&pose, &waypoints[wp], v, w, dt, s);
+            let cmd = park(&pose, &waypoints[wp], tol(wp), v, w, dt, s);
             if !stops_safely(&pose, cmd, dt, s, &collides) {
                 // no room for the manoeuvre: let the window find a way
                 let t = &waypoints[wp];
@@ -441,7 +450,7 @@ fn park_directly(
         if t > limit {
             return None;
         }
-        let cmd = park(&pose, &goal, v, w, dt, s);
+        let cmd = park(&pose, &goal, s.goal_tolerance_m, v, w, dt, s);
         if !stops_safely(&pose, cmd, dt, s, collides) {
             return None;
         }
@@ -475,13 +484,42 @@ fn braking_rate(err: f64, s: &DwaSettings) -> f64 {
             .min(s.max_turn_rad_per_s)
 }
 
-/// Parking: point at the goal (forwards or backwards), drive onto it, turn
-/// to its heading.
-fn park(pose: &Pose2, goal: &Pose2, v: f64, w: f64, dt: f64, s: &DwaSettings) -> (f64, f64) {
+/// Position tolerance at a pre-goal (a turnable pose on a tight goal's
+/// heading line), m.
+const PRE_GOAL_TOLERANCE_M: f64 = 0.01;
+
+/// Parking: point at the goal (forwards or backwards), drive onto it
+/// (within `tol_m`), turn to its heading.
+fn park(
+    pose: &Pose2,
+    goal: &Pose2,
+    tol_m: f64,
+    v: f64,
+    w: f64,
+    dt: f64,
+    s: &DwaSettings,
+) -> (f64, f64) {
     let dx = goal.x_m - pose.x_m;
     let dy = goal.y_m - pose.y_m;
     let d = dx.hypot(dy);
-    let (tv, tw) = if d > 0.5 * s.goal_tolerance_m {
+    // the goal's offset along the heading and across it
+    let (c, sn) = (pose.yaw_rad.cos(), pose.yaw_rad.sin());
+    let (along, across) = (c * dx + sn * dy, c * dy - sn * dx);
+    let (tv, tw) = if d > 0.5 * tol_m && d <= 2.0 * tol_m && across.abs() <= 0.5 * tol_m {
+        // close and nearly on the heading line: straight on (or back) to
+        // abreast of it, no turn (a turn to face a goal centimetres away
+        // would leave the heading off where the goal may allow no turn)
+        let cap = if along > 0.0 {
+            s.max_speed_m_per_s
+        } else {
+            s.max_reverse_m_per_s
+        };
+        let speed = (2.0 * s.max_accel_m_per_s2 * along.abs())
+            .sqrt()
+            .min(0.8 * along.abs() / dt)
+            .min(cap);
+        (along.signum() * speed, 0.0)
+    } else if d > 0.5 * tol_m {
         let mut bearing = wrap_angle(dy.atan2(dx) - pose.yaw_rad);
         let mut dir = 1.0;
         if bearing.abs() > std::f64::consts::FRAC_PI_2 {

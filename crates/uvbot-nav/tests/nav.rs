@@ -346,10 +346,9 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
     }
     // random goals include spots wedged against furniture where a 60 × 80 cm
     // chassis cannot turn; those end as a named `Stuck`, never in collision.
-    // Today 21 of the 24 seeded legs arrive; the 3 others stop within 10 cm
-    // of their goal, on the last turn.
+    // Today all 24 seeded legs arrive.
     assert_eq!(legs, 24);
-    assert!(reached >= 21, "{reached} of {legs} legs reached");
+    assert!(reached >= 23, "{reached} of {legs} legs reached");
 }
 
 #[test]
@@ -401,4 +400,92 @@ fn turnable_is_free_at_every_heading_and_only_then() {
         }
     }
     assert!(yes >= 40 && no >= 40, "{yes} turnable, {no} not");
+}
+
+#[test]
+fn goals_just_too_tight_to_turn_on_are_reached_at_their_heading() {
+    // goals a few centimetres inside the limit of turning (their pre-goal on
+    // the heading line at most 10 cm away), driven to from free poses
+    // around them: the last straight stretch must not leave the heading
+    // off at a goal where the chassis cannot turn it right
+    let mut rng = ChaCha8Rng::seed_from_u64(33);
+    let fp = Footprint {
+        length_m: 0.8,
+        width_m: 0.6,
+    };
+    let s = DwaSettings::default();
+    let (mut legs, mut reached) = (0, 0);
+    while legs < 100 {
+        let m = random_room(&mut rng, 120, 100, 6);
+        let f = DistanceField::new(&m);
+        let grid = NavGrid {
+            map: &m,
+            field: &f,
+            robot_radius_m: 0.3,
+            penalty_weight: 2.0,
+            penalty_distance_m: 0.6,
+        };
+        let collides = |p: &Pose2| fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad);
+        let turnable = |p: &Pose2| fp.turnable(&m, &f, p.x_m, p.y_m);
+        let mut here = 0;
+        for _ in 0..20_000 {
+            if here == 5 {
+                break;
+            }
+            let goal = Pose2::new(
+                rng.random_range(0.4..5.6),
+                rng.random_range(0.4..4.6),
+                rng.random_range(-3.1..3.1),
+            );
+            if collides(&goal) || turnable(&goal) {
+                continue;
+            }
+            let Some(pre) = uvbot_nav::dwa::line_exit(&goal, &collides, &turnable) else {
+                continue;
+            };
+            if pre.distance(&goal) > 0.1 {
+                continue;
+            }
+            // a start 0.3-1.5 m away where the chassis can turn
+            let Some(start) = (0..200).find_map(|_| {
+                let (r, a) = (rng.random_range(0.3..1.5), rng.random_range(-3.1..3.1));
+                let p = Pose2::new(
+                    goal.x_m + r * f64::cos(a),
+                    goal.y_m + r * f64::sin(a),
+                    rng.random_range(-3.1..3.1),
+                );
+                (m.cell_of(p.x_m, p.y_m).is_some() && !collides(&p) && turnable(&p)).then_some(p)
+            }) else {
+                continue;
+            };
+            let leg = drive(&grid, &fp, start, goal, &s);
+            if leg.status == LegStatus::NoPath {
+                continue;
+            }
+            here += 1;
+            legs += 1;
+            assert!(leg.trajectory.iter().all(|p| !collides(p)));
+            if leg.status == LegStatus::Reached {
+                reached += 1;
+            } else {
+                // one that got there must not fail on the last turn
+                assert!(
+                    leg.final_error_m > 0.1,
+                    "{start:?} → {goal:?}: {:?} {:.3} m, {:.1}° off at the goal",
+                    leg.status,
+                    leg.final_error_m,
+                    leg.final_error_rad.to_degrees()
+                );
+                eprintln!(
+                    "{start:?} → {goal:?}: {:?}, {:.3} m, {:.1}° off",
+                    leg.status,
+                    leg.final_error_m,
+                    leg.final_error_rad.to_degrees()
+                );
+            }
+        }
+    }
+    // today 96 of the 100 arrive; the 4 others never get near (a goal in a
+    // pocket the window cannot enter), as in the random rooms above
+    assert!(reached >= 95, "{reached} of {legs} tight goals reached");
 }
