@@ -131,9 +131,16 @@ impl KktSolver {
 pub struct LpSettings {
     /// Default [`Strategy::ConstraintGeneration`].
     pub strategy: Strategy,
-    /// Rows in the first working set. Default 300 (500 made the ward's plan LP 6.4 s, 300 makes it 4.5 s: the dense dose rows make each row dear).
+    /// Rows in the first working set. Default 100. Each dose row is dense
+    /// (hundreds of columns), and an interior-point iteration's KKT
+    /// factorisation grows much faster than linearly in the working set:
+    /// on the ward's plan LP an iteration took about 6 ms at 250 rows,
+    /// 50 ms at 610 and 700 ms at 1 030. Small working sets grown slowly
+    /// end smaller (255 rows against 613 from 300 + 300), so more rounds
+    /// cost less: the ward's plan LP 10-14 s -> 2.0-2.6 s, the clinic's
+    /// 5.5 -> 0.9-1.2 s.
     pub initial_rows: usize,
-    /// Most violated rows added per round. Default 300.
+    /// Most violated rows added per round. Default 50 (see `initial_rows`).
     pub rows_per_round: usize,
     /// KKT factorisation. Default [`KktSolver::Qdldl`].
     pub kkt: KktSolver,
@@ -150,8 +157,8 @@ impl Default for LpSettings {
     fn default() -> Self {
         LpSettings {
             strategy: Strategy::ConstraintGeneration,
-            initial_rows: 300,
-            rows_per_round: 300,
+            initial_rows: 100,
+            rows_per_round: 50,
             kkt: KktSolver::Qdldl,
             time_limit_s: None,
             max_rounds: 100,
