@@ -62,6 +62,30 @@ pub struct Emitter {
     pub world_from_body_end: Isometry3,
 }
 
+/// An [`Emitter`]'s tubes placed in the world ([`Emitter::placed`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedEmitter {
+    /// Each quadrature node's weight and the tubes there.
+    pub nodes: Vec<(f64, Vec<Tube>)>,
+    /// The tubes at the middle of the motion.
+    pub mid: Vec<Tube>,
+}
+
+impl PlacedEmitter {
+    /// As [`Emitter::mean_irradiance`], the same numbers.
+    pub fn mean_irradiance(&self, point: &Point3, normal: &UnitVector3) -> f64 {
+        self.nodes
+            .iter()
+            .map(|(w, tubes)| {
+                w * tubes
+                    .iter()
+                    .map(|tb| tb.irradiance_exact(point, normal))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+}
+
 /// Gauss–Legendre 3-point rule on [0, 1]: exact for polynomials of degree 5.
 const GAUSS3: [(f64, f64); 3] = [
     (0.112_701_665_379_258_3, 5.0 / 18.0),
@@ -122,6 +146,20 @@ impl Emitter {
             .sum()
     }
 
+    /// The emitter's world tubes at each quadrature node and at its middle,
+    /// computed once (a matrix assembly evaluates each emitter on every
+    /// point; placing its tubes per pair was a fifth of the work).
+    pub fn placed(&self) -> PlacedEmitter {
+        PlacedEmitter {
+            nodes: self
+                .nodes()
+                .iter()
+                .map(|&(t, w)| (w, self.tubes_at(t)))
+                .collect(),
+            mid: self.tubes_at(0.5),
+        }
+    }
+
     /// Length travelled by the body origin, m.
     pub fn travel_m(&self) -> f64 {
         (self.world_from_body_end.translation.vector
@@ -169,6 +207,54 @@ mod tests {
             ((mean - riemann) / riemann).abs() < 1e-5,
             "{mean} vs {riemann}"
         );
+    }
+
+    #[test]
+    fn placed_tubes_give_the_same_numbers() {
+        // moving and standing emitters at seeded poses, on seeded points:
+        // the tubes placed once give every irradiance to the last bit
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let mut pose = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let axis = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            Isometry3::from_parts(
+                Vector3::new(
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(0.2..0.8),
+                )
+                .into(),
+                UnitQuaternion::from_scaled_axis(axis),
+            )
+        };
+        for k in 0..50 {
+            let start = pose(&mut rng);
+            let e = Emitter {
+                tubes_in_body: head_tubes(LampSpec::PHILIPS_4W, 0.04),
+                world_from_body_start: start,
+                world_from_body_end: if k % 5 == 0 { start } else { pose(&mut rng) },
+            };
+            let placed = e.placed();
+            assert_eq!(placed.mid, e.tubes_at(0.5));
+            for _ in 0..20 {
+                let p = Point3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    0.0,
+                );
+                let n = UnitVector3::new_normalize(Vector3::new(
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    1.0,
+                ));
+                let (a, b) = (e.mean_irradiance(&p, &n), placed.mean_irradiance(&p, &n));
+                assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+            }
+        }
     }
 
     #[test]

@@ -25,7 +25,7 @@ mod emitter;
 mod matrix;
 mod tube;
 
-pub use emitter::{head_tubes, Emitter, LampSpec};
+pub use emitter::{head_tubes, Emitter, LampSpec, PlacedEmitter};
 pub use matrix::{AssemblyStats, DoseMatrix, DoseMatrixSettings};
 pub use tube::Tube;
 

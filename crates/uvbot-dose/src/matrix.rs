@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use uvbot_core::{LineOfSight, Point3, UnitVector3};
 
-use crate::{DoseError, Emitter};
+use crate::{DoseError, Emitter, PlacedEmitter};
 
 /// Settings of the dose-matrix assembly.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -233,11 +233,12 @@ impl DoseMatrix {
         if emitters.len() > u32::MAX as usize {
             return Err(DoseError::TooManyEmitters(emitters.len()));
         }
+        let placed: Vec<PlacedEmitter> = emitters.par_iter().map(Emitter::placed).collect();
         let rows: Vec<AssembledRow> = points
             .par_iter()
             .zip(normals.par_iter())
             .map(|(p, n)| {
-                let r = assemble_row(p, n, emitters, reference, world, settings);
+                let r = assemble_row(p, n, &placed, reference, world, settings);
                 progress(1);
                 r
             })
@@ -278,7 +279,7 @@ type AssembledRow = (Vec<(u32, f64)>, f64, AssemblyStats);
 fn assemble_row(
     p: &Point3,
     n: &UnitVector3,
-    emitters: &[Emitter],
+    emitters: &[PlacedEmitter],
     reference: usize,
     world: &dyn LineOfSight,
     settings: &DoseMatrixSettings,
@@ -337,18 +338,18 @@ fn assemble_row(
 fn occluded_mean(
     p: &Point3,
     n: &UnitVector3,
-    e: &Emitter,
+    e: &PlacedEmitter,
     unoccluded: f64,
     world: &dyn LineOfSight,
     settings: &DoseMatrixSettings,
     stats: &mut AssemblyStats,
 ) -> f64 {
     let origin = p + n.into_inner() * settings.ray_offset_m;
-    let mid = e.tubes_at(0.5);
+    let mid = &e.mid;
     // visible[k] = list of seen (a, b) axis ranges of tube k
     let mut seen: Vec<Vec<(f64, f64)>> = Vec::with_capacity(mid.len());
     let mut all_seen = true;
-    for tube in &mid {
+    for tube in mid {
         let half = 0.5 * tube.length_m;
         let far = (tube.center_m - p).norm() > settings.far_field_m;
         let k = if far {
@@ -375,10 +376,9 @@ fn occluded_mean(
     if all_seen {
         return unoccluded;
     }
-    e.nodes()
+    e.nodes
         .iter()
-        .map(|&(t, w)| {
-            let tubes = e.tubes_at(t);
+        .map(|(w, tubes)| {
             w * tubes
                 .iter()
                 .zip(&seen)
