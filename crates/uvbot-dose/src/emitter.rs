@@ -215,7 +215,7 @@ mod tests {
         // the tubes placed once give every irradiance to the last bit
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
-        let mut pose = |rng: &mut rand_chacha::ChaCha8Rng| {
+        let pose = |rng: &mut rand_chacha::ChaCha8Rng| {
             let axis = Vector3::new(
                 rng.random_range(-1.0..1.0),
                 rng.random_range(-1.0..1.0),
