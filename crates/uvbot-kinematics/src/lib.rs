@@ -39,16 +39,42 @@ pub struct Joint {
     pub upper_rad: f64,
     /// Speed limit, rad/s.
     pub max_speed_rad_per_s: f64,
+    /// The origin transform of `xyz_m` and `rpy_rad`, made once
+    /// ([`Joint::new`]): forward kinematics needs it at every joint of
+    /// every IK step, and its three sines and cosines were a tenth of
+    /// planning the sweeps.
+    #[serde(skip)]
+    origin: Isometry3,
 }
 
 impl Joint {
+    /// A joint from its URDF origin, limits and speed.
+    pub fn new(
+        name: &'static str,
+        xyz_m: [f64; 3],
+        rpy_rad: [f64; 3],
+        (lower_rad, upper_rad): (f64, f64),
+        max_speed_rad_per_s: f64,
+    ) -> Joint {
+        let [r, p, y] = rpy_rad;
+        let origin = Isometry3::from_parts(
+            Vector3::new(xyz_m[0], xyz_m[1], xyz_m[2]).into(),
+            nalgebra::UnitQuaternion::from_euler_angles(r, p, y),
+        );
+        Joint {
+            name,
+            xyz_m,
+            rpy_rad,
+            lower_rad,
+            upper_rad,
+            max_speed_rad_per_s,
+            origin,
+        }
+    }
+
     /// The fixed origin transform.
     pub fn origin(&self) -> Isometry3 {
-        let [r, p, y] = self.rpy_rad;
-        Isometry3::from_parts(
-            Vector3::new(self.xyz_m[0], self.xyz_m[1], self.xyz_m[2]).into(),
-            nalgebra::UnitQuaternion::from_euler_angles(r, p, y),
-        )
+        self.origin
     }
 }
 
@@ -134,13 +160,8 @@ impl Chain {
         // of π/2, 1e-7 m at the flange); so do we, to be the same chain
         #[allow(clippy::approx_constant)]
         const RIGHT: f64 = 1.570796;
-        let j = |name, xyz_m, rpy_rad, limit: f64, speed| Joint {
-            name,
-            xyz_m,
-            rpy_rad,
-            lower_rad: -limit,
-            upper_rad: limit,
-            max_speed_rad_per_s: speed,
+        let j = |name, xyz_m, rpy_rad, limit: f64, speed| {
+            Joint::new(name, xyz_m, rpy_rad, (-limit, limit), speed)
         };
         Chain {
             joints: [
