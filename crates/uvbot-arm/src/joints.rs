@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 use uvbot_core::{Isometry3, Vector3};
-use uvbot_kinematics::{Chain, Facing, IkSettings, ReachMap, ReachSettings};
+use uvbot_kinematics::{Chain, Facing, ReachMap, ReachSettings};
 use uvbot_scene::Robot;
 
 use crate::BasePose;
@@ -78,7 +78,8 @@ pub fn cache_dir() -> PathBuf {
 impl Arm {
     /// The scene robot's arm: the TM5-700 with its base on the chassis top,
     /// `arm_mount_forward_m` ahead of the centre. The map comes from memory,
-    /// then from [`cache_dir`], else it is built (≈ 30 s on two cores) and
+    /// then from [`cache_dir`], else it is built (≈ 1 s on two cores with the
+    /// closed-form IK) and
     /// cached; a cache that cannot be written is not an error.
     pub fn for_robot(robot: &Robot) -> Result<Arm, ArmError> {
         static MAPS: Mutex<Vec<(u64, Arc<ReachMap>)>> = Mutex::new(Vec::new());
@@ -165,17 +166,10 @@ impl Arm {
         fresh: bool,
     ) -> Vec<[f64; 6]> {
         let f = self.facing(base_from_world, world_from_head);
-        let s = if fresh {
-            IkSettings::default()
-        } else {
-            IkSettings {
-                seeds: 0,
-                max_solutions: 1,
-                ..IkSettings::default()
-            }
+        let sols = match near {
+            Some(q) if !fresh => self.chain.ik_facing_near(&f, q).into_iter().collect(),
+            _ => self.chain.ik_facing_all(&f).unwrap_or_default(),
         };
-        let seeds: Vec<[f64; 6]> = near.into_iter().copied().collect();
-        let sols = self.chain.ik_facing(&f, &seeds, &s).unwrap_or_default();
         let x = (base_from_world * world_from_head).rotation * Vector3::x();
         let q6_near = near.map_or(0.0, |q| q[5]);
         sols.iter()

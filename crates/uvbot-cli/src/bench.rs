@@ -391,6 +391,19 @@ fn kinematics() -> Result<()> {
         1e6 * ik_s,
         facings.len()
     );
+    let t = Instant::now();
+    let (mut solved, mut branches) = (0, 0);
+    for f in &facings {
+        let all = chain.ik_facing_all(f)?;
+        solved += usize::from(!all.is_empty());
+        branches += all.len();
+    }
+    println!(
+        "IK TM5-700 roll-free, closed form (every branch): {:.1} µs per solve, {solved} of {} solved, {:.1} solutions each",
+        1e6 * t.elapsed().as_secs_f64() / facings.len() as f64,
+        facings.len(),
+        branches as f64 / facings.len() as f64
+    );
     let settings = uvbot_kinematics::ReachSettings::default();
     let t = Instant::now();
     let map = uvbot_kinematics::ReachMap::build(&chain, &settings)?;

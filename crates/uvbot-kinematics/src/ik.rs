@@ -2,11 +2,12 @@
 //! adaptive damping), from several seeds; the geometric Jacobian; Yoshikawa's
 //! manipulability.
 //!
-//! The TM5-700's wrist is offset (UR-like), so a closed form exists but is
-//! long and frame-specific; a seeded Newton-type solver converges
-//! quadratically near a solution, which is what the 1e-6 round-trip
-//! acceptance needs. Every returned solution is checked by forward
-//! kinematics and lies within the joint limits.
+//! The roll-free IK the planner uses is in closed form (`closed`), with
+//! this descent only finishing each branch; the full-pose IK here is
+//! seeded (a seeded Newton-type solver converges quadratically near a
+//! solution, which is what the 1e-6 round-trip acceptance needs), and it
+//! is the independent check of the closed form. Every returned solution
+//! is checked by forward kinematics and lies within the joint limits.
 
 use nalgebra::{Matrix6, Vector6};
 use rand::{Rng, SeedableRng};
@@ -48,7 +49,12 @@ impl Default for IkSettings {
 
 /// Adds `q` to `found` unless one there is within 1e-4 rad of it in the
 /// first `joints` joints; whether `found` now holds `max` solutions.
-fn push_distinct(found: &mut Vec<[f64; 6]>, q: [f64; 6], joints: usize, max: usize) -> bool {
+pub(crate) fn push_distinct(
+    found: &mut Vec<[f64; 6]>,
+    q: [f64; 6],
+    joints: usize,
+    max: usize,
+) -> bool {
     let new = found.iter().all(|f| {
         f[..joints]
             .iter()
@@ -95,7 +101,7 @@ impl Chain {
     }
 
     /// The solutions sorted by manipulability, best first.
-    fn best_conditioned_first(&self, found: Vec<[f64; 6]>) -> Vec<[f64; 6]> {
+    pub(crate) fn best_conditioned_first(&self, found: Vec<[f64; 6]>) -> Vec<[f64; 6]> {
         let mut scored: Vec<(f64, [f64; 6])> = found
             .into_iter()
             .map(|q| (self.manipulability(&q).unwrap_or(0.0), q))
@@ -265,8 +271,20 @@ impl Chain {
         Some((err, j))
     }
 
-    /// Damped least squares over joints 1–5 from `q0` towards a facing target.
+    /// Damped least squares over joints 1–5 from `q0` towards a facing
+    /// target, the solution brought into the limits by whole turns.
     pub(crate) fn descend_facing(
+        &self,
+        target: &Facing,
+        q0: [f64; 6],
+        s: &IkSettings,
+    ) -> Option<[f64; 6]> {
+        let mut q = self.descend_facing_unwrapped(target, q0, s)?;
+        self.wrap_into_limits(&mut q).then_some(q)
+    }
+
+    /// The same descent, its solution as it converged.
+    pub(crate) fn descend_facing_unwrapped(
         &self,
         target: &Facing,
         q0: [f64; 6],
@@ -279,8 +297,7 @@ impl Chain {
         for _ in 0..s.max_iterations {
             let (ep, eo) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
             if ep <= s.tolerance_m && eo <= s.tolerance_rad {
-                let mut out = q;
-                return self.wrap_into_limits(&mut out).then_some(out);
+                return Some(q);
             }
             let a = j.transpose() * j + nalgebra::Matrix5::identity() * (lambda * lambda);
             let step = a.lu().solve(&(j.transpose() * err))?;

@@ -15,6 +15,7 @@
 //! Units: metres, radians, seconds.
 #![warn(missing_docs)]
 
+mod closed;
 mod ik;
 pub mod reach;
 
@@ -260,7 +261,12 @@ impl Chain {
         let mut frames = [Isometry3::identity(); 7];
         let mut t = Isometry3::identity();
         for (k, (j, &v)) in self.joints.iter().zip(q).enumerate() {
-            t = t * j.origin() * Isometry3::rotation(Vector3::z() * v);
+            t = t
+                * j.origin()
+                * Isometry3::from_parts(
+                    Vector3::zeros().into(),
+                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), v),
+                );
             frames[k + 1] = t;
         }
         Ok(frames)

@@ -9,7 +9,8 @@
 //! is therefore a grid over `(r, z)` (the voxels of a full 3D grid, folded
 //! by that symmetry) × facing directions `(θ from up, φ from radial)`. Each
 //! node holds the largest Yoshikawa manipulability among the IK branches
-//! found there ([`Chain::ik_facing`], roll free). A query interpolates the
+//! found there ([`Chain::ik_facing_all`], roll free: every branch, in closed
+//! form for the TM5-700). A query interpolates the
 //! 16 surrounding nodes multilinearly and compares with the threshold;
 //! where those nodes disagree the answer is [`ReachAnswer::Edge`] and
 //! [`ReachMap::reachable`] settles it by direct IK.
@@ -34,7 +35,8 @@ pub struct ReachSettings {
     /// 10⁵ random in-limit configurations, of which about a third fall
     /// below it).
     pub min_manipulability: f64,
-    /// Random IK seeds per node besides the neighbours' solutions. Default 4.
+    /// Random IK seeds per node besides the neighbours' solutions, for a
+    /// chain the closed form does not solve. Default 4.
     pub seeds: usize,
 }
 
@@ -99,7 +101,7 @@ pub struct ReachMap {
 
 /// Version of the map's build and layout: bump it when either changes, so
 /// caches written by an older uvbot are rebuilt, not trusted.
-pub const MAP_FORMAT: u32 = 1;
+pub const MAP_FORMAT: u32 = 2;
 
 /// A stable key of what the map depends on: the joints, the tool and the
 /// settings (FNV-1a over their serialized form; the mount does not matter,
@@ -187,6 +189,7 @@ impl ReachMap {
             values: Vec::new(),
         };
         let per_node = ntheta * nphi;
+        let closed = chain.has_closed_form();
         let (dt, dp) = (map.theta_step(), map.phi_step());
         let nodes: Vec<Vec<f32>> = (0..nr * nz)
             .into_par_iter()
@@ -211,7 +214,12 @@ impl ReachMap {
                             seed: (node * per_node + it * nphi + ip) as u64,
                             ..IkSettings::default()
                         };
-                        let sols = chain.ik_facing(&target, &previous, &ik).unwrap_or_default();
+                        let sols = if closed {
+                            chain.ik_facing_all(&target)
+                        } else {
+                            chain.ik_facing(&target, &previous, &ik)
+                        };
+                        let sols = sols.unwrap_or_default();
                         if let Some(best) = sols.first() {
                             out[it * nphi + ip] = chain.manipulability(best).unwrap_or(0.0) as f32;
                         }
@@ -248,10 +256,7 @@ impl ReachMap {
                 }
             }
         }
-        tracing::info!(
-            "reach map: none cached at {}; building it (≈ 30 s on two cores)",
-            path.display()
-        );
+        tracing::info!("reach map: none cached at {}; building it", path.display());
         let clock = std::time::Instant::now();
         let map = ReachMap::build(chain, settings)?;
         let io = |source| ReachMapError::Io {
@@ -374,11 +379,11 @@ impl ReachMap {
     }
 }
 
-/// The best manipulability direct IK (default settings) finds at a pose; 0
-/// if none.
+/// The best manipulability direct IK ([`Chain::ik_facing_all`]) finds at a
+/// pose; 0 if none.
 pub fn direct_best(chain: &Chain, f: &Facing) -> f64 {
     chain
-        .ik_facing(f, &[], &IkSettings::default())
+        .ik_facing_all(f)
         .ok()
         .and_then(|s| s.first().map(|q| chain.manipulability(q).unwrap_or(0.0)))
         .unwrap_or(0.0)

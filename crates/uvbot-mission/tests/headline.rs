@@ -81,26 +81,31 @@ fn clinic_room_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                // 83.0 % before the fallback aims (issue 11)
-                hot_area_pct: 87.9,
+                // 83.0 % before the fallback aims (issue 11), 87.9 % before
+                // the closed-form IK
+                hot_area_pct: 87.4,
                 // 23 225 s before issue 14's exact turning and capsules;
                 // 25 045 s before the fallback aims: its one speed per
-                // object and aim slows for the hardest points they reach
-                et_s: 30355.0,
+                // object and aim slows for the hardest points they reach;
+                // 30 355 s before the closed-form IK (every branch found,
+                // the reach map with them)
+                et_s: 31583.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                // 79.2 % before the fallback aims (issue 11)
-                hot_area_pct: 82.9,
+                // 79.2 % before the fallback aims (issue 11), 82.9 % before
+                // the closed-form IK
+                hot_area_pct: 82.0,
                 // 13 145 s before the other objects' stops were offered
-                // (issue 11), 12 005 s before the fallback aims
-                et_s: 11927.0,
+                // (issue 11), 12 005 s before the fallback aims, 11 927 s
+                // before the closed-form IK
+                et_s: 11084.0,
             },
         ],
         // 47.5 % before the other objects' stops were offered, 52.1 % after,
-        // 60.7 % with the fallback aims
+        // 60.7 % with the fallback aims, 64.9 % with the closed-form IK
         55.0,
     );
 }
@@ -123,15 +128,16 @@ fn patient_ward_headline_figures() {
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
                 // 91.2 % before the fallback aims (issue 11)
-                hot_area_pct: 94.3,
+                hot_area_pct: 94.2,
                 // issue 14: 37 581 s → 41 075 s when turning on the spot
                 // was judged exactly (stops beside the door and in the
                 // bed's corridor moved out), → 28 939 s when the links
                 // were checked as exact capsules (more segments reached,
                 // from more stops, whose back lamps stand closer); issue
                 // 11: 28 313 s with lamp-only stops, 23 989 s with the
-                // fallback aims (more surface reached, at one speed per aim)
-                et_s: 23989.0,
+                // fallback aims (more surface reached, at one speed per aim),
+                // 23 932 s with the closed-form IK
+                et_s: 23932.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -139,17 +145,22 @@ fn patient_ward_headline_figures() {
                 ocr_pct: 100.0,
                 // 81.7 % before the other objects' stops were offered: the
                 // bed's stops reach the rails
-                // → 92.5 % with the fallback aims
-                hot_area_pct: 92.5,
+                // → 92.5 % with the fallback aims, 93.4 % with the
+                // closed-form IK
+                hot_area_pct: 93.4,
                 // 22 191 s before lamp-only stops (issue 11), 16 505 s
                 // before the other objects' stops were offered, 13 672 s
-                // before the fallback aims
-                et_s: 10098.0,
+                // before the fallback aims, 10 098 s before the closed-form
+                // IK (its other branches move the greedy's stops: seeds
+                // 1-5 of the ward give 3 h 02 to 3 h 36, the clinic 3 h 05
+                // to 3 h 52)
+                et_s: 10942.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
         // more (23.3 %), 41.7 % with lamp-only stops, 51.7 % with the
-        // other objects' stops offered, 57.9 % with the fallback aims
+        // other objects' stops offered, 57.9 % with the fallback aims,
+        // 54.3 % with the closed-form IK
         50.0,
     );
 }

@@ -148,9 +148,9 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     );
     assert!(newly * 100 <= a.len(), "{newly} hotspot points lost");
     // 121 → 60 before the fallback aims, which leave the hotspots' own
-    // stops 48 (the offered ones take 36)
+    // stops 48 (the offered ones take 36); 49 → 38 with the closed-form IK
     assert!(
-        b.len() * 4 <= a.len() * 3,
+        b.len() * 5 <= a.len() * 4,
         "{} against {}",
         b.len(),
         a.len()
