@@ -89,7 +89,7 @@ fn clinic_room_headline_figures() {
                 // object and aim slows for the hardest points they reach;
                 // 30 355 s before the closed-form IK (every branch found,
                 // the reach map with them)
-                et_s: 31583.0,
+                et_s: 32569.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -97,15 +97,15 @@ fn clinic_room_headline_figures() {
                 ocr_pct: 100.0,
                 // 79.2 % before the fallback aims (issue 11), 82.9 % before
                 // the closed-form IK
-                hot_area_pct: 82.0,
+                hot_area_pct: 82.7,
                 // 13 145 s before the other objects' stops were offered
                 // (issue 11), 12 005 s before the fallback aims, 11 927 s
                 // before the closed-form IK
-                et_s: 11084.0,
+                et_s: 11180.0,
             },
         ],
         // 47.5 % before the other objects' stops were offered, 52.1 % after,
-        // 60.7 % with the fallback aims, 64.9 % with the closed-form IK
+        // 60.7 % with the fallback aims, 65.7 % with the closed-form IK
         55.0,
     );
 }
@@ -128,7 +128,7 @@ fn patient_ward_headline_figures() {
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
                 // 91.2 % before the fallback aims (issue 11)
-                hot_area_pct: 94.2,
+                hot_area_pct: 93.8,
                 // issue 14: 37 581 s → 41 075 s when turning on the spot
                 // was judged exactly (stops beside the door and in the
                 // bed's corridor moved out), → 28 939 s when the links
@@ -136,8 +136,8 @@ fn patient_ward_headline_figures() {
                 // from more stops, whose back lamps stand closer); issue
                 // 11: 28 313 s with lamp-only stops, 23 989 s with the
                 // fallback aims (more surface reached, at one speed per aim),
-                // 23 932 s with the closed-form IK
-                et_s: 23932.0,
+                // 24 697 s with the closed-form IK
+                et_s: 24697.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -145,22 +145,22 @@ fn patient_ward_headline_figures() {
                 ocr_pct: 100.0,
                 // 81.7 % before the other objects' stops were offered: the
                 // bed's stops reach the rails
-                // → 92.5 % with the fallback aims, 93.4 % with the
+                // → 92.5 % with the fallback aims, 93.3 % with the
                 // closed-form IK
-                hot_area_pct: 93.4,
+                hot_area_pct: 93.3,
                 // 22 191 s before lamp-only stops (issue 11), 16 505 s
                 // before the other objects' stops were offered, 13 672 s
                 // before the fallback aims, 10 098 s before the closed-form
                 // IK (its other branches move the greedy's stops: seeds
-                // 1-5 of the ward give 3 h 02 to 3 h 36, the clinic 3 h 05
-                // to 3 h 52)
-                et_s: 10942.0,
+                // 1-5 of the ward give 2 h 58 to 3 h 39, the clinic 3 h 06
+                // to 3 h 51)
+                et_s: 11330.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach
         // more (23.3 %), 41.7 % with lamp-only stops, 51.7 % with the
         // other objects' stops offered, 57.9 % with the fallback aims,
-        // 54.3 % with the closed-form IK
+        // 54.1 % with the closed-form IK
         50.0,
     );
 }
