@@ -131,15 +131,23 @@ impl KktSolver {
 pub struct LpSettings {
     /// Default [`Strategy::ConstraintGeneration`].
     pub strategy: Strategy,
-    /// Rows in the first working set. Default 100. Each dose row is dense
-    /// (hundreds of columns), and an interior-point iteration's KKT
-    /// factorisation grows much faster than linearly in the working set:
-    /// on the ward's plan LP an iteration took about 6 ms at 250 rows,
-    /// 50 ms at 610 and 700 ms at 1 030. Small working sets grown slowly
-    /// end smaller (255 rows against 613 from 300 + 300), so more rounds
-    /// cost less: the ward's plan LP 10-14 s -> 2.0-2.6 s, the clinic's
-    /// 5.5 -> 0.9-1.2 s.
+    /// The hardest rows (largest need per unit of the row's irradiance) in
+    /// the first working set. Default 50. Each dose row is dense (hundreds
+    /// of columns), and an interior-point iteration's KKT factorisation
+    /// grows much faster than linearly in the working set: on the ward's
+    /// plan LP an iteration took about 6 ms at 250 rows, 50 ms at 610 and
+    /// 700 ms at 1 030. Small working sets grown slowly end smaller (255
+    /// rows against 613 from 300 + 300), so more rounds cost less.
     pub initial_rows: usize,
+    /// Beside the hardest rows, the first working set takes, for each
+    /// column, the hardest row whose best column it is — the hardest
+    /// `spread_share` of those. Default 0.25. The hardest rows alone
+    /// cluster where the dose is hard to bring (a few faces); these spread
+    /// the set over every column's surface, where the binding rows are.
+    /// On the ward's plan LP: 3.2-4.0 s and 300-355 rows in the last LP
+    /// (100 hardest rows, 50 a round) -> 1.1-2.3 s and 235-252 rows
+    /// (seeds 1-3); the clinic's 0.9-1.2 -> 0.4-0.9 s. 0: none.
+    pub spread_share: f64,
     /// Most violated rows added per round. Default 50 (see `initial_rows`).
     pub rows_per_round: usize,
     /// KKT factorisation. Default [`KktSolver::Qdldl`].
@@ -157,7 +165,8 @@ impl Default for LpSettings {
     fn default() -> Self {
         LpSettings {
             strategy: Strategy::ConstraintGeneration,
-            initial_rows: 100,
+            initial_rows: 50,
+            spread_share: 0.25,
             rows_per_round: 50,
             kkt: KktSolver::Qdldl,
             time_limit_s: None,
@@ -352,19 +361,7 @@ pub fn solve_from(
         let mut working: Vec<usize> = match settings.strategy {
             Strategy::Direct => (0..active.len()).collect(),
             Strategy::ConstraintGeneration if !from_hint.is_empty() => from_hint,
-            Strategy::ConstraintGeneration => {
-                // hardest rows first: largest need per unit of total irradiance
-                let mut order: Vec<(usize, f64)> = active
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &(i, need))| (k, need / m.row(i).map(|(_, v)| v).sum::<f64>()))
-                    .collect();
-                order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-                let k0 = settings.initial_rows.min(order.len());
-                let mut w: Vec<usize> = order[..k0].iter().map(|&(k, _)| k).collect();
-                w.sort_unstable();
-                w
-            }
+            Strategy::ConstraintGeneration => first_working_set(m, &active, settings),
         };
         let mut in_working = vec![false; active.len()];
         for &k in &working {
@@ -514,6 +511,44 @@ pub fn solve_from(
         solve_secs: started.elapsed().as_secs_f64(),
         verification,
     })
+}
+
+/// The first working set of constraint generation (indices into
+/// `active`): the `initial_rows` hardest rows (largest need per unit of
+/// the row's total irradiance), and the hardest `spread_share` of the
+/// rows that are each the hardest whose best column is that column.
+fn first_working_set(
+    m: &uvbot_dose::DoseMatrix,
+    active: &[(usize, f64)],
+    settings: &LpSettings,
+) -> Vec<usize> {
+    let mut order: Vec<(usize, f64)> = active
+        .iter()
+        .enumerate()
+        .map(|(k, &(i, need))| (k, need / m.row(i).map(|(_, v)| v).sum::<f64>()))
+        .collect();
+    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let k0 = settings.initial_rows.min(order.len());
+    let mut w: Vec<usize> = order[..k0].iter().map(|&(k, _)| k).collect();
+    // hardest first, so the first row met for a column is its hardest
+    let mut taken = vec![false; m.cols];
+    let mut spread = Vec::new();
+    for &(k, _) in &order {
+        let best = m
+            .row(active[k].0)
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
+        if let Some((j, _)) = best {
+            if !taken[j] {
+                taken[j] = true;
+                spread.push(k);
+            }
+        }
+    }
+    let keep = (spread.len() as f64 * settings.spread_share.clamp(0.0, 1.0)).round() as usize;
+    w.extend(&spread[..keep]);
+    w.sort_unstable();
+    w.dedup();
+    w
 }
 
 /// A soft row is short when the LP leaves it more than this share of its
