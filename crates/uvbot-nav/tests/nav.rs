@@ -273,25 +273,34 @@ fn heuristic_within_five_percent_of_dp_from_nine_stops() {
     assert!(tour_cost(&c, &order) <= before);
 }
 
+/// The paper's chassis, 0.8 m × 0.6 m.
+const CHASSIS: Footprint = Footprint {
+    length_m: 0.8,
+    width_m: 0.6,
+};
+
+/// The grid the controller tests plan on: the chassis's half width as the
+/// robot's radius, a clearance penalty out to 0.6 m.
+fn chassis_grid<'a>(m: &'a GridMap, f: &'a DistanceField) -> NavGrid<'a> {
+    NavGrid {
+        map: m,
+        field: f,
+        robot_radius_m: 0.3,
+        penalty_weight: 2.0,
+        penalty_distance_m: 0.6,
+    }
+}
+
 #[test]
 fn controller_reaches_goals_in_random_rooms_without_collision() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let fp = Footprint {
-        length_m: 0.8,
-        width_m: 0.6,
-    };
+    let fp = CHASSIS;
     let s = DwaSettings::default();
     let (mut reached, mut legs) = (0, 0);
     for _ in 0..6 {
         let m = random_room(&mut rng, 120, 100, 5);
         let f = DistanceField::new(&m);
-        let grid = NavGrid {
-            map: &m,
-            field: &f,
-            robot_radius_m: 0.3,
-            penalty_weight: 2.0,
-            penalty_distance_m: 0.6,
-        };
+        let grid = chassis_grid(&m, &f);
         let free_pose = |rng: &mut ChaCha8Rng| loop {
             let p = Pose2::new(
                 rng.random_range(0.4..5.6),
@@ -359,10 +368,7 @@ fn turnable_is_free_at_every_heading_and_only_then() {
     // slightly larger chassis (1 mm a side, more than a tenth of a degree
     // can miss) is blocked at some heading
     let mut rng = ChaCha8Rng::seed_from_u64(14);
-    let fp = Footprint {
-        length_m: 0.8,
-        width_m: 0.6,
-    };
+    let fp = CHASSIS;
     let big = Footprint {
         length_m: 0.802,
         width_m: 0.602,
@@ -409,22 +415,13 @@ fn goals_just_too_tight_to_turn_on_are_reached_at_their_heading() {
     // around them: the last straight stretch must not leave the heading
     // off at a goal where the chassis cannot turn it right
     let mut rng = ChaCha8Rng::seed_from_u64(33);
-    let fp = Footprint {
-        length_m: 0.8,
-        width_m: 0.6,
-    };
+    let fp = CHASSIS;
     let s = DwaSettings::default();
     let (mut legs, mut reached) = (0, 0);
     while legs < 100 {
         let m = random_room(&mut rng, 120, 100, 6);
         let f = DistanceField::new(&m);
-        let grid = NavGrid {
-            map: &m,
-            field: &f,
-            robot_radius_m: 0.3,
-            penalty_weight: 2.0,
-            penalty_distance_m: 0.6,
-        };
+        let grid = chassis_grid(&m, &f);
         let collides = |p: &Pose2| fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad);
         let turnable = |p: &Pose2| fp.turnable(&m, &f, p.x_m, p.y_m);
         let mut here = 0;
