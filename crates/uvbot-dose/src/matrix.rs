@@ -298,6 +298,7 @@ fn assemble_row(
     // falls below the threshold of the running maximum, so does everything after it.
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut kept = Vec::new();
+    let mut seen = Vec::new();
     // the largest kept entry among the reference emitters (it only grows)
     let mut row_max = 0.0f64;
     for (j, unoccluded) in candidates {
@@ -314,6 +315,7 @@ fn assemble_row(
                 world,
                 settings,
                 &mut stats,
+                &mut seen,
             )
         } else {
             unoccluded
@@ -335,6 +337,7 @@ fn assemble_row(
 }
 
 /// Mean irradiance of one emitter with shadows.
+#[allow(clippy::too_many_arguments)]
 fn occluded_mean(
     p: &Point3,
     n: &UnitVector3,
@@ -343,13 +346,15 @@ fn occluded_mean(
     world: &dyn LineOfSight,
     settings: &DoseMatrixSettings,
     stats: &mut AssemblyStats,
+    seen: &mut Vec<(usize, f64, f64)>,
 ) -> f64 {
     let origin = p + n.into_inner() * settings.ray_offset_m;
-    let mid = &e.mid;
-    // visible[k] = list of seen (a, b) axis ranges of tube k
-    let mut seen: Vec<Vec<(f64, f64)>> = Vec::with_capacity(mid.len());
+    // the seen (tube, a, b) axis ranges, by tube, then along it (one buffer
+    // per row, not a vector per tube and pair: those allocations were a
+    // tenth of the assembly)
+    seen.clear();
     let mut all_seen = true;
-    for tube in mid {
+    for (t, tube) in e.mid.iter().enumerate() {
         let half = 0.5 * tube.length_m;
         let far = (tube.center_m - p).norm() > settings.far_field_m;
         let k = if far {
@@ -357,7 +362,6 @@ fn occluded_mean(
         } else {
             settings.occlusion_subsegments
         };
-        let mut ranges = Vec::with_capacity(k);
         for s in 0..k {
             let a = -half + tube.length_m * s as f64 / k as f64;
             let b = -half + tube.length_m * (s + 1) as f64 / k as f64;
@@ -366,12 +370,11 @@ fn occluded_mean(
             };
             stats.rays_cast += 1;
             if world.is_clear(&origin, &tube.point_at(0.5 * (lo + hi))) {
-                ranges.push((a, b));
+                seen.push((t, a, b));
             } else {
                 all_seen = false;
             }
         }
-        seen.push(ranges);
     }
     if all_seen {
         return unoccluded;
@@ -379,13 +382,18 @@ fn occluded_mean(
     e.nodes
         .iter()
         .map(|(w, tubes)| {
+            // each tube's ranges summed, then the tubes: the same order of
+            // additions as ever, so the same numbers to the bit
+            let mut rest = &seen[..];
             w * tubes
                 .iter()
-                .zip(&seen)
-                .map(|(tb, ranges)| {
-                    ranges
-                        .iter()
-                        .map(|&(a, b)| tb.irradiance_exact_range(p, n, a, b))
+                .enumerate()
+                .map(|(t, tb)| {
+                    let k = rest.iter().take_while(|r| r.0 == t).count();
+                    let (mine, after) = rest.split_at(k);
+                    rest = after;
+                    mine.iter()
+                        .map(|&(_, a, b)| tb.irradiance_exact_range(p, n, a, b))
                         .sum::<f64>()
                 })
                 .sum::<f64>()
