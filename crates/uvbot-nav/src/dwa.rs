@@ -170,49 +170,23 @@ pub fn drive(
             return leg;
         }
     }
-    // where the goal is too tight to turn on, park through a pre-goal on
-    // the goal's heading line where turning is possible, and drive the last
-    // stretch straight; leave a tight start the same way
-    let mut waypoints = vec![goal];
-    if let Some(pre) = line_exit(&goal, &collides, &turnable) {
-        if pre != goal {
-            waypoints.insert(0, pre);
-        }
-    }
-    let exit = line_exit(&start, &collides, &turnable).filter(|e| *e != start);
-    // a stop close to furniture may sit where the inscribed circle does
-    // not fit although the rectangle does: plan from the nearest cell that
-    // fits and let the controller cover the last few centimetres
-    let reach = footprint.circumscribed_radius_m();
-    let first = waypoints[0];
-    let from = exit.unwrap_or(start);
-    let a = grid.nearest_traversable([from.x_m, from.y_m], reach);
-    let b = grid.nearest_traversable([first.x_m, first.y_m], reach);
-    let path = match (a, b) {
-        (Some(a), Some(b)) => astar(grid, a, b).ok(),
-        _ => None,
-    };
-    let Some(path) = path else {
+    let Some(route) = route(grid, footprint, start, goal, &collides, &turnable) else {
         leg.status = LegStatus::NoPath;
         return leg;
     };
-    let mut pts = vec![[from.x_m, from.y_m]];
-    pts.extend_from_slice(&path.points_m);
-    // the path ends where parking begins; the straight stretch to the goal
-    // is parking's
-    pts.push([first.x_m, first.y_m]);
+    let Route {
+        waypoints,
+        exit,
+        first,
+        pts,
+        arc,
+        total,
+    } = route;
     leg.path_length_m = first.distance(&goal)
         + pts
             .windows(2)
             .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
             .sum::<f64>();
-    // arc length along the path
-    let mut arc = vec![0.0];
-    for w in pts.windows(2) {
-        let l = arc[arc.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-        arc.push(l);
-    }
-    let total = arc[arc.len() - 1];
     leg.path_m = pts.clone();
 
     let dt = 1.0 / s.control_rate_hz;
@@ -234,12 +208,9 @@ pub fn drive(
         }
     }
     let mut progress_idx = 0usize;
-    let mut phase = usize::MAX;
-    let mut best_d = f64::INFINITY;
-    let mut last_progress_t = t;
+    let mut watchdog = Watchdog::new(t);
     let mut parking = false;
     let mut leaving = exit;
-    let mut best_yaw_err = f64::INFINITY;
     let mut wp = 0usize;
     loop {
         let d_goal = pose.distance(&goal);
@@ -251,7 +222,7 @@ pub fn drive(
         {
             break;
         }
-        if t > time_limit || t - last_progress_t > s.stuck_after_s {
+        if t > time_limit || t - watchdog.last_progress_t > s.stuck_after_s {
             leg.status = LegStatus::Stuck;
             break;
         }
@@ -268,46 +239,10 @@ pub fn drive(
         } else if parking {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
-            // a pre-goal is met closely: the goal beyond it may allow no
-            // turn, so the last stretch must start on its heading line
-            let tol = |k: usize| {
-                if k + 1 < waypoints.len() {
-                    PRE_GOAL_TOLERANCE_M
-                } else {
-                    s.goal_tolerance_m
-                }
-            };
-            if wp + 1 < waypoints.len()
-                && pose.distance(&waypoints[wp]) <= tol(wp)
-                && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad
-            {
-                wp += 1;
-            }
-            let cmd = park(&pose, &waypoints[wp], tol(wp), v, w, dt, s);
-            if !stops_safely(&pose, cmd, dt, s, &collides) {
-                // no room for the manoeuvre: let the window find a way
-                let t = &waypoints[wp];
-                window_command(&pose, v, w, [t.x_m, t.y_m], dt, s, &collides)
-                    .unwrap_or_else(|| brake(v, w, dt, s))
-            } else {
-                cmd
-            }
+            wp = next_waypoint(&pose, &waypoints, wp, s);
+            parking_command(&pose, &waypoints, wp, v, w, dt, s, &collides)
         } else {
-            // where on the path we are: the nearest point ahead of the last one
-            let window_end = (progress_idx + 40).min(pts.len() - 1);
-            let mut best = (progress_idx, f64::INFINITY);
-            for (k, p) in pts
-                .iter()
-                .enumerate()
-                .take(window_end + 1)
-                .skip(progress_idx)
-            {
-                let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
-                if d < best.1 {
-                    best = (k, d);
-                }
-            }
-            progress_idx = best.0;
+            progress_idx = progress_along(&pts, progress_idx, &pose);
             let target_arc = (arc[progress_idx] + s.lookahead_m).min(total);
             let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
             match window_command(&pose, v, w, pts[carrot_idx], dt, s, &collides) {
@@ -343,16 +278,7 @@ pub fn drive(
                 wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs(),
             ),
         };
-        if key != phase {
-            phase = key;
-            best_d = d;
-            best_yaw_err = yaw;
-            last_progress_t = t;
-        } else if d < best_d - 0.005 || yaw < best_yaw_err - 0.01 {
-            best_d = best_d.min(d);
-            best_yaw_err = best_yaw_err.min(yaw);
-            last_progress_t = t;
-        }
+        watchdog.update(key, d, yaw, t);
     }
     leg.time_s = t;
     leg.final_error_m = pose.distance(&goal);
@@ -363,6 +289,163 @@ pub fn drive(
         leg.status = LegStatus::Stuck;
     }
     leg
+}
+
+/// Where a leg goes: its parking waypoints (a pre-goal on a tight goal's
+/// heading line, then the goal), the exit out of a tight start, and the
+/// A* path between (from the exit or start to the first waypoint) with
+/// its arc length at each point.
+struct Route {
+    waypoints: Vec<Pose2>,
+    exit: Option<Pose2>,
+    first: Pose2,
+    pts: Vec<[f64; 2]>,
+    arc: Vec<f64>,
+    total: f64,
+}
+
+/// The leg's [`Route`]; `None` when A* finds no path.
+fn route(
+    grid: &NavGrid,
+    footprint: &Footprint,
+    start: Pose2,
+    goal: Pose2,
+    collides: &dyn Fn(&Pose2) -> bool,
+    turnable: &dyn Fn(&Pose2) -> bool,
+) -> Option<Route> {
+    // where the goal is too tight to turn on, park through a pre-goal on
+    // the goal's heading line where turning is possible, and drive the last
+    // stretch straight; leave a tight start the same way
+    let mut waypoints = vec![goal];
+    if let Some(pre) = line_exit(&goal, collides, turnable) {
+        if pre != goal {
+            waypoints.insert(0, pre);
+        }
+    }
+    let exit = line_exit(&start, collides, turnable).filter(|e| *e != start);
+    // a stop close to furniture may sit where the inscribed circle does
+    // not fit although the rectangle does: plan from the nearest cell that
+    // fits and let the controller cover the last few centimetres
+    let reach = footprint.circumscribed_radius_m();
+    let first = waypoints[0];
+    let from = exit.unwrap_or(start);
+    let a = grid.nearest_traversable([from.x_m, from.y_m], reach)?;
+    let b = grid.nearest_traversable([first.x_m, first.y_m], reach)?;
+    let path = astar(grid, a, b).ok()?;
+    let mut pts = vec![[from.x_m, from.y_m]];
+    pts.extend_from_slice(&path.points_m);
+    // the path ends where parking begins; the straight stretch to the goal
+    // is parking's
+    pts.push([first.x_m, first.y_m]);
+    // arc length along the path
+    let mut arc = vec![0.0];
+    for w in pts.windows(2) {
+        let l = arc[arc.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        arc.push(l);
+    }
+    let total = arc[arc.len() - 1];
+    Some(Route {
+        waypoints,
+        exit,
+        first,
+        pts,
+        arc,
+        total,
+    })
+}
+
+/// Where on the path the robot is: the nearest of the 40 points from the
+/// last one on.
+fn progress_along(pts: &[[f64; 2]], from: usize, pose: &Pose2) -> usize {
+    let window_end = (from + 40).min(pts.len() - 1);
+    let mut best = (from, f64::INFINITY);
+    for (k, p) in pts.iter().enumerate().take(window_end + 1).skip(from) {
+        let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
+        if d < best.1 {
+            best = (k, d);
+        }
+    }
+    best.0
+}
+
+/// Position tolerance at parking waypoint `k`: a pre-goal is met closely
+/// (the goal beyond it may allow no turn, so the last stretch must start
+/// on its heading line), the goal within the goal tolerance.
+fn waypoint_tolerance_m(waypoints: &[Pose2], k: usize, s: &DwaSettings) -> f64 {
+    if k + 1 < waypoints.len() {
+        PRE_GOAL_TOLERANCE_M
+    } else {
+        s.goal_tolerance_m
+    }
+}
+
+/// The waypoint parking heads for: the next one once `wp` is met.
+fn next_waypoint(pose: &Pose2, waypoints: &[Pose2], wp: usize, s: &DwaSettings) -> usize {
+    let met = pose.distance(&waypoints[wp]) <= waypoint_tolerance_m(waypoints, wp, s)
+        && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad;
+    if wp + 1 < waypoints.len() && met {
+        wp + 1
+    } else {
+        wp
+    }
+}
+
+/// Parking's command onto waypoint `wp`; where there is no room for the
+/// manoeuvre, the window's toward it (or braking).
+#[allow(clippy::too_many_arguments)]
+fn parking_command(
+    pose: &Pose2,
+    waypoints: &[Pose2],
+    wp: usize,
+    v: f64,
+    w: f64,
+    dt: f64,
+    s: &DwaSettings,
+    collides: &dyn Fn(&Pose2) -> bool,
+) -> (f64, f64) {
+    let tol = waypoint_tolerance_m(waypoints, wp, s);
+    let cmd = park(pose, &waypoints[wp], tol, v, w, dt, s);
+    if stops_safely(pose, cmd, dt, s, collides) {
+        return cmd;
+    }
+    let t = &waypoints[wp];
+    window_command(pose, v, w, [t.x_m, t.y_m], dt, s, collides)
+        .unwrap_or_else(|| brake(v, w, dt, s))
+}
+
+/// Progress toward the current phase's target (the exit, the path's end,
+/// a parking waypoint), for telling a stuck leg: the best distance and
+/// heading error met in the phase, and when either last improved.
+struct Watchdog {
+    phase: usize,
+    best_d: f64,
+    best_yaw_err: f64,
+    last_progress_t: f64,
+}
+
+impl Watchdog {
+    fn new(t: f64) -> Watchdog {
+        Watchdog {
+            phase: usize::MAX,
+            best_d: f64::INFINITY,
+            best_yaw_err: f64::INFINITY,
+            last_progress_t: t,
+        }
+    }
+
+    /// At time `t`, in phase `key`, `d` from its target and `yaw` off.
+    fn update(&mut self, key: usize, d: f64, yaw: f64, t: f64) {
+        if key != self.phase {
+            self.phase = key;
+            self.best_d = d;
+            self.best_yaw_err = yaw;
+            self.last_progress_t = t;
+        } else if d < self.best_d - 0.005 || yaw < self.best_yaw_err - 0.01 {
+            self.best_d = self.best_d.min(d);
+            self.best_yaw_err = self.best_yaw_err.min(yaw);
+            self.last_progress_t = t;
+        }
+    }
 }
 
 /// Full braking for one control step.
