@@ -38,6 +38,7 @@
 
 mod check;
 mod mps;
+mod rows;
 mod subset;
 
 use std::time::Instant;
@@ -48,6 +49,7 @@ use uvbot_dose::DoseMatrix;
 use check::check;
 pub use check::verify;
 pub use mps::{read_mps, solve_program, write_mps, MpsProgram, MpsRow};
+use rows::{classify_rows, finish_dwell, first_working_set, violated_rows};
 use subset::{solve_subset, Failure};
 
 /// A linking constraint `x_total ≥ Σ weight · x_part` (e.g. a stop's time
@@ -324,22 +326,7 @@ pub fn solve_from(
     let m = problem.matrix;
     let lb = problem.lower_bound_s;
     let ub = problem.upper_bound_s;
-    let at_lb = m.mul(lb);
-    let at_ub = m.mul(ub);
-    let mut unreachable_rows = Vec::new();
-    // residual target b' = b − A·lb of every row that is not already met
-    let mut active: Vec<(usize, f64)> = Vec::new();
-    for i in 0..m.rows {
-        let target = problem.target_j_per_m2[i];
-        let need = target - at_lb[i];
-        if at_ub[i].partial_cmp(&(target * (1.0 - 1e-9))) == Some(std::cmp::Ordering::Less)
-            || (target > 0.0 && m.row_start[i] == m.row_start[i + 1])
-        {
-            unreachable_rows.push(i);
-        } else if need > 0.0 {
-            active.push((i, need));
-        }
-    }
+    let (unreachable_rows, active) = classify_rows(problem);
     let room: Vec<f64> = lb.iter().zip(ub).map(|(l, u)| u - l).collect();
     let n = m.cols;
     let mut y = vec![0.0; n];
@@ -404,16 +391,7 @@ pub fn solve_from(
                 }
                 Err(Failure::Setup(e)) => return Err(OptimizeError::Solver(e)),
             }
-            // every active row outside the working set: is it met?
-            let mut violated: Vec<(usize, f64)> = active
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !in_working[*k])
-                .filter_map(|(k, &(i, need))| {
-                    let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
-                    (got < need * (1.0 - 1e-9)).then(|| (k, 1.0 - got / need))
-                })
-                .collect();
+            let mut violated = violated_rows(m, &active, &in_working, &y);
             if violated.is_empty() || rounds >= settings.max_rounds {
                 if !violated.is_empty() {
                     status = DwellStatus::SolverFailed(format!(
@@ -430,49 +408,7 @@ pub fn solve_from(
             }
             working.sort_unstable();
         }
-        // Interior-point solutions sit inside tolerance, not exactly on the
-        // boundary: clip at zero, then scale up by the largest shortfall
-        // (a factor 1 + O(1e-8)) so that every row is met exactly.
-        for v in &mut y {
-            *v = v.max(0.0);
-        }
-        // a soft row the LP left short by more than its tolerance stays
-        // short; every other row is met
-        let mut need_of = vec![0.0; m.rows];
-        for &(i, need) in &active {
-            need_of[i] = need;
-        }
-        for &(i, u) in &shortfall {
-            if u > SHORT_REL * need_of[i] {
-                is_short[i] = true;
-            }
-        }
-        if status == DwellStatus::Optimal {
-            let mut scale = 1.0f64;
-            for &(i, need) in active.iter().filter(|a| !is_short[a.0]) {
-                let got: f64 = m.row(i).map(|(j, v)| v * y[j]).sum();
-                if got > 0.0 {
-                    scale = scale.max(need / got);
-                }
-            }
-            for (v, r) in y.iter_mut().zip(&room) {
-                *v = (*v * scale).min(*r);
-            }
-            // a covering column rises to cover its parts exactly (more dose,
-            // never less; its bounds cover its parts' by the input check)
-            for c in problem.couplings {
-                let need: f64 = c
-                    .parts
-                    .iter()
-                    .map(|&(j, w)| w * (lb[j] + y[j]))
-                    .sum::<f64>()
-                    - lb[c.total];
-                y[c.total] = y[c.total].max(need).min(room[c.total]);
-                if let Some(m) = c.cap_s {
-                    y[c.total] = y[c.total].min(need + m).max(0.0);
-                }
-            }
-        }
+        is_short = finish_dwell(problem, &active, &shortfall, &room, &status, &mut y);
     }
     let short_rows: Vec<usize> = (0..m.rows).filter(|&i| is_short[i]).collect();
     let working_rows = last_working.iter().map(|&k| active[k].0).collect();
@@ -511,44 +447,6 @@ pub fn solve_from(
         solve_secs: started.elapsed().as_secs_f64(),
         verification,
     })
-}
-
-/// The first working set of constraint generation (indices into
-/// `active`): the `initial_rows` hardest rows (largest need per unit of
-/// the row's total irradiance), and the hardest `spread_share` of the
-/// rows that are each the hardest whose best column is that column.
-fn first_working_set(
-    m: &uvbot_dose::DoseMatrix,
-    active: &[(usize, f64)],
-    settings: &LpSettings,
-) -> Vec<usize> {
-    let mut order: Vec<(usize, f64)> = active
-        .iter()
-        .enumerate()
-        .map(|(k, &(i, need))| (k, need / m.row(i).map(|(_, v)| v).sum::<f64>()))
-        .collect();
-    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let k0 = settings.initial_rows.min(order.len());
-    let mut w: Vec<usize> = order[..k0].iter().map(|&(k, _)| k).collect();
-    // hardest first, so the first row met for a column is its hardest
-    let mut taken = vec![false; m.cols];
-    let mut spread = Vec::new();
-    for &(k, _) in &order {
-        let best = m
-            .row(active[k].0)
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
-        if let Some((j, _)) = best {
-            if !taken[j] {
-                taken[j] = true;
-                spread.push(k);
-            }
-        }
-    }
-    let keep = (spread.len() as f64 * settings.spread_share.clamp(0.0, 1.0)).round() as usize;
-    w.extend(&spread[..keep]);
-    w.sort_unstable();
-    w.dedup();
-    w
 }
 
 /// A soft row is short when the LP leaves it more than this share of its
