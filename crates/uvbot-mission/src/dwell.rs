@@ -110,8 +110,10 @@ pub(crate) fn solve_dwell(
     for &i in &not_taken {
         lp_target[i] = 0.0;
     }
-    // each solve after the first starts from the last one's working set:
-    // the rows that bound there bind here too, mostly
+    // each solve after the first starts from the rows that bound in the
+    // last one: they bind here too, mostly, and the rest of its working
+    // set was slack (the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows
+    // of 252)
     let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan, first: &[usize]| {
         let problem = DwellProblem {
             matrix,
@@ -173,7 +175,7 @@ pub(crate) fn solve_dwell(
             layout.lower_bound_s = layout.kept_lower_bound_s.clone();
             settled = true;
         }
-        solution = solve(&matrix, &layout, &arm, &solution.working_rows)?;
+        solution = solve(&matrix, &layout, &arm, &solution.binding_rows())?;
     }
     if !not_taken.is_empty() {
         solution.unreachable_rows.extend(not_taken);

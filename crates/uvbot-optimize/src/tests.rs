@@ -216,6 +216,8 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         &LpSettings {
             initial_rows: 300,
             rows_per_round: 300,
+            // the working set only grows (checked below)
+            drop_slack: false,
             ..LpSettings::default()
         },
         &|e| events.lock().unwrap().push(*e),
@@ -268,8 +270,8 @@ fn constraint_generation_equals_the_direct_solve_on_dose_like_matrices() {
         direct.total_s
     );
     assert!(cg.verification.min_relative_slack >= -1e-6);
-    // and from the default first working set (the hardest rows and the
-    // spread over the columns)
+    // and with the defaults: the first working set spread over the
+    // columns, slack rows dropped
     let spread = solve(&problem, &LpSettings::default()).unwrap();
     assert_eq!(spread.status, DwellStatus::Optimal);
     assert!(
