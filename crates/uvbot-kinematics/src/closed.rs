@@ -18,10 +18,9 @@
 //! least-squares descent from it (one or two steps), and every returned
 //! solution meets the same tolerances as the numeric IK.
 
-use nalgebra::UnitQuaternion;
 use uvbot_core::{Isometry3, Point3, Vector3};
 
-use crate::{Chain, Facing, IkSettings};
+use crate::{rz, Chain, Facing, IkSettings};
 
 /// How far from ideal (rad, or m per m) the geometry may be for the closed
 /// form's branches to seed the finishing descent.
@@ -48,13 +47,6 @@ struct Steps {
     axis5_in_4: Vector3,
     /// Joint 6's axis in joint 5's link frame.
     axis6_in_5: Vector3,
-}
-
-fn rz(v: f64) -> Isometry3 {
-    Isometry3::from_parts(
-        Vector3::zeros().into(),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), v),
-    )
 }
 
 /// The angle that turns `from` onto `to` about z (their xy parts).
@@ -210,7 +202,7 @@ impl Chain {
         let s = IkSettings::default();
         let mut found: Vec<[f64; 6]> = Vec::new();
         for q in steps.branches(self, &target) {
-            let Some(q) = self.finish(&target, q, &s) else {
+            let Some(q) = self.descend_facing_unwrapped(&target, q, &s) else {
                 continue;
             };
             for v in self.turn_variants(&q) {
@@ -245,15 +237,8 @@ impl Chain {
         }
         let (mut q, _) = best?;
         q[5] = near[5];
-        let q = self.finish(&target, q, &IkSettings::default())?;
+        let q = self.descend_facing_unwrapped(&target, q, &IkSettings::default())?;
         self.within_limits(&q).then_some(q)
-    }
-
-    /// The descent from a closed-form branch to the tolerances (one or two
-    /// steps), without wrapping; `None` if it does not get there (near a
-    /// singularity).
-    fn finish(&self, target: &Facing, q: [f64; 6], s: &IkSettings) -> Option<[f64; 6]> {
-        self.descend_facing_unwrapped(target, q, s)
     }
 
     /// `q` with each of joints 1–5 at every whole-turn value within its

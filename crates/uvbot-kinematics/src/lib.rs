@@ -148,6 +148,14 @@ pub fn capsule_gap_m(a: &Capsule, b: &Capsule) -> f64 {
     (s1.point_at(&l1) - s2.point_at(&l2)).length() - a.radius_m - b.radius_m
 }
 
+/// A turn by `v` rad about z: a revolute joint's motion in its own frame.
+pub(crate) fn rz(v: f64) -> Isometry3 {
+    Isometry3::from_parts(
+        Vector3::zeros().into(),
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), v),
+    )
+}
+
 /// Link frames of a configuration: `[link_0 (base), link_1, …, link_6 (flange)]`.
 pub type LinkFrames = [Isometry3; 7];
 
@@ -261,12 +269,7 @@ impl Chain {
         let mut frames = [Isometry3::identity(); 7];
         let mut t = Isometry3::identity();
         for (k, (j, &v)) in self.joints.iter().zip(q).enumerate() {
-            t = t
-                * j.origin()
-                * Isometry3::from_parts(
-                    Vector3::zeros().into(),
-                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), v),
-                );
+            t = t * j.origin() * rz(v);
             frames[k + 1] = t;
         }
         Ok(frames)

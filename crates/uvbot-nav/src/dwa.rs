@@ -182,11 +182,7 @@ pub fn drive(
         arc,
         total,
     } = route;
-    leg.path_length_m = first.distance(&goal)
-        + pts
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum::<f64>();
+    leg.path_length_m = first.distance(&goal) + total;
     leg.path_m = pts.clone();
 
     let dt = 1.0 / s.control_rate_hz;
