@@ -85,6 +85,27 @@ pub fn format_mm_ss(duration_secs: f64) -> String {
 pub trait LineOfSight: Sync {
     /// `true` when nothing opaque lies strictly between `from` and `to`.
     fn is_clear(&self, from: &Point3, to: &Point3) -> bool;
+
+    /// Fills `out` with axis-aligned boxes `[min, max]` that hold every
+    /// opaque thing a segment from near `p` into the open half-space in
+    /// front of the plane through `p` with unit normal `n` could meet. A
+    /// segment there whose bounding box meets none of them is clear, with no
+    /// ray cast: what lies wholly behind the plane (the object `p` is on,
+    /// when it is convex) is left out. The default holds everything in one
+    /// box, so nothing is known clear without [`LineOfSight::is_clear`].
+    fn occluders_in_front(&self, _p: &Point3, _n: &UnitVector3, out: &mut Vec<[Point3; 2]>) {
+        out.clear();
+        out.push([
+            Point3::from(Vector3::repeat(f64::NEG_INFINITY)),
+            Point3::from(Vector3::repeat(f64::INFINITY)),
+        ]);
+    }
+}
+
+/// Whether two axis-aligned boxes `[min, max]` meet (closed, with a margin
+/// of `margin_m` on each side).
+pub fn boxes_meet(a: &[Point3; 2], b: &[Point3; 2], margin_m: f64) -> bool {
+    (0..3).all(|k| a[0][k] <= b[1][k] + margin_m && b[0][k] <= a[1][k] + margin_m)
 }
 
 /// A world with nothing in it: every line of sight is clear.
@@ -94,6 +115,9 @@ pub struct EmptyWorld;
 impl LineOfSight for EmptyWorld {
     fn is_clear(&self, _from: &Point3, _to: &Point3) -> bool {
         true
+    }
+    fn occluders_in_front(&self, _p: &Point3, _n: &UnitVector3, out: &mut Vec<[Point3; 2]>) {
+        out.clear();
     }
 }
 

@@ -18,7 +18,7 @@
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use uvbot_core::{LineOfSight, Point3, UnitVector3};
+use uvbot_core::{boxes_meet, LineOfSight, Point3, UnitVector3};
 
 use crate::{DoseError, Emitter, PlacedEmitter};
 
@@ -273,6 +273,10 @@ impl DoseMatrix {
     }
 }
 
+/// The margin of a tube's ray fan's box against the occluders' boxes, m:
+/// more than the rounding of the rays' ends (the sub-segments' midpoints).
+const FAN_MARGIN_M: f64 = 1e-9;
+
 /// One row's kept entries (column, W/m²), its drop threshold (W/m²) and counters.
 type AssembledRow = (Vec<(u32, f64)>, f64, AssemblyStats);
 
@@ -299,6 +303,10 @@ fn assemble_row(
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut kept = Vec::new();
     let mut seen = Vec::new();
+    let mut occluders = Vec::new();
+    if settings.occlusion {
+        world.occluders_in_front(p, n, &mut occluders);
+    }
     // the largest kept entry among the reference emitters (it only grows)
     let mut row_max = 0.0f64;
     for (j, unoccluded) in candidates {
@@ -308,11 +316,10 @@ fn assemble_row(
         let value = if settings.occlusion {
             stats.pairs_ray_tested += 1;
             occluded_mean(
-                p,
-                n,
+                (p, n),
                 &emitters[j as usize],
                 unoccluded,
-                world,
+                (world, &occluders),
                 settings,
                 &mut stats,
                 &mut seen,
@@ -336,14 +343,14 @@ fn assemble_row(
     (kept, drop_below, stats)
 }
 
-/// Mean irradiance of one emitter with shadows.
-#[allow(clippy::too_many_arguments)]
+/// Mean irradiance of one emitter with shadows. A tube whose rays all lie
+/// in a box that meets none of the point's `occluders`
+/// ([`LineOfSight::occluders_in_front`]) is seen whole, with no ray cast.
 fn occluded_mean(
-    p: &Point3,
-    n: &UnitVector3,
+    (p, n): (&Point3, &UnitVector3),
     e: &PlacedEmitter,
     unoccluded: f64,
-    world: &dyn LineOfSight,
+    (world, occluders): (&dyn LineOfSight, &[[Point3; 2]]),
     settings: &DoseMatrixSettings,
     stats: &mut AssemblyStats,
     seen: &mut Vec<(usize, f64, f64)>,
@@ -362,12 +369,28 @@ fn occluded_mean(
         } else {
             settings.occlusion_subsegments
         };
+        // every ray of this tube ends on the front part of its axis: the
+        // rays lie in the triangle of the origin and that part's ends
+        let fan_clear = tube
+            .front_interval(p, n, -half, half)
+            .is_some_and(|(lo, hi)| {
+                let (a, b) = (tube.point_at(lo), tube.point_at(hi));
+                let fan = [
+                    Point3::from(origin.coords.inf(&a.coords).inf(&b.coords)),
+                    Point3::from(origin.coords.sup(&a.coords).sup(&b.coords)),
+                ];
+                !occluders.iter().any(|o| boxes_meet(o, &fan, FAN_MARGIN_M))
+            });
         for s in 0..k {
             let a = -half + tube.length_m * s as f64 / k as f64;
             let b = -half + tube.length_m * (s + 1) as f64 / k as f64;
             let Some((lo, hi)) = tube.front_interval(p, n, a, b) else {
                 continue; // behind the plane: contributes nothing either way
             };
+            if fan_clear {
+                seen.push((t, a, b));
+                continue;
+            }
             stats.rays_cast += 1;
             if world.is_clear(&origin, &tube.point_at(0.5 * (lo + hi))) {
                 seen.push((t, a, b));

@@ -26,6 +26,7 @@ pub mod raycast;
 pub mod room_mesh;
 mod scene;
 mod settings;
+mod sight;
 pub mod synth;
 pub mod winding;
 

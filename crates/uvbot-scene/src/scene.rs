@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use parry3d_f64::query::{PointQuery, Ray, RayCast};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
-use uvbot_core::{Isometry3, LineOfSight, Point3, UnitVector3, Vector3};
+use uvbot_core::{Isometry3, Point3, UnitVector3, Vector3};
 
 /// Sides of the polygon that stands in for a cylinder in the ray-cast mesh.
 pub const CYLINDER_SIDES: usize = 48;
@@ -417,19 +417,6 @@ impl std::fmt::Debug for Scene {
             .field("objects", &self.objects.len())
             .field("cards", &self.cards.len())
             .finish()
-    }
-}
-
-impl LineOfSight for Scene {
-    fn is_clear(&self, from: &Point3, to: &Point3) -> bool {
-        let Some(bvh) = &self.bvh else { return true };
-        let d = to - from;
-        let ray = Ray::new(
-            parry3d_f64::math::Vector::new(from.x, from.y, from.z),
-            parry3d_f64::math::Vector::new(d.x, d.y, d.z),
-        );
-        // time of impact in units of |d|: stop just short of the target
-        !bvh.intersects_local_ray(&ray, 1.0 - 1e-9)
     }
 }
 
