@@ -71,12 +71,30 @@ pub(crate) struct RowGoals<'a> {
     pub shortfall_price: &'a [f64],
     /// Whether each row is on a hotspot.
     pub hotspot: &'a [bool],
+    /// Each row's share of its object's area, m².
+    pub area_m2: &'a [f64],
 }
 
+/// What Armbot-H may spend on a hotspot point only the back lamps of stops
+/// for other objects (or of lamp-only stops) reach, minutes of lamp time
+/// per m² brought to target: its target is soft at this price (or at the
+/// plan's own surface price, if lower), so it is dosed where that is cheap
+/// and left short, and listed, where it is not. Taking every such point on
+/// at any cost (as Armbot-F, whose stops are all its own, does) costs the
+/// clinic 3 h 06 -> 7 h 08 for 82.7 -> 86.7 % of the hotspot area at
+/// ≥ 25 mJ/cm²; leaving them all out (before) loses points for nothing
+/// where they are cheap (the ward's chair seat: 5 points, no time). At 600
+/// the clinic takes 3 h 21 (83.3 %), at 3 000 3 h 50 (83.4 %), at 12 000
+/// 4 h 38 (85.5 %); the ward 3 h 09 at each (seed 1).
+pub const BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2: f64 = 600.0;
+
 /// Solves the dwell-time LP; then drops the lamp-only stops it gives too
-/// little to be worth the drive ([`lamp_stops`]) and solves it again on the
-/// rest. The rows only lamp-only stops could dose are not taken on: they
-/// join the unreachable rows.
+/// little to be worth the drive ([`lamp_stops`]), but none a hotspot point
+/// needs ([`lamp_stops::keep_sole_reach`]), and solves it again on the
+/// rest. The rows only lamp-only stops (or, for Armbot-H, the back lamps
+/// of the other objects' stops) could dose are not taken on, and join the
+/// unreachable rows; on hotspots they are taken on at a price
+/// ([`BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2`]).
 pub(crate) fn solve_dwell(
     scene: &Scene,
     settings: &PlanSettings,
@@ -92,7 +110,8 @@ pub(crate) fn solve_dwell(
         }
     };
     // the rows not taken on stay unreachable, as without the stops that
-    // alone could reach them ([`not_taken`])
+    // alone could reach them ([`not_taken`]); on hotspots they are taken
+    // at a price ([`BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2`])
     // a stop offered to Armbot-H on an object that is not a hotspot
     let offered = |arm: &ArmPlan, k: usize| {
         settings.arm_objects == ArmObjects::Offered
@@ -100,16 +119,33 @@ pub(crate) fn solve_dwell(
                 .object
                 .is_some_and(|o| !scene.objects[o].hotspot)
     };
-    let not_taken = not_taken(&matrix, &layout, &arm, &goals, &|k| offered(&arm, k));
+    let (priced, not_taken): (Vec<usize>, Vec<usize>) =
+        not_taken(&matrix, &layout, &arm, &goals, &|k| offered(&arm, k))
+            .into_iter()
+            .partition(|&i| goals.hotspot[i]);
     let RowGoals {
         target_j_per_m2,
         shortfall_price,
-        ..
+        hotspot,
+        area_m2,
     } = goals;
     let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
         lp_target[i] = 0.0;
     }
+    let priced_price;
+    let shortfall_price = if priced.is_empty() {
+        shortfall_price
+    } else {
+        let mut price = shortfall_price.to_vec();
+        price.resize(lp_target.len(), f64::INFINITY);
+        for &i in &priced {
+            let own = BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2 * 60.0 * area_m2[i] / target_j_per_m2[i];
+            price[i] = price[i].min(own);
+        }
+        priced_price = price;
+        &priced_price[..]
+    };
     // each solve after the first starts from the rows that bound in the
     // last one: they bind here too, mostly, and the rest of its working
     // set was slack (the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows
@@ -164,7 +200,18 @@ pub(crate) fn solve_dwell(
         let fallback_only = fallback_only_stops(&arm, scene.robot.standoff_m);
         let droppable =
             |k: usize| arm.stops[k].object.is_none() || offered(&arm, k) || fallback_only[k];
-        let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable);
+        let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable)
+            .and_then(|drop| {
+                let stop_of = |c: Column| match c {
+                    Column::Stop(k) => k,
+                    Column::Segment(j) => arm.segments[j].stop,
+                };
+                lamp_stops::keep_sole_reach(
+                    (&layout, &matrix, &stop_of),
+                    (&lp_target, hotspot, &solution.unreachable_rows),
+                    drop,
+                )
+            });
         if weak.is_none() && settled {
             break;
         }

@@ -90,6 +90,37 @@ pub(crate) fn weak_stops(
     drop.contains(&true).then_some(drop)
 }
 
+/// `drop` without the stops that alone (among those it drops) bring a
+/// hotspot point to its target: dropping a weak stop saves a little time,
+/// and must not leave a hotspot point that was reached unreached (the
+/// uniform robot's stops beside the bed reach what the hotspot robot's
+/// would give up). `None` if nothing is left to drop.
+/// `stop_of` gives the stop of a column (a segment's is its arm's).
+pub(crate) fn keep_sole_reach(
+    (layout, matrix, stop_of): (&Layout, &DoseMatrix, &dyn Fn(Column) -> usize),
+    (target_j_per_m2, hotspot, unreachable): (&[f64], &[bool], &[usize]),
+    mut drop: Vec<bool>,
+) -> Option<Vec<bool>> {
+    let mut reached = vec![true; matrix.rows];
+    for &i in unreachable {
+        reached[i] = false;
+    }
+    let lost: Vec<usize> = beyond_columns(matrix, layout, target_j_per_m2, &|c| drop[stop_of(c)])
+        .into_iter()
+        .filter(|&i| hotspot[i] && reached[i])
+        .collect();
+    let mut keep = vec![false; drop.len()];
+    for &i in &lost {
+        for (c, _) in matrix.row(i) {
+            keep[stop_of(layout.columns[c])] = true;
+        }
+    }
+    for (d, k) in drop.iter_mut().zip(&keep) {
+        *d &= !k;
+    }
+    drop.contains(&true).then_some(drop)
+}
+
 /// The plan without the stops marked in `drop`, their segments and their
 /// columns: the arm plan, the layout and the matrix, renumbered.
 pub(crate) fn drop_stops(
@@ -196,4 +227,127 @@ pub(crate) fn beyond_columns(
     (0..matrix.rows)
         .filter(|&i| target_j_per_m2[i] > 0.0 && at_ub[i] < target_j_per_m2[i] * (1.0 - 1e-9))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{beyond_columns, keep_sole_reach, Layout};
+    use crate::Column;
+    use rand::{Rng, SeedableRng};
+    use uvbot_dose::DoseMatrix;
+
+    /// Whether row `i` reaches `target` with the columns `on` at their upper bounds.
+    fn reaches(a: &[Vec<f64>], ub: &[f64], on: &dyn Fn(usize) -> bool, i: usize, t: f64) -> bool {
+        let dose: f64 = (0..ub.len())
+            .filter(|&c| on(c))
+            .map(|c| a[i][c] * ub[c])
+            .sum();
+        dose >= t * (1.0 - 1e-9)
+    }
+
+    #[test]
+    fn dropping_weak_stops_never_loses_a_reached_hotspot_point() {
+        // 300 random instances (stops with 0-3 segments each, sparse rows,
+        // random drops): after keep_sole_reach, every hotspot row that was
+        // reached with all columns is still reached without the dropped
+        // stops (by brute force), only drops are undone, and each stop
+        // kept back lights a row that would have been lost
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut undone = 0;
+        for case in 0..300 {
+            let stops = rng.random_range(2..8);
+            let mut layout = Layout::default();
+            let mut stop_of_column = Vec::new();
+            let mut segment = 0;
+            for k in 0..stops {
+                for _ in 0..rng.random_range(0..4) {
+                    layout.columns.push(Column::Segment(segment));
+                    segment += 1;
+                    stop_of_column.push(k);
+                }
+                layout.columns.push(Column::Stop(k));
+                stop_of_column.push(k);
+            }
+            let cols = layout.columns.len();
+            layout.upper_bound_s = (0..cols).map(|_| rng.random_range(1.0..30.0)).collect();
+            let rows = rng.random_range(5..40);
+            let a: Vec<Vec<f64>> = (0..rows)
+                .map(|_| {
+                    (0..cols)
+                        .map(|_| {
+                            if rng.random_bool(0.2) {
+                                rng.random_range(0.0..2.0)
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let target: Vec<f64> = (0..rows).map(|_| rng.random_range(0.0..20.0)).collect();
+            let hotspot: Vec<bool> = (0..rows).map(|_| rng.random_bool(0.5)).collect();
+            let ub = layout.upper_bound_s.clone();
+            let all = |_: usize| true;
+            let unreachable: Vec<usize> = (0..rows)
+                .filter(|&i| target[i] > 0.0 && !reaches(&a, &ub, &all, i, target[i]))
+                .collect();
+            let drop: Vec<bool> = (0..stops).map(|_| rng.random_bool(0.4)).collect();
+            let matrix = DoseMatrix::from_dense(&a);
+            let stop_of = |c: Column| match c {
+                Column::Stop(k) => k,
+                Column::Segment(j) => {
+                    let c = layout
+                        .columns
+                        .iter()
+                        .position(|&x| x == Column::Segment(j))
+                        .unwrap();
+                    stop_of_column[c]
+                }
+            };
+            let kept = keep_sole_reach(
+                (&layout, &matrix, &stop_of),
+                (&target, &hotspot, &unreachable),
+                drop.clone(),
+            )
+            .unwrap_or(vec![false; stops]);
+            let on = |c: usize| !kept[stop_of_column[c]];
+            for i in 0..rows {
+                if hotspot[i] && target[i] > 0.0 && !unreachable.contains(&i) {
+                    assert!(
+                        reaches(&a, &ub, &on, i, target[i]),
+                        "case {case}: row {i} lost"
+                    );
+                }
+            }
+            for k in 0..stops {
+                assert!(!kept[k] || drop[k], "case {case}: stop {k} dropped anew");
+                if drop[k] && !kept[k] {
+                    undone += 1;
+                    // kept back: without it (and the other drops) some reached
+                    // hotspot row it lights is lost
+                    let without = |c: usize| !drop[stop_of_column[c]];
+                    let lost = (0..rows).any(|i| {
+                        hotspot[i]
+                            && !unreachable.contains(&i)
+                            && target[i] > 0.0
+                            && !reaches(&a, &ub, &without, i, target[i])
+                            && (0..cols).any(|c| stop_of_column[c] == k && a[i][c] > 0.0)
+                    });
+                    assert!(lost, "case {case}: stop {k} kept for nothing");
+                }
+            }
+            // the helper agrees with the brute force on what is beyond
+            let left_out = |c: Column| drop[stop_of(c)];
+            let beyond = beyond_columns(&matrix, &layout, &target, &left_out);
+            let brute: Vec<usize> = (0..rows)
+                .filter(|&i| {
+                    target[i] > 0.0
+                        && drop.contains(&true)
+                        && !reaches(&a, &ub, &|c| !drop[stop_of_column[c]], i, target[i])
+                })
+                .collect();
+            assert_eq!(beyond, brute, "case {case}");
+        }
+        assert!(undone > 50, "{undone} drops undone");
+    }
 }

@@ -421,6 +421,7 @@ pub fn plan_assembled(
             target_j_per_m2: &target_j_per_m2,
             shortfall_price: &shortfall_price,
             hotspot: &points.points.iter().map(|p| p.hotspot).collect::<Vec<_>>(),
+            area_m2: &points.points.iter().map(|p| p.area_m2).collect::<Vec<_>>(),
         },
         matrix,
         layout,

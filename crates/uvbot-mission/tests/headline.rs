@@ -96,16 +96,19 @@ fn clinic_room_headline_figures() {
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
                 // 79.2 % before the fallback aims (issue 11), 82.9 % before
-                // the closed-form IK
-                hot_area_pct: 82.7,
+                // the closed-form IK, 82.7 % before the hotspot points only
+                // back lamps reach were taken on at a price
+                hot_area_pct: 83.1,
                 // 13 145 s before the other objects' stops were offered
                 // (issue 11), 12 005 s before the fallback aims, 11 927 s
-                // before the closed-form IK
-                et_s: 11180.0,
+                // before the closed-form IK, 11 180 s before the priced
+                // hotspot points (the sink's low front face)
+                et_s: 11967.0,
             },
         ],
         // 47.5 % before the other objects' stops were offered, 52.1 % after,
-        // 60.7 % with the fallback aims, 65.7 % with the closed-form IK
+        // 60.7 % with the fallback aims, 65.7 % with the closed-form IK,
+        // 63.3 % with the priced hotspot points
         55.0,
     );
 }

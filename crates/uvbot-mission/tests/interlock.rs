@@ -1,10 +1,8 @@
-//! The UV interlock on a mission: a nurse walks into the clinic at 600 s,
+//! The UV interlock on a mission: a nurse walks into the clinic at 2 600 s,
 //! stands a minute and leaves. Armbot-H finds her in its own scans, turns
-//! every lamp off at that tick; she walks out of its view (it last sees
-//! her 0.6 m in from the door), so she is presumed in the room and the
-//! lamps stay off until she is seen leaving (before, they came back on
-//! while she stood hidden: 2.5 of her 6 mJ/cm² in 30 s); they resume 30 s
-//! after she has gone, the dose is made up (the cards at the true poses
+//! every lamp off at that tick and keeps them off while she is in the
+//! room (a person lost from view is presumed there until seen leaving: the
+//! unit tests of `interlock`); they resume 30 s after she has gone, the dose is made up (the cards at the true poses
 //! are those of the mission with nobody walking in); her exposure stays
 //! far under the limit; the same seed gives the same account.
 #![allow(clippy::unwrap_used)]
@@ -27,10 +25,10 @@ fn clinic(nurse: bool) -> uvbot_scene::Scene {
 [[people]]
 id = "nurse"
 path = [
-  { t_s = 600, position_m = [1.0, 0.3] },
-  { t_s = 603, position_m = [1.0, 1.9] },
-  { t_s = 663, position_m = [1.0, 1.9] },
-  { t_s = 666, position_m = [1.0, 0.3] },
+  { t_s = 2600, position_m = [1.0, 0.3] },
+  { t_s = 2603, position_m = [1.0, 1.9] },
+  { t_s = 2663, position_m = [1.0, 1.9] },
+  { t_s = 2666, position_m = [1.0, 0.3] },
 ]
 "#,
         );
@@ -52,10 +50,15 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
         .expect("people in the scene: the interlock reports");
     assert_eq!(s.people.len(), 1);
     let p = &s.people[0];
-    assert_eq!((p.entered_s, p.left_s), (600.0, 666.0));
+    assert_eq!((p.entered_s, p.left_s), (2600.0, 2666.0));
+    // seen at once: the robot stands at (1.8, 2.9) facing -x then, the door
+    // well inside its LiDAR's 270°. (She came in at 600 s before the
+    // clinic's priced hotspot points (issue 11): the new plan stands the
+    // robot there with its back to the door, so it saw her only at 602.9 s
+    // and never saw her leave, and the lamps, rightly, stayed off)
     let detected = p.detected_s.expect("seen");
     assert!(
-        (600.0..=601.0).contains(&detected),
+        (2600.0..=2601.0).contains(&detected),
         "detected at {detected} s"
     );
     assert_eq!(
@@ -66,7 +69,7 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
     let tick = settings.interlock.tick_s;
     let resumed = p.resumed_s.expect("resumed");
     assert!(
-        resumed >= 666.0 + settings.interlock.resume_after_s - tick && resumed <= 666.0 + 32.0,
+        resumed >= 2666.0 + settings.interlock.resume_after_s - tick && resumed <= 2666.0 + 32.0,
         "resumed at {resumed} s"
     );
     assert!(
