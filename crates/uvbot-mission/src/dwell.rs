@@ -103,7 +103,7 @@ pub(crate) fn solve_dwell(
     mut layout: lamp_stops::Layout,
     mut arm: ArmPlan,
     progress: &dyn Progress,
-) -> Result<(DwellSolution, DoseMatrix, lamp_stops::Layout, ArmPlan), MissionError> {
+) -> Result<Solved, MissionError> {
     let observe = |e: &uvbot_optimize::LpEvent| {
         if let uvbot_optimize::LpEvent::Iteration { .. } = e {
             progress.inc(1);
@@ -133,19 +133,15 @@ pub(crate) fn solve_dwell(
     for &i in &not_taken {
         lp_target[i] = 0.0;
     }
-    let priced_price;
-    let shortfall_price = if priced.is_empty() {
-        shortfall_price
-    } else {
-        let mut price = shortfall_price.to_vec();
+    let mut price = shortfall_price.to_vec();
+    if !priced.is_empty() {
         price.resize(lp_target.len(), f64::INFINITY);
         for &i in &priced {
             let own = BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2 * 60.0 * area_m2[i] / target_j_per_m2[i];
             price[i] = price[i].min(own);
         }
-        priced_price = price;
-        &priced_price[..]
-    };
+    }
+    let shortfall_price = &price[..];
     // each solve after the first starts from the rows that bound in the
     // last one: they bind here too, mostly, and the rest of its working
     // set was slack (the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows
@@ -229,7 +225,25 @@ pub(crate) fn solve_dwell(
         solution.unreachable_rows.sort_unstable();
         solution.unreachable_rows.dedup();
     }
-    Ok((solution, matrix, layout, arm))
+    Ok(Solved {
+        solution,
+        matrix,
+        layout,
+        arm,
+        shortfall_price: price,
+    })
+}
+
+/// What [`solve_dwell`] gives: the solution, and the matrix, columns and
+/// arm plan without the stops it dropped.
+pub(crate) struct Solved {
+    pub solution: DwellSolution,
+    pub matrix: DoseMatrix,
+    pub layout: lamp_stops::Layout,
+    pub arm: ArmPlan,
+    /// The shortfall price of each row the LP was solved with (the plan's,
+    /// and the priced hotspot rows'); empty: every target hard.
+    pub shortfall_price: Vec<f64>,
 }
 
 /// For each stop, whether it has segments and all of them at a fallback

@@ -414,7 +414,13 @@ pub fn plan_assembled(
     let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
     let shortfall_price =
         dwell::shortfall_prices(&points, &target_j_per_m2, settings.surface_price);
-    let (solution, matrix, layout, arm) = dwell::solve_dwell(
+    let dwell::Solved {
+        solution,
+        matrix,
+        layout,
+        arm,
+        shortfall_price,
+    } = dwell::solve_dwell(
         scene,
         settings,
         dwell::RowGoals {
