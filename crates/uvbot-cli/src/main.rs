@@ -164,6 +164,13 @@ struct PlanOpts {
     /// where it is blocked or out of reach.
     #[arg(long)]
     paper_aim_only: bool,
+    /// Offer the LP spots (tiered dosing: `plan`, Armbot-H): the head held
+    /// still from a stop of the plan, facing the points the LP's duals find
+    /// dearest, in rounds (column generation). Shorter plans at the same
+    /// targets; they are tighter, so more hotspot surface lies between the
+    /// 22 mJ/cm² planned and the 25 scored.
+    #[arg(long)]
+    spots: bool,
     /// Soft hotspot targets: spend at most this many minutes of lamp time
     /// to bring one m² of hotspot surface to its target; points that cost
     /// more are left short, and listed. Default: hard targets.
@@ -229,6 +236,9 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
         s.lamp_stops = uvbot_mission::LampStops::Off;
     }
     s.paper_aim_only = opts.paper_aim_only;
+    if opts.spots {
+        s.spots = uvbot_mission::Spots::Offered;
+    }
     Ok(s)
 }
 

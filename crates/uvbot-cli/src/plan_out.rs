@@ -84,6 +84,12 @@ pub(crate) fn print_summary(
         s.fallback_segments,
         t.sweeps_s
     );
+    if s.spots > 0 {
+        println!(
+            "spots          {} of the segments hold the head still, facing the points the LP found dearest (3 rounds, by its duals)",
+            s.spots
+        );
+    }
     if s.lamp_only_stops > 0 {
         println!(
             "lamp stops     {} more stops where only the back lamps work, each given ≥ {:.0} s (kept of a {:.1} m lattice)",

@@ -273,6 +273,92 @@ impl DoseMatrix {
     }
 }
 
+impl DoseMatrix {
+    /// This matrix with the columns of `emitters` after its own, each row
+    /// keeping the new entries at or above its drop threshold (the row's
+    /// own, unchanged): the same entries a full assembly would keep against
+    /// that threshold. Pairs whose unshadowed value is under it cast no ray.
+    pub fn with_columns(
+        &self,
+        points: &[Point3],
+        normals: &[UnitVector3],
+        emitters: &[Emitter],
+        world: &dyn LineOfSight,
+        settings: &DoseMatrixSettings,
+    ) -> Result<DoseMatrix, DoseError> {
+        settings.validate()?;
+        if points.len() != self.rows || normals.len() != self.rows {
+            return Err(DoseError::Mismatch {
+                points: points.len(),
+                normals: normals.len(),
+            });
+        }
+        let placed: Vec<PlacedEmitter> = emitters.par_iter().map(Emitter::placed).collect();
+        let base = self.cols as u32;
+        let extra: Vec<Vec<(u32, f64)>> = (0..self.rows)
+            .into_par_iter()
+            .map(|i| {
+                let (p, n) = (&points[i], &normals[i]);
+                let floor = self.drop_below_w_per_m2[i];
+                let mut occluders = Vec::new();
+                if settings.occlusion {
+                    world.occluders_in_front(p, n, &mut occluders);
+                }
+                let (mut stats, mut seen) = (AssemblyStats::default(), Vec::new());
+                placed
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, e)| {
+                        let v = e.mean_irradiance(p, n);
+                        if v <= 0.0 || v < floor {
+                            return None;
+                        }
+                        let v = if settings.occlusion {
+                            occluded_mean(
+                                (p, n),
+                                e,
+                                v,
+                                (world, &occluders),
+                                settings,
+                                &mut stats,
+                                &mut seen,
+                            )
+                        } else {
+                            v
+                        };
+                        (v > 0.0 && v >= floor).then_some((base + j as u32, v))
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut m = DoseMatrix {
+            rows: self.rows,
+            cols: self.cols + emitters.len(),
+            row_start: Vec::with_capacity(self.rows + 1),
+            col: Vec::with_capacity(self.col.len()),
+            value_w_per_m2: Vec::with_capacity(self.col.len()),
+            drop_below_w_per_m2: self.drop_below_w_per_m2.clone(),
+        };
+        m.row_start.push(0);
+        for (i, new) in extra.into_iter().enumerate() {
+            let r = self.row_start[i]..self.row_start[i + 1];
+            m.col.extend_from_slice(&self.col[r.clone()]);
+            m.value_w_per_m2.extend_from_slice(&self.value_w_per_m2[r]);
+            for (c, v) in new {
+                if !v.is_finite() {
+                    return Err(DoseError::PointOnTube {
+                        emitter: (c - base) as usize,
+                    });
+                }
+                m.col.push(c);
+                m.value_w_per_m2.push(v);
+            }
+            m.row_start.push(m.col.len());
+        }
+        Ok(m)
+    }
+}
+
 /// The margin of a tube's ray fan's box against the occluders' boxes, m:
 /// more than the rounding of the rays' ends (the sub-segments' midpoints).
 const FAN_MARGIN_M: f64 = 1e-9;
@@ -425,126 +511,4 @@ fn occluded_mean(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::DoseMatrix;
-    use rand::{Rng, SeedableRng};
-
-    #[test]
-    fn columns_past_the_reference_drop_out_within_the_threshold() {
-        // 200 points on the floor, 12 tubes standing above it at random:
-        // the first 6 the reference. Any columns past the reference removed,
-        // every entry of the full (no-drop) matrix the selection lacks is
-        // under the drop threshold of the selection's own row maximum
-        use crate::{DoseMatrixSettings, Emitter, Tube};
-        use uvbot_core::{EmptyWorld, Isometry3, Point3, UnitVector3, Vector3};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let points: Vec<Point3> = (0..200)
-            .map(|_| Point3::new(rng.random_range(0.0..6.0), rng.random_range(0.0..6.0), 0.0))
-            .collect();
-        let normals = vec![UnitVector3::new_normalize(Vector3::z()); points.len()];
-        let emitters: Vec<Emitter> = (0..12)
-            .map(|_| {
-                let tube = Tube {
-                    center_m: Point3::new(0.0, 0.0, 0.0),
-                    axis: UnitVector3::new_normalize(Vector3::z()),
-                    length_m: 0.4,
-                    uvc_flux_w: 10.0,
-                };
-                let at = Vector3::new(rng.random_range(0.0..6.0), rng.random_range(0.0..6.0), 0.5);
-                Emitter::standing(vec![tube], Isometry3::translation(at.x, at.y, at.z))
-            })
-            .collect();
-        let s = DoseMatrixSettings {
-            relative_drop: 0.05,
-            occlusion: false,
-            ..Default::default()
-        };
-        let none = DoseMatrixSettings {
-            relative_drop: 0.0,
-            ..s.clone()
-        };
-        let (full, _) =
-            DoseMatrix::assemble(&points, &normals, &emitters, &EmptyWorld, &none, &|_| {})
-                .unwrap();
-        let (plain, _) =
-            DoseMatrix::assemble(&points, &normals, &emitters, &EmptyWorld, &s, &|_| {}).unwrap();
-        let all = DoseMatrix::assemble_kept_against(
-            &points,
-            &normals,
-            &emitters,
-            12,
-            &EmptyWorld,
-            &s,
-            &|_| {},
-        )
-        .unwrap()
-        .0;
-        assert_eq!(all, plain);
-        let (m, _) = DoseMatrix::assemble_kept_against(
-            &points,
-            &normals,
-            &emitters,
-            6,
-            &EmptyWorld,
-            &s,
-            &|_| {},
-        )
-        .unwrap();
-        let mut checked = 0;
-        for round in 0..30 {
-            let keep: Vec<usize> = (0..12)
-                .filter(|&j| j < 6 || (round >> (j - 6)) & 1 == 1)
-                .collect();
-            let sel = m.select_columns(&keep);
-            for i in 0..points.len() {
-                let got: Vec<(usize, f64)> = sel.row(i).collect();
-                let row_max = got.iter().map(|e| e.1).fold(0.0, f64::max);
-                for (n, &j) in keep.iter().enumerate() {
-                    let want = full.row(i).find(|e| e.0 == j).map_or(0.0, |e| e.1);
-                    match got.iter().find(|e| e.0 == n) {
-                        Some(&(_, v)) => assert!((v - want).abs() <= 1e-12 * want),
-                        None => {
-                            assert!(
-                                want < s.relative_drop * row_max * (1.0 + 1e-12) || row_max == 0.0,
-                                "row {i} column {j}: {want} left out of {row_max}"
-                            );
-                            checked += usize::from(want > 0.0);
-                        }
-                    }
-                }
-            }
-        }
-        assert!(checked > 100, "{checked} entries left out");
-    }
-
-    #[test]
-    fn selected_columns_are_the_dense_matrix_columns() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for _ in 0..20 {
-            let (rows, cols) = (rng.random_range(1..30), rng.random_range(1..30));
-            let dense: Vec<Vec<f64>> = (0..rows)
-                .map(|_| {
-                    (0..cols)
-                        .map(|_| {
-                            if rng.random_bool(0.4) {
-                                rng.random_range(0.1..5.0)
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let keep: Vec<usize> = (0..cols).filter(|_| rng.random_bool(0.6)).collect();
-            let picked: Vec<Vec<f64>> = dense
-                .iter()
-                .map(|r| keep.iter().map(|&j| r[j]).collect())
-                .collect();
-            let got = DoseMatrix::from_dense(&dense).select_columns(&keep);
-            let mut want = DoseMatrix::from_dense(&picked);
-            // an all-zero selection has no columns to tell from_dense
-            want.cols = keep.len();
-            assert_eq!(got, want);
-        }
-    }
-}
+mod tests;

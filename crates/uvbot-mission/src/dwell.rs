@@ -9,8 +9,8 @@ use uvbot_scene::Scene;
 use uvbot_surface::SurfacePoints;
 
 use crate::{
-    lamp_stops, solve_grouped, ArmObjects, Column, Dosing, MissionError, PlanSettings, Progress,
-    SurfacePrice, SWEEP_COST,
+    lamp_stops, solve_grouped, spots, ArmObjects, Column, Dosing, MissionError, PlanSettings,
+    Progress, SurfacePrice, SWEEP_COST,
 };
 
 /// Each point's dose target, J/m²: its own (tiered), or the hotspot
@@ -73,6 +73,8 @@ pub(crate) struct RowGoals<'a> {
     pub hotspot: &'a [bool],
     /// Each row's share of its object's area, m².
     pub area_m2: &'a [f64],
+    /// The points themselves (where spots aim).
+    pub points: &'a SurfacePoints,
 }
 
 /// What Armbot-H may spend on a hotspot point only the back lamps of stops
@@ -128,6 +130,7 @@ pub(crate) fn solve_dwell(
         shortfall_price,
         hotspot,
         area_m2,
+        points,
     } = goals;
     let mut lp_target = target_j_per_m2.to_vec();
     for &i in &not_taken {
@@ -146,10 +149,14 @@ pub(crate) fn solve_dwell(
     // last one: they bind here too, mostly, and the rest of its working
     // set was slack (the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows
     // of 252)
-    let solve = |matrix: &DoseMatrix, l: &lamp_stops::Layout, arm: &ArmPlan, first: &[usize]| {
+    let solve = |target: &[f64],
+                 matrix: &DoseMatrix,
+                 l: &lamp_stops::Layout,
+                 arm: &ArmPlan,
+                 first: &[usize]| {
         let problem = DwellProblem {
             matrix,
-            target_j_per_m2: &lp_target,
+            target_j_per_m2: target,
             lower_bound_s: &l.lower_bound_s,
             upper_bound_s: &l.upper_bound_s,
             cost: &l.cost,
@@ -186,7 +193,7 @@ pub(crate) fn solve_dwell(
             }
         }
     };
-    let mut solution = solve(&matrix, &layout, &arm, &[])?;
+    let mut solution = solve(&lp_target, &matrix, &layout, &arm, &[])?;
     // lamp-only and offered stops the LP gives too little to be worth the
     // drive are dropped; the offered stops kept take their arm's lower
     // bounds (it sweeps there, at least at the head's speed cap); the rest
@@ -218,7 +225,30 @@ pub(crate) fn solve_dwell(
             layout.lower_bound_s = layout.kept_lower_bound_s.clone();
             settled = true;
         }
-        solution = solve(&matrix, &layout, &arm, &solution.binding_rows())?;
+        solution = solve(&lp_target, &matrix, &layout, &arm, &solution.binding_rows())?;
+    }
+    let mut not_taken = not_taken;
+    if settings.dosing == Dosing::Tiered && settings.spots == spots::Spots::Offered {
+        // spots take on no point the rest cannot dose
+        let before = solution.unreachable_rows.clone();
+        let mut spot_target = lp_target.clone();
+        for &i in &before {
+            spot_target[i] = 0.0;
+        }
+        let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+        let plan = spots::SpotPlan {
+            scene,
+            points,
+            dose: &settings.dose,
+            kinematics: &kinematics,
+            target_j_per_m2: &spot_target,
+        };
+        spots::offer_spots(
+            &plan,
+            (&mut solution, &mut arm, &mut layout, &mut matrix),
+            &|m, l, a, first| solve(&spot_target, m, l, a, first),
+        )?;
+        not_taken.extend(before);
     }
     if !not_taken.is_empty() {
         solution.unreachable_rows.extend(not_taken);

@@ -160,6 +160,50 @@ pub(crate) fn drop_stops(
     (out, layout, matrix.select_columns(&keep))
 }
 
+/// The plan without the segments marked in `drop` and their columns: the
+/// arm plan, the layout and the matrix, renumbered.
+pub(crate) fn drop_segments(
+    arm: &ArmPlan,
+    layout: &Layout,
+    matrix: &DoseMatrix,
+    drop: &[bool],
+) -> (ArmPlan, Layout, DoseMatrix) {
+    let mut new_segment = vec![usize::MAX; arm.segments.len()];
+    let mut out = ArmPlan {
+        stops: arm.stops.clone(),
+        unswept: arm.unswept.clone(),
+        ..ArmPlan::default()
+    };
+    for (j, s) in arm.segments.iter().enumerate() {
+        if !drop[j] {
+            new_segment[j] = out.segments.len();
+            out.segments.push(s.clone());
+        }
+    }
+    let keep: Vec<usize> = (0..layout.columns.len())
+        .filter(|&c| !matches!(layout.columns[c], Column::Segment(j) if drop[j]))
+        .collect();
+    let same_stops: Vec<usize> = (0..arm.stops.len()).collect();
+    let mut layout = layout.select(&keep, &same_stops, &new_segment);
+    // a stop lasts at least its parts (as it was built), and at most its
+    // cap beyond what is left of them
+    for k in &layout.couplings {
+        let sum = |v: &[f64]| k.parts.iter().map(|&(j, w)| w * v[j]).sum::<f64>();
+        layout.lower_bound_s[k.total] = sum(&layout.lower_bound_s);
+        layout.kept_lower_bound_s[k.total] = sum(&layout.kept_lower_bound_s);
+        if let Some(cap) = k.cap_s {
+            let parts: f64 = k
+                .parts
+                .iter()
+                .map(|&(j, w)| w * layout.upper_bound_s[j])
+                .sum();
+            let ub = &mut layout.upper_bound_s[k.total];
+            *ub = ub.min(parts + cap);
+        }
+    }
+    (out, layout, matrix.select_columns(&keep))
+}
+
 impl Layout {
     /// The layout of the columns `keep` (increasing), with stops and
     /// segments renumbered by `new_stop` and `new_segment`.
@@ -192,7 +236,13 @@ impl Layout {
                 .filter(|k| new_column[k.total] != usize::MAX)
                 .map(|k| Coupling {
                     total: new_column[k.total],
-                    parts: k.parts.iter().map(|&(j, w)| (new_column[j], w)).collect(),
+                    // a dropped part leaves the coupling (a dropped stop takes its own along)
+                    parts: k
+                        .parts
+                        .iter()
+                        .filter(|&&(j, _)| new_column[j] != usize::MAX)
+                        .map(|&(j, w)| (new_column[j], w))
+                        .collect(),
                     cap_s: k.cap_s,
                 })
                 .collect(),

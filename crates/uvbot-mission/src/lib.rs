@@ -15,9 +15,11 @@ mod grouped;
 mod lamp_stops;
 pub mod mission;
 pub mod output;
+mod spots;
 
 pub use grouped::solve_grouped;
 pub use lamp_stops::{LampStops, LAMP_STOP_GRID_M, LAMP_STOP_WORTH_S};
+pub use spots::{is_spot, Spots, SPOTS_PER_ROUND, SPOT_ROUNDS, SPOT_ROWS, SPOT_STANDOFFS_M};
 
 use std::time::Instant;
 
@@ -90,6 +92,10 @@ pub struct PlanSettings {
     /// Sweep only at the paper's aim (30 cm, straight over the surface):
     /// no fallback standoffs or leans (default false).
     pub paper_aim_only: bool,
+    /// With tiered dosing, whether the LP is offered spots: the head held
+    /// still from a stop of the plan, facing the points its duals find
+    /// dearest (column generation). Default off ([`Spots`]).
+    pub spots: Spots,
 }
 
 /// What a plan may spend to bring one m² of surface to its target, s of
@@ -428,6 +434,7 @@ pub fn plan_assembled(
             shortfall_price: &shortfall_price,
             hotspot: &points.points.iter().map(|p| p.hotspot).collect::<Vec<_>>(),
             area_m2: &points.points.iter().map(|p| p.area_m2).collect::<Vec<_>>(),
+            points: &points,
         },
         matrix,
         layout,

@@ -83,6 +83,9 @@ pub struct Summary {
     /// Of the segments, those at a fallback aim (another standoff, or
     /// leaning off the normal), where the paper's aim is blocked or out of reach.
     pub fallback_segments: usize,
+    /// Of the segments, spots: the head held still, facing a point the LP
+    /// found dear (`--spots`).
+    pub spots: usize,
     /// LP columns.
     pub lp_columns: usize,
     /// Stored dose-matrix entries.
@@ -233,9 +236,15 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             plan.arm
                 .segments
                 .iter()
-                .filter(|s| s.aim != primary)
+                .filter(|s| s.aim != primary && !crate::is_spot(s))
                 .count()
         },
+        spots: plan
+            .arm
+            .segments
+            .iter()
+            .filter(|s| crate::is_spot(s))
+            .count(),
         lp_columns: plan.columns.len(),
         lp_nonzeros: plan.matrix.nnz(),
         lp_active_rows: sol.active_rows,
