@@ -101,19 +101,11 @@ pub(crate) fn solve_dwell(
     scene: &Scene,
     settings: &PlanSettings,
     goals: RowGoals,
-    mut matrix: DoseMatrix,
-    mut layout: lamp_stops::Layout,
-    mut arm: ArmPlan,
+    matrix: DoseMatrix,
+    layout: lamp_stops::Layout,
+    arm: ArmPlan,
     progress: &dyn Progress,
 ) -> Result<Solved, MissionError> {
-    let observe = |e: &uvbot_optimize::LpEvent| {
-        if let uvbot_optimize::LpEvent::Iteration { .. } = e {
-            progress.inc(1);
-        }
-    };
-    // the rows not taken on stay unreachable, as without the stops that
-    // alone could reach them ([`not_taken`]); on hotspots they are taken
-    // at a price ([`BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2`])
     // a stop offered to Armbot-H on an object that is not a hotspot
     let offered = |arm: &ArmPlan, k: usize| {
         settings.arm_objects == ArmObjects::Offered
@@ -121,39 +113,108 @@ pub(crate) fn solve_dwell(
                 .object
                 .is_some_and(|o| !scene.objects[o].hotspot)
     };
-    let (priced, not_taken): (Vec<usize>, Vec<usize>) =
-        not_taken(&matrix, &layout, &arm, &goals, &|k| offered(&arm, k))
-            .into_iter()
-            .partition(|&i| goals.hotspot[i]);
-    let RowGoals {
-        target_j_per_m2,
-        shortfall_price,
-        hotspot,
-        area_m2,
-        points,
-    } = goals;
-    let mut lp_target = target_j_per_m2.to_vec();
-    for &i in &not_taken {
-        lp_target[i] = 0.0;
+    let taken = Taken::of(&matrix, &layout, &arm, &goals, &|k| offered(&arm, k));
+    let lp = Lp {
+        scene,
+        settings,
+        progress,
+        shortfall_price: &taken.price,
+    };
+    let solution = lp.solve(&taken.target, &matrix, &layout, &arm, &[])?;
+    let mut s = Solved {
+        solution,
+        matrix,
+        layout,
+        arm,
+        shortfall_price: Vec::new(),
+    };
+    drop_weak_stops(&lp, (&taken.target, goals.hotspot), &offered, &mut s)?;
+    let mut not_taken = taken.not_taken.clone();
+    if settings.dosing == Dosing::Tiered && settings.spots == spots::Spots::Offered {
+        not_taken.extend(with_spots(&lp, &taken.target, goals.points, &mut s)?);
     }
-    let mut price = shortfall_price.to_vec();
-    if !priced.is_empty() {
-        price.resize(lp_target.len(), f64::INFINITY);
-        for &i in &priced {
-            let own = BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2 * 60.0 * area_m2[i] / target_j_per_m2[i];
-            price[i] = price[i].min(own);
+    if !not_taken.is_empty() {
+        let rows = &mut s.solution.unreachable_rows;
+        rows.extend(not_taken);
+        rows.sort_unstable();
+        rows.dedup();
+    }
+    s.shortfall_price = taken.price;
+    Ok(s)
+}
+
+/// Which rows the LP takes on, and at what: the targets (0 where not
+/// taken), the shortfall prices (the plan's, and the priced hotspot
+/// rows'), and the rows not taken on.
+struct Taken {
+    target: Vec<f64>,
+    price: Vec<f64>,
+    not_taken: Vec<usize>,
+}
+
+impl Taken {
+    /// The rows not taken on stay unreachable, as without the stops that
+    /// alone could reach them ([`not_taken`]); on hotspots they are taken
+    /// at a price ([`BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2`]).
+    fn of(
+        matrix: &DoseMatrix,
+        layout: &lamp_stops::Layout,
+        arm: &ArmPlan,
+        goals: &RowGoals,
+        offered: &dyn Fn(usize) -> bool,
+    ) -> Taken {
+        let (priced, not_taken): (Vec<usize>, Vec<usize>) =
+            not_taken(matrix, layout, arm, goals, offered)
+                .into_iter()
+                .partition(|&i| goals.hotspot[i]);
+        let mut target = goals.target_j_per_m2.to_vec();
+        for &i in &not_taken {
+            target[i] = 0.0;
+        }
+        let mut price = goals.shortfall_price.to_vec();
+        if !priced.is_empty() {
+            price.resize(target.len(), f64::INFINITY);
+            for &i in &priced {
+                let own = BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2 * 60.0 * goals.area_m2[i]
+                    / goals.target_j_per_m2[i];
+                price[i] = price[i].min(own);
+            }
+        }
+        Taken {
+            target,
+            price,
+            not_taken,
         }
     }
-    let shortfall_price = &price[..];
-    // each solve after the first starts from the rows that bound in the
-    // last one: they bind here too, mostly, and the rest of its working
-    // set was slack (the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows
-    // of 252)
-    let solve = |target: &[f64],
-                 matrix: &DoseMatrix,
-                 l: &lamp_stops::Layout,
-                 arm: &ArmPlan,
-                 first: &[usize]| {
+}
+
+/// The LP of a plan, to be solved over its matrix, columns and arm.
+struct Lp<'a> {
+    scene: &'a Scene,
+    settings: &'a PlanSettings,
+    progress: &'a dyn Progress,
+    shortfall_price: &'a [f64],
+}
+
+impl Lp<'_> {
+    /// Solves for `target` from the first working set `first` (each solve
+    /// after the first starts from the rows that bound in the last one:
+    /// they bind here too, mostly, and the rest of its working set was
+    /// slack; the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows of 252).
+    fn solve(
+        &self,
+        target: &[f64],
+        matrix: &DoseMatrix,
+        l: &lamp_stops::Layout,
+        arm: &ArmPlan,
+        first: &[usize],
+    ) -> Result<DwellSolution, MissionError> {
+        let (scene, settings) = (self.scene, self.settings);
+        let observe = |e: &uvbot_optimize::LpEvent| {
+            if let uvbot_optimize::LpEvent::Iteration { .. } = e {
+                self.progress.inc(1);
+            }
+        };
         let problem = DwellProblem {
             matrix,
             target_j_per_m2: target,
@@ -161,7 +222,7 @@ pub(crate) fn solve_dwell(
             upper_bound_s: &l.upper_bound_s,
             cost: &l.cost,
             couplings: &l.couplings,
-            shortfall_price,
+            shortfall_price: self.shortfall_price,
         };
         match settings.dosing {
             Dosing::Tiered => Ok(uvbot_optimize::solve_from(
@@ -192,76 +253,87 @@ pub(crate) fn solve_dwell(
                 solve_grouped(&problem, &groups, &settings.lp, &observe, first)
             }
         }
-    };
-    let mut solution = solve(&lp_target, &matrix, &layout, &arm, &[])?;
-    // lamp-only and offered stops the LP gives too little to be worth the
-    // drive are dropped; the offered stops kept take their arm's lower
-    // bounds (it sweeps there, at least at the head's speed cap); the rest
-    // is solved again
-    let mut settled = layout.lower_bound_s == layout.kept_lower_bound_s;
+    }
+}
+
+/// Lamp-only and offered stops the LP gives too little to be worth the
+/// drive are dropped (none a reached hotspot point needs); the offered
+/// stops kept take their arm's lower bounds (it sweeps there, at least at
+/// the head's speed cap); the rest is solved again, for a few rounds.
+fn drop_weak_stops(
+    lp: &Lp,
+    (target, hotspot): (&[f64], &[bool]),
+    offered: &dyn Fn(&ArmPlan, usize) -> bool,
+    s: &mut Solved,
+) -> Result<(), MissionError> {
+    let mut settled = s.layout.lower_bound_s == s.layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
-        let fallback_only = fallback_only_stops(&arm, scene.robot.standoff_m);
+        let arm = &s.arm;
+        let fallback_only = fallback_only_stops(arm, lp.scene.robot.standoff_m);
         let droppable =
-            |k: usize| arm.stops[k].object.is_none() || offered(&arm, k) || fallback_only[k];
-        let weak = lamp_stops::weak_stops(&layout, arm.stops.len(), &solution.dwell_s, &droppable)
-            .and_then(|drop| {
-                let stop_of = |c: Column| match c {
-                    Column::Stop(k) => k,
-                    Column::Segment(j) => arm.segments[j].stop,
-                };
-                lamp_stops::keep_sole_reach(
-                    (&layout, &matrix, &stop_of),
-                    (&lp_target, hotspot, &solution.unreachable_rows),
-                    drop,
-                )
-            });
+            |k: usize| arm.stops[k].object.is_none() || offered(arm, k) || fallback_only[k];
+        let weak =
+            lamp_stops::weak_stops(&s.layout, arm.stops.len(), &s.solution.dwell_s, &droppable)
+                .and_then(|drop| {
+                    let stop_of = |c: Column| match c {
+                        Column::Stop(k) => k,
+                        Column::Segment(j) => arm.segments[j].stop,
+                    };
+                    lamp_stops::keep_sole_reach(
+                        (&s.layout, &s.matrix, &stop_of),
+                        (target, hotspot, &s.solution.unreachable_rows),
+                        drop,
+                    )
+                });
         if weak.is_none() && settled {
             break;
         }
         if let Some(drop) = weak {
-            (arm, layout, matrix) = lamp_stops::drop_stops(&arm, &layout, &matrix, &drop);
+            (s.arm, s.layout, s.matrix) =
+                lamp_stops::drop_stops(&s.arm, &s.layout, &s.matrix, &drop);
         }
         if !settled {
-            layout.lower_bound_s = layout.kept_lower_bound_s.clone();
+            s.layout.lower_bound_s = s.layout.kept_lower_bound_s.clone();
             settled = true;
         }
-        solution = solve(&lp_target, &matrix, &layout, &arm, &solution.binding_rows())?;
-    }
-    let mut not_taken = not_taken;
-    if settings.dosing == Dosing::Tiered && settings.spots == spots::Spots::Offered {
-        // spots take on no point the rest cannot dose
-        let before = solution.unreachable_rows.clone();
-        let mut spot_target = lp_target.clone();
-        for &i in &before {
-            spot_target[i] = 0.0;
-        }
-        let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
-        let plan = spots::SpotPlan {
-            scene,
-            points,
-            dose: &settings.dose,
-            kinematics: &kinematics,
-            target_j_per_m2: &spot_target,
-        };
-        spots::offer_spots(
-            &plan,
-            (&mut solution, &mut arm, &mut layout, &mut matrix),
-            &|m, l, a, first| solve(&spot_target, m, l, a, first),
+        s.solution = lp.solve(
+            target,
+            &s.matrix,
+            &s.layout,
+            &s.arm,
+            &s.solution.binding_rows(),
         )?;
-        not_taken.extend(before);
     }
-    if !not_taken.is_empty() {
-        solution.unreachable_rows.extend(not_taken);
-        solution.unreachable_rows.sort_unstable();
-        solution.unreachable_rows.dedup();
+    Ok(())
+}
+
+/// Spots offered to the LP ([`spots`]); they take on no point the rest
+/// cannot dose: returns the rows unreachable before them, which stay so.
+fn with_spots(
+    lp: &Lp,
+    target: &[f64],
+    points: &SurfacePoints,
+    s: &mut Solved,
+) -> Result<Vec<usize>, MissionError> {
+    let before = s.solution.unreachable_rows.clone();
+    let mut spot_target = target.to_vec();
+    for &i in &before {
+        spot_target[i] = 0.0;
     }
-    Ok(Solved {
-        solution,
-        matrix,
-        layout,
-        arm,
-        shortfall_price: price,
-    })
+    let kinematics = uvbot_arm::Arm::for_robot(&lp.scene.robot)?;
+    let plan = spots::SpotPlan {
+        scene: lp.scene,
+        points,
+        dose: &lp.settings.dose,
+        kinematics: &kinematics,
+        target_j_per_m2: &spot_target,
+    };
+    spots::offer_spots(
+        &plan,
+        (&mut s.solution, &mut s.arm, &mut s.layout, &mut s.matrix),
+        &|m, l, a, first| lp.solve(&spot_target, m, l, a, first),
+    )?;
+    Ok(before)
 }
 
 /// What [`solve_dwell`] gives: the solution, and the matrix, columns and
