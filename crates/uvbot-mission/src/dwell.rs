@@ -127,11 +127,17 @@ pub(crate) fn solve_dwell(
         layout,
         arm,
         shortfall_price: Vec::new(),
+        lp_target_j_per_m2: Vec::new(),
     };
     drop_weak_stops(&lp, (&taken.target, goals.hotspot), &offered, &mut s)?;
     let mut not_taken = taken.not_taken.clone();
+    s.lp_target_j_per_m2 = taken.target.clone();
     if settings.dosing == Dosing::Tiered && settings.spots == spots::Spots::Offered {
-        not_taken.extend(with_spots(&lp, &taken.target, goals.points, &mut s)?);
+        let before = with_spots(&lp, &taken.target, goals.points, &mut s)?;
+        for &i in &before {
+            s.lp_target_j_per_m2[i] = 0.0;
+        }
+        not_taken.extend(before);
     }
     if !not_taken.is_empty() {
         let rows = &mut s.solution.unreachable_rows;
@@ -346,6 +352,8 @@ pub(crate) struct Solved {
     /// The shortfall price of each row the LP was solved with (the plan's,
     /// and the priced hotspot rows'); empty: every target hard.
     pub shortfall_price: Vec<f64>,
+    /// The targets the last LP was solved with (0 on rows not taken on).
+    pub lp_target_j_per_m2: Vec<f64>,
 }
 
 /// For each stop, whether it has segments and all of them at a fallback

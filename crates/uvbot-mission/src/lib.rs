@@ -151,6 +151,9 @@ pub struct Plan {
     pub upper_bound_s: Vec<f64>,
     /// Dose target of each point (row), J/m².
     pub target_j_per_m2: Vec<f64>,
+    /// The targets the LP was solved with, J/m²: `target_j_per_m2`, but 0
+    /// on the rows it did not take on (they are among the unreachable rows).
+    pub lp_target_j_per_m2: Vec<f64>,
     /// Shortfall price of each row, s per J/m² (empty: hard targets).
     pub shortfall_price: Vec<f64>,
     /// Objective weight of each column (empty: all 1).
@@ -426,6 +429,7 @@ pub fn plan_assembled(
         layout,
         arm,
         shortfall_price,
+        lp_target_j_per_m2,
     } = dwell::solve_dwell(
         scene,
         settings,
@@ -465,6 +469,7 @@ pub fn plan_assembled(
         lower_bound_s,
         upper_bound_s,
         target_j_per_m2,
+        lp_target_j_per_m2,
         shortfall_price,
         cost,
         couplings,
@@ -482,7 +487,7 @@ impl Plan {
     pub fn dwell_problem(&self) -> DwellProblem<'_> {
         DwellProblem {
             matrix: &self.matrix,
-            target_j_per_m2: &self.target_j_per_m2,
+            target_j_per_m2: &self.lp_target_j_per_m2,
             lower_bound_s: &self.lower_bound_s,
             upper_bound_s: &self.upper_bound_s,
             cost: &self.cost,

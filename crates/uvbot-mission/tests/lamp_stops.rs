@@ -168,3 +168,36 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
         "{extra} other points taken on"
     );
 }
+
+#[test]
+fn the_plans_lp_solved_again_gives_its_optimum() {
+    // Armbot-H on the clinic: rows not taken on, priced hotspot rows and
+    // dropped stops; Plan::dwell_problem is the LP the plan solved, so a
+    // fresh solve of it finds the same optimum (export-lp writes it)
+    let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+    scene.points_per_m2 = 100.0;
+    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let s = PlanSettings {
+        arm_objects: ArmObjects::Offered,
+        ..Default::default()
+    };
+    let plan = plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap();
+    let priced = plan
+        .shortfall_price
+        .iter()
+        .filter(|p| p.is_finite())
+        .count();
+    let not_taken = (0..plan.target_j_per_m2.len())
+        .filter(|&i| plan.target_j_per_m2[i] > 0.0 && plan.lp_target_j_per_m2[i] == 0.0)
+        .count();
+    assert!(
+        priced > 0 && not_taken > 0,
+        "{priced} priced, {not_taken} not taken"
+    );
+    let again = uvbot_optimize::solve(&plan.dwell_problem(), &s.lp).unwrap();
+    let (a, b) = (plan.solution.total_s, again.total_s);
+    assert!(
+        (a - b).abs() <= 1e-5 * a,
+        "{a} s planned, {b} s solved again"
+    );
+}
