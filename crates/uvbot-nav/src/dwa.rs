@@ -157,134 +157,181 @@ pub fn drive(
     // wall): turn, drive straight, turn, if every step of that is clear
     if start.distance(&goal) <= DIRECT_M {
         if let Some(direct) = park_directly(start, goal, s, &collides) {
-            leg.final_error_m = direct.last().map_or(0.0, |p| p.distance(&goal));
-            leg.final_error_rad = direct
-                .last()
-                .map_or(0.0, |p| wrap_angle(goal.yaw_rad - p.yaw_rad).abs());
-            leg.time_s = (direct.len() - 1) as f64 / s.control_rate_hz;
-            leg.driven_m = direct.windows(2).map(|w| w[0].distance(&w[1])).sum();
-            leg.path_length_m = start.distance(&goal);
-            leg.path_m = vec![[start.x_m, start.y_m], [goal.x_m, goal.y_m]];
-            leg.parking_from = Some(0);
-            leg.trajectory = direct;
-            return leg;
+            return direct_leg(leg, direct, start, goal, s);
         }
     }
     let Some(route) = route(grid, footprint, start, goal, &collides, &turnable) else {
         leg.status = LegStatus::NoPath;
         return leg;
     };
-    let Route {
-        waypoints,
-        exit,
-        first,
-        pts,
-        arc,
-        total,
-    } = route;
-    leg.path_length_m = first.distance(&goal) + total;
-    leg.path_m = pts.clone();
+    leg.path_length_m = route.first.distance(&goal) + route.total;
+    leg.path_m = route.pts.clone();
+    follow(leg, &route, (start, goal), s, (&collides, &turnable))
+}
 
+/// The leg of a direct move (turn, straight, turn), all of it parking.
+fn direct_leg(mut leg: Leg, direct: Vec<Pose2>, start: Pose2, goal: Pose2, s: &DwaSettings) -> Leg {
+    leg.final_error_m = direct.last().map_or(0.0, |p| p.distance(&goal));
+    leg.final_error_rad = direct
+        .last()
+        .map_or(0.0, |p| wrap_angle(goal.yaw_rad - p.yaw_rad).abs());
+    leg.time_s = (direct.len() - 1) as f64 / s.control_rate_hz;
+    leg.driven_m = direct.windows(2).map(|w| w[0].distance(&w[1])).sum();
+    leg.path_length_m = start.distance(&goal);
+    leg.path_m = vec![[start.x_m, start.y_m], [goal.x_m, goal.y_m]];
+    leg.parking_from = Some(0);
+    leg.trajectory = direct;
+    leg
+}
+
+/// Where the controller is along a leg: the true pose and twist, the
+/// time, and the phase (leaving a tight start, following the path, or
+/// parking through the waypoints).
+struct Drive {
+    pose: Pose2,
+    v: f64,
+    w: f64,
+    t: f64,
+    leaving: Option<Pose2>,
+    parking: bool,
+    wp: usize,
+    progress_idx: usize,
+}
+
+/// Drives `route` from `start` to `goal` at the control rate until the goal
+/// is held, the robot is stuck, or the next step would collide.
+fn follow(
+    mut leg: Leg,
+    route: &Route,
+    (start, goal): (Pose2, Pose2),
+    s: &DwaSettings,
+    (collides, turnable): (&dyn Fn(&Pose2) -> bool, &dyn Fn(&Pose2) -> bool),
+) -> Leg {
     let dt = 1.0 / s.control_rate_hz;
     // straight stretches (out of the start, into the goal) may be driven
     // backwards at the reverse limit
-    let straight = first.distance(&goal) + exit.map_or(0.0, |e| e.distance(&start));
+    let straight = route.first.distance(&goal) + route.exit.map_or(0.0, |e| e.distance(&start));
     let time_limit =
-        60.0 + 6.0 * total / s.max_speed_m_per_s + 3.0 * straight / s.max_reverse_m_per_s;
-    let (mut pose, mut v, mut w) = (start, 0.0f64, 0.0f64);
-    let mut t = 0.0;
+        60.0 + 6.0 * route.total / s.max_speed_m_per_s + 3.0 * straight / s.max_reverse_m_per_s;
+    let mut d = Drive {
+        pose: start,
+        v: 0.0,
+        w: 0.0,
+        t: 0.0,
+        leaving: route.exit,
+        parking: false,
+        wp: 0,
+        progress_idx: 0,
+    };
     // a path that leaves behind the robot, from a start where it can turn:
     // turn on the spot to face it first (the controller would back along
     // it, into places where it cannot turn round)
-    if exit.is_none() {
-        if let Some(turned) = face_the_path(start, &pts, s, &collides, &turnable) {
-            t = (turned.len() - 1) as f64 * dt;
-            pose = turned[turned.len() - 1];
+    if route.exit.is_none() {
+        if let Some(turned) = face_the_path(start, &route.pts, s, collides, turnable) {
+            d.t = (turned.len() - 1) as f64 * dt;
+            d.pose = turned[turned.len() - 1];
             leg.trajectory = turned;
         }
     }
-    let mut progress_idx = 0usize;
-    let mut watchdog = Watchdog::new(t);
-    let mut parking = false;
-    let mut leaving = exit;
-    let mut wp = 0usize;
+    let mut watchdog = Watchdog::new(d.t);
     loop {
-        let d_goal = pose.distance(&goal);
-        let yaw_err = wrap_angle(goal.yaw_rad - pose.yaw_rad);
-        if d_goal <= s.goal_tolerance_m
+        let yaw_err = wrap_angle(goal.yaw_rad - d.pose.yaw_rad);
+        if d.pose.distance(&goal) <= s.goal_tolerance_m
             && yaw_err.abs() <= s.goal_tolerance_rad
-            && v.abs() < 1e-9
-            && w.abs() < 1e-9
+            && d.v.abs() < 1e-9
+            && d.w.abs() < 1e-9
         {
             break;
         }
-        if t > time_limit || t - watchdog.last_progress_t > s.stuck_after_s {
+        if d.t > time_limit || d.t - watchdog.last_progress_t > s.stuck_after_s {
             leg.status = LegStatus::Stuck;
             break;
         }
-        if leaving.is_some_and(|e| pose.distance(&e) <= s.goal_tolerance_m) {
-            leaving = None;
+        if d.leaving
+            .is_some_and(|e| d.pose.distance(&e) <= s.goal_tolerance_m)
+        {
+            d.leaving = None;
         }
-        parking |= leaving.is_none() && pose.distance(&first) < PARK_RADIUS_M;
-        if parking && leg.parking_from.is_none() {
+        d.parking |= d.leaving.is_none() && d.pose.distance(&route.first) < PARK_RADIUS_M;
+        if d.parking && leg.parking_from.is_none() {
             leg.parking_from = Some(leg.trajectory.len() - 1);
         }
-        let (cv, cw) = if let Some(e) = leaving {
-            // out of a tight start: straight along its heading line
-            park(&pose, &e, s.goal_tolerance_m, v, w, dt, s)
-        } else if parking {
-            // the last centimetres: turn to the waypoint, drive straight
-            // onto it, then turn on the spot to its heading
-            wp = next_waypoint(&pose, &waypoints, wp, s);
-            parking_command(&pose, &waypoints, wp, v, w, dt, s, &collides)
-        } else {
-            progress_idx = progress_along(&pts, progress_idx, &pose);
-            let target_arc = (arc[progress_idx] + s.lookahead_m).min(total);
-            let carrot_idx = arc.partition_point(|&a| a < target_arc).min(pts.len() - 1);
-            match window_command(&pose, v, w, pts[carrot_idx], dt, s, &collides) {
-                Some(c) => c,
-                // every sample meets an obstacle within the horizon
-                None => brake(v, w, dt, s),
-            }
-        };
+        let (cv, cw) = d.command(route, dt, s, collides);
         // the one place the true state moves: checked on the real footprint
-        let next = step(pose, cv, cw, dt);
+        let next = step(d.pose, cv, cw, dt);
         if collides(&next) {
             leg.status = LegStatus::Stuck;
             break;
         }
-        leg.driven_m += pose.distance(&next);
-        pose = next;
-        v = cv;
-        w = cw;
-        t += dt;
-        leg.trajectory.push(pose);
-        // progress toward the current phase's target: the exit, the path's
-        // end (by index along it), or the parking waypoint (position or heading)
-        let (key, d, yaw) = match (leaving, parking) {
-            (Some(e), _) => (0, pose.distance(&e), 0.0),
-            (None, false) => (
-                1,
-                -(progress_idx as f64) * 0.01 + pose.distance(&first) * 1e-3,
-                0.0,
-            ),
-            (None, true) => (
-                2 + wp,
-                pose.distance(&waypoints[wp]),
-                wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs(),
-            ),
-        };
-        watchdog.update(key, d, yaw, t);
+        leg.driven_m += d.pose.distance(&next);
+        (d.pose, d.v, d.w) = (next, cv, cw);
+        d.t += dt;
+        leg.trajectory.push(d.pose);
+        let (key, dist, yaw) = d.progress(route);
+        watchdog.update(key, dist, yaw, d.t);
     }
-    leg.time_s = t;
-    leg.final_error_m = pose.distance(&goal);
-    leg.final_error_rad = wrap_angle(goal.yaw_rad - pose.yaw_rad).abs();
+    leg.time_s = d.t;
+    leg.final_error_m = d.pose.distance(&goal);
+    leg.final_error_rad = wrap_angle(goal.yaw_rad - d.pose.yaw_rad).abs();
     if leg.status == LegStatus::Reached
         && (leg.final_error_m > s.goal_tolerance_m || leg.final_error_rad > s.goal_tolerance_rad)
     {
         leg.status = LegStatus::Stuck;
     }
     leg
+}
+
+impl Drive {
+    /// The twist for the next step, by phase.
+    fn command(
+        &mut self,
+        route: &Route,
+        dt: f64,
+        s: &DwaSettings,
+        collides: &dyn Fn(&Pose2) -> bool,
+    ) -> (f64, f64) {
+        let (pose, v, w) = (&self.pose, self.v, self.w);
+        if let Some(e) = self.leaving {
+            // out of a tight start: straight along its heading line
+            park(pose, &e, s.goal_tolerance_m, v, w, dt, s)
+        } else if self.parking {
+            // the last centimetres: turn to the waypoint, drive straight
+            // onto it, then turn on the spot to its heading
+            self.wp = next_waypoint(pose, &route.waypoints, self.wp, s);
+            parking_command(pose, &route.waypoints, self.wp, v, w, dt, s, collides)
+        } else {
+            let pts = &route.pts;
+            self.progress_idx = progress_along(pts, self.progress_idx, pose);
+            let target_arc = (route.arc[self.progress_idx] + s.lookahead_m).min(route.total);
+            let carrot_idx = route
+                .arc
+                .partition_point(|&a| a < target_arc)
+                .min(pts.len() - 1);
+            // none: every sample meets an obstacle within the horizon
+            window_command(pose, v, w, pts[carrot_idx], dt, s, collides)
+                .unwrap_or_else(|| brake(v, w, dt, s))
+        }
+    }
+
+    /// Progress toward the current phase's target, for the watchdog: the
+    /// exit, the path's end (by index along it), or the parking waypoint
+    /// (position or heading), as (phase key, distance, heading error).
+    fn progress(&self, route: &Route) -> (usize, f64, f64) {
+        let pose = &self.pose;
+        match (self.leaving, self.parking) {
+            (Some(e), _) => (0, pose.distance(&e), 0.0),
+            (None, false) => (
+                1,
+                -(self.progress_idx as f64) * 0.01 + pose.distance(&route.first) * 1e-3,
+                0.0,
+            ),
+            (None, true) => (
+                2 + self.wp,
+                pose.distance(&route.waypoints[self.wp]),
+                wrap_angle(route.waypoints[self.wp].yaw_rad - pose.yaw_rad).abs(),
+            ),
+        }
+    }
 }
 
 /// Where a leg goes: its parking waypoints (a pre-goal on a tight goal's
