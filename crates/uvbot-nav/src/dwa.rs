@@ -184,6 +184,9 @@ fn direct_leg(mut leg: Leg, direct: Vec<Pose2>, start: Pose2, goal: Pose2, s: &D
     leg
 }
 
+/// A test of a pose (whether the footprint there collides, or can turn).
+type PoseTest<'a> = &'a dyn Fn(&Pose2) -> bool;
+
 /// Where the controller is along a leg: the true pose and twist, the
 /// time, and the phase (leaving a tight start, following the path, or
 /// parking through the waypoints).
@@ -205,7 +208,7 @@ fn follow(
     route: &Route,
     (start, goal): (Pose2, Pose2),
     s: &DwaSettings,
-    (collides, turnable): (&dyn Fn(&Pose2) -> bool, &dyn Fn(&Pose2) -> bool),
+    (collides, turnable): (PoseTest, PoseTest),
 ) -> Leg {
     let dt = 1.0 / s.control_rate_hz;
     // straight stretches (out of the start, into the goal) may be driven
