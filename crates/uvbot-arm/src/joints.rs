@@ -227,69 +227,96 @@ impl Arm {
             .into_iter()
             .chain(std::iter::once_with(fresh).flatten());
         let mut collided = false;
-        'start: for q0 in starts {
+        for q0 in starts {
             if !clear(&q0) {
                 collided = true;
                 continue;
             }
-            // the arm gets there from where it is: straight in joint space,
-            // else by way of the upright home pose
-            let approach = match previous {
-                None => Vec::new(),
-                Some(p) if self.moves_clear(p, &q0, clear) => Vec::new(),
-                Some(p)
-                    if self.moves_clear(p, &HOME, clear) && self.moves_clear(&HOME, &q0, clear) =>
-                {
-                    vec![HOME]
-                }
-                Some(_) => {
-                    collided = true;
-                    continue;
-                }
+            let Some(approach) = self.approach(previous, &q0, clear) else {
+                collided = true;
+                continue;
             };
-            let mut q = vec![q0];
-            for pose in &poses[1..] {
-                let last = q[q.len() - 1];
-                let Some(next) = self
-                    .solve(base_from_world, pose, Some(&last), false)
-                    .first()
-                    .copied()
-                else {
-                    continue 'start;
-                };
-                if (0..6).any(|k| (next[k] - last[k]).abs() > MAX_JOINT_STEP_RAD) {
-                    continue 'start;
+            match self.carry(base_from_world, &poses[1..], q0, clear) {
+                Ok(q) => {
+                    let min_dwell_s = self.min_dwell_s(&q, steps);
+                    return Ok(JointMotion {
+                        approach,
+                        q,
+                        min_dwell_s,
+                    });
                 }
-                if !self.moves_clear(&last, &next, clear) {
-                    collided = true;
-                    continue 'start;
-                }
-                q.push(next);
+                Err(hit) => collided |= hit,
             }
-            // the head moves at a constant speed along the segment and the
-            // joints move linearly between checkpoints, so the fastest
-            // joint step sets the pace
-            let min_dwell_s = q
-                .windows(2)
-                .flat_map(|w| {
-                    (0..6)
-                        .map(move |k| (w[1][k] - w[0][k]).abs())
-                        .zip(&self.chain.joints)
-                        .map(|(d, j)| d / j.max_speed_rad_per_s)
-                })
-                .fold(0.0, f64::max)
-                * steps as f64;
-            return Ok(JointMotion {
-                approach,
-                q,
-                min_dwell_s,
-            });
         }
         Err(if collided {
             FollowFailure::ArmCollision
         } else {
             FollowFailure::NoBranch
         })
+    }
+
+    /// How the arm gets to `q0` from where it is: straight in joint space
+    /// (no configurations between), else by way of the upright home pose;
+    /// `None` if neither is clear.
+    fn approach(
+        &self,
+        previous: Option<&[f64; 6]>,
+        q0: &[f64; 6],
+        clear: &dyn Fn(&[f64; 6]) -> bool,
+    ) -> Option<Vec<[f64; 6]>> {
+        match previous {
+            None => Some(Vec::new()),
+            Some(p) if self.moves_clear(p, q0, clear) => Some(Vec::new()),
+            Some(p) if self.moves_clear(p, &HOME, clear) && self.moves_clear(&HOME, q0, clear) => {
+                Some(vec![HOME])
+            }
+            Some(_) => None,
+        }
+    }
+
+    /// The joints at `q0` and at each of `poses` on one branch, each step
+    /// small and clear; `Err(true)` where a step's links would collide,
+    /// `Err(false)` where the branch ends.
+    fn carry(
+        &self,
+        base_from_world: &Isometry3,
+        poses: &[Isometry3],
+        q0: [f64; 6],
+        clear: &dyn Fn(&[f64; 6]) -> bool,
+    ) -> Result<Vec<[f64; 6]>, bool> {
+        let mut q = vec![q0];
+        for pose in poses {
+            let last = q[q.len() - 1];
+            let next = self
+                .solve(base_from_world, pose, Some(&last), false)
+                .first()
+                .copied()
+                .ok_or(false)?;
+            if (0..6).any(|k| (next[k] - last[k]).abs() > MAX_JOINT_STEP_RAD) {
+                return Err(false);
+            }
+            if !self.moves_clear(&last, &next, clear) {
+                return Err(true);
+            }
+            q.push(next);
+        }
+        Ok(q)
+    }
+
+    /// The shortest time the head can take along `steps` equal steps of
+    /// the checkpoints `q` with no joint over its speed limit: the head
+    /// moves at a constant speed and the joints linearly between
+    /// checkpoints, so the fastest joint step sets the pace.
+    fn min_dwell_s(&self, q: &[[f64; 6]], steps: usize) -> f64 {
+        q.windows(2)
+            .flat_map(|w| {
+                (0..6)
+                    .map(move |k| (w[1][k] - w[0][k]).abs())
+                    .zip(&self.chain.joints)
+                    .map(|(d, j)| d / j.max_speed_rad_per_s)
+            })
+            .fold(0.0, f64::max)
+            * steps as f64
     }
 
     /// Whether the arm's links and head body at `q` keep clear of each
