@@ -41,7 +41,7 @@ pub enum Spots {
 /// The spot columns (segments standing still, `patch` `u32::MAX`) the LP
 /// gives less than the shortest dwell: they are dropped before the last
 /// solve, which holds the rest at least that long.
-pub(crate) fn idle_spots(arm: &ArmPlan, layout: &Layout, dwell_s: &[f64]) -> Vec<bool> {
+fn idle_spots(arm: &ArmPlan, layout: &Layout, dwell_s: &[f64]) -> Vec<bool> {
     let mut idle = vec![false; arm.segments.len()];
     for (c, col) in layout.columns.iter().enumerate() {
         if let Column::Segment(j) = *col {
@@ -347,11 +347,10 @@ fn insert(
         }
     }
     let standards = &s.scene.standards;
-    let mut emitters = Vec::with_capacity(spot_index.len());
+    let first_new = layout.columns.len();
     for &j in &spot_index {
         let seg = &arm.segments[j];
         let column = layout.columns.len();
-        emitters.push(Emitter::standing(head.to_vec(), seg.start));
         layout.columns.push(Column::Segment(j));
         layout
             .emitters
@@ -379,7 +378,7 @@ fn insert(
     *matrix = matrix.with_columns(
         &s.points.positions(),
         &s.points.normals(),
-        &emitters,
+        &layout.emitters[first_new..],
         s.scene,
         s.dose,
     )?;
