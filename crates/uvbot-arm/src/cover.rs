@@ -8,7 +8,9 @@ use uvbot_core::{Isometry3, Point3};
 use uvbot_scene::Scene;
 
 use crate::sweep::{self, Slot};
-use crate::{stops, Arm, ArmPlan, BasePose, FollowFailure, Segment, Stop, Unswept, UnsweptReason};
+use uvbot_core::Pose2;
+
+use crate::{stops, Arm, ArmPlan, FollowFailure, Segment, Stop, Unswept, UnsweptReason};
 
 /// The fewest segments a new stop must carry at the fallback aims: a stop
 /// for one or two segments a few centimetres long is rarely worth its drive.
@@ -37,7 +39,7 @@ const AIMS_PER_TRY: usize = 3;
 
 /// One object's stops (chosen greedily from `candidates` by the segments
 /// they carry) and segments, and what is left unswept, by why.
-pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi: usize) -> ArmPlan {
+pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[Pose2], oi: usize) -> ArmPlan {
     let aims = if arm.fallback_aims {
         sweep::aims(scene.robot.standoff_m)
     } else {
@@ -61,7 +63,7 @@ pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi:
     // already chosen (no drive) before new ones
     c.greedy(candidates, false, 0..1, 1);
     c.failed.fill(0);
-    let chosen: Vec<BasePose> = c.plan.stops.iter().map(|s| s.pose).collect();
+    let chosen: Vec<Pose2> = c.plan.stops.iter().map(|s| s.pose).collect();
     c.greedy(&chosen, true, 1..all.end, 1);
     c.greedy(candidates, false, 1..all.end, MIN_FALLBACK_STOP_SEGMENTS);
     // each stop's segments together, in the order they were carried
@@ -74,7 +76,7 @@ pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[BasePose], oi:
 impl Cover<'_> {
     /// For each pose, the slots not yet covered it reaches (both ends by the
     /// reachability map) with a mask of the aims in `aims` by which it does.
-    fn reach(&self, poses: &[BasePose], aims: &std::ops::Range<usize>) -> Vec<Vec<(u32, u32)>> {
+    fn reach(&self, poses: &[Pose2], aims: &std::ops::Range<usize>) -> Vec<Vec<(u32, u32)>> {
         let robot = &self.scene.robot;
         let reach = self.arm.horizontal_reach_m();
         poses
@@ -111,7 +113,7 @@ impl Cover<'_> {
     /// [`FALLBACK_TRIES`] stops failed it.
     fn greedy(
         &mut self,
-        poses: &[BasePose],
+        poses: &[Pose2],
         existing: bool,
         aims: std::ops::Range<usize>,
         min_segments: usize,
@@ -149,7 +151,7 @@ impl Cover<'_> {
     /// segments for stop `existing`.
     fn carry(
         &mut self,
-        pose: BasePose,
+        pose: Pose2,
         existing: Option<usize>,
         list: &[(u32, u32)],
         fallback: bool,

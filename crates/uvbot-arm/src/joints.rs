@@ -11,7 +11,7 @@ use uvbot_core::{Isometry3, Vector3};
 use uvbot_kinematics::{Chain, Facing, ReachMap, ReachSettings};
 use uvbot_scene::Robot;
 
-use crate::BasePose;
+use uvbot_core::Pose2;
 
 /// [`Arm::is_clear`] calls and the time spent in them (over all threads),
 /// since the process started: the collision check's share of a plan.
@@ -133,8 +133,8 @@ impl Arm {
     }
 
     /// The arm's base frame in the world, with the chassis at `pose`.
-    pub fn world_from_base(&self, pose: &BasePose) -> Isometry3 {
-        pose.world_from_chassis() * self.chain.chassis_from_base
+    pub fn world_from_base(&self, pose: &Pose2) -> Isometry3 {
+        pose.to_isometry() * self.chain.chassis_from_base
     }
 
     /// A head pose (world) as a facing target in the base frame.
@@ -328,7 +328,7 @@ impl Arm {
         &self,
         scene: &uvbot_scene::Scene,
         world_from_base: &Isometry3,
-        pose: &BasePose,
+        pose: &Pose2,
         q: &[f64; 6],
     ) -> bool {
         let started = std::time::Instant::now();
@@ -342,7 +342,7 @@ impl Arm {
         &self,
         scene: &uvbot_scene::Scene,
         world_from_base: &Isometry3,
-        pose: &BasePose,
+        pose: &Pose2,
         q: &[f64; 6],
     ) -> bool {
         let Ok(caps) = self.chain.link_capsules(q) else {
@@ -352,7 +352,7 @@ impl Arm {
             return false;
         }
         let robot = &scene.robot;
-        let chassis_from_world = pose.world_from_chassis().inverse();
+        let chassis_from_world = pose.to_isometry().inverse();
         caps.iter().enumerate().all(|(k, c)| {
             let (a, b) = (world_from_base * c.a, world_from_base * c.b);
             scene.capsule_is_clear(&a, &b, c.radius_m + robot.clearance_m.min(0.02))

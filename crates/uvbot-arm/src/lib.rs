@@ -20,11 +20,10 @@ pub mod sweep;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use uvbot_core::Isometry3;
+use uvbot_core::{Isometry3, Pose2};
 use uvbot_scene::Scene;
 
 pub use joints::{Arm, ArmError, FollowFailure, JointMotion};
-pub use stops::BasePose;
 
 /// Spacing of candidate base positions, m.
 pub const STOP_GRID_M: f64 = 0.1;
@@ -45,7 +44,7 @@ pub struct Stop {
     /// lamps work.
     pub object: Option<usize>,
     /// Chassis pose.
-    pub pose: BasePose,
+    pub pose: Pose2,
 }
 
 /// One segment of the head's path: a straight move between two waypoints of a row.
@@ -169,8 +168,8 @@ pub fn lattice_stops(
     scene: &Scene,
     grid_m: f64,
     headings: usize,
-    admissible: &dyn Fn(&BasePose) -> bool,
-) -> Vec<BasePose> {
+    admissible: &dyn Fn(&Pose2) -> bool,
+) -> Vec<Pose2> {
     let robot = &scene.robot;
     let footprints: Vec<_> = scene
         .objects
@@ -192,7 +191,7 @@ pub fn lattice_stops(
             for h in 0..headings {
                 let yaw_rad = std::f64::consts::TAU * h as f64 / headings as f64;
                 let (across_x, across_y) = (-yaw_rad.sin(), yaw_rad.cos());
-                let at = |d: &f64| BasePose {
+                let at = |d: &f64| Pose2 {
                     x_m: lo[0] + i as f64 * grid_m + d * across_x,
                     y_m: lo[1] + j as f64 * grid_m + d * across_y,
                     yaw_rad,
@@ -220,7 +219,7 @@ pub fn plan_sweeps_where(
     scene: &Scene,
     arm: &Arm,
     objects: &[usize],
-    admissible: &dyn Fn(&BasePose) -> bool,
+    admissible: &dyn Fn(&Pose2) -> bool,
 ) -> ArmPlan {
     let candidates = lattice_stops(scene, STOP_GRID_M, STOP_HEADINGS, admissible);
     // each object's stops and segments are planned on their own: in

@@ -1,39 +1,17 @@
 //! Base stops: chassis poses in free space, and the geometry the stop
 //! choice needs (footprints, overlap, the head kept off the chassis).
 
-use serde::Serialize;
-use uvbot_core::{Isometry3, Point3, Vector3};
+use uvbot_core::{Point3, Pose2};
 use uvbot_scene::{point_in_polygon, Object, Robot, Scene, Shape};
 
-/// A chassis pose on the floor.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct BasePose {
-    /// Position of the chassis centre, m.
-    pub x_m: f64,
-    /// Position of the chassis centre, m.
-    pub y_m: f64,
-    /// Heading (chassis +x), rad.
-    pub yaw_rad: f64,
-}
-
-impl BasePose {
-    /// The chassis frame in the world (z = 0 at the floor).
-    pub fn world_from_chassis(&self) -> Isometry3 {
-        Isometry3::new(
-            Vector3::new(self.x_m, self.y_m, 0.0),
-            Vector3::z() * self.yaw_rad,
-        )
-    }
-
-    /// Corners of the chassis footprint.
-    pub fn footprint(&self, robot: &Robot) -> [[f64; 2]; 4] {
-        let (hl, hw) = (0.5 * robot.chassis_size_m.x, 0.5 * robot.chassis_size_m.y);
-        let t = self.world_from_chassis();
-        [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)].map(|(x, y)| {
-            let p = t * Point3::new(x, y, 0.0);
-            [p.x, p.y]
-        })
-    }
+/// Corners of the chassis footprint at `pose`.
+pub fn chassis_corners(pose: &Pose2, robot: &Robot) -> [[f64; 2]; 4] {
+    let (hl, hw) = (0.5 * robot.chassis_size_m.x, 0.5 * robot.chassis_size_m.y);
+    let t = pose.to_isometry();
+    [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)].map(|(x, y)| {
+        let p = t * Point3::new(x, y, 0.0);
+        [p.x, p.y]
+    })
 }
 
 /// The footprint of an object on the floor as convex pieces (one for a box,
@@ -151,10 +129,10 @@ pub fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]], margin_m: f64) -> bool {
 pub fn chassis_is_free(
     scene: &Scene,
     footprints: &[Vec<[f64; 2]>],
-    pose: &BasePose,
+    pose: &Pose2,
     margin_m: f64,
 ) -> bool {
-    let fp = pose.footprint(&scene.robot);
+    let fp = chassis_corners(pose, &scene.robot);
     // corners (and the corners pushed out by the margin) inside the floor,
     // no floor corner inside the chassis
     let inside = fp.iter().all(|c| {
@@ -190,8 +168,8 @@ pub fn chassis_is_free(
 
 /// Whether the head at `head` is outside the chassis at `pose` (inflated
 /// by the clearance).
-pub fn head_clear_of_chassis(robot: &Robot, pose: &BasePose, head: &Point3) -> bool {
-    let local = pose.world_from_chassis().inverse_transform_point(head);
+pub fn head_clear_of_chassis(robot: &Robot, pose: &Pose2, head: &Point3) -> bool {
+    let local = pose.to_isometry().inverse_transform_point(head);
     let c = robot.clearance_m;
     !(local.x.abs() < 0.5 * robot.chassis_size_m.x + c
         && local.y.abs() < 0.5 * robot.chassis_size_m.y + c

@@ -6,8 +6,8 @@ mod perception;
 
 use anyhow::Result;
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
-use uvbot_mission::{PlanSettings, Progress};
 use uvbot_optimize::{LpSettings, Strategy};
+use uvbot_plan::{PlanSettings, Progress};
 
 /// A table 4 m × 2 m × 5 cm in a 8 m × 6 m room: one object of 16.6 m², sampled at `density`
 /// (600 per m² ≈ 10⁴ points, 6000 ≈ 10⁵).
@@ -54,7 +54,7 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
         let _ = std::fs::remove_dir_all(&dir);
         let (checks0, check_s0) = uvbot_arm::joints::collision_checks();
         let t = Instant::now();
-        let plan = uvbot_mission::plan(&scene, &PlanSettings::default(), progress)?;
+        let plan = uvbot_plan::plan(&scene, &PlanSettings::default(), progress)?;
         let total = t.elapsed().as_secs_f64();
         let (checks1, check_s1) = uvbot_arm::joints::collision_checks();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
@@ -131,7 +131,7 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
             let _ = std::fs::remove_dir_all(&dir);
             scene.points_per_m2 = density;
             let t = Instant::now();
-            let plan = uvbot_mission::plan(&scene, &PlanSettings::default(), progress)?;
+            let plan = uvbot_plan::plan(&scene, &PlanSettings::default(), progress)?;
             let tm = &plan.timings;
             println!(
                 "mesh {room}, {:>2} objects, {triangles:>6} triangles, {density:>5.0} points/m² = {:>6} points, {:>4} segments: \
@@ -152,14 +152,15 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
 /// The simulated LiDAR on the patient ward: noisy 1 081-beam scans from
 /// free poses for about a second, on one thread.
 fn sensing() -> Result<()> {
+    use uvbot_core::Pose2;
     use uvbot_sense::{Lidar, LidarSpec};
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let mut lidar = Lidar::new(&ward, LidarSpec::default(), 1);
     let poses = [
-        [1.2, 1.5, 0.3],
-        [2.5, 2.2, 1.9],
-        [1.0, 3.0, -2.4],
-        [2.8, 0.9, 3.0],
+        Pose2::new(1.2, 1.5, 0.3),
+        Pose2::new(2.5, 2.2, 1.9),
+        Pose2::new(1.0, 3.0, -2.4),
+        Pose2::new(2.8, 0.9, 3.0),
     ];
     let t = Instant::now();
     let mut scans = 0usize;
@@ -209,7 +210,7 @@ fn sensing() -> Result<()> {
         min_particles: 2000,
         ..AmclSettings::default()
     };
-    let start = [1.2, 1.5, 0.3];
+    let start = Pose2::new(1.2, 1.5, 0.3);
     let mut amcl = Amcl::at_pose(
         settings,
         &map,
@@ -225,7 +226,7 @@ fn sensing() -> Result<()> {
         // the odometry alternates 0.3 m forth and back: every call is an update
         let x = if k % 2 == 0 { 1.5 } else { 1.2 };
         amcl.update(
-            [x, 1.5, 0.3],
+            Pose2::new(x, 1.5, 0.3),
             scan.angle_min_rad,
             scan.angle_step_rad,
             &scan.ranges_m,
@@ -326,10 +327,10 @@ fn navigation(quick: bool) -> Result<()> {
     if !quick {
         let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
         let t = Instant::now();
-        let room = uvbot_mission::mission::Room::new(&ward)?;
-        let settings = uvbot_mission::mission::MissionSettings::default();
-        for robot in uvbot_mission::mission::RobotKind::ALL {
-            uvbot_mission::mission::run(&ward, &room, robot, &settings, &())?;
+        let room = uvbot_mission::Room::new(&ward)?;
+        let settings = uvbot_mission::MissionSettings::default();
+        for robot in uvbot_mission::RobotKind::ALL {
+            uvbot_mission::run(&ward, &room, robot, &settings, &())?;
         }
         println!(
             "compare, patient ward (three robots, 400 pts/m²): {:.1} s",
@@ -492,7 +493,7 @@ pub fn run(quick: bool, only: &[Section], progress: &dyn Progress) -> Result<()>
 fn dose_matrix(progress: &dyn Progress) -> Result<()> {
     // 1. dose-matrix assembly on the patient ward, with and without shadows
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
-    let plan = uvbot_mission::plan(&ward, &PlanSettings::default(), progress)?;
+    let plan = uvbot_plan::plan(&ward, &PlanSettings::default(), progress)?;
     let points = plan.points.positions();
     let normals = plan.points.normals();
     for occlusion in [false, true] {
@@ -537,7 +538,7 @@ fn lp(quick: bool, progress: &dyn Progress) -> Result<()> {
             },
             ..PlanSettings::default()
         };
-        let plan = uvbot_mission::plan(&scene, &settings, progress)?;
+        let plan = uvbot_plan::plan(&scene, &settings, progress)?;
         let problem = plan.dwell_problem();
         let mut results = Vec::new();
         for strategy in [Strategy::ConstraintGeneration, Strategy::Direct] {

@@ -5,9 +5,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use uvbot_core::format_duration;
-use uvbot_mission::mission::{self, Mission, MissionSettings, RobotKind, Room};
-use uvbot_mission::Progress;
+use uvbot_mission::{self as mission, Mission, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
+use uvbot_plan::Progress;
 
 /// Runs the three robots and prints the table.
 pub fn run(
@@ -151,7 +151,7 @@ pub fn run(
         if let Some(c) = &m.dose_cloud {
             let name = m.robot.name().to_lowercase();
             let path = out.join(format!("points-{name}.ply"));
-            uvbot_mission::output::write_points_ply(
+            uvbot_plan::output::write_points_ply(
                 &c.points,
                 &c.dose_j_per_m2,
                 &c.unreachable,

@@ -69,8 +69,8 @@ pub fn run(a: &LocalizeArgs) -> Result<()> {
     let csv = a.output.join("trajectory.csv");
     let mut text = String::from("t,x_ref,y_ref,theta_ref,x_est,y_est,theta_est\n");
     for row in &r.rows {
-        let [x, y, th] = row.reference;
-        let [u, v, ph] = row.estimate;
+        let [x, y, th] = row.reference.to_array();
+        let [u, v, ph] = row.estimate.to_array();
         let _ = writeln!(
             text,
             "{:.3},{x:.4},{y:.4},{th:.5},{u:.4},{v:.4},{ph:.5}",

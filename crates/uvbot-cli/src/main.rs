@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use progress::{init_logging, quiet_on_broken_pipe, Bars};
-use uvbot_mission::{output, PlanSettings};
+use uvbot_plan::{output, PlanSettings};
 
 /// Plans, verifies and reports hotspot-aware UV-C disinfection by an
 /// autonomous mobile manipulator (three 4 W tubes on a TM5-700 arm, two 15 W
@@ -223,7 +223,7 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
         }
     };
     if opts.hotspot_price.is_some() || opts.other_price.is_some() {
-        s.surface_price = Some(uvbot_mission::SurfacePrice {
+        s.surface_price = Some(uvbot_plan::SurfacePrice {
             hotspot_s_per_m2: price("--hotspot-price", opts.hotspot_price)?,
             other_s_per_m2: price("--other-price", opts.other_price)?,
         });
@@ -233,11 +233,11 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
         s.lp.strategy = uvbot_optimize::Strategy::Direct;
     }
     if opts.no_lamp_stops {
-        s.lamp_stops = uvbot_mission::LampStops::Off;
+        s.lamp_stops = uvbot_plan::LampStops::Off;
     }
     s.paper_aim_only = opts.paper_aim_only;
     if opts.spots {
-        s.spots = uvbot_mission::Spots::Offered;
+        s.spots = uvbot_plan::Spots::Offered;
     }
     Ok(s)
 }
@@ -247,11 +247,11 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
 fn make_plan(
     scene: &uvbot_scene::Scene,
     opts: &PlanOpts,
-) -> Result<(uvbot_mission::Plan, PlanSettings)> {
+) -> Result<(uvbot_plan::Plan, PlanSettings)> {
     let settings = settings(opts)?;
     let bars = Bars::new(opts.quiet);
-    let room = uvbot_mission::mission::Room::new(scene)?;
-    let plan = uvbot_mission::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
+    let room = uvbot_mission::Room::new(scene)?;
+    let plan = uvbot_plan::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
     Ok((plan, settings))
 }
 
@@ -294,16 +294,13 @@ fn run_compare(
 }
 
 /// A mission's settings from the plan and localization options.
-fn mission_settings(
-    opts: &PlanOpts,
-    loc: &LocOpts,
-) -> Result<uvbot_mission::mission::MissionSettings> {
+fn mission_settings(opts: &PlanOpts, loc: &LocOpts) -> Result<uvbot_mission::MissionSettings> {
     let localization = (!loc.no_localization).then(|| {
         let mut l = uvbot_localize::OnboardSettings::default();
         l.dead_reckoning.odometry_noise = loc.odometry_noise;
         l
     });
-    Ok(uvbot_mission::mission::MissionSettings {
+    Ok(uvbot_mission::MissionSettings {
         plan: settings(opts)?,
         localization,
         localization_seed: loc.localization_seed,

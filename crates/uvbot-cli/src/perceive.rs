@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use uvbot_mission::Progress as _;
 use uvbot_perception::perceive::{perceive, PerceiveSettings};
 use uvbot_perception::tum;
+use uvbot_plan::Progress as _;
 
 /// The command's options.
 #[derive(clap::Args)]

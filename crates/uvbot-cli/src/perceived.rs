@@ -5,11 +5,11 @@
 use std::path::Path;
 
 use anyhow::Result;
-use uvbot_core::{dose_mj_per_cm2, format_duration};
-use uvbot_mission::mission::{execute, Execution, MissionSettings, Room};
-use uvbot_mission::{card_doses, plan_where, Plan, PlanSettings, Progress};
+use uvbot_core::{dose_mj_per_cm2, format_duration, EstimatedPose, Pose2, TruePose};
+use uvbot_mission::{execute, Execution, MissionSettings, Room};
 use uvbot_perception::perceive::PerceiveSettings;
 use uvbot_perception::sim::{check, survey_places, survey_views, SurveySettings, View};
+use uvbot_plan::{card_doses, plan_where, Plan, PlanSettings, Progress};
 use uvbot_scene::Scene;
 
 /// A plan's light on the truth.
@@ -169,28 +169,28 @@ fn driven_survey(
     // cannot is moved to the nearest spot within 0.3 m where it can
     let lattice = survey_places(truth, ss);
     let nudges = spin_nudges();
-    let places: Vec<uvbot_nav::Pose2> = lattice
+    let places: Vec<uvbot_core::Pose2> = lattice
         .chunks(h)
         .filter_map(|c| {
-            let (x, y) = (c[0][0], c[0][1]);
+            let (x, y) = (c[0].x_m, c[0].y_m);
             nudges
                 .iter()
                 .map(|d| (x + d[0], y + d[1]))
                 .find(|&(x, y)| room.spin_spot(x, y))
-                .map(|(x, y)| uvbot_nav::Pose2::new(x, y, c[0][2]))
+                .map(|(x, y)| uvbot_core::Pose2::new(x, y, c[0].yaw_rad))
         })
         .collect();
     let no_spot = lattice.len() / h - places.len();
-    let tour = uvbot_mission::mission::drive_through(truth, room, &places, settings, progress);
+    let tour = uvbot_mission::drive_through(truth, room, &places, settings, progress);
     let step = std::f64::consts::TAU / h as f64;
     let mut views = Vec::new();
     for &k in &tour.order {
         if let Some(a) = tour.arrivals[k] {
             for j in 0..h {
-                let turn = |p: [f64; 3]| [p[0], p[1], p[2] + j as f64 * step];
+                let turn = |p: Pose2| Pose2::new(p.x_m, p.y_m, p.yaw_rad + j as f64 * step);
                 views.push(View {
-                    truth: turn(a.truth),
-                    believed: turn(a.estimate),
+                    truth: TruePose::new(turn(a.truth.pose())),
+                    believed: EstimatedPose::new(turn(a.estimate.pose())),
                 });
             }
         }
@@ -198,8 +198,9 @@ fn driven_survey(
     let reached = views.len() / h;
     let (mut pos, mut yaw) = (Vec::new(), Vec::new());
     for a in tour.arrivals.iter().flatten() {
-        pos.push((a.truth[0] - a.estimate[0]).hypot(a.truth[1] - a.estimate[1]));
-        let d = (a.truth[2] - a.estimate[2]).rem_euclid(std::f64::consts::TAU);
+        let (truth, estimate) = (a.truth.pose(), a.estimate.pose());
+        pos.push(truth.distance(&estimate));
+        let d = (truth.yaw_rad - estimate.yaw_rad).rem_euclid(std::f64::consts::TAU);
         yaw.push(d.min(std::f64::consts::TAU - d).to_degrees());
     }
     let mean_max = |v: &[f64]| {

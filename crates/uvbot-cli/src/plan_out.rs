@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use uvbot_core::{dose_mj_per_cm2, format_duration};
-use uvbot_mission::output;
 use uvbot_optimize::DwellStatus;
+use uvbot_plan::output;
 
 /// What the sampler left out or turned, per object, when anything.
 fn print_exposure(s: &output::Summary) {
@@ -43,7 +43,7 @@ fn print_exposure(s: &output::Summary) {
 
 pub(crate) fn print_summary(
     scene: &uvbot_scene::Scene,
-    plan: &uvbot_mission::Plan,
+    plan: &uvbot_plan::Plan,
     s: &output::Summary,
     out: &Path,
 ) {
@@ -94,8 +94,8 @@ pub(crate) fn print_summary(
         println!(
             "lamp stops     {} more stops where only the back lamps work, each given ≥ {:.0} s (kept of a {:.1} m lattice)",
             s.lamp_only_stops,
-            uvbot_mission::LAMP_STOP_WORTH_S,
-            uvbot_mission::LAMP_STOP_GRID_M
+            uvbot_plan::LAMP_STOP_WORTH_S,
+            uvbot_plan::LAMP_STOP_GRID_M
         );
     }
     println!(

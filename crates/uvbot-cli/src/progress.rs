@@ -4,7 +4,7 @@
 use std::sync::Mutex;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use uvbot_mission::Progress;
+use uvbot_plan::Progress;
 
 /// Progress of the long stages on stderr: indicatif bars on a terminal,
 /// plain lines otherwise, nothing with `quiet`.

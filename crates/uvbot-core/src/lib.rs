@@ -6,7 +6,12 @@
 //! irradiance, J/m² for dose). The conversions here are the only place
 //! mJ/cm² and µW/cm² appear; they are used at input parsing and in reports.
 //!
-//! This crate owns no algorithms.
+//! This crate owns no algorithms beyond the pose algebra of the plane
+//! ([`Pose2`]).
+
+mod pose;
+
+pub use pose::{EstimatedPose, Pose2, TruePose};
 
 /// A point in 3D, metres.
 pub type Point3 = nalgebra::Point3<f64>;

@@ -18,7 +18,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use uvbot_core::wrap_angle as wrap;
+use uvbot_core::{wrap_angle as wrap, Pose2};
 use uvbot_map::{DistanceField, GridMap};
 use uvbot_sense::{normal as gauss, normal_pair as gauss2};
 
@@ -166,7 +166,7 @@ pub fn scan_likelihood(
     s: &AmclSettings,
     map: &GridMap,
     field: &DistanceField,
-    sensor: [f64; 3],
+    sensor: Pose2,
     angle_min: f64,
     angle_step: f64,
     ranges: &[f64],
@@ -179,8 +179,8 @@ pub fn scan_likelihood(
         if r >= s.laser_max_range || !r.is_finite() {
             continue;
         }
-        let a = sensor[2] + angle_min + k as f64 * angle_step;
-        let (x, y) = (sensor[0] + r * a.cos(), sensor[1] + r * a.sin());
+        let a = sensor.yaw_rad + angle_min + k as f64 * angle_step;
+        let (x, y) = (sensor.x_m + r * a.cos(), sensor.y_m + r * a.sin());
         let d = match map.cell_of(x, y) {
             Some((i, j)) => field.at(i, j),
             None => s.laser_max_range,
@@ -205,7 +205,7 @@ pub struct Amcl {
     /// Its parameters.
     pub settings: AmclSettings,
     /// Particles: pose `[x, y, θ]` of the chassis and weight (normalised).
-    pub particles: Vec<([f64; 3], f64)>,
+    pub particles: Vec<(Pose2, f64)>,
     /// The sensor ahead of the chassis centre, m.
     pub sensor_forward_m: f64,
     map: GridMap,
@@ -214,7 +214,7 @@ pub struct Amcl {
     /// `pz³` of an end point off the map (at `laser_max_range` from anything).
     far_cube: f64,
     free: Vec<[f64; 2]>,
-    last_odom: Option<[f64; 3]>,
+    last_odom: Option<Pose2>,
     w_slow: f64,
     w_fast: f64,
     rng: ChaCha8Rng,
@@ -264,7 +264,7 @@ impl Amcl {
         settings: AmclSettings,
         map: &GridMap,
         sensor_forward_m: f64,
-        pose: [f64; 3],
+        pose: Pose2,
         sigma: [f64; 3],
         seed: u64,
     ) -> Amcl {
@@ -274,11 +274,11 @@ impl Amcl {
             .map(|_| {
                 let g = [gauss(&mut a.rng), gauss(&mut a.rng), gauss(&mut a.rng)];
                 (
-                    [
-                        pose[0] + sigma[0] * g[0],
-                        pose[1] + sigma[1] * g[1],
-                        wrap(pose[2] + sigma[2] * g[2]),
-                    ],
+                    Pose2::new(
+                        pose.x_m + sigma[0] * g[0],
+                        pose.y_m + sigma[1] * g[1],
+                        wrap(pose.yaw_rad + sigma[2] * g[2]),
+                    ),
                     1.0 / n as f64,
                 )
             })
@@ -295,37 +295,31 @@ impl Amcl {
         a
     }
 
-    fn random_pose(&mut self) -> [f64; 3] {
+    fn random_pose(&mut self) -> Pose2 {
         let r = self.map.resolution_m;
         let c = self.free[self.rng.random_range(0..self.free.len().max(1))];
-        [
+        Pose2::new(
             c[0] + (self.rng.random::<f64>() - 0.5) * r,
             c[1] + (self.rng.random::<f64>() - 0.5) * r,
             self.rng
                 .random_range(-std::f64::consts::PI..std::f64::consts::PI),
-        ]
+        )
     }
 
     /// One filter cycle on the odometry pose and a scan (`angle_min`,
     /// `angle_step`, ranges of a sensor `sensor_forward_m` ahead): skipped,
     /// returning `false`, until the odometry has moved `update_min_d` or
     /// turned `update_min_a` since the last cycle.
-    pub fn update(
-        &mut self,
-        odom: [f64; 3],
-        angle_min: f64,
-        angle_step: f64,
-        ranges: &[f64],
-    ) -> bool {
+    pub fn update(&mut self, odom: Pose2, angle_min: f64, angle_step: f64, ranges: &[f64]) -> bool {
         let s = self.settings;
         let Some(last) = self.last_odom else {
             self.last_odom = Some(odom);
             self.weigh_and_resample(angle_min, angle_step, ranges);
             return true;
         };
-        let (dx, dy) = (odom[0] - last[0], odom[1] - last[1]);
+        let (dx, dy) = (odom.x_m - last.x_m, odom.y_m - last.y_m);
         let trans = dx.hypot(dy);
-        let dth = wrap(odom[2] - last[2]);
+        let dth = wrap(odom.yaw_rad - last.yaw_rad);
         if trans < s.update_min_d && dth.abs() < s.update_min_a {
             return false;
         }
@@ -334,7 +328,7 @@ impl Amcl {
         let rot1 = if trans < 0.01 {
             0.0
         } else {
-            wrap(dy.atan2(dx) - last[2])
+            wrap(dy.atan2(dx) - last.yaw_rad)
         };
         let rot2 = wrap(dth - rot1);
         // a backward step turns rot1 by π: take the smaller turn, as nav2 does
@@ -351,9 +345,9 @@ impl Amcl {
             let r1 = rot1 - sd_r1 * g[0];
             let t = trans - sd_t * g[1];
             let r2 = rot2 - sd_r2 * g[2];
-            p[0] += t * (p[2] + r1).cos();
-            p[1] += t * (p[2] + r1).sin();
-            p[2] = wrap(p[2] + r1 + r2);
+            p.x_m += t * (p.yaw_rad + r1).cos();
+            p.y_m += t * (p.yaw_rad + r1).sin();
+            p.yaw_rad = wrap(p.yaw_rad + r1 + r2);
         }
         self.weigh_and_resample(angle_min, angle_step, ranges);
         true
@@ -375,14 +369,14 @@ impl Amcl {
 
     /// [`scan_likelihood`] for a chassis pose, with the beams' end points
     /// precomputed and `pz³` looked up per cell (the same value).
-    pub fn likelihood(&self, chassis: [f64; 3], ends: &[[f64; 2]]) -> f64 {
-        let (sn, cs) = chassis[2].sin_cos();
+    pub fn likelihood(&self, chassis: Pose2, ends: &[[f64; 2]]) -> f64 {
+        let (sn, cs) = chassis.yaw_rad.sin_cos();
         let f = self.sensor_forward_m;
         let m = &self.map;
         let inv = 1.0 / m.resolution_m;
         // the sensor in cell units, from the map's corner
-        let sx = (chassis[0] + f * cs - m.origin_m[0]) * inv;
-        let sy = (chassis[1] + f * sn - m.origin_m[1]) * inv;
+        let sx = (chassis.x_m + f * cs - m.origin_m[0]) * inv;
+        let sy = (chassis.y_m + f * sn - m.origin_m[1]) * inv;
         let (cs, sn) = (cs * inv, sn * inv);
         let (w, h) = (m.width as f64, m.height as f64);
         let mut p = 1.0;
@@ -445,9 +439,9 @@ impl Amcl {
                 self.particles[i].0
             };
             let new_bin = bins.insert((
-                (pose[0] / 0.5).floor() as i64,
-                (pose[1] / 0.5).floor() as i64,
-                (pose[2] / 10f64.to_radians()).floor() as i64,
+                (pose.x_m / 0.5).floor() as i64,
+                (pose.y_m / 0.5).floor() as i64,
+                (pose.yaw_rad / 10f64.to_radians()).floor() as i64,
             ));
             next.push(pose);
             if new_bin {
@@ -464,18 +458,18 @@ impl Amcl {
 
     /// The weighted mean pose (circular mean of the headings), its 3 × 3
     /// covariance (row-major) and the status.
-    pub fn estimate(&self) -> ([f64; 3], [f64; 9], AmclStatus) {
+    pub fn estimate(&self) -> (Pose2, [f64; 9], AmclStatus) {
         let (mut m, mut sc, mut cc) = ([0.0; 2], 0.0, 0.0);
         for (p, w) in &self.particles {
-            m[0] += w * p[0];
-            m[1] += w * p[1];
-            sc += w * p[2].sin();
-            cc += w * p[2].cos();
+            m[0] += w * p.x_m;
+            m[1] += w * p.y_m;
+            sc += w * p.yaw_rad.sin();
+            cc += w * p.yaw_rad.cos();
         }
         let th = sc.atan2(cc);
         let mut cov = [0.0; 9];
         for (p, w) in &self.particles {
-            let e = [p[0] - m[0], p[1] - m[1], wrap(p[2] - th)];
+            let e = [p.x_m - m[0], p.y_m - m[1], wrap(p.yaw_rad - th)];
             for r in 0..3 {
                 for c in 0..3 {
                     cov[3 * r + c] += w * e[r] * e[c];
@@ -488,6 +482,6 @@ impl Amcl {
         } else {
             AmclStatus::Tracking
         };
-        ([m[0], m[1], th], cov, status)
+        (Pose2::new(m[0], m[1], th), cov, status)
     }
 }

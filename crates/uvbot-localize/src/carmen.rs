@@ -20,6 +20,8 @@
 use std::io::Read;
 use std::path::Path;
 
+use uvbot_core::Pose2;
+
 /// One laser scan of a log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogScan {
@@ -30,7 +32,7 @@ pub struct LogScan {
     /// Ranges, m.
     pub ranges: Vec<f64>,
     /// The laser's pose `[x, y, θ]` (the log's corrected pose), m, rad.
-    pub laser_pose: [f64; 3],
+    pub laser_pose: Pose2,
 }
 
 impl LogScan {
@@ -62,10 +64,14 @@ pub struct CarmenLog {
 impl CarmenLog {
     /// The robot's (chassis) pose of a scan: the laser pose moved back by
     /// the laser offset.
-    pub fn chassis_pose(&self, scan: &LogScan) -> [f64; 3] {
-        let [x, y, th] = scan.laser_pose;
+    pub fn chassis_pose(&self, scan: &LogScan) -> Pose2 {
+        let Pose2 {
+            x_m: x,
+            y_m: y,
+            yaw_rad: th,
+        } = scan.laser_pose;
         let f = self.laser_forward_m;
-        [x - f * th.cos(), y - f * th.sin(), th]
+        Pose2::new(x - f * th.cos(), y - f * th.sin(), th)
     }
 }
 
@@ -251,7 +257,7 @@ fn parse_flaser(f: &[&str]) -> Result<(LogScan, f64), String> {
         line: 0,
         t_s: 0.0,
         ranges,
-        laser_pose: [pose[0], pose[1], uvbot_core::wrap_angle(pose[2])],
+        laser_pose: Pose2::new(pose[0], pose[1], uvbot_core::wrap_angle(pose[2])),
     };
     Ok((scan, stamp))
 }

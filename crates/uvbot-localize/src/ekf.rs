@@ -15,6 +15,7 @@
 
 use nalgebra::{Matrix5, SMatrix, SVector, Vector5};
 use serde::Serialize;
+use uvbot_core::Pose2;
 
 /// Process noise of the EKF; every field has a documented default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -122,9 +123,9 @@ impl Ekf {
         );
     }
 
-    /// The pose `[x, y, θ]`.
-    pub fn pose(&self) -> [f64; 3] {
-        [self.state[0], self.state[1], self.state[2]]
+    /// The pose (the first three of the state).
+    pub fn pose(&self) -> Pose2 {
+        Pose2::new(self.state[0], self.state[1], self.state[2])
     }
 
     fn symmetrise(&mut self) {

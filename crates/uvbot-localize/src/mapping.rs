@@ -1,6 +1,7 @@
 //! A log's map, by mapping with its known (corrected) poses, and the check
 //! that a given map belongs to a log.
 
+use uvbot_core::Pose2;
 use uvbot_map::{DistanceField, GridMap, LogOddsGrid, LogOddsSettings, Occupancy};
 
 use crate::carmen::{CarmenLog, LogError, LogScan};
@@ -44,7 +45,11 @@ pub fn end_points(
     max_range_m: f64,
 ) -> impl Iterator<Item = [f64; 2]> + '_ {
     let (a0, da) = scan.angles();
-    let [x, y, th] = scan.laser_pose;
+    let Pose2 {
+        x_m: x,
+        y_m: y,
+        yaw_rad: th,
+    } = scan.laser_pose;
     scan.ranges
         .iter()
         .enumerate()
@@ -66,7 +71,7 @@ pub fn build_map(log: &CarmenLog, s: &MappingSettings) -> Result<GridMap, LogErr
         }
     };
     for scan in &log.scans {
-        grow([scan.laser_pose[0], scan.laser_pose[1]]);
+        grow([scan.laser_pose.x_m, scan.laser_pose.y_m]);
         end_points(scan, s.min_range_m, s.max_range_m).for_each(&mut grow);
     }
     let lo = lo.map(|v| v - s.margin_m);
@@ -85,7 +90,7 @@ pub fn build_map(log: &CarmenLog, s: &MappingSettings) -> Result<GridMap, LogErr
     }
     let mut grid = LogOddsGrid::covering(lo, hi, s.resolution_m, s.log_odds);
     for scan in &log.scans {
-        let from = [scan.laser_pose[0], scan.laser_pose[1]];
+        let from = [scan.laser_pose.x_m, scan.laser_pose.y_m];
         for end in end_points(scan, s.min_range_m, s.max_range_m) {
             grid.insert_ray(from, end, true);
         }
@@ -121,7 +126,7 @@ pub fn agreement(log: &CarmenLog, map: &GridMap, max_range_m: f64) -> MapAgreeme
             }
         }
         let c = log.chassis_pose(scan);
-        if let Some((i, j)) = map.cell_of(c[0], c[1]) {
+        if let Some((i, j)) = map.cell_of(c.x_m, c.y_m) {
             on_free += usize::from(map.get(i, j) != Occupancy::Occupied);
         }
     }

@@ -7,13 +7,13 @@
 //! planning map, which blocks everything below the chassis top, is not
 //! what the scanner sees).
 
+use uvbot_core::Pose2;
 use uvbot_map::{GridMap, LogOddsGrid, LogOddsSettings, Occupancy};
 use uvbot_scene::Scene;
 use uvbot_sense::{Lidar, LidarSpec, Section};
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
 use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
-use crate::replay::{between, compose};
 
 /// The stack's figures.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,9 +103,9 @@ pub struct Onboard {
     dr: DeadReckoning,
     amcl: Amcl,
     /// (AMCL pose, EKF pose) at the last AMCL update.
-    anchor: ([f64; 3], [f64; 3]),
+    anchor: (Pose2, Pose2),
     /// EKF pose at the last scan handed to AMCL.
-    last_scan_odom: [f64; 3],
+    last_scan_odom: Pose2,
     updates: usize,
 }
 
@@ -117,7 +117,7 @@ impl Onboard {
     pub fn new(
         scene: &Scene,
         map: &GridMap,
-        start: [f64; 3],
+        start: Pose2,
         s: &OnboardSettings,
         seed: u64,
     ) -> Onboard {
@@ -151,12 +151,12 @@ impl Onboard {
     /// The robot truly moved from `from` to `to` in `dt_s`: the sensors
     /// sense it, the filters run (a scan is cast and fused once the
     /// odometry has moved AMCL's update thresholds); returns the estimate.
-    pub fn step(&mut self, from: [f64; 3], to: [f64; 3], dt_s: f64) -> [f64; 3] {
+    pub fn step(&mut self, from: Pose2, to: Pose2, dt_s: f64) -> Pose2 {
         self.dr.leg(from, to, dt_s);
         let odom = self.dr.ekf.pose();
         let s = self.amcl.settings;
-        let d = between(self.last_scan_odom, odom);
-        if d[0].hypot(d[1]) >= s.update_min_d || d[2].abs() >= s.update_min_a {
+        let d = self.last_scan_odom.between(&odom);
+        if d.x_m.hypot(d.y_m) >= s.update_min_d || d.yaw_rad.abs() >= s.update_min_a {
             let scan = self.lidar.scan(to);
             if self.amcl.update(
                 odom,
@@ -173,9 +173,9 @@ impl Onboard {
     }
 
     /// The pose estimate: AMCL's last pose carried on by the odometry since.
-    pub fn estimate(&self) -> [f64; 3] {
+    pub fn estimate(&self) -> Pose2 {
         let (pose, at) = self.anchor;
-        compose(pose, between(at, self.dr.ekf.pose()))
+        pose.compose(&at.between(&self.dr.ekf.pose()))
     }
 
     /// AMCL's covariance (3 × 3, row-major) and status.

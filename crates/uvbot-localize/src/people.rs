@@ -6,6 +6,7 @@
 //! nearest neighbour; a track seen on `confirm_scans` consecutive scans is
 //! a person.
 
+use uvbot_core::Pose2;
 use uvbot_map::{DistanceField, GridMap};
 use uvbot_sense::Scan;
 
@@ -79,7 +80,7 @@ pub struct PersonDetector {
 }
 
 /// A sensor pose and scan geometry: `(pose, angle_min, step, beams)`.
-type BeamKey = ([f64; 3], f64, f64, usize);
+type BeamKey = (Pose2, f64, f64, usize);
 
 impl PersonDetector {
     /// A detector on the robot's LiDAR map.
@@ -98,8 +99,8 @@ impl PersonDetector {
     }
 
     /// Clusters of unexplained end points of one scan taken by a sensor
-    /// believed at `sensor` (`[x, y, yaw]`): their centroids, world frame.
-    pub fn clusters(&mut self, sensor: [f64; 3], scan: &Scan) -> Vec<[f64; 2]> {
+    /// believed at `sensor`: their centroids, world frame.
+    pub fn clusters(&mut self, sensor: Pose2, scan: &Scan) -> Vec<[f64; 2]> {
         let key = (
             sensor,
             scan.angle_min_rad,
@@ -109,7 +110,7 @@ impl PersonDetector {
         if self.dirs.as_ref().is_none_or(|(k, _)| *k != key) {
             let d = (0..scan.ranges_m.len())
                 .map(|k| {
-                    let a = sensor[2] + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
+                    let a = sensor.yaw_rad + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
                     [a.cos(), a.sin()]
                 })
                 .collect();
@@ -138,7 +139,7 @@ impl PersonDetector {
                 flush(&mut run, &mut out);
                 continue;
             }
-            let p = [sensor[0] + r * dirs[k][0], sensor[1] + r * dirs[k][1]];
+            let p = [sensor.x_m + r * dirs[k][0], sensor.y_m + r * dirs[k][1]];
             let (x, y) = ((p[0] - m.origin_m[0]) * inv, (p[1] - m.origin_m[1]) * inv);
             // beyond the map is outside the room: explained
             let explained = !(x >= 0.0 && y >= 0.0 && x < m.width as f64 && y < m.height as f64)
@@ -161,7 +162,7 @@ impl PersonDetector {
 
     /// Feeds one scan; returns whether a person is in view (a confirmed
     /// track).
-    pub fn update(&mut self, sensor: [f64; 3], scan: &Scan) -> bool {
+    pub fn update(&mut self, sensor: Pose2, scan: &Scan) -> bool {
         let found = self.clusters(sensor, scan);
         let s = self.settings;
         let mut used = vec![false; found.len()];

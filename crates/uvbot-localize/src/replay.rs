@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 
-use uvbot_core::wrap_angle as wrap;
+use uvbot_core::Pose2;
 use uvbot_map::GridMap;
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
@@ -71,11 +71,11 @@ pub struct ReplayRow {
     /// Seconds from the first scan.
     pub t_s: f64,
     /// The log's corrected chassis pose.
-    pub reference: [f64; 3],
+    pub reference: Pose2,
     /// AMCL's estimate.
-    pub estimate: [f64; 3],
+    pub estimate: Pose2,
     /// The EKF's (odometry-frame) pose.
-    pub odometry: [f64; 3],
+    pub odometry: Pose2,
     /// The filter's status after this scan.
     pub status: AmclStatus,
 }
@@ -95,7 +95,7 @@ pub struct Replay {
 impl Replay {
     /// Position error of a row, m.
     pub fn error_m(row: &ReplayRow) -> f64 {
-        (row.estimate[0] - row.reference[0]).hypot(row.estimate[1] - row.reference[1])
+        row.estimate.distance(&row.reference)
     }
 
     /// Absolute trajectory error (RMSE, max) over the rows from `from`, m.
@@ -121,23 +121,6 @@ impl Replay {
     }
 }
 
-/// `a ∘ b`: pose `b` given in the frame of `a`.
-pub fn compose(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let (s, c) = a[2].sin_cos();
-    [
-        a[0] + c * b[0] - s * b[1],
-        a[1] + s * b[0] + c * b[1],
-        wrap(a[2] + b[2]),
-    ]
-}
-
-/// `a⁻¹ ∘ b`: pose `b` seen from `a`.
-pub fn between(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let (s, c) = a[2].sin_cos();
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    [c * dx + s * dy, -s * dx + c * dy, wrap(b[2] - a[2])]
-}
-
 /// Replays AMCL over a log against a map.
 pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
     let amcl_settings = s.amcl;
@@ -156,8 +139,8 @@ pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
     };
     let mut dr = DeadReckoning::new(&s.dead_reckoning, first, s.seed);
     let (mut rows, mut update_ms) = (Vec::new(), Vec::new());
-    let mut anchor: Option<([f64; 3], [f64; 3])> = None; // (AMCL pose, EKF pose) at the last update
-    let mut prev: Option<([f64; 3], f64)> = None;
+    let mut anchor: Option<(Pose2, Pose2)> = None; // (AMCL pose, EKF pose) at the last update
+    let mut prev: Option<(Pose2, f64)> = None;
     for scan in &log.scans {
         let truth = log.chassis_pose(scan);
         if let Some((p, t)) = prev {
@@ -172,7 +155,7 @@ pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
             anchor = Some((amcl.estimate().0, odom));
         }
         let estimate = match anchor {
-            Some((pose, at)) => compose(pose, between(at, odom)),
+            Some((pose, at)) => pose.compose(&at.between(&odom)),
             None => odom,
         };
         rows.push(ReplayRow {

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rand::{Rng, SeedableRng};
+use uvbot_core::Pose2;
 use uvbot_localize::amcl::{kld_limit, low_variance_resample, normal_quantile, scan_likelihood};
 use uvbot_localize::{Amcl, AmclSettings, AmclStatus};
 use uvbot_map::{DistanceField, GridMap, RasterSettings};
@@ -147,7 +148,7 @@ fn particle_weights_equal_a_brute_force_likelihood() {
     let field = DistanceField::to_occupied(&map);
     let s = AmclSettings::default();
     let mut lidar = Lidar::new(&scene, LidarSpec::default(), 5);
-    let scan = lidar.scan([2.0, 2.0, 0.4]);
+    let scan = lidar.scan(Pose2::from_array([2.0, 2.0, 0.4]));
     let blocked: Vec<[f64; 2]> = (0..map.height)
         .flat_map(|j| (0..map.width).map(move |i| (i, j)))
         .filter(|&(i, j)| !map.is_free(i, j))
@@ -164,7 +165,7 @@ fn particle_weights_equal_a_brute_force_likelihood() {
             &s,
             &map,
             &field,
-            sensor,
+            Pose2::from_array(sensor),
             scan.angle_min_rad,
             scan.angle_step_rad,
             &scan.ranges_m,
@@ -206,8 +207,15 @@ fn the_filter_s_fast_likelihood_is_the_reference_one() {
     let field = DistanceField::to_occupied(&map);
     let s = AmclSettings::default();
     let spec = LidarSpec::default();
-    let scan = Lidar::new(&scene, spec, 5).scan([2.0, 2.0, 0.4]);
-    let amcl = Amcl::at_pose(s, &map, spec.mount_forward_m, [2.0, 2.0, 0.4], [0.1; 3], 1);
+    let scan = Lidar::new(&scene, spec, 5).scan(Pose2::from_array([2.0, 2.0, 0.4]));
+    let amcl = Amcl::at_pose(
+        s,
+        &map,
+        spec.mount_forward_m,
+        Pose2::from_array([2.0, 2.0, 0.4]),
+        [0.1; 3],
+        1,
+    );
     let stride = scan.ranges_m.len() / s.max_beams;
     let ends: Vec<[f64; 2]> = (0..scan.ranges_m.len())
         .step_by(stride)
@@ -231,12 +239,12 @@ fn the_filter_s_fast_likelihood_is_the_reference_one() {
             &s,
             &map,
             &field,
-            sensor,
+            Pose2::from_array(sensor),
             scan.angle_min_rad,
             scan.angle_step_rad,
             &scan.ranges_m,
         );
-        let fast = amcl.likelihood(c, &ends);
+        let fast = amcl.likelihood(Pose2::from_array(c), &ends);
         // the end points are rotated instead of recomputed: a beam ending on a
         // cell border may fall in the neighbouring cell
         assert!(
@@ -288,7 +296,7 @@ fn run(global: bool, seed: u64) -> (f64, f64, AmclStatus) {
     let spec = LidarSpec::default();
     let mut lidar = Lidar::new(&scene, spec, seed);
     let path = loop_path();
-    let mut odom = Odometry::new(OdometrySpec::default(), path[0], seed);
+    let mut odom = Odometry::new(OdometrySpec::default(), Pose2::from_array(path[0]), seed);
     let s = AmclSettings::default();
     let mut amcl = if global {
         Amcl::global(s, &map, spec.mount_forward_m, seed)
@@ -297,7 +305,7 @@ fn run(global: bool, seed: u64) -> (f64, f64, AmclStatus) {
             s,
             &map,
             spec.mount_forward_m,
-            path[0],
+            Pose2::from_array(path[0]),
             [0.1, 0.1, 0.1],
             seed,
         )
@@ -308,13 +316,13 @@ fn run(global: bool, seed: u64) -> (f64, f64, AmclStatus) {
         let o = if k == 0 {
             odom.pose
         } else {
-            odom.step(prev, *truth)
+            odom.step(Pose2::from_array(prev), Pose2::from_array(*truth))
         };
         prev = *truth;
-        let scan = lidar.scan(*truth);
+        let scan = lidar.scan(Pose2::from_array(*truth));
         if amcl.update(o, scan.angle_min_rad, scan.angle_step_rad, &scan.ranges_m) {
             let (est, _, _) = amcl.estimate();
-            last_err = (est[0] - truth[0]).hypot(est[1] - truth[1]);
+            last_err = (est.x_m - truth[0]).hypot(est.y_m - truth[1]);
             if !global || k > path.len() / 2 {
                 sq += last_err * last_err;
                 n += 1;

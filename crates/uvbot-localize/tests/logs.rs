@@ -7,6 +7,7 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
+use uvbot_core::Pose2;
 use uvbot_localize::carmen::{parse_log, read_log, LogError};
 use uvbot_localize::mapping::{self, MappingSettings};
 use uvbot_localize::{replay, ReplaySettings};
@@ -50,7 +51,7 @@ fn beams_offsets_and_time_are_read_as_carmen_writes_them() {
     assert_eq!(a0, -std::f64::consts::FRAC_PI_2);
     assert!((da - 1f64.to_radians()).abs() < 1e-12);
     let c = log.chassis_pose(&log.scans[0]);
-    assert!((c[0] - (1.0 - 0.25 * 0.5f64.cos())).abs() < 1e-12);
+    assert!((c.x_m - (1.0 - 0.25 * 0.5f64.cos())).abs() < 1e-12);
     // 361 beams over 180°, both ends; equal timestamps → time counts scans
     let mut text = flaser(&[1.0; 361], [0.0; 3], 1.13486e9);
     text += &flaser(&[1.0; 361], [0.1, 0.0, 0.0], 1.13486e9);
@@ -175,7 +176,7 @@ fn a_simulated_room_s_log_maps_onto_its_true_walls() {
             let c = map0.center(i, j);
             for h in 0..8 {
                 let pose = [c[0], c[1], h as f64 * std::f64::consts::FRAC_PI_4 - 3.0];
-                let scan = lidar.scan(pose);
+                let scan = lidar.scan(Pose2::from_array(pose));
                 text += &flaser(&scan.ranges_m, pose, t);
                 t += 0.025;
             }
@@ -212,8 +213,11 @@ fn a_simulated_room_s_log_maps_onto_its_true_walls() {
         let truth = lidar.true_ranges(log.chassis_pose(s));
         let (a0, da) = s.angles();
         for (k, r) in truth.iter().enumerate().filter(|(_, r)| **r < 30.0) {
-            let a = s.laser_pose[2] + a0 + k as f64 * da;
-            let e = [s.laser_pose[0] + r * a.cos(), s.laser_pose[1] + r * a.sin()];
+            let a = s.laser_pose.yaw_rad + a0 + k as f64 * da;
+            let e = [
+                s.laser_pose.x_m + r * a.cos(),
+                s.laser_pose.y_m + r * a.sin(),
+            ];
             let (i, j) = map.cell_of(e[0], e[1]).unwrap();
             total += 1;
             hit += usize::from(field.at(i, j) <= 0.05);

@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rand::{Rng, SeedableRng};
+use uvbot_core::Pose2;
 use uvbot_localize::{lidar_map, DetectorSettings, PersonDetector};
 use uvbot_sense::{legs, normal, Lidar, LidarSpec, Section};
 
@@ -44,10 +45,10 @@ fn no_person_is_seen_where_there_is_none() {
                 truth[1] + 0.03 * normal(&mut rng),
                 truth[2] + 0.6f64.to_radians() * normal(&mut rng),
             ];
-            let sensor = lidar.sensor_pose(est_chassis);
+            let sensor = lidar.sensor_pose(Pose2::from_array(est_chassis));
             let mut det = PersonDetector::new(&map, DetectorSettings::default());
             for _ in 0..5 {
-                let scan = lidar.scan(truth);
+                let scan = lidar.scan(Pose2::from_array(truth));
                 false_alarms += usize::from(det.update(sensor, &scan));
             }
         }
@@ -74,15 +75,15 @@ fn a_person_in_view_is_found_within_two_scans_where_they_stand() {
         let person = free_pose(&plan, &mut rng, 0.25);
         let body = legs([person[0], person[1]], person[2]);
         // only people the scanner truly sees (≥ 3 beams on their legs, within 5 m)
-        let bare = lidar.static_ranges(robot);
-        let seen = lidar.with_people(robot, &bare, &body);
+        let bare = lidar.static_ranges(Pose2::from_array(robot));
+        let seen = lidar.with_people(Pose2::from_array(robot), &bare, &body);
         let on_legs = bare.iter().zip(&seen).filter(|(a, b)| *b < *a).count();
         let d = (person[0] - robot[0]).hypot(person[1] - robot[1]);
         if on_legs < 3 || d > 5.0 {
             continue;
         }
         cases += 1;
-        let sensor = lidar.sensor_pose(robot);
+        let sensor = lidar.sensor_pose(Pose2::from_array(robot));
         let mut det = PersonDetector::new(&map, DetectorSettings::default());
         let mut seen_now = false;
         for _ in 0..2 {

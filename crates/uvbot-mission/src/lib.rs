@@ -1,194 +1,66 @@
-//! The planning pipeline: a [`Scene`] becomes surface points, sweep
-//! segments and base stops, a dose matrix, and a verified dwell-time plan
-//! ([`plan`]); [`output`] writes it as JSON and CSV.
+//! A whole disinfection mission of one robot in one room: the map, the
+//! stops, their order, the driving (simulated), the UV time, and the
+//! evaluation on the dosimeter cards and on every surface point.
 //!
-//! Owns: the assembly of the LP's columns (one per arm segment, one per
-//! stop's back lamps — a joint optimisation), their lower bounds, and the
-//! evaluation of delivered doses on points and cards. Does not own: the
-//! physics ([`uvbot_dose`]), the solver ([`uvbot_optimize`]).
+//! The three robots of the paper ([`RobotKind`]) run on the same scene,
+//! dose model and cards:
+//! - **Armbot-H**: the arm sweeps hotspot objects (22 mJ/cm²); the rest is
+//!   dosed to 5 mJ/cm² by the back lamps and the arm's incidental light, all
+//!   dwell times in one LP.
+//! - **Armbot-F**: the arm sweeps every object at the hotspot standard, one
+//!   constant head speed per object.
+//! - **Towerbot**: no arm; four 15 W tubes on a tower, a fixed loop of stops
+//!   through the room's free space, a fixed time at each.
 //!
-//! Units: SI inside; mJ/cm² only in [`output`].
+//! Execution time ET = UV time + driving time (simulated DWA legs) + arm
+//! transit between segments at the head-speed limit.
 #![warn(missing_docs)]
 
-mod dwell;
-mod grouped;
-mod lamp_stops;
-pub mod mission;
-pub mod output;
-mod spots;
-
-pub use grouped::solve_grouped;
-pub use lamp_stops::{LampStops, LAMP_STOP_GRID_M, LAMP_STOP_WORTH_S};
-pub use spots::{is_spot, Spots, SPOTS_PER_ROUND, SPOT_ROUNDS, SPOT_ROWS, SPOT_STANDOFFS_M};
-
-use std::time::Instant;
-
 use serde::Serialize;
-use uvbot_arm::ArmPlan;
-use uvbot_core::{Isometry3, Point3, Vector3};
-use uvbot_dose::{head_tubes, AssemblyStats, DoseMatrix, DoseMatrixSettings, Emitter, LampSpec};
-use uvbot_optimize::{DwellProblem, DwellSolution, LpSettings};
-use uvbot_scene::{Robot, Scene};
-use uvbot_surface::SurfacePoints;
+use uvbot_core::{EstimatedPose, Point3, Pose2, TruePose, Vector3};
+use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter, LampSpec, Tube};
+use uvbot_map::{DistanceField, Footprint, GridMap, RasterSettings};
+use uvbot_nav::astar::{cost_field, NavGrid};
+use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
+use uvbot_nav::tour::{self, TourSettings};
+use uvbot_scene::Scene;
 
-/// Progress reporting of long stages; the CLI draws bars, tests use `()`.
-pub trait Progress: Sync {
-    /// A stage with `total` steps begins.
-    fn stage(&self, _name: &str, _total: u64) {}
-    /// `n` more steps are done.
-    fn inc(&self, _n: u64) {}
-    /// The stage is over.
-    fn finish(&self) {}
-}
+use uvbot_plan::{ArmObjects, Dosing, PlanError, PlanSettings, Progress};
 
-impl Progress for () {}
+mod armbot;
+mod belief;
+mod cards;
+mod drive;
+mod execute;
+mod interlock;
+mod room;
+mod tower;
+mod truth;
 
-/// Which objects the arm sweeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub enum ArmObjects {
-    /// Every target object (default).
-    #[default]
-    All,
-    /// Hotspot objects only; the rest is left to the back lamps and the
-    /// arm's incidental light.
-    Hotspots,
-    /// Hotspot objects swept; the other target objects' stops and sweeps
-    /// are offered to the LP at no lower bound, and a stop is kept only
-    /// where the LP gives it at least [`LAMP_STOP_WORTH_S`] (its arm then
-    /// sweeps every segment there, at least at the head's speed cap), as
-    /// lamp-only stops are (Armbot-H: the arm passes over other surfaces
-    /// where that is cheaper than the back lamps).
-    Offered,
-}
+use armbot::run_armbot;
+use belief::TrueRobot;
+use cards::{card_notes, coverage, object_verdicts};
+use drive::drive_tour;
+use room::inaccessible;
+use tower::run_tower;
 
-/// How dose targets and dwell times are set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub enum Dosing {
-    /// Hotspot points to the hotspot target, the rest to the other target;
-    /// one dwell time per segment (default, Armbot-H).
-    #[default]
-    Tiered,
-    /// Every point to the hotspot target, the head at one constant speed
-    /// per object (Armbot-F: thorough, even disinfection, no tiers).
-    Uniform,
-}
+pub use belief::LocalizationStats;
+pub use drive::LEG_ATTEMPTS;
+pub use execute::{drive_through, execute, Arrival, Execution, Tour};
+pub use interlock::{InterlockSettings, PersonSafety, Safety, EXPOSURE_LIMIT_J_PER_M2};
+pub use room::{Access, Room};
+pub use tower::{tower_tubes, MAX_TOWER_STOPS};
+pub use truth::{AreaAtTruth, CardCoverage, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};
 
-/// Settings of a plan.
-#[derive(Debug, Clone, Default)]
-pub struct PlanSettings {
-    /// Dose-matrix assembly.
-    pub dose: DoseMatrixSettings,
-    /// The LP.
-    pub lp: LpSettings,
-    /// Which objects the arm sweeps.
-    pub arm_objects: ArmObjects,
-    /// Tiered or uniform dosing.
-    pub dosing: Dosing,
-    /// Whether the LP is also offered stops where only the back lamps work.
-    pub lamp_stops: LampStops,
-    /// Soft targets at this price; `None` (default): every point that can
-    /// be dosed meets its target, at whatever cost (the paper's LP).
-    pub surface_price: Option<SurfacePrice>,
-    /// Sweep only at the paper's aim (30 cm, straight over the surface):
-    /// no fallback standoffs or leans (default false).
-    pub paper_aim_only: bool,
-    /// With tiered dosing, whether the LP is offered spots: the head held
-    /// still from a stop of the plan, facing the points its duals find
-    /// dearest (column generation). Default off ([`Spots`]).
-    pub spots: Spots,
-}
-
-/// What a plan may spend to bring one m² of surface to its target, s of
-/// the LP's objective (the robot's time with the lamps on) per m². Where a
-/// point's target costs more, the LP leaves it short (partly dosed, or not
-/// at all), and the plan says so ([`uvbot_optimize::DwellSolution::short_rows`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SurfacePrice {
-    /// On hotspot surfaces, s/m² (`∞`: hard targets there).
-    pub hotspot_s_per_m2: f64,
-    /// On the other target surfaces, s/m² (`∞`: hard targets there).
-    pub other_s_per_m2: f64,
-}
-
-/// What an LP column is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Column {
-    /// Arm segment (index into `arm.segments`).
-    Segment(usize),
-    /// The whole time at a stop (index into `arm.stops`): the base stands,
-    /// the back lamps burn throughout, the arm's sweeps there fit inside it
-    /// (a coupling of the LP).
-    Stop(usize),
-}
-
-/// Wall times of the stages, s (printed, never written to files).
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct Timings {
-    /// Surface sampling.
-    pub sampling_s: f64,
-    /// Sweeps and stops.
-    pub sweeps_s: f64,
-    /// Dose-matrix assembly.
-    pub matrix_s: f64,
-    /// LP solve and verification.
-    pub lp_s: f64,
-}
-
-/// A verified plan.
-#[derive(Debug, Clone)]
-pub struct Plan {
-    /// Sampled points.
-    pub points: SurfacePoints,
-    /// Stops and segments.
-    pub arm: ArmPlan,
-    /// One emitter per column.
-    pub emitters: Vec<Emitter>,
-    /// What each column is.
-    pub columns: Vec<Column>,
-    /// Lower bound of each column, s.
-    pub lower_bound_s: Vec<f64>,
-    /// Upper bound of each column, s.
-    pub upper_bound_s: Vec<f64>,
-    /// Dose target of each point (row), J/m².
-    pub target_j_per_m2: Vec<f64>,
-    /// The targets the LP was solved with, J/m²: `target_j_per_m2`, but 0
-    /// on the rows it did not take on (they are among the unreachable rows).
-    pub lp_target_j_per_m2: Vec<f64>,
-    /// Shortfall price of each row, s per J/m² (empty: hard targets).
-    pub shortfall_price: Vec<f64>,
-    /// Objective weight of each column (empty: all 1).
-    pub cost: Vec<f64>,
-    /// Stop columns covering their segments.
-    pub couplings: Vec<uvbot_optimize::Coupling>,
-    /// The dose matrix.
-    pub matrix: DoseMatrix,
-    /// Its assembly counters.
-    pub matrix_stats: AssemblyStats,
-    /// The LP's verified solution.
-    pub solution: DwellSolution,
-    /// Planned dose of each point (sparse matrix × dwell; never above the true dose), J/m².
-    pub point_dose_j_per_m2: Vec<f64>,
-    /// Dose of each card (full matrix, no entries dropped), J/m².
-    pub card_dose_j_per_m2: Vec<f64>,
-    /// Stage times.
-    pub timings: Timings,
-}
-
-/// Errors of the pipeline.
+/// Errors of a mission.
 #[derive(Debug, thiserror::Error)]
 pub enum MissionError {
-    /// The dose model rejected its input.
+    /// The plan could not be made.
     #[error(transparent)]
-    Dose(#[from] uvbot_dose::DoseError),
-    /// The LP rejected its input, or a solution failed verification.
-    #[error(transparent)]
-    Optimize(#[from] uvbot_optimize::OptimizeError),
+    Plan(#[from] PlanError),
     /// The room could not be rasterized.
     #[error(transparent)]
     Map(#[from] uvbot_map::MapError),
-    /// The arm's chain or reachability map could not be set up.
-    #[error(transparent)]
-    Arm(#[from] uvbot_arm::ArmError),
     /// The scene's start pose puts the chassis into an obstacle.
     #[error("scene `{scene}`: the start pose ({x_m:.2} m, {y_m:.2} m, {yaw_deg:.0}°) puts the {length_m} × {width_m} m chassis into an object or a wall; move [room].start_pose")]
     StartOccupied {
@@ -231,327 +103,510 @@ pub enum MissionError {
     },
 }
 
-fn lamp(l: uvbot_scene::Lamp) -> LampSpec {
-    LampSpec {
-        length_m: l.length_m,
-        uvc_flux_w: l.uvc_flux_w,
+impl From<uvbot_arm::ArmError> for MissionError {
+    fn from(e: uvbot_arm::ArmError) -> Self {
+        MissionError::Plan(e.into())
     }
 }
 
-/// The back tubes in the chassis frame: vertical, spread across the rear edge.
-pub fn back_tubes(robot: &Robot) -> Vec<uvbot_dose::Tube> {
-    let lamp = lamp(robot.back_lamp);
-    let n = robot.back_lamp_count;
-    let x = -0.5 * robot.chassis_size_m.x + 0.03;
-    let half_w = 0.5 * robot.chassis_size_m.y - 0.05;
-    (0..n)
-        .map(|k| {
-            let y = if n == 1 {
-                0.0
-            } else {
-                -half_w + 2.0 * half_w * k as f64 / (n - 1) as f64
-            };
-            lamp.tube(
-                Point3::new(x, y, robot.back_lamp_height_m),
-                Vector3::z_axis(),
-            )
-        })
-        .collect()
+impl From<uvbot_dose::DoseError> for MissionError {
+    fn from(e: uvbot_dose::DoseError) -> Self {
+        MissionError::Plan(e.into())
+    }
 }
 
-/// Plans the scene: every target object is swept by the arm (hotspots to
-/// their 22 mJ/cm² target, others to 5), the back lamps burn at every stop,
-/// and one LP sets all dwell times.
-pub fn plan(
-    scene: &Scene,
-    settings: &PlanSettings,
-    progress: &dyn Progress,
-) -> Result<Plan, MissionError> {
-    plan_where(scene, settings, &|_| true, progress)
+impl From<uvbot_optimize::OptimizeError> for MissionError {
+    fn from(e: uvbot_optimize::OptimizeError) -> Self {
+        MissionError::Plan(e.into())
+    }
 }
 
-/// [`plan`] with base stops restricted to the poses `admissible` accepts.
-pub fn plan_where(
-    scene: &Scene,
-    settings: &PlanSettings,
-    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
-    progress: &dyn Progress,
-) -> Result<Plan, MissionError> {
-    plan_with_sweeps(scene, settings, admissible, None, progress)
+/// The robots compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RobotKind {
+    /// The paper's system: hotspot-aware arm dosing, one joint LP.
+    ArmbotH,
+    /// Uniform arm dosing of every object, no tiers.
+    ArmbotF,
+    /// A lamp tower on a fixed path with fixed times.
+    Towerbot,
 }
 
-/// The objects the arm sweeps under `settings`, in scene order.
-pub fn arm_targets(scene: &Scene, settings: &PlanSettings) -> Vec<usize> {
-    (0..scene.objects.len())
-        .filter(|&i| scene.objects[i].target)
-        .filter(|&i| settings.arm_objects != ArmObjects::Hotspots || scene.objects[i].hotspot)
-        .collect()
-}
+impl RobotKind {
+    /// The three, in the paper's table order.
+    pub const ALL: [RobotKind; 3] = [RobotKind::Towerbot, RobotKind::ArmbotF, RobotKind::ArmbotH];
 
-/// [`plan_where`], with the arm's sweeps taken from `sweeps` when given: a
-/// plan of [`uvbot_arm::plan_sweeps_where`] for (at least) the objects
-/// [`arm_targets`] names, with the same `admissible` (as `compare` shares
-/// Armbot-F's sweeps with Armbot-H).
-pub fn plan_with_sweeps(
-    scene: &Scene,
-    settings: &PlanSettings,
-    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
-    sweeps: Option<&uvbot_arm::ArmPlan>,
-    progress: &dyn Progress,
-) -> Result<Plan, MissionError> {
-    let assembly = assemble(scene, settings, admissible, sweeps, progress)?;
-    plan_assembled(scene, settings, assembly, progress)
-}
-
-/// A plan before its LP: the surface points, the arm's stops and
-/// segments with the lamp-only candidates after them, and the dose
-/// matrix of every column. It depends on the settings only through the
-/// objects the arm sweeps ([`arm_targets`]) and the dose settings, so
-/// plans that share those share it (`compare`'s Armbot-F and Armbot-H).
-#[derive(Debug, Clone)]
-pub struct Assembly {
-    points: SurfacePoints,
-    arm: ArmPlan,
-    objects: Vec<usize>,
-    matrix: DoseMatrix,
-    matrix_stats: AssemblyStats,
-    timings: Timings,
-}
-
-/// The first half of [`plan_with_sweeps`]: points, sweeps, stops and the
-/// dose matrix.
-pub fn assemble(
-    scene: &Scene,
-    settings: &PlanSettings,
-    admissible: &dyn Fn(&uvbot_arm::BasePose) -> bool,
-    sweeps: Option<&uvbot_arm::ArmPlan>,
-    progress: &dyn Progress,
-) -> Result<Assembly, MissionError> {
-    let robot = &scene.robot;
-    let mut timings = Timings::default();
-
-    let t = Instant::now();
-    progress.stage("sampling surfaces", scene.objects.len() as u64);
-    let points = uvbot_surface::sample_scene(scene);
-    progress.finish();
-    timings.sampling_s = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    let targets = arm_targets(scene, settings);
-    progress.stage("planning sweeps and stops", targets.len() as u64);
-    let mut arm = match sweeps {
-        Some(s) => s.restricted_to(&targets),
-        None => {
-            let mut kinematics = uvbot_arm::Arm::for_robot(robot)?;
-            kinematics.fallback_aims = !settings.paper_aim_only;
-            uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible)
+    /// Display name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotKind::ArmbotH => "Armbot-H",
+            RobotKind::ArmbotF => "Armbot-F",
+            RobotKind::Towerbot => "Towerbot",
         }
-    };
-    progress.finish();
-    timings.sweeps_s = t.elapsed().as_secs_f64();
-
-    let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
-    let back = back_tubes(robot);
-    let mut lamp_only = 0;
-    if !back.is_empty() && settings.lamp_stops == LampStops::Offered {
-        let extra = lamp_stops::candidates(scene, &arm, admissible);
-        lamp_only = extra.len();
-        arm.stops.extend(extra);
     }
-    // the emitters do not depend on which stops are offered
-    let layout = dwell::columns_of(scene, &arm, &head, &back, false);
-
-    let t = Instant::now();
-    progress.stage("assembling the dose matrix", points.points.len() as u64);
-    // the lamp-only stops' columns come last; each row's entries are kept
-    // against its largest among the others, so that dropping lamp-only
-    // stops leaves every entry left out under the drop threshold of the
-    // plan's own matrix, with no re-assembly
-    let (matrix, matrix_stats) = DoseMatrix::assemble_kept_against(
-        &points.positions(),
-        &points.normals(),
-        &layout.emitters,
-        layout.columns.len() - lamp_only,
-        scene,
-        &settings.dose,
-        &|n| progress.inc(n),
-    )?;
-    progress.finish();
-    timings.matrix_s = t.elapsed().as_secs_f64();
-    Ok(Assembly {
-        points,
-        arm,
-        objects: targets,
-        matrix,
-        matrix_stats,
-        timings,
-    })
 }
 
-/// The second half of [`plan_with_sweeps`]: the LP's columns under
-/// `settings`, its solve, and the plan. `assembly` must have been made for
-/// the same objects ([`arm_targets`]) and dose settings.
-pub fn plan_assembled(
-    scene: &Scene,
-    settings: &PlanSettings,
-    assembly: Assembly,
-    progress: &dyn Progress,
-) -> Result<Plan, MissionError> {
-    let Assembly {
-        points,
-        arm,
-        objects,
-        matrix,
-        matrix_stats,
-        mut timings,
-    } = assembly;
-    debug_assert_eq!(objects, arm_targets(scene, settings));
-    let robot = &scene.robot;
-    let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
-    let back = back_tubes(robot);
-    let layout = dwell::columns_of(
-        scene,
-        &arm,
-        &head,
-        &back,
-        settings.arm_objects == ArmObjects::Offered,
-    );
+/// The tower of the Towerbot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TowerSettings {
+    /// Tubes on the tower. Default 4 (the paper).
+    pub tubes: usize,
+    /// Each tube: default Philips 15 W (4.0 W UV-C over 0.437 m).
+    pub lamp: LampSpec,
+    /// Height of the tubes' centres, m. Default 1.0.
+    pub tube_centre_height_m: f64,
+    /// Radius of the ring of tubes around the tower axis, m. Default 0.1.
+    pub ring_radius_m: f64,
+    /// Time at each stop, s. Default 900 (the operators' fixed time).
+    pub stop_time_s: f64,
+    /// Free floor per stop, m² (the number of stops). Default 5.
+    pub floor_per_stop_m2: f64,
+}
 
-    let t = Instant::now();
-    // an unknown number of steps: one per interior-point iteration
-    progress.stage("dwell-time LP iterations", 0);
-    let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
-    let shortfall_price =
-        dwell::shortfall_prices(&points, &target_j_per_m2, settings.surface_price);
-    let dwell::Solved {
-        solution,
-        matrix,
-        layout,
-        arm,
-        shortfall_price,
-        lp_target_j_per_m2,
-    } = dwell::solve_dwell(
+impl Default for TowerSettings {
+    fn default() -> Self {
+        TowerSettings {
+            tubes: 4,
+            lamp: LampSpec::PHILIPS_15W,
+            tube_centre_height_m: 1.0,
+            ring_radius_m: 0.1,
+            stop_time_s: 900.0,
+            floor_per_stop_m2: 5.0,
+        }
+    }
+}
+
+/// Settings of a mission.
+#[derive(Debug, Clone)]
+pub struct MissionSettings {
+    /// The plan (dose matrix, LP); `arm_objects` and `dosing` are set per robot.
+    pub plan: PlanSettings,
+    /// The controller.
+    pub dwa: DwaSettings,
+    /// The tour solver.
+    pub tour: TourSettings,
+    /// The Towerbot.
+    pub tower: TowerSettings,
+    /// Every how many control steps a leg's trajectory records a pose.
+    /// Default 5 (every 0.5 s at the default 10 Hz); 1 records every step.
+    pub trajectory_every: usize,
+    /// The robot's localization: with it (the default) the controller acts
+    /// on its estimate and doses are also evaluated at the true poses; with
+    /// `None` belief is truth.
+    pub localization: Option<uvbot_localize::OnboardSettings>,
+    /// Seed of the sensors' and filters' draws. Default 1.
+    pub localization_seed: u64,
+    /// The UV interlock (acts with localization on and people in the scene).
+    pub interlock: InterlockSettings,
+}
+
+impl Default for MissionSettings {
+    fn default() -> Self {
+        MissionSettings {
+            plan: PlanSettings::default(),
+            dwa: DwaSettings::default(),
+            tour: TourSettings::default(),
+            tower: TowerSettings::default(),
+            trajectory_every: 5,
+            localization: Some(uvbot_localize::OnboardSettings::default()),
+            localization_seed: 1,
+            interlock: InterlockSettings::default(),
+        }
+    }
+}
+
+/// One driven leg, for the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct LegSummary {
+    /// Tour node it starts from (0 the start pose).
+    pub from: usize,
+    /// Tour node it ends at.
+    pub to: usize,
+    /// The pose it drives to, `[x, y, yaw]`.
+    pub goal: [f64; 3],
+    /// Outcome (of the last attempt).
+    pub status: LegStatus,
+    /// Times it was driven ([`LEG_ATTEMPTS`] at most).
+    pub attempts: usize,
+    /// Whether, having failed, the robot drove back along its track to
+    /// where the leg began (its time is in `time_s`).
+    pub retraced: bool,
+    /// Simulated time, all attempts, s.
+    pub time_s: f64,
+    /// A* path length (of the last attempt), m.
+    pub path_length_m: f64,
+    /// Final position error, m.
+    pub final_error_m: f64,
+    /// Final heading error, rad.
+    pub final_error_rad: f64,
+    /// The driven poses (backing out of the last stop, the attempts, any
+    /// retrace), every [`MissionSettings::trajectory_every`]-th control
+    /// step, starting where the last leg ended. With localization these
+    /// are belief: the poses the controller drove its estimate along.
+    pub trajectory: Vec<[f64; 3]>,
+    /// Where the robot came to rest, `[x, y, yaw]`.
+    pub end: [f64; 3],
+}
+
+/// Coverage on cards and surface points.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Coverage {
+    /// Hotspot cards at or above the evaluation dose (25 mJ/cm²).
+    pub hotspot_cards_ok: usize,
+    /// Hotspot cards.
+    pub hotspot_cards: usize,
+    /// Cards at or above the other target (5 mJ/cm²).
+    pub cards_ok: usize,
+    /// Cards.
+    pub cards: usize,
+    /// Hotspot surface area at or above 25 mJ/cm², share.
+    pub hotspot_area_share: f64,
+    /// Target surface area at or above 5 mJ/cm², share.
+    pub area_share: f64,
+}
+
+impl Coverage {
+    /// HCR, %.
+    pub fn hcr_percent(&self) -> f64 {
+        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
+    }
+    /// OCR, %.
+    pub fn ocr_percent(&self) -> f64 {
+        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
+    }
+}
+
+/// One object's surface after a mission: how much reached its target.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectVerdict {
+    /// The object.
+    pub object: String,
+    /// Whether it is a hotspot.
+    pub hotspot: bool,
+    /// Its sampled points.
+    pub points: usize,
+    /// Points below their target.
+    pub points_short: usize,
+    /// Share of its area at or above its target (22 mJ/cm² on hotspots,
+    /// else 5).
+    pub share_at_target: f64,
+}
+
+impl ObjectVerdict {
+    /// `dosed to target`, `partly dosed` or `not dosed`.
+    pub fn verdict(&self) -> &'static str {
+        if self.points_short == 0 {
+            "dosed to target"
+        } else if self.share_at_target > 0.0 {
+            "partly dosed"
+        } else {
+            "not dosed"
+        }
+    }
+}
+
+/// One robot's mission.
+#[derive(Debug, Clone, Serialize)]
+pub struct Mission {
+    /// Which robot.
+    pub robot: RobotKind,
+    /// The start pose (by the door).
+    pub start: Pose2,
+    /// Stops in visiting order.
+    pub stops: Vec<Pose2>,
+    /// Lamps-on time at each stop, in visiting order, s.
+    pub stop_uv_s: Vec<f64>,
+    /// Whether the order is provably optimal.
+    pub tour_exact: bool,
+    /// Stops the robot never reached within tolerance (after its retries):
+    /// nothing is disinfected there.
+    pub missed_stops: usize,
+    /// The legs, start → stops → start.
+    pub legs: Vec<LegSummary>,
+    /// Lamps on, s.
+    pub uv_time_s: f64,
+    /// Driving, s.
+    pub drive_time_s: f64,
+    /// Arm moves between segments, s.
+    pub arm_transit_s: f64,
+    /// ET, s.
+    pub execution_time_s: f64,
+    /// Where ET goes: arm sweeping, lamps alone, driving, arm transit,
+    /// interlock pauses.
+    pub time: TimeBreakdown,
+    /// Each lamp group's light emitted, against what the targets need.
+    pub energy: Energy,
+    /// UV time per object (arm segments), s.
+    pub object_time_s: Vec<(String, f64)>,
+    /// Dose of each card, J/m².
+    pub card_dose_j_per_m2: Vec<f64>,
+    /// Coverage.
+    pub coverage: Coverage,
+    /// Per target object, its share at target.
+    pub objects: Vec<ObjectVerdict>,
+    /// LP status, or `fixed` for the Towerbot.
+    pub status: String,
+    /// Points the arm's segments and stops cannot dose to target.
+    pub unreachable_points: usize,
+    /// Points the arm's segments and stops cannot dose to target, per object id (objects with any).
+    pub unreachable_by_object: Vec<(String, usize)>,
+    /// Points the plan leaves short at the surface price (soft targets), per
+    /// object id (objects with any).
+    pub short_by_object: Vec<(String, usize)>,
+    /// What the arm's sweep leaves out, per object: `(object id, reason,
+    /// segments)`.
+    pub unswept: Vec<(String, String, usize)>,
+    /// Hotspot objects the base cannot get to, with why.
+    pub inaccessible_hotspots: Vec<(String, Access)>,
+    /// Sampled points.
+    pub points: usize,
+    /// Each card below its threshold (25 mJ/cm² on hotspots, else 5), and why.
+    pub card_notes: Vec<CardNote>,
+    /// With localization simulated: its errors, the cards at the true
+    /// poses, the dose margin and its cost.
+    pub truth: Option<TruthOutcome>,
+    /// With localization simulated and people in the scene: the interlock's
+    /// account (one entry per person). Its pauses are in ET.
+    pub safety: Option<Safety>,
+    /// The surface points and the dose each got (as planned, at the stops
+    /// reached), for the dose cloud; not in the JSON.
+    #[serde(skip)]
+    pub dose_cloud: Option<DoseCloud>,
+}
+
+/// Where a mission's ET goes, s; the parts sum to ET.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct TimeBreakdown {
+    /// The arm sweeping its segments, head lamps on (the back lamps burn too).
+    pub arm_sweeping_s: f64,
+    /// Lamps on at a stop with the arm not sweeping: the back lamps (or the
+    /// Towerbot's tower) alone.
+    pub lamps_alone_s: f64,
+    /// Driving between stops.
+    pub driving_s: f64,
+    /// The arm moving between segments, lamps off.
+    pub arm_transit_s: f64,
+    /// Lamps off for people in the room (the interlock).
+    pub paused_s: f64,
+}
+
+/// The UV-C energy each lamp group emits on a mission, against the energy
+/// its targets need: Σ over surface points of area × target (hotspots
+/// 22 mJ/cm², others 5). `needed / emitted` is how well the light is used.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Energy {
+    /// `(group, tubes, W per tube, hours on, J emitted)`: `head`, `back`,
+    /// `tower`.
+    pub groups: Vec<LampGroup>,
+    /// Σ area × target over the sampled points, J.
+    pub needed_j: f64,
+}
+
+/// One lamp group's light.
+#[derive(Debug, Clone, Serialize)]
+pub struct LampGroup {
+    /// `head`, `back` or `tower`.
+    pub group: String,
+    /// Tubes in it.
+    pub tubes: usize,
+    /// UV-C flux of one tube, W.
+    pub flux_per_tube_w: f64,
+    /// Time on, s.
+    pub on_s: f64,
+    /// Energy emitted, J.
+    pub emitted_j: f64,
+}
+
+impl LampGroup {
+    /// `head 3 × 0.9 W for 1 h 23 min: 13 kJ`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} {} × {:.1} W for {}: {:.0} kJ",
+            self.group,
+            self.tubes,
+            self.flux_per_tube_w,
+            uvbot_core::format_duration(self.on_s),
+            self.emitted_j / 1e3
+        )
+    }
+}
+
+impl Energy {
+    /// Energy emitted by every group, J.
+    pub fn emitted_j(&self) -> f64 {
+        self.groups.iter().map(|g| g.emitted_j).sum()
+    }
+    /// `needed / emitted`: the share of the light the targets need.
+    pub fn efficiency(&self) -> f64 {
+        let e = self.emitted_j();
+        if e > 0.0 {
+            self.needed_j / e
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A lamp group on for `on_s`.
+pub(crate) fn lamp_group(group: &str, tubes: usize, flux_w: f64, on_s: f64) -> LampGroup {
+    LampGroup {
+        group: group.into(),
+        tubes,
+        flux_per_tube_w: flux_w,
+        on_s,
+        emitted_j: tubes as f64 * flux_w * on_s,
+    }
+}
+
+/// Σ area × target of the points, J.
+pub(crate) fn energy_needed_j(points: &uvbot_surface::SurfacePoints) -> f64 {
+    points
+        .points
+        .iter()
+        .map(|p| p.area_m2 * p.target_j_per_m2)
+        .sum()
+}
+
+/// Every surface point of a mission and its dose.
+#[derive(Debug, Clone)]
+pub struct DoseCloud {
+    /// The points.
+    pub points: uvbot_surface::SurfacePoints,
+    /// Dose of each, J/m².
+    pub dose_j_per_m2: Vec<f64>,
+    /// Points no column can bring to target.
+    pub unreachable: Vec<bool>,
+}
+
+/// A card below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub struct CardNote {
+    /// Card id.
+    pub card: String,
+    /// Object id.
+    pub object: String,
+    /// Its dose, mJ/cm².
+    pub dose_mj_per_cm2: f64,
+    /// Its threshold, mJ/cm².
+    pub threshold_mj_per_cm2: f64,
+    /// Why.
+    pub why: CardWhy,
+}
+
+/// Why a card is below its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub enum CardWhy {
+    /// The robot runs a fixed path and time, not a plan (Towerbot).
+    FixedTime,
+    /// The plan doses it, but the robot did not get to some of its stops
+    /// (driving failed after its retries), so it was not.
+    StopsMissed {
+        /// Stops missed in the mission.
+        missed: usize,
+    },
+    /// The surface under the card is left short on purpose: with soft
+    /// targets, meeting it costs more than the surface price.
+    LeftShort,
+    /// The surface under the card is one the arm's stops cannot dose to its target:
+    /// the arm's sweep of the object leaves it out (the object's unswept
+    /// segments by reason, e.g. `12 too low`) and the lamps elsewhere do
+    /// not make up for it.
+    NotReached {
+        /// The object's unswept segments, by reason.
+        unswept: String,
+    },
+    /// Dosed to its planning target, which is below the card threshold
+    /// (hotspots are planned to 22 mJ/cm² and judged at 25, as in the paper).
+    PlannedBelowThreshold {
+        /// The planning target, mJ/cm².
+        target_mj_per_cm2: f64,
+    },
+    /// Below its planning target: the card lies between sampled points
+    /// (the nearest one is this far away).
+    BetweenSamples {
+        /// m.
+        nearest_point_m: f64,
+    },
+}
+
+impl Mission {
+    /// Legs that ended at their goal.
+    pub fn legs_reached(&self) -> usize {
+        self.legs
+            .iter()
+            .filter(|l| l.status == LegStatus::Reached)
+            .count()
+    }
+}
+
+/// Runs one robot's mission.
+pub fn run(
+    scene: &Scene,
+    room: &Room,
+    robot: RobotKind,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Mission, MissionError> {
+    match robot {
+        RobotKind::Towerbot => run_tower(scene, room, settings, progress),
+        RobotKind::ArmbotH | RobotKind::ArmbotF => {
+            run_armbot(scene, room, robot, settings, None, progress)
+        }
+    }
+}
+
+/// The missions of all three robots ([`RobotKind::ALL`]), each as [`run`]
+/// gives it; the arm's sweeps of every target object, the stops and the
+/// dose matrix are made once and shared by both arm robots (Armbot-H is
+/// offered every object's stops: its columns are Armbot-F's).
+pub fn run_all(
+    scene: &Scene,
+    room: &Room,
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<Vec<Mission>, MissionError> {
+    let all = PlanSettings {
+        arm_objects: ArmObjects::All,
+        ..settings.plan.clone()
+    };
+    let targets = uvbot_plan::arm_targets(scene, &all);
+    progress.stage(
+        "planning sweeps and stops (both arm robots)",
+        targets.len() as u64,
+    );
+    let mut kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
+    kinematics.fallback_aims = !settings.plan.paper_aim_only;
+    let sweeps =
+        uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, &|p| room.admissible(p));
+    progress.finish();
+    let assembly = uvbot_plan::assemble(
         scene,
-        settings,
-        dwell::RowGoals {
-            target_j_per_m2: &target_j_per_m2,
-            shortfall_price: &shortfall_price,
-            hotspot: &points.points.iter().map(|p| p.hotspot).collect::<Vec<_>>(),
-            area_m2: &points.points.iter().map(|p| p.area_m2).collect::<Vec<_>>(),
-            points: &points,
-        },
-        matrix,
-        layout,
-        arm,
+        &all,
+        &|p| room.admissible(p),
+        Some(&sweeps),
         progress,
     )?;
+    // the three missions are independent (each its own seeded sensors and
+    // filters): they run side by side, each stage of theirs unseen, one
+    // step of this stage each as it ends; the order is RobotKind::ALL's
+    progress.stage(
+        "the robots' missions (plan, drive, evaluate; side by side)",
+        RobotKind::ALL.len() as u64,
+    );
+    use rayon::prelude::*;
+    let missions = RobotKind::ALL
+        .par_iter()
+        .map(|&robot| {
+            let m = match robot {
+                RobotKind::Towerbot => run_tower(scene, room, settings, &()),
+                RobotKind::ArmbotH | RobotKind::ArmbotF => {
+                    run_armbot(scene, room, robot, settings, Some(&assembly), &())
+                }
+            };
+            progress.inc(1);
+            m
+        })
+        .collect();
     progress.finish();
-    timings.lp_s = t.elapsed().as_secs_f64();
-
-    let point_dose_j_per_m2 = matrix.mul(&solution.dwell_s);
-    let card_dose_j_per_m2 =
-        card_doses(scene, &layout.emitters, &solution.dwell_s, &settings.dose)?;
-
-    let lamp_stops::Layout {
-        columns,
-        emitters,
-        lower_bound_s,
-        upper_bound_s,
-        cost,
-        couplings,
-        kept_lower_bound_s: _,
-    } = layout;
-    Ok(Plan {
-        points,
-        arm,
-        emitters,
-        columns,
-        lower_bound_s,
-        upper_bound_s,
-        target_j_per_m2,
-        lp_target_j_per_m2,
-        shortfall_price,
-        cost,
-        couplings,
-        matrix,
-        matrix_stats,
-        solution,
-        point_dose_j_per_m2,
-        card_dose_j_per_m2,
-        timings,
-    })
-}
-
-impl Plan {
-    /// The plan's LP, e.g. to re-solve it with other settings or export it.
-    pub fn dwell_problem(&self) -> DwellProblem<'_> {
-        DwellProblem {
-            matrix: &self.matrix,
-            target_j_per_m2: &self.lp_target_j_per_m2,
-            lower_bound_s: &self.lower_bound_s,
-            upper_bound_s: &self.upper_bound_s,
-            cost: &self.cost,
-            couplings: &self.couplings,
-            shortfall_price: &self.shortfall_price,
-        }
-    }
-
-    /// Time with the lamps on: the stops' total time where stops are
-    /// columns (the arm sweeps inside them), else the sum of all dwell.
-    pub fn uv_time_s(&self) -> f64 {
-        let stops: Vec<f64> = self
-            .columns
-            .iter()
-            .zip(&self.solution.dwell_s)
-            .filter(|(c, _)| matches!(c, Column::Stop(_)))
-            .map(|(_, t)| *t)
-            .collect();
-        if stops.is_empty() {
-            self.solution.dwell_s.iter().sum()
-        } else {
-            stops.iter().sum()
-        }
-    }
-}
-
-/// Objective weight of an arm segment's dwell when stops carry the time: a
-/// nudge toward the fastest sweep that fits, not a cost of its own.
-pub const SWEEP_COST: f64 = 1e-3;
-
-/// Dose of every card under the given dwell times, with shadows and no
-/// entry dropped.
-pub fn card_doses(
-    scene: &Scene,
-    emitters: &[Emitter],
-    dwell_s: &[f64],
-    dose: &DoseMatrixSettings,
-) -> Result<Vec<f64>, MissionError> {
-    let settings = DoseMatrixSettings {
-        relative_drop: 0.0,
-        ..dose.clone()
-    };
-    let positions: Vec<Point3> = scene.cards.iter().map(|c| c.reading_point_m).collect();
-    let normals: Vec<_> = scene.cards.iter().map(|c| c.normal).collect();
-    let (m, _) = DoseMatrix::assemble(&positions, &normals, emitters, scene, &settings, &|_| {})?;
-    Ok(m.mul(dwell_s))
-}
-
-/// Head speed of each arm segment, m/s.
-pub fn segment_speed_m_per_s(plan: &Plan, column: usize) -> Option<f64> {
-    match plan.columns[column] {
-        Column::Segment(k) => Some(plan.arm.segments[k].length_m() / plan.solution.dwell_s[column]),
-        Column::Stop(_) => None,
-    }
-}
-
-/// Position and facing of a pose, for files.
-pub fn pose_summary(p: &Isometry3) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let t = p.translation.vector;
-    let facing = p.rotation * Vector3::z();
-    let axis = p.rotation * Vector3::x();
-    (
-        [t.x, t.y, t.z],
-        [facing.x, facing.y, facing.z],
-        [axis.x, axis.y, axis.z],
-    )
+    missions
 }

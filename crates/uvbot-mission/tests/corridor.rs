@@ -4,8 +4,8 @@
 //! instead of backing along it into a corner where it cannot turn round
 //! (issue 14, parking in corridors).
 
+use uvbot_core::Pose2;
 use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
-use uvbot_nav::Pose2;
 
 const SCENE: &str = r#"
 name = "corridor"
@@ -43,7 +43,7 @@ normal = [0, 1, 0]
 fn a_goal_behind_a_tight_start_is_reached_by_turning_first() {
     let scene =
         uvbot_scene::parse_scene(SCENE, "corridor.toml", std::path::Path::new(".")).unwrap();
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let grid = room.grid();
     let collides = |p: &Pose2| {
         room.footprint
@@ -80,13 +80,13 @@ fn every_leg_of_both_arm_robots_is_driven_in_the_corridor_room() {
     // in the gap, and Armbot-H on its last leg home from it
     let src = format!("{SCENE}{RAIL}");
     let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
-    let settings = uvbot_mission::mission::MissionSettings::default();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
+    let settings = uvbot_mission::MissionSettings::default();
     for kind in [
-        uvbot_mission::mission::RobotKind::ArmbotH,
-        uvbot_mission::mission::RobotKind::ArmbotF,
+        uvbot_mission::RobotKind::ArmbotH,
+        uvbot_mission::RobotKind::ArmbotF,
     ] {
-        let m = uvbot_mission::mission::run(&scene, &room, kind, &settings, &()).unwrap();
+        let m = uvbot_mission::run(&scene, &room, kind, &settings, &()).unwrap();
         let failed: Vec<_> = m
             .legs
             .iter()
@@ -111,17 +111,17 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     // the perceived scene) and drives, lights and scores it on the truth.
     // Given the plan a mission makes, it must be that mission, figure for
     // figure: the same tour, ET, cards and cards at the true poses
-    use uvbot_mission::mission::{self, MissionSettings, RobotKind};
+    use uvbot_mission::{self as mission, MissionSettings, RobotKind};
     let src = format!("{SCENE}{RAIL}");
     let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
     let room = mission::Room::new(&scene).unwrap();
     let mut settings = MissionSettings::default();
     // as `run` plans for Armbot-H
-    settings.plan.arm_objects = uvbot_mission::ArmObjects::Offered;
-    settings.plan.dosing = uvbot_mission::Dosing::Tiered;
+    settings.plan.arm_objects = uvbot_plan::ArmObjects::Offered;
+    settings.plan.dosing = uvbot_plan::Dosing::Tiered;
     let m = mission::run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
     let plan =
-        uvbot_mission::plan_where(&scene, &settings.plan, &|p| room.admissible(p), &()).unwrap();
+        uvbot_plan::plan_where(&scene, &settings.plan, &|p| room.admissible(p), &()).unwrap();
     let ex = mission::execute(&scene, &room, &plan, &plan.points, &settings, &()).unwrap();
     assert_eq!(ex.legs.len(), m.legs.len());
     assert_eq!(ex.legs_reached(), m.legs_reached());

@@ -6,13 +6,13 @@
 #![allow(clippy::unwrap_used)]
 
 use std::collections::BTreeSet;
-use uvbot_mission::{plan_where, ArmObjects, PlanSettings};
+use uvbot_plan::{plan_where, ArmObjects, PlanSettings};
 
 #[test]
 fn fallback_aims_reach_hotspot_surface_the_papers_aim_leaves() {
     let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |paper_aim_only| {
         let s = PlanSettings {
             arm_objects: ArmObjects::Hotspots,
@@ -30,7 +30,7 @@ fn fallback_aims_reach_hotspot_surface_the_papers_aim_leaves() {
         .iter()
         .filter(|s| s.aim != primary)
         .count();
-    let unreachable_hot = |p: &uvbot_mission::Plan| -> BTreeSet<usize> {
+    let unreachable_hot = |p: &uvbot_plan::Plan| -> BTreeSet<usize> {
         p.solution
             .unreachable_rows
             .iter()

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rand::{Rng, SeedableRng};
-use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
 fn object(out: &mut String, id: &str, class: &str, pos: [f64; 3], geometry: &str) {
     out.push_str(&format!(

@@ -4,7 +4,7 @@
 //! share of hotspot surface at 25 mJ/cm², ET, and Armbot-H's saving.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
 struct Expect {
     robot: RobotKind,

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
 fn clinic_with_nurse() -> uvbot_scene::Scene {
     clinic(true)

@@ -4,13 +4,13 @@
 //! worth; on the ward, Armbot-H's plan (hotspots swept) gets shorter.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::{plan_where, ArmObjects, LampStops, PlanSettings, LAMP_STOP_WORTH_S};
+use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, LAMP_STOP_WORTH_S};
 
 #[test]
 fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
     let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |lamp_stops| {
         let s = PlanSettings {
             arm_objects: ArmObjects::Hotspots,
@@ -29,7 +29,7 @@ fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
     // lamp-only ones after (stops with only fallback-aim segments are the
     // LP's to drop, as lamp-only ones)
     let primary = uvbot_arm::sweep::Aim::straight(scene.robot.standoff_m);
-    let paper_stops = |p: &uvbot_mission::Plan| {
+    let paper_stops = |p: &uvbot_plan::Plan| {
         let mut k: Vec<usize> = p
             .arm
             .segments
@@ -52,7 +52,7 @@ fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
         .all(|s| s.object.is_none()));
     // each kept one is worth its drive
     for (c, col) in on.columns.iter().enumerate() {
-        if let uvbot_mission::Column::Stop(k) = *col {
+        if let uvbot_plan::Column::Stop(k) = *col {
             if lamp_only.contains(&k) {
                 assert!(
                     on.solution.dwell_s[c] >= LAMP_STOP_WORTH_S,
@@ -95,7 +95,7 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     // the rails, which the rails' own stops leave out
     let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |arm_objects| {
         let s = PlanSettings {
             arm_objects,
@@ -111,7 +111,7 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     let mut kept = 0;
     for (c, col) in offered.columns.iter().enumerate() {
         match *col {
-            uvbot_mission::Column::Stop(k) => {
+            uvbot_plan::Column::Stop(k) => {
                 let Some(o) = offered.arm.stops[k].object else {
                     continue;
                 };
@@ -120,7 +120,7 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
                     assert!(offered.solution.dwell_s[c] >= LAMP_STOP_WORTH_S);
                 }
             }
-            uvbot_mission::Column::Segment(j) => {
+            uvbot_plan::Column::Segment(j) => {
                 // every segment of a kept stop is swept, at most at the head's speed cap
                 let s = &offered.arm.segments[j];
                 let floor = (s.length_m() / robot.max_head_speed_m_per_s)
@@ -131,7 +131,7 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     }
     assert!(kept > 0, "no offered stop kept");
     // hotspot points: the offered stops take on more, never fewer
-    let unreachable_hot = |p: &uvbot_mission::Plan| {
+    let unreachable_hot = |p: &uvbot_plan::Plan| {
         p.solution
             .unreachable_rows
             .iter()
@@ -156,7 +156,7 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
         a.len()
     );
     // other surfaces: nothing taken on that the hotspots' own stops cannot dose
-    let taken_other = |p: &uvbot_mission::Plan| {
+    let taken_other = |p: &uvbot_plan::Plan| {
         (0..p.points.points.len())
             .filter(|i| !p.points.points[*i].hotspot && p.target_j_per_m2[*i] > 0.0)
             .filter(|i| p.solution.unreachable_rows.binary_search(i).is_err())
@@ -176,7 +176,7 @@ fn the_plans_lp_solved_again_gives_its_optimum() {
     // fresh solve of it finds the same optimum (export-lp writes it)
     let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let s = PlanSettings {
         arm_objects: ArmObjects::Offered,
         ..Default::default()

@@ -10,7 +10,7 @@
 mod common;
 
 use common::{chassis_hits, solids};
-use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
 
 #[test]
@@ -166,7 +166,7 @@ fn built_in_rooms_leave_every_free_stop_reachable() {
         for i in 0..60 {
             for j in 0..60 {
                 for h in 0..8 {
-                    let p = uvbot_arm::BasePose {
+                    let p = uvbot_core::Pose2 {
                         x_m: 0.1 * i as f64,
                         y_m: 0.1 * j as f64,
                         yaw_rad: h as f64 * std::f64::consts::FRAC_PI_4,
@@ -241,7 +241,7 @@ fn start_pose_in_collision_or_off_the_floor_is_a_clear_error() {
 #[test]
 fn hotspots_off_the_map_or_walled_in_are_named() {
     use uvbot_map::{GridMap, Occupancy, RasterSettings};
-    use uvbot_mission::mission::Access;
+    use uvbot_mission::Access;
     let scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
     let full = GridMap::from_scene(&scene, &RasterSettings::for_scene(&scene)).unwrap();
     let room = Room::with_map(&scene, full.clone()).unwrap();

@@ -14,7 +14,7 @@ use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::TriMesh;
 use serde_json::Value;
 use uvbot_core::{Point3, Vector3};
-use uvbot_mission::{output, plan_where, PlanSettings};
+use uvbot_plan::{output, plan_where, PlanSettings};
 
 /// Gauss–Legendre nodes and weights on [−1, 1].
 fn gauss(n: usize) -> Vec<(f64, f64)> {
@@ -195,7 +195,7 @@ fn card_doses_recomputed_from_the_plan_files_agree() {
     for name in uvbot_scene::BUILTIN_NAMES {
         let mut scene = uvbot_scene::builtin(name).unwrap().unwrap();
         scene.points_per_m2 = 40.0;
-        let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+        let room = uvbot_mission::Room::new(&scene).unwrap();
         let settings = PlanSettings::default();
         let p = plan_where(&scene, &settings, &|q| room.admissible(q), &()).unwrap();
         let dir = std::env::temp_dir().join(format!("uvbot-oracle-{}-{name}", std::process::id()));

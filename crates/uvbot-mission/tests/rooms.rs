@@ -5,7 +5,7 @@
 
 mod common;
 
-use uvbot_mission::{output, plan, plan_where, PlanSettings};
+use uvbot_plan::{output, plan, plan_where, PlanSettings};
 
 fn coarse(name: &str, seed: u64) -> uvbot_scene::Scene {
     let mut s = uvbot_scene::builtin(name).unwrap().unwrap();
@@ -19,7 +19,7 @@ fn both_rooms_meet_every_reachable_target() {
     for name in uvbot_scene::BUILTIN_NAMES {
         let scene = coarse(name, 1);
         // the plan `uvbot plan` ships: only stops the base can drive to
-        let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+        let room = uvbot_mission::Room::new(&scene).unwrap();
         let p = plan_where(
             &scene,
             &PlanSettings::default(),
@@ -97,10 +97,10 @@ fn both_rooms_meet_every_reachable_target() {
         let mut stop_t = vec![f64::NAN; p.arm.stops.len()];
         for (c, col) in p.columns.iter().enumerate() {
             match *col {
-                uvbot_mission::Column::Segment(k) => {
+                uvbot_plan::Column::Segment(k) => {
                     arm_at[p.arm.segments[k].stop] += p.solution.dwell_s[c]
                 }
-                uvbot_mission::Column::Stop(k) => stop_t[k] = p.solution.dwell_s[c],
+                uvbot_plan::Column::Stop(k) => stop_t[k] = p.solution.dwell_s[c],
             }
         }
         for (k, (a, t)) in arm_at.iter().zip(&stop_t).enumerate() {
@@ -119,15 +119,15 @@ fn both_rooms_meet_every_reachable_target() {
         if *name == "clinic-room" {
             let mut tight = coarse(name, 1);
             tight.standards.max_stop_dwell_s = 0.0;
-            let q = uvbot_mission::plan(&tight, &PlanSettings::default(), &()).unwrap();
+            let q = uvbot_plan::plan(&tight, &PlanSettings::default(), &()).unwrap();
             let mut arm_at = vec![0.0; q.arm.stops.len()];
             for (c, col) in q.columns.iter().enumerate() {
-                if let uvbot_mission::Column::Segment(k) = *col {
+                if let uvbot_plan::Column::Segment(k) = *col {
                     arm_at[q.arm.segments[k].stop] += q.solution.dwell_s[c];
                 }
             }
             for (c, col) in q.columns.iter().enumerate() {
-                if let uvbot_mission::Column::Stop(k) = *col {
+                if let uvbot_plan::Column::Stop(k) = *col {
                     let t = q.solution.dwell_s[c];
                     assert!(
                         (t - arm_at[k]).abs() <= 1e-6 * t.max(1.0),
@@ -144,7 +144,7 @@ fn both_rooms_meet_every_reachable_target() {
         let arm = uvbot_arm::Arm::for_robot(&scene.robot).unwrap();
         let thr = arm.map.settings.min_manipulability;
         for (c, col) in p.columns.iter().enumerate() {
-            let uvbot_mission::Column::Segment(k) = *col else {
+            let uvbot_plan::Column::Segment(k) = *col else {
                 continue;
             };
             let seg = &p.arm.segments[k];

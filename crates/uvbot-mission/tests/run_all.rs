@@ -3,7 +3,7 @@
 //! it alone, figure for figure.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::mission::{run, run_all, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, run_all, MissionSettings, RobotKind, Room};
 
 #[test]
 fn run_all_is_each_robot_run_alone() {

@@ -3,13 +3,13 @@
 //! and at a price no point is worth becomes the hard plan again.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::{plan_where, ArmObjects, LampStops, PlanSettings, SurfacePrice};
+use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, SurfacePrice};
 
 #[test]
 fn soft_targets_leave_short_only_what_costs_more_than_its_price() {
     let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_at = |price: Option<(f64, f64)>| {
         let s = PlanSettings {
             arm_objects: ArmObjects::Hotspots,

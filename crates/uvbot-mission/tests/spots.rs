@@ -5,13 +5,13 @@
 //! the stop it is worked from).
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::{is_spot, plan_where, ArmObjects, Column, PlanSettings, Spots};
+use uvbot_plan::{is_spot, plan_where, ArmObjects, Column, PlanSettings, Spots};
 
 #[test]
 fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_head() {
     let mut scene = uvbot_scene::builtin("patient-ward").unwrap().unwrap();
     scene.points_per_m2 = 100.0;
-    let room = uvbot_mission::mission::Room::new(&scene).unwrap();
+    let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |spots| {
         let s = PlanSettings {
             arm_objects: ArmObjects::Offered,
@@ -61,7 +61,7 @@ fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_
             next.is_none_or(|n| n.stop != s.stop || is_spot(n)),
             "spot {j} amid sweeps"
         );
-        let chassis = on.arm.stops[s.stop].pose.world_from_chassis();
+        let chassis = on.arm.stops[s.stop].pose.to_isometry();
         for q in &s.joints.q {
             let head = chassis * chain.head_in_chassis(q).unwrap();
             let gap = (head.translation.vector - s.start.translation.vector).norm();

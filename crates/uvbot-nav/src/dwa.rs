@@ -10,7 +10,8 @@ use serde::Serialize;
 use uvbot_map::Footprint;
 
 use crate::astar::{astar, NavGrid};
-use crate::{wrap_angle, Pose2};
+use crate::wrap_angle;
+use uvbot_core::Pose2;
 
 mod park;
 mod turning;

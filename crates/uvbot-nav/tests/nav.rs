@@ -4,11 +4,11 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use uvbot_core::Pose2;
 use uvbot_map::{DistanceField, Footprint, GridMap, Occupancy};
 use uvbot_nav::astar::{astar, cost_field, dijkstra, NavGrid, PathFailure};
 use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
 use uvbot_nav::tour::{held_karp, improve, solve, tour_cost, TourSettings};
-use uvbot_nav::Pose2;
 
 /// A walled room with random rectangular furniture.
 fn random_room(rng: &mut ChaCha8Rng, w: usize, h: usize, blocks: usize) -> GridMap {

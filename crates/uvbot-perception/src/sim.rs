@@ -14,6 +14,7 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use uvbot_core::{EstimatedPose, Pose2, TruePose};
 use uvbot_scene::raycast::Surface;
 use uvbot_scene::Scene;
 use uvbot_sense::camera::{self, DepthCameraSpec, DepthFrame};
@@ -90,9 +91,9 @@ impl Default for SurveySettings {
     }
 }
 
-/// The chassis poses `[x, y, yaw]` of a survey: lattice places clear of everything, each at
+/// The chassis poses of a survey: lattice places clear of everything, each at
 /// every heading.
-pub fn survey_places(scene: &Scene, s: &SurveySettings) -> Vec<[f64; 3]> {
+pub fn survey_places(scene: &Scene, s: &SurveySettings) -> Vec<Pose2> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for v in &scene.floor_polygon_m {
         for a in 0..2 {
@@ -117,17 +118,25 @@ pub fn survey_places(scene: &Scene, s: &SurveySettings) -> Vec<[f64; 3]> {
                 continue;
             }
             for h in 0..s.headings {
-                places.push([x, y, h as f64 * std::f64::consts::TAU / s.headings as f64]);
+                places.push(Pose2::new(
+                    x,
+                    y,
+                    h as f64 * std::f64::consts::TAU / s.headings as f64,
+                ));
             }
         }
     }
     places
 }
 
-/// The mast camera's pose on a chassis at `[x, y, yaw]`: above its centre at `height_m`,
+/// The mast camera's pose on a chassis at `chassis`: above its centre at `height_m`,
 /// looking ahead `pitch_deg` below the horizon.
-pub fn camera_pose(s: &SurveySettings, chassis: [f64; 3]) -> uvbot_core::Isometry3 {
-    let [x, y, yaw] = chassis;
+pub fn camera_pose(s: &SurveySettings, chassis: Pose2) -> uvbot_core::Isometry3 {
+    let Pose2 {
+        x_m: x,
+        y_m: y,
+        yaw_rad: yaw,
+    } = chassis;
     let pitch = s.pitch_deg.to_radians();
     let forward = Vector3::new(
         yaw.cos() * pitch.cos(),
@@ -253,22 +262,26 @@ pub fn survey(
 ) -> Result<Survey, PerceptionError> {
     let views: Vec<View> = survey_places(scene, s)
         .into_iter()
-        .map(|c| View {
-            truth: c,
-            believed: c,
+        .map(|c| {
+            // a survey with localization off: belief is truth
+            let truth = TruePose::new(c);
+            View {
+                truth,
+                believed: truth.as_perfect_estimate(),
+            }
         })
         .collect();
     survey_views(scene, s, p, &views, progress)
 }
 
-/// Where the chassis stood for one frame `[x, y, yaw]`: truly (where the camera renders and
+/// Where the chassis stood for one frame: truly (where the camera renders and
 /// the laser scans from) and by the robot's estimate (what perception is told).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
     /// The true pose.
-    pub truth: [f64; 3],
+    pub truth: TruePose,
     /// The estimate.
-    pub believed: [f64; 3],
+    pub believed: EstimatedPose,
 }
 
 /// [`survey`] from given views: each frame rendered at its true pose and perceived at the
@@ -285,12 +298,12 @@ pub fn survey_views(
     let mut lidar = uvbot_sense::Lidar::new(scene, uvbot_sense::LidarSpec::default(), s.seed);
     let errors = std::cell::RefCell::new(placement::PlacementCheck::default());
     let frames = views.iter().enumerate().map(|(k, view)| {
-        let pose = camera_pose(s, view.believed);
+        let pose = camera_pose(s, view.believed.pose());
         let seed = s.seed ^ (k as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);
         let f = camera::render(
             scene,
             &s.camera,
-            &camera_pose(s, view.truth),
+            &camera_pose(s, view.truth.pose()),
             s.stride_px,
             seed,
         );

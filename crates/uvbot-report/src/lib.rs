@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 use uvbot_core::{dose_mj_per_cm2, format_duration};
-use uvbot_mission::mission::Mission;
+use uvbot_mission::Mission;
 use uvbot_scene::Scene;
 
 /// Cards saturate here, mJ/cm².

@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 
 use uvbot_core::dose_mj_per_cm2;
-use uvbot_mission::mission::{DoseCloud, Mission};
+use uvbot_mission::{DoseCloud, Mission};
 use uvbot_scene::Scene;
 
 use crate::escape;

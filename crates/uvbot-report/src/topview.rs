@@ -5,7 +5,7 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use uvbot_core::dose_mj_per_cm2;
-use uvbot_mission::mission::Mission;
+use uvbot_mission::Mission;
 use uvbot_scene::Scene;
 
 use crate::{card_need_mj, dose_colour, err, hex, ReportError, Swatch};

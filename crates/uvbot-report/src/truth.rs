@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use uvbot_core::format_duration;
-use uvbot_mission::mission::Mission;
+use uvbot_mission::Mission;
 
 use crate::escape;
 

@@ -3,7 +3,7 @@
 //! self-contained page whose every plot has axes, units and a legend, with
 //! labelled top views and the dose on every object's surface.
 
-use uvbot_mission::mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
 #[test]
 fn report_is_self_contained_with_labelled_plots() {

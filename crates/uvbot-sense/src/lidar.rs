@@ -15,6 +15,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use uvbot_core::Pose2;
 use uvbot_scene::Scene;
 
 use crate::Section;
@@ -109,35 +110,35 @@ impl Lidar {
         }
     }
 
-    /// The scanner's pose for a chassis at `[x, y, yaw]`.
-    pub fn sensor_pose(&self, chassis: [f64; 3]) -> [f64; 3] {
-        let (s, c) = chassis[2].sin_cos();
+    /// The scanner's pose for a chassis at `chassis`.
+    pub fn sensor_pose(&self, chassis: Pose2) -> Pose2 {
+        let (s, c) = chassis.yaw_rad.sin_cos();
         let f = self.spec.mount_forward_m;
-        [chassis[0] + c * f, chassis[1] + s * f, chassis[2]]
+        Pose2::new(chassis.x_m + c * f, chassis.y_m + s * f, chassis.yaw_rad)
     }
 
     /// The true range of every beam (no noise, `max_range_m` for none).
-    pub fn true_ranges(&self, chassis: [f64; 3]) -> Vec<f64> {
+    pub fn true_ranges(&self, chassis: Pose2) -> Vec<f64> {
         self.true_ranges_among(chassis, &[])
     }
 
     /// The true ranges with `people` in the room (their legs' circles at
     /// the scan height, [`legs`]).
-    pub fn true_ranges_among(&self, chassis: [f64; 3], people: &[([f64; 2], f64)]) -> Vec<f64> {
+    pub fn true_ranges_among(&self, chassis: Pose2, people: &[([f64; 2], f64)]) -> Vec<f64> {
         let static_ranges = self.static_ranges(chassis);
         self.with_people(chassis, &static_ranges, people)
     }
 
     /// The room's own ranges from a chassis pose (cache them where the
     /// robot stands still).
-    pub fn static_ranges(&self, chassis: [f64; 3]) -> Vec<f64> {
+    pub fn static_ranges(&self, chassis: Pose2) -> Vec<f64> {
         let p = self.sensor_pose(chassis);
         let s = &self.spec;
         let a0 = -0.5 * s.fov_rad;
         (0..s.beams())
             .map(|k| {
-                let a = p[2] + a0 + k as f64 * s.step_rad;
-                match self.section.cast([p[0], p[1]], a, s.max_range_m) {
+                let a = p.yaw_rad + a0 + k as f64 * s.step_rad;
+                match self.section.cast([p.x_m, p.y_m], a, s.max_range_m) {
                     Some(r) if r >= s.min_range_m => r,
                     _ => s.max_range_m,
                 }
@@ -148,7 +149,7 @@ impl Lidar {
     /// `static_ranges` (of this chassis pose) cut short by the people's legs.
     pub fn with_people(
         &self,
-        chassis: [f64; 3],
+        chassis: Pose2,
         static_ranges: &[f64],
         people: &[([f64; 2], f64)],
     ) -> Vec<f64> {
@@ -162,19 +163,19 @@ impl Lidar {
             .iter()
             .enumerate()
             .map(|(k, &r)| {
-                let a = p[2] + a0 + k as f64 * s.step_rad;
+                let a = p.yaw_rad + a0 + k as f64 * s.step_rad;
                 let d = [a.cos(), a.sin()];
                 people
                     .iter()
-                    .filter_map(|&(c, rad)| crate::section::cast_circle([p[0], p[1]], d, c, rad))
+                    .filter_map(|&(c, rad)| crate::section::cast_circle([p.x_m, p.y_m], d, c, rad))
                     .filter(|t| *t >= s.min_range_m)
                     .fold(r, f64::min)
             })
             .collect()
     }
 
-    /// One noisy scan from a chassis at `[x, y, yaw]`.
-    pub fn scan(&mut self, chassis: [f64; 3]) -> Scan {
+    /// One noisy scan from a chassis at `chassis`.
+    pub fn scan(&mut self, chassis: Pose2) -> Scan {
         let truth = self.true_ranges(chassis);
         self.noisy(&truth)
     }

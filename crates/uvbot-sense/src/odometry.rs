@@ -22,7 +22,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use uvbot_core::wrap_angle as wrap;
+use uvbot_core::{wrap_angle as wrap, Pose2};
 
 use crate::normal as gaussian;
 
@@ -62,8 +62,8 @@ impl Default for OdometrySpec {
 pub struct Odometry {
     /// Its figures.
     pub spec: OdometrySpec,
-    /// The odometry pose `[x, y, yaw]` (starts at the true start).
-    pub pose: [f64; 3],
+    /// The odometry pose (starts at the true start).
+    pub pose: Pose2,
     wheel_rad: [f64; 2],
     ticks: [f64; 2],
     rng: ChaCha8Rng,
@@ -71,7 +71,7 @@ pub struct Odometry {
 
 impl Odometry {
     /// Odometry from `start`, its noise drawn from `seed`.
-    pub fn new(spec: OdometrySpec, start: [f64; 3], seed: u64) -> Odometry {
+    pub fn new(spec: OdometrySpec, start: Pose2, seed: u64) -> Odometry {
         Odometry {
             spec,
             pose: start,
@@ -83,12 +83,12 @@ impl Odometry {
 
     /// The robot moved (truly) from `from` to `to`: count the ticks, update
     /// and return the odometry pose. The motion is taken as one arc.
-    pub fn step(&mut self, from: [f64; 3], to: [f64; 3]) -> [f64; 3] {
+    pub fn step(&mut self, from: Pose2, to: Pose2) -> Pose2 {
         let s = self.spec;
-        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-        let dth = wrap(to[2] - from[2]);
+        let (dx, dy) = (to.x_m - from.x_m, to.y_m - from.y_m);
+        let dth = wrap(to.yaw_rad - from.yaw_rad);
         // signed arc length along the mean heading
-        let mid = from[2] + 0.5 * dth;
+        let mid = from.yaw_rad + 0.5 * dth;
         let ds = dx * mid.cos() + dy * mid.sin();
         // the wheels' true rotations, then whole ticks
         let half_b = 0.5 * s.wheel_base_m;
@@ -116,12 +116,12 @@ impl Odometry {
         let r1n = r1 + g[0] * (a1 * q1 + a2 * t).sqrt();
         let tn = trans + g[1] * (a3 * t + a4 * (q1 + q2)).sqrt();
         let r2n = r2 + g[2] * (a1 * q2 + a2 * t).sqrt();
-        let th = self.pose[2] + r1n;
-        self.pose = [
-            self.pose[0] + tn * th.cos(),
-            self.pose[1] + tn * th.sin(),
+        let th = self.pose.yaw_rad + r1n;
+        self.pose = Pose2::new(
+            self.pose.x_m + tn * th.cos(),
+            self.pose.y_m + tn * th.sin(),
             wrap(th + r2n),
-        ];
+        );
         self.pose
     }
 }

@@ -85,12 +85,12 @@ fn noise_has_the_model_s_figures() {
         let scene = square(side);
         let mut lidar = Lidar::new(&scene, spec, 7);
         let chassis = [0.5 * side - spec.mount_forward_m, 0.5 * side, 0.0];
-        let truth = lidar.true_ranges(chassis);
+        let truth = lidar.true_ranges(uvbot_core::Pose2::from_array(chassis));
         assert!(truth.iter().all(|&r| r < spec.max_range_m));
         let (mut n, mut sum, mut sum2, mut max_reads, mut odd) = (0usize, 0.0, 0.0, 0usize, 0usize);
         let scans = 60;
         for _ in 0..scans {
-            let scan = lidar.scan(chassis);
+            let scan = lidar.scan(uvbot_core::Pose2::from_array(chassis));
             assert_eq!(scan.ranges_m.len(), 1081);
             for (r, t) in scan.ranges_m.iter().zip(&truth) {
                 let e = r - t;
@@ -138,7 +138,11 @@ fn beams_sweep_the_field_and_scans_repeat_with_their_seed() {
     let mut b = Lidar::new(&scene, spec, 3);
     let mut c = Lidar::new(&scene, spec, 4);
     let pose = [2.0, 3.0, 0.7];
-    let (sa, sb, sc) = (a.scan(pose), b.scan(pose), c.scan(pose));
+    let (sa, sb, sc) = (
+        a.scan(uvbot_core::Pose2::from_array(pose)),
+        b.scan(uvbot_core::Pose2::from_array(pose)),
+        c.scan(uvbot_core::Pose2::from_array(pose)),
+    );
     assert_eq!(sa, sb);
     assert_ne!(sa.ranges_m, sc.ranges_m);
     // the first and last beams look 135° to either side of the heading
@@ -147,7 +151,7 @@ fn beams_sweep_the_field_and_scans_repeat_with_their_seed() {
     assert!((last - 135f64.to_radians()).abs() < 1e-9);
     // the beam straight ahead reads the wall ahead of the scanner: from the
     // scanner at (2 + 0.35 cos 0.7, 3 + 0.35 sin 0.7) along 0.7 rad
-    let ahead = a.true_ranges(pose)[540];
+    let ahead = a.true_ranges(uvbot_core::Pose2::from_array(pose))[540];
     let (sx, sy) = (2.0 + 0.35 * 0.7f64.cos(), 3.0 + 0.35 * 0.7f64.sin());
     let want = ((6.0 - sx) / 0.7f64.cos()).min((6.0 - sy) / 0.7f64.sin());
     assert!((ahead - want).abs() < 1e-9, "{ahead} vs {want}");

@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rand::{Rng, SeedableRng};
+use uvbot_core::Pose2;
 use uvbot_sense::{Gyro, GyroSpec, Odometry, OdometrySpec};
 
 fn exact() -> OdometrySpec {
@@ -39,11 +40,11 @@ fn arcs(seed: u64, steps: usize) -> Vec<[f64; 3]> {
 }
 
 fn run(spec: OdometrySpec, path: &[[f64; 3]], seed: u64) -> [f64; 3] {
-    let mut o = Odometry::new(spec, path[0], seed);
+    let mut o = Odometry::new(spec, Pose2::from_array(path[0]), seed);
     for w in path.windows(2) {
-        o.step(w[0], w[1]);
+        o.step(Pose2::from_array(w[0]), Pose2::from_array(w[1]));
     }
-    o.pose
+    o.pose.to_array()
 }
 
 fn heading_diff(a: f64, b: f64) -> f64 {
@@ -101,14 +102,14 @@ fn a_wrong_radius_stretches_lines_and_a_wrong_base_turns() {
             base_error: eps,
             ..exact()
         },
-        spin[0],
+        Pose2::from_array(spin[0]),
         1,
     );
     let mut turned = 0.0;
     for w in spin.windows(2) {
-        let before = o.pose[2];
-        o.step(w[0], w[1]);
-        turned += (o.pose[2] - before).rem_euclid(std::f64::consts::TAU);
+        let before = o.pose.yaw_rad;
+        o.step(Pose2::from_array(w[0]), Pose2::from_array(w[1]));
+        turned += (o.pose.yaw_rad - before).rem_euclid(std::f64::consts::TAU);
     }
     assert!(
         (turned - std::f64::consts::TAU / (1.0 + eps)).abs() < 1e-9,
@@ -131,11 +132,11 @@ fn the_motion_noise_has_its_variances_and_does_not_depend_on_the_sampling() {
     let n = 20_000;
     let (mut s_th, mut s_th2, mut s_d, mut s_d2) = (0.0, 0.0, 0.0, 0.0);
     for seed in 0..n {
-        let mut o = Odometry::new(spec, from, seed);
-        let p = o.step(from, to);
-        let dth = p[2] - rot;
+        let mut o = Odometry::new(spec, Pose2::from_array(from), seed);
+        let p = o.step(Pose2::from_array(from), Pose2::from_array(to));
+        let dth = p.yaw_rad - rot;
         // the signed translation (it may come out backwards: the heading stays near 0)
-        let d = p[0].signum() * p[0].hypot(p[1]) - chord;
+        let d = p.x_m.signum() * p.x_m.hypot(p.y_m) - chord;
         s_th += dth;
         s_th2 += dth * dth;
         s_d += d;

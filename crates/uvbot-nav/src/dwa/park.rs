@@ -3,7 +3,8 @@
 //! dynamic window has brought the robot near.
 
 use super::{brake, step, stops_safely, DwaSettings};
-use crate::{wrap_angle, Pose2};
+use crate::wrap_angle;
+use uvbot_core::Pose2;
 
 /// Turning on the spot at `start` to face the path's first point 0.3 m
 /// or more away, when the path leaves more than 100° off the heading and

@@ -2,7 +2,7 @@
 //! of a tight pose. Whether a pose can be turned on is the footprint's
 //! exact answer ([`uvbot_map::Footprint::turnable`]), passed in.
 
-use crate::Pose2;
+use uvbot_core::Pose2;
 
 /// Where to back out to from the end of a driven trajectory: the pose
 /// nearest its end (a few steps further back, for a margin, where they are

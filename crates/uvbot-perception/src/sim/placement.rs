@@ -12,19 +12,24 @@
 //! the image.
 
 use nalgebra::{Isometry3, Point3, Vector3};
+use uvbot_core::{EstimatedPose, Pose2, TruePose};
 
 use crate::tum::{Camera, DepthImage};
 use crate::Detection;
 
-/// The LiDAR's returns of one scan from a chassis truly at `truth` `[x, y, yaw]`, put into the
+/// The LiDAR's returns of one scan from a chassis truly at `truth`, put into the
 /// world from where the robot believes it is.
 pub fn scan_points(
     lidar: &mut uvbot_sense::Lidar,
-    truth: [f64; 3],
-    believed: [f64; 3],
+    truth: TruePose,
+    believed: EstimatedPose,
 ) -> Vec<Point3<f64>> {
-    let scan = lidar.scan(truth);
-    let [x, y, yaw] = believed;
+    let scan = lidar.scan(truth.pose());
+    let Pose2 {
+        x_m: x,
+        y_m: y,
+        yaw_rad: yaw,
+    } = believed.pose();
     let (f, h, max) = (
         lidar.spec.mount_forward_m,
         lidar.spec.mount_height_m,

@@ -7,7 +7,6 @@
 //! the estimate. The true pose drifts from the believed one by the
 //! localization error.
 
-use uvbot_localize::replay::{between, compose};
 use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
 
 use super::*;
@@ -20,7 +19,7 @@ pub(super) struct TrueRobot {
     /// Its scanner.
     pub(super) lidar: uvbot_sense::LidarSpec,
     /// The true pose.
-    pub(super) pose: [f64; 3],
+    pub(super) pose: TruePose,
     dt_s: f64,
     errors_m: Vec<f64>,
     heading_errors_rad: Vec<f64>,
@@ -31,19 +30,18 @@ pub(super) struct TrueRobot {
 impl TrueRobot {
     pub(super) fn new(
         scene: &Scene,
-        start: Pose2,
+        start: TruePose,
         s: &OnboardSettings,
         seed: u64,
         dt_s: f64,
     ) -> Self {
         let section = uvbot_sense::Section::of(scene, s.lidar.mount_height_m);
         let map = uvbot_localize::lidar_map(&section, s.map_resolution_m);
-        let p = [start.x_m, start.y_m, start.yaw_rad];
         TrueRobot {
-            onboard: Onboard::new(scene, &map, p, s, seed),
+            onboard: Onboard::new(scene, &map, start.pose(), s, seed),
             map,
             lidar: s.lidar,
-            pose: p,
+            pose: start,
             dt_s,
             errors_m: Vec::new(),
             heading_errors_rad: Vec::new(),
@@ -57,29 +55,29 @@ impl TrueRobot {
     /// per control step (a differential drive cannot move sideways).
     pub(super) fn follow(&mut self, believed: &[Pose2], room: &Room) {
         for w in believed.windows(2) {
-            let (b0, b1) = (pose3(&w[0]), pose3(&w[1]));
             let est = self.onboard.estimate();
-            let next = compose(self.pose, track(est, b0, b1, self.dt_s));
-            let est = self.onboard.step(self.pose, next, self.dt_s);
-            self.pose = next;
+            let now = self.pose.pose();
+            let next = now.compose(&track(est, w[0], w[1], self.dt_s));
+            let est = self.onboard.step(now, next, self.dt_s);
+            self.pose = TruePose::new(next);
             self.errors_m
-                .push((est[0] - next[0]).hypot(est[1] - next[1]));
+                .push((est.x_m - next.x_m).hypot(est.y_m - next.y_m));
             self.heading_errors_rad
-                .push(uvbot_core::wrap_angle(est[2] - next[2]).abs());
+                .push(uvbot_core::wrap_angle(est.yaw_rad - next.yaw_rad).abs());
             self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
             self.contacts += usize::from(room.footprint.collides(
                 &room.map,
                 &room.field,
-                next[0],
-                next[1],
-                next[2],
+                next.x_m,
+                next.y_m,
+                next.yaw_rad,
             ));
         }
     }
 
     /// The robot's estimate now.
-    pub(super) fn estimate(&self) -> [f64; 3] {
-        self.onboard.estimate()
+    pub(super) fn estimate(&self) -> EstimatedPose {
+        EstimatedPose::new(self.onboard.estimate())
     }
 
     /// AMCL's position covariance now `[σ_xx, σ_xy, σ_yy]` and heading variance.
@@ -110,10 +108,6 @@ impl TrueRobot {
     }
 }
 
-fn pose3(p: &Pose2) -> [f64; 3] {
-    [p.x_m, p.y_m, p.yaw_rad]
-}
-
 /// Tracking gains of [`track`] (after Kanayama et al. 1990): `k_x` 1/s,
 /// `k_y` 1/m², `k_θ` 1/m, and `k_w` 1/s for turning on the spot.
 const GAINS: [f64; 4] = [5.0, 25.0, 10.0, 2.0];
@@ -125,18 +119,18 @@ const GAINS: [f64; 4] = [5.0, 25.0, 10.0, 2.0];
 /// of `b0` (where it should be now) seen from `est` (`|v_r|`: the heading term keeps its sign when
 /// backing up; `k_w`: heading is held while turning on the spot; limits
 /// ±1 m/s, ±3 rad/s).
-pub(super) fn track(est: [f64; 3], b0: [f64; 3], b1: [f64; 3], dt_s: f64) -> [f64; 3] {
-    let r = between(b0, b1);
-    let (v_r, w_r) = (r[0] / dt_s, r[2] / dt_s);
-    let e = between(est, b0);
+pub(super) fn track(est: Pose2, b0: Pose2, b1: Pose2, dt_s: f64) -> Pose2 {
+    let r = b0.between(&b1);
+    let (v_r, w_r) = (r.x_m / dt_s, r.yaw_rad / dt_s);
+    let e = est.between(&b0);
     let [kx, ky, kt, kw] = GAINS;
-    let v = (v_r * e[2].cos() + kx * e[0]).clamp(-1.0, 1.0);
-    let w = (w_r + v_r * ky * e[1] + (v_r.abs() * kt + kw) * e[2].sin()).clamp(-3.0, 3.0);
+    let v = (v_r * e.yaw_rad.cos() + kx * e.x_m).clamp(-1.0, 1.0);
+    let w = (w_r + v_r * ky * e.y_m + (v_r.abs() * kt + kw) * e.yaw_rad.sin()).clamp(-3.0, 3.0);
     let (d, th) = (v * dt_s, w * dt_s);
     if th.abs() < 1e-9 {
-        [d, 0.0, 0.0]
+        Pose2::new(d, 0.0, 0.0)
     } else {
-        [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
+        Pose2::new(d * th.sin() / th, d * (1.0 - th.cos()) / th, th)
     }
 }
 
@@ -170,17 +164,17 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     /// A reference path: `n` steps of the arc (v, ω) from `p`.
-    fn reference(p: [f64; 3], v: f64, w: f64, dt: f64, n: usize) -> Vec<[f64; 3]> {
+    fn reference(p: Pose2, v: f64, w: f64, dt: f64, n: usize) -> Vec<Pose2> {
         let mut out = vec![p];
         for _ in 0..n {
             let last = out[out.len() - 1];
             let (d, th) = (v * dt, w * dt);
             let step = if th.abs() < 1e-12 {
-                [d, 0.0, 0.0]
+                Pose2::new(d, 0.0, 0.0)
             } else {
-                [d * th.sin() / th, d * (1.0 - th.cos()) / th, th]
+                Pose2::new(d * th.sin() / th, d * (1.0 - th.cos()) / th, th)
             };
-            out.push(compose(last, step));
+            out.push(last.compose(&step));
         }
         out
     }
@@ -192,28 +186,34 @@ mod tests {
         for case in 0..200 {
             let v = if case % 2 == 0 { 0.3 } else { -0.2 };
             let w = rng.random_range(-0.4..0.4);
-            let path = reference([0.0, 0.0, rng.random_range(-3.0..3.0)], v, w, dt, 150);
-            let mut est = [
-                path[0][0] + rng.random_range(-0.05..0.05),
-                path[0][1] + rng.random_range(-0.05..0.05),
-                path[0][2] + rng.random_range(-0.1..0.1),
-            ];
+            let path = reference(
+                Pose2::new(0.0, 0.0, rng.random_range(-3.0..3.0)),
+                v,
+                w,
+                dt,
+                150,
+            );
+            let mut est = Pose2::new(
+                path[0].x_m + rng.random_range(-0.05..0.05),
+                path[0].y_m + rng.random_range(-0.05..0.05),
+                path[0].yaw_rad + rng.random_range(-0.1..0.1),
+            );
             for pair in path.windows(2) {
-                est = compose(est, track(est, pair[0], pair[1], dt));
+                est = est.compose(&track(est, pair[0], pair[1], dt));
             }
             let end = path[path.len() - 1];
-            let e = between(end, est);
+            let e = end.between(&est);
             assert!(
-                e[0].hypot(e[1]) < 0.01 && e[2].abs() < 0.01,
+                e.x_m.hypot(e.y_m) < 0.01 && e.yaw_rad.abs() < 0.01,
                 "case {case} (v {v}, ω {w:.2}): {e:?}"
             );
         }
         // turning on the spot holds the heading too
-        let path = reference([1.0, 1.0, 0.0], 0.0, 0.8, dt, 60);
-        let mut est = [1.0, 1.0, 0.1];
+        let path = reference(Pose2::new(1.0, 1.0, 0.0), 0.0, 0.8, dt, 60);
+        let mut est = Pose2::new(1.0, 1.0, 0.1);
         for pair in path.windows(2) {
-            est = compose(est, track(est, pair[0], pair[1], dt));
+            est = est.compose(&track(est, pair[0], pair[1], dt));
         }
-        assert!(uvbot_core::wrap_angle(est[2] - path[60][2]).abs() < 0.01);
+        assert!(uvbot_core::wrap_angle(est.yaw_rad - path[60].yaw_rad).abs() < 0.01);
     }
 }

@@ -9,7 +9,7 @@ use uvbot_scene::Scene;
 use uvbot_surface::SurfacePoints;
 
 use crate::{
-    lamp_stops, solve_grouped, spots, ArmObjects, Column, Dosing, MissionError, PlanSettings,
+    lamp_stops, solve_grouped, spots, ArmObjects, Column, Dosing, PlanError, PlanSettings,
     Progress, SurfacePrice, SWEEP_COST,
 };
 
@@ -105,7 +105,7 @@ pub(crate) fn solve_dwell(
     layout: lamp_stops::Layout,
     arm: ArmPlan,
     progress: &dyn Progress,
-) -> Result<Solved, MissionError> {
+) -> Result<Solved, PlanError> {
     // a stop offered to Armbot-H on an object that is not a hotspot
     let offered = |arm: &ArmPlan, k: usize| {
         settings.arm_objects == ArmObjects::Offered
@@ -214,7 +214,7 @@ impl Lp<'_> {
         l: &lamp_stops::Layout,
         arm: &ArmPlan,
         first: &[usize],
-    ) -> Result<DwellSolution, MissionError> {
+    ) -> Result<DwellSolution, PlanError> {
         let (scene, settings) = (self.scene, self.settings);
         let observe = |e: &uvbot_optimize::LpEvent| {
             if let uvbot_optimize::LpEvent::Iteration { .. } = e {
@@ -271,7 +271,7 @@ fn drop_weak_stops(
     (target, hotspot): (&[f64], &[bool]),
     offered: &dyn Fn(&ArmPlan, usize) -> bool,
     s: &mut Solved,
-) -> Result<(), MissionError> {
+) -> Result<(), PlanError> {
     let mut settled = s.layout.lower_bound_s == s.layout.kept_lower_bound_s;
     for _ in 0..lamp_stops::LAMP_STOP_ROUNDS {
         let arm = &s.arm;
@@ -320,7 +320,7 @@ fn with_spots(
     target: &[f64],
     points: &SurfacePoints,
     s: &mut Solved,
-) -> Result<Vec<usize>, MissionError> {
+) -> Result<Vec<usize>, PlanError> {
     let before = s.solution.unreachable_rows.clone();
     let mut spot_target = target.to_vec();
     for &i in &before {
@@ -466,10 +466,8 @@ pub(crate) fn columns_of(
             parts,
             cap_s: Some(scene.standards.max_stop_dwell_s),
         });
-        l.emitters.push(Emitter::standing(
-            back.to_vec(),
-            s.pose.world_from_chassis(),
-        ));
+        l.emitters
+            .push(Emitter::standing(back.to_vec(), s.pose.to_isometry()));
         l.columns.push(Column::Stop(k));
         l.cost.push(1.0);
         l.lower_bound_s.push(lb);

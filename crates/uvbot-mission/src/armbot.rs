@@ -8,7 +8,7 @@ pub(super) fn run_armbot(
     room: &Room,
     robot: RobotKind,
     settings: &MissionSettings,
-    shared: Option<&crate::Assembly>,
+    shared: Option<&uvbot_plan::Assembly>,
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
     let plan_settings = PlanSettings {
@@ -25,8 +25,8 @@ pub(super) fn run_armbot(
         ..settings.plan.clone()
     };
     let plan = match shared {
-        Some(a) => crate::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
-        None => crate::plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?,
+        Some(a) => uvbot_plan::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
+        None => uvbot_plan::plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?,
     };
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
     let Carried {
@@ -42,7 +42,7 @@ pub(super) fn run_armbot(
     let (point_dose, card_dose) = if any_missed {
         (
             plan.matrix.mul(&dwell),
-            crate::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
+            uvbot_plan::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
         )
     } else {
         (
@@ -53,7 +53,7 @@ pub(super) fn run_armbot(
     let transit: f64 = transit_at.iter().sum();
     let mut per_object = vec![0.0; scene.objects.len()];
     for (c, col) in plan.columns.iter().enumerate() {
-        if let crate::Column::Segment(k) = col {
+        if let uvbot_plan::Column::Segment(k) = col {
             per_object[plan.arm.segments[*k].object] += dwell[c];
         }
     }
@@ -187,15 +187,21 @@ pub(super) struct Carried {
 pub(super) fn carry_out(
     scene: &Scene,
     room: &Room,
-    plan: &crate::Plan,
+    plan: &uvbot_plan::Plan,
     kinematics: &uvbot_arm::Arm,
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> Carried {
-    let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| pose2(&s.pose)).collect();
+    let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| s.pose).collect();
     let mut true_robot = settings.localization.map(|l| {
         let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
+        TrueRobot::new(
+            scene,
+            TruePose::new(room.start),
+            &l,
+            settings.localization_seed,
+            dt,
+        )
     });
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     // a stop the robot never reached disinfects nothing: its columns
@@ -221,42 +227,42 @@ pub(super) fn carry_out(
 }
 
 /// The stop of each column.
-pub(super) fn column_stops(plan: &crate::Plan) -> Vec<usize> {
+pub(super) fn column_stops(plan: &uvbot_plan::Plan) -> Vec<usize> {
     plan.columns
         .iter()
         .map(|c| match *c {
-            crate::Column::Stop(k) => k,
-            crate::Column::Segment(j) => plan.arm.segments[j].stop,
+            uvbot_plan::Column::Stop(k) => k,
+            uvbot_plan::Column::Segment(j) => plan.arm.segments[j].stop,
         })
         .collect()
 }
 
 /// The arm sweeps inside the stops' time; the rest of it the back lamps
 /// burn alone.
-pub(super) fn sweeping_s(plan: &crate::Plan, dwell: &[f64]) -> f64 {
+pub(super) fn sweeping_s(plan: &uvbot_plan::Plan, dwell: &[f64]) -> f64 {
     plan.columns
         .iter()
         .zip(dwell)
-        .filter(|(c, _)| matches!(c, crate::Column::Segment(_)))
+        .filter(|(c, _)| matches!(c, uvbot_plan::Column::Segment(_)))
         .map(|(_, d)| d)
         .sum()
 }
 
 /// Lamps-on time per stop: the stop column where there is one (the arm
 /// sweeps inside it), else the arm's dwell there.
-fn lamps_on_per_stop(plan: &crate::Plan, dwell: &[f64]) -> Vec<f64> {
+fn lamps_on_per_stop(plan: &uvbot_plan::Plan, dwell: &[f64]) -> Vec<f64> {
     let mut at_stop = vec![0.0; plan.arm.stops.len()];
     let has_stops = plan
         .columns
         .iter()
-        .any(|c| matches!(c, crate::Column::Stop(_)));
+        .any(|c| matches!(c, uvbot_plan::Column::Stop(_)));
     for (c, col) in plan.columns.iter().enumerate() {
         match *col {
-            crate::Column::Stop(k) => at_stop[k] = dwell[c],
-            crate::Column::Segment(j) if !has_stops => {
+            uvbot_plan::Column::Stop(k) => at_stop[k] = dwell[c],
+            uvbot_plan::Column::Segment(j) if !has_stops => {
                 at_stop[plan.arm.segments[j].stop] += dwell[c]
             }
-            crate::Column::Segment(_) => {}
+            uvbot_plan::Column::Segment(_) => {}
         }
     }
     at_stop
@@ -267,7 +273,7 @@ fn lamps_on_per_stop(plan: &crate::Plan, dwell: &[f64]) -> Vec<f64> {
 /// faster than its cap); none at stops not reached.
 fn transit_per_stop(
     scene: &Scene,
-    plan: &crate::Plan,
+    plan: &uvbot_plan::Plan,
     kinematics: &uvbot_arm::Arm,
     missed: &[bool],
 ) -> Vec<f64> {
@@ -291,7 +297,7 @@ fn transit_per_stop(
 #[allow(clippy::too_many_arguments)]
 pub(super) fn at_the_true_pose(
     scene: &Scene,
-    plan: &crate::Plan,
+    plan: &uvbot_plan::Plan,
     plan_settings: &PlanSettings,
     stops: &[Pose2],
     driven: &super::drive::Driven,
@@ -324,7 +330,11 @@ pub(super) fn at_the_true_pose(
     if scene.people.is_empty() {
         return Ok((truth, None));
     }
-    let actual: Vec<Option<[f64; 3]>> = driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
+    let actual: Vec<Option<Pose2>> = driven
+        .parked
+        .iter()
+        .map(|p| p.map(|q| q.truth.pose()))
+        .collect();
     let true_emitters = truth::moved_emitters(&plan.emitters, &column_stop, stops, &actual);
     let lamps = interlock::arm_lamps(
         &plan.columns,

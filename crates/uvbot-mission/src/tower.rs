@@ -85,7 +85,13 @@ pub(super) fn run_tower(
     let stops = tower_stops(scene, room, t);
     let mut true_robot = settings.localization.map(|l| {
         let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(scene, room.start, &l, settings.localization_seed, dt)
+        TrueRobot::new(
+            scene,
+            TruePose::new(room.start),
+            &l,
+            settings.localization_seed,
+            dt,
+        )
     });
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
@@ -96,12 +102,12 @@ pub(super) fn run_tower(
         .map(|p| {
             Emitter::standing(
                 tubes.clone(),
-                BasePose {
+                Pose2 {
                     x_m: p.x_m,
                     y_m: p.y_m,
                     yaw_rad: p.yaw_rad,
                 }
-                .world_from_chassis(),
+                .to_isometry(),
             )
         })
         .collect();
@@ -128,7 +134,7 @@ pub(super) fn run_tower(
     )?;
     progress.finish();
     let point_dose = m.mul(&dwell);
-    let cards = crate::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
+    let cards = uvbot_plan::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
     let cov = coverage(scene, &points, &point_dose, &cards);
     let uv = dwell.iter().sum::<f64>();
     let truth = match &true_robot {
@@ -154,8 +160,11 @@ pub(super) fn run_tower(
     };
     let safety = match &true_robot {
         Some(tr) if !scene.people.is_empty() => {
-            let actual: Vec<Option<[f64; 3]>> =
-                driven.parked.iter().map(|p| p.map(|q| q.truth)).collect();
+            let actual: Vec<Option<Pose2>> = driven
+                .parked
+                .iter()
+                .map(|p| p.map(|q| q.truth.pose()))
+                .collect();
             let true_emitters = super::truth::moved_emitters(&emitters, &order, &stops, &actual);
             let mut lamps: Vec<super::interlock::StopLamps> = stops
                 .iter()

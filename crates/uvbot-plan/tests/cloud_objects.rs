@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use uvbot_mission::{plan, PlanSettings};
+use uvbot_plan::{plan, PlanSettings};
 
 /// The five exposed faces of a `size` box standing at `centre` (no bottom), sampled every
 /// `step` m at cell centres, as an ASCII PLY cloud with outward normals and cell areas.
@@ -122,7 +122,7 @@ fn a_table_given_as_a_cloud_plans_like_the_table_as_a_box() {
         (nc - nb).abs() <= 0.15 * nb,
         "{nc} cloud points against {nb} box points"
     );
-    let met = |p: &uvbot_mission::Plan| {
+    let met = |p: &uvbot_plan::Plan| {
         1.0 - p.solution.unreachable_rows.len() as f64 / p.points.points.len() as f64
     };
     assert!(

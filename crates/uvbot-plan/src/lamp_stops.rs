@@ -8,7 +8,8 @@
 //! take on points only they can reach ([`beyond_arm_stops`]): those stay
 //! unreachable, as they are without them.
 
-use uvbot_arm::{ArmPlan, BasePose, Stop};
+use uvbot_arm::{ArmPlan, Stop};
+use uvbot_core::Pose2;
 use uvbot_dose::{DoseMatrix, Emitter};
 use uvbot_optimize::Coupling;
 use uvbot_scene::Scene;
@@ -44,7 +45,7 @@ pub enum LampStops {
 pub(crate) fn candidates(
     scene: &Scene,
     arm: &ArmPlan,
-    admissible: &dyn Fn(&BasePose) -> bool,
+    admissible: &dyn Fn(&Pose2) -> bool,
 ) -> Vec<Stop> {
     uvbot_arm::lattice_stops(scene, LAMP_STOP_GRID_M, LAMP_STOP_HEADINGS, admissible)
         .into_iter()

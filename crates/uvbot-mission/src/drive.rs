@@ -12,10 +12,10 @@ pub const LEG_ATTEMPTS: usize = 3;
 /// AMCL was.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Parked {
-    /// The true pose `[x, y, yaw]`.
-    pub(super) truth: [f64; 3],
+    /// The true pose.
+    pub(super) truth: TruePose,
     /// The estimate.
-    pub(super) estimate: [f64; 3],
+    pub(super) estimate: EstimatedPose,
     /// AMCL's position covariance `[xx, xy, yy]` and heading variance.
     pub(super) cov: ([f64; 3], f64),
 }

@@ -8,7 +8,7 @@ use super::*;
 pub(super) fn card_notes(
     scene: &Scene,
     cards: &[f64],
-    plan: Option<&crate::Plan>,
+    plan: Option<&uvbot_plan::Plan>,
     missed: usize,
 ) -> Vec<CardNote> {
     let mut out = Vec::new();

@@ -45,7 +45,7 @@ impl Execution {
 pub fn execute(
     truth: &Scene,
     room: &Room,
-    plan: &crate::Plan,
+    plan: &uvbot_plan::Plan,
     points: &uvbot_surface::SurfacePoints,
     settings: &MissionSettings,
     progress: &dyn Progress,
@@ -59,7 +59,7 @@ pub fn execute(
         at_stop,
         transit_at,
     } = carry_out(truth, room, plan, &kinematics, settings, progress);
-    let card_dose = crate::card_doses(truth, &plan.emitters, &dwell, &settings.plan.dose)?;
+    let card_dose = uvbot_plan::card_doses(truth, &plan.emitters, &dwell, &settings.plan.dose)?;
     let (outcome, safety) = match &true_robot {
         Some(t) => {
             let (o, s) = at_the_true_pose(
@@ -103,14 +103,14 @@ pub fn execute(
     })
 }
 
-/// Where the robot came to rest at a place it reached `[x, y, yaw]`: truly,
+/// Where the robot came to rest at a place it reached: truly,
 /// and by its estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Arrival {
     /// The true pose.
-    pub truth: [f64; 3],
+    pub truth: TruePose,
     /// The robot's estimate (the true pose with localization off).
-    pub estimate: [f64; 3],
+    pub estimate: EstimatedPose,
 }
 
 /// A tour through given places, driven in the true room from its start and
@@ -141,7 +141,13 @@ pub fn drive_through(
 ) -> Tour {
     let mut true_robot = settings.localization.map(|l| {
         let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(truth, room.start, &l, settings.localization_seed, dt)
+        TrueRobot::new(
+            truth,
+            TruePose::new(room.start),
+            &l,
+            settings.localization_seed,
+            dt,
+        )
     });
     let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);
     let mut arrivals: Vec<Option<Arrival>> = driven
@@ -158,9 +164,10 @@ pub fn drive_through(
         // belief is truth: where each leg ended
         for l in &driven.legs {
             if l.to > 0 && l.status == LegStatus::Reached {
+                let end = TruePose::new(Pose2::from_array(l.end));
                 arrivals[l.to - 1] = Some(Arrival {
-                    truth: l.end,
-                    estimate: l.end,
+                    truth: end,
+                    estimate: end.as_perfect_estimate(),
                 });
             }
         }

@@ -18,7 +18,7 @@ use uvbot_optimize::DwellSolution;
 use uvbot_scene::Scene;
 use uvbot_surface::SurfacePoints;
 
-use crate::{lamp_stops::Layout, Column, MissionError, SWEEP_COST};
+use crate::{lamp_stops::Layout, Column, PlanError, SWEEP_COST};
 
 /// Whether the LP is offered spots.
 ///
@@ -95,7 +95,7 @@ pub(crate) struct SpotPlan<'a> {
 /// Solves an LP over a plan's matrix, columns and arm, from a first
 /// working set of rows.
 pub(crate) type Solve<'a> =
-    dyn Fn(&DoseMatrix, &Layout, &ArmPlan, &[usize]) -> Result<DwellSolution, MissionError> + 'a;
+    dyn Fn(&DoseMatrix, &Layout, &ArmPlan, &[usize]) -> Result<DwellSolution, PlanError> + 'a;
 
 /// Up to [`SPOT_ROUNDS`] rounds of spots, each solved; then the spots the
 /// LP leaves idle go, the rest are held at least their shortest dwell
@@ -109,7 +109,7 @@ pub(crate) fn offer_spots(
         &mut DoseMatrix,
     ),
     solve: &Solve,
-) -> Result<(), MissionError> {
+) -> Result<(), PlanError> {
     let mut added = false;
     for _ in 0..SPOT_ROUNDS {
         if add_spots(s, solution, arm, layout, matrix)? == 0 {

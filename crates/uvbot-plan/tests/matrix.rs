@@ -5,8 +5,8 @@
 
 use rand::{Rng, SeedableRng};
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
-use uvbot_mission::{output, plan, solve_grouped, PlanSettings};
 use uvbot_optimize::{DwellProblem, DwellStatus, LpSettings};
+use uvbot_plan::{output, plan, solve_grouped, PlanSettings};
 
 #[test]
 fn the_sparse_matrix_is_the_dense_one_less_entries_under_the_drop_bound() {

@@ -208,8 +208,8 @@ fn watch_stop(
     if std::mem::take(&mut log.was_seen) {
         log.lost_inside = log.lost_far_from_exits(scene, s);
     }
-    let static_ranges = lidar.static_ranges(at.truth);
-    let sensor = lidar.sensor_pose(at.estimate);
+    let static_ranges = lidar.static_ranges(at.truth.pose());
+    let sensor = lidar.sensor_pose(at.estimate.pose());
     let (mut t, mut tau) = (t0, 0.0);
     // a person presumed in the room keeps the lamps off from the start
     let mut off: Option<f64> = log.lost_inside.then_some(t0);
@@ -224,7 +224,7 @@ fn watch_stop(
             .collect();
         let bodies: Vec<([f64; 2], f64)> =
             present.iter().flat_map(|(_, q, h)| legs(*q, *h)).collect();
-        let ranges = lidar.with_people(at.truth, &static_ranges, &bodies);
+        let ranges = lidar.with_people(at.truth.pose(), &static_ranges, &bodies);
         let scan = lidar.noisy(&ranges);
         let seen = detector.update(sensor, &scan);
         if seen {
@@ -451,7 +451,7 @@ pub(super) fn run_interlock(
         })
         .collect();
     let cut: Vec<f64> = tl.dwell.iter().zip(&share).map(|(d, f)| d * f).collect();
-    let cards = crate::card_doses(scene, tl.true_emitters, &cut, dose)?;
+    let cards = uvbot_plan::card_doses(scene, tl.true_emitters, &cut, dose)?;
     let without = super::truth::card_coverage(scene, &cards);
     Ok(Safety {
         people,
@@ -467,7 +467,7 @@ pub(super) fn run_interlock(
 /// What burns at each stop of an arm robot: the stop column's back lamps
 /// for the whole stop, the segments in plan order.
 pub(super) fn arm_lamps(
-    columns: &[crate::Column],
+    columns: &[uvbot_plan::Column],
     column_stop: &[usize],
     emitters: &[Emitter],
     dwell: &[f64],
@@ -487,8 +487,8 @@ pub(super) fn arm_lamps(
     for (c, col) in columns.iter().enumerate() {
         let l = &mut out[column_stop[c]];
         match col {
-            crate::Column::Stop(_) => l.back = Some((c, emitters[c].clone())),
-            crate::Column::Segment(_) => l.arm.push((c, emitters[c].clone(), dwell[c])),
+            uvbot_plan::Column::Stop(_) => l.back = Some((c, emitters[c].clone())),
+            uvbot_plan::Column::Segment(_) => l.arm.push((c, emitters[c].clone(), dwell[c])),
         }
     }
     out

@@ -141,7 +141,7 @@ impl Room {
     /// straight along its heading from a spot that can
     /// ([`uvbot_nav::dwa::line_exit`]), and a traversable cell connected to
     /// the start lies within reach of the controller.
-    pub fn admissible(&self, pose: &BasePose) -> bool {
+    pub fn admissible(&self, pose: &Pose2) -> bool {
         let collides = |p: &Pose2| {
             self.footprint
                 .collides(&self.map, &self.field, p.x_m, p.y_m, p.yaw_rad)
@@ -150,7 +150,7 @@ impl Room {
             self.footprint
                 .turnable(&self.map, &self.field, p.x_m, p.y_m)
         };
-        let p = pose2(pose);
+        let p = *pose;
         !collides(&p)
             && uvbot_nav::dwa::line_exit(&p, &collides, &turnable)
                 .is_some_and(|e| self.near_connected(e.x_m, e.y_m))
@@ -283,8 +283,4 @@ pub(super) fn inaccessible(
         .into_iter()
         .filter(|(_, a)| *a != Access::Reachable)
         .collect()
-}
-
-pub(super) fn pose2(p: &BasePose) -> Pose2 {
-    Pose2::new(p.x_m, p.y_m, p.yaw_rad)
 }

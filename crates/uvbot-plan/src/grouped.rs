@@ -4,7 +4,7 @@
 use uvbot_dose::DoseMatrix;
 use uvbot_optimize::{DwellProblem, DwellSolution, LpSettings};
 
-use crate::MissionError;
+use crate::PlanError;
 
 /// Solves the LP with the columns tied in groups: column `j` dwells
 /// `weight_j · s_g` for its group's one variable `s_g` (for arm segments:
@@ -18,7 +18,7 @@ pub fn solve_grouped(
     lp: &LpSettings,
     observe: &(dyn Fn(&uvbot_optimize::LpEvent) + Sync),
     first_rows: &[usize],
-) -> Result<DwellSolution, MissionError> {
+) -> Result<DwellSolution, PlanError> {
     let m = problem.matrix;
     let mut ids: Vec<usize> = groups.iter().map(|g| g.0).collect();
     ids.sort_unstable();

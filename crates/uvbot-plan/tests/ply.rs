@@ -3,7 +3,7 @@
 //! normal, planned dose, target, status and object of `points.csv`.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_mission::{output, plan, PlanSettings};
+use uvbot_plan::{output, plan, PlanSettings};
 
 #[test]
 fn the_ply_holds_every_point_as_points_csv_does() {

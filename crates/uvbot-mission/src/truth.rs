@@ -105,8 +105,11 @@ pub(super) fn card_coverage(scene: &Scene, dose: &[f64]) -> CardCoverage {
     }
 }
 
-fn iso(p: [f64; 3]) -> Isometry3 {
-    Isometry3::new(Vector3::new(p[0], p[1], 0.0), Vector3::new(0.0, 0.0, p[2]))
+fn iso(p: Pose2) -> Isometry3 {
+    Isometry3::new(
+        Vector3::new(p.x_m, p.y_m, 0.0),
+        Vector3::new(0.0, 0.0, p.yaw_rad),
+    )
 }
 
 /// The emitters moved, column by column, by their stop's correction
@@ -116,13 +119,13 @@ pub(super) fn moved_emitters(
     emitters: &[Emitter],
     column_stop: &[usize],
     planned: &[Pose2],
-    actual: &[Option<[f64; 3]>],
+    actual: &[Option<Pose2>],
 ) -> Vec<Emitter> {
     let fix: Vec<Isometry3> = planned
         .iter()
         .zip(actual)
         .map(|(p, a)| match a {
-            Some(a) => iso(*a) * iso([p.x_m, p.y_m, p.yaw_rad]).inverse(),
+            Some(a) => iso(*a) * iso(*p).inverse(),
             None => Isometry3::identity(),
         })
         .collect();
@@ -259,14 +262,14 @@ pub(super) fn evaluate(
         points: _,
         planned_dose: _,
     } = *ev;
-    let actual: Vec<Option<[f64; 3]>> = parked.iter().map(|p| p.map(|q| q.truth)).collect();
+    let actual: Vec<Option<Pose2>> = parked.iter().map(|p| p.map(|q| q.truth.pose())).collect();
     let actual = actual.as_slice();
     let believed_cov: Vec<([f64; 3], f64)> = parked
         .iter()
         .map(|p| p.map_or(([0.0; 3], 0.0), |q| q.cov))
         .collect();
     let true_emitters = moved_emitters(emitters, column_stop, planned, actual);
-    let true_cards = crate::card_doses(scene, &true_emitters, dwell, dose)?;
+    let true_cards = uvbot_plan::card_doses(scene, &true_emitters, dwell, dose)?;
     let area = area_at_truth(scene, ev, &true_emitters, dose)?;
     // the margin, from belief only: errors drawn from AMCL's covariances
     let thr: Vec<f64> = scene
@@ -283,7 +286,7 @@ pub(super) fn evaluate(
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a91);
     let mut margin: f64 = 0.0;
     for _ in 0..if with_margin { MARGIN_DRAWS } else { 0 } {
-        let drawn: Vec<Option<[f64; 3]>> = planned
+        let drawn: Vec<Option<Pose2>> = planned
             .iter()
             .zip(actual.iter().zip(&believed_cov))
             .map(|(p, (a, (c, var_th)))| {
@@ -294,16 +297,16 @@ pub(super) fn evaluate(
                     let l22 = (c[2] - l21 * l21).max(0.0).sqrt();
                     let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
                     let g2 = uvbot_sense::normal(&mut rng);
-                    [
+                    Pose2::new(
                         p.x_m + l11 * g0,
                         p.y_m + l21 * g0 + l22 * g1,
                         p.yaw_rad + var_th.max(0.0).sqrt() * g2,
-                    ]
+                    )
                 })
             })
             .collect();
         let e = moved_emitters(emitters, column_stop, planned, &drawn);
-        let cards = crate::card_doses(scene, &e, dwell, dose)?;
+        let cards = uvbot_plan::card_doses(scene, &e, dwell, dose)?;
         for k in 0..cards.len() {
             if planned_cards[k] >= thr[k] && cards[k] < thr[k] {
                 margin = margin.max(thr[k] / cards[k].max(1e-12) - 1.0);
@@ -316,7 +319,7 @@ pub(super) fn evaluate(
     let stop_error_m = planned
         .iter()
         .zip(actual)
-        .filter_map(|(p, a)| a.map(|a| (a[0] - p.x_m).hypot(a[1] - p.y_m)))
+        .filter_map(|(p, a)| a.map(|a| (a.x_m - p.x_m).hypot(a.y_m - p.y_m)))
         .collect();
     Ok(TruthOutcome {
         localization: stats,
@@ -341,43 +344,29 @@ mod tests {
     fn moved_emitters_are_the_emitters_built_at_the_true_pose() {
         let t = TowerSettings::default();
         let tubes = tower_tubes(&t);
-        let at = |p: [f64; 3]| {
-            Emitter::standing(
-                tubes.clone(),
-                BasePose {
-                    x_m: p[0],
-                    y_m: p[1],
-                    yaw_rad: p[2],
-                }
-                .world_from_chassis(),
-            )
-        };
+        let at = |p: Pose2| Emitter::standing(tubes.clone(), p.to_isometry());
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for _ in 0..100 {
-            let planned: Vec<[f64; 3]> = (0..3)
+            let poses: Vec<Pose2> = (0..3)
                 .map(|_| {
-                    [
+                    Pose2::new(
                         rng.random_range(0.0..5.0),
                         rng.random_range(0.0..5.0),
                         rng.random_range(-3.0..3.0),
-                    ]
+                    )
                 })
                 .collect();
-            let truth: Vec<Option<[f64; 3]>> = planned
+            let truth: Vec<Option<Pose2>> = poses
                 .iter()
                 .map(|p| {
-                    Some([
-                        p[0] + rng.random_range(-0.2..0.2),
-                        p[1] + rng.random_range(-0.2..0.2),
-                        p[2] + rng.random_range(-0.3..0.3),
-                    ])
+                    Some(Pose2::new(
+                        p.x_m + rng.random_range(-0.2..0.2),
+                        p.y_m + rng.random_range(-0.2..0.2),
+                        p.yaw_rad + rng.random_range(-0.3..0.3),
+                    ))
                 })
                 .collect();
-            let emitters: Vec<Emitter> = planned.iter().map(|p| at(*p)).collect();
-            let poses: Vec<Pose2> = planned
-                .iter()
-                .map(|p| Pose2::new(p[0], p[1], p[2]))
-                .collect();
+            let emitters: Vec<Emitter> = poses.iter().map(|p| at(*p)).collect();
             let moved = moved_emitters(&emitters, &[0, 1, 2], &poses, &truth);
             for (m, t) in moved.iter().zip(&truth) {
                 let want = at(t.unwrap());
@@ -411,26 +400,26 @@ mod tests {
         let emitters: Vec<Emitter> = planned
             .iter()
             .map(|p| {
-                let b = BasePose {
+                let b = Pose2 {
                     x_m: p.x_m,
                     y_m: p.y_m,
                     yaw_rad: p.yaw_rad,
                 };
-                Emitter::standing(tubes.clone(), b.world_from_chassis())
+                Emitter::standing(tubes.clone(), b.to_isometry())
             })
             .collect();
         let dwell = [1200.0, 1200.0, 1200.0];
         let dose = DoseMatrixSettings::default();
-        let planned_cards = crate::card_doses(&scene, &emitters, &dwell, &dose).unwrap();
+        let planned_cards = uvbot_plan::card_doses(&scene, &emitters, &dwell, &dose).unwrap();
         let points = uvbot_surface::sample_scene(&scene);
         let cov = ([0.15f64.powi(2), 0.0, 0.15f64.powi(2)], 0.05f64.powi(2));
         let parked: Vec<Option<super::super::drive::Parked>> = planned
             .iter()
             .map(|p| {
-                let at = [p.x_m, p.y_m, p.yaw_rad];
+                let at = TruePose::new(*p);
                 Some(super::super::drive::Parked {
                     truth: at,
-                    estimate: at,
+                    estimate: at.as_perfect_estimate(),
                     cov,
                 })
             })
@@ -480,16 +469,20 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(99);
         let (mut met, mut met_without, mut total) = (0, 0, 0);
         for _ in 0..16 {
-            let drawn: Vec<Option<[f64; 3]>> = planned
+            let drawn: Vec<Option<Pose2>> = planned
                 .iter()
                 .map(|p| {
                     let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
                     let g2 = uvbot_sense::normal(&mut rng);
-                    Some([p.x_m + 0.15 * g0, p.y_m + 0.15 * g1, p.yaw_rad + 0.05 * g2])
+                    Some(Pose2::new(
+                        p.x_m + 0.15 * g0,
+                        p.y_m + 0.15 * g1,
+                        p.yaw_rad + 0.05 * g2,
+                    ))
                 })
                 .collect();
             let moved = moved_emitters(&emitters, &[0, 1, 2], &planned, &drawn);
-            let cards = crate::card_doses(&scene, &moved, &dwell, &dose).unwrap();
+            let cards = uvbot_plan::card_doses(&scene, &moved, &dwell, &dose).unwrap();
             for (k, d) in cards.iter().enumerate() {
                 if planned_cards[k] >= thr(k) {
                     total += 1;
