@@ -186,7 +186,7 @@ impl Cover<'_> {
                             Segment {
                                 object: self.object,
                                 stop,
-                                patch: slot.patch,
+                                kind: crate::SegmentKind::Sweep { patch: slot.patch },
                                 start,
                                 end,
                                 aim: self.aims[a],

@@ -54,8 +54,8 @@ pub struct Segment {
     pub object: usize,
     /// The stop the arm works from.
     pub stop: usize,
-    /// Patch (face) of the object.
-    pub patch: u32,
+    /// What it is: a move along a sweep row, or the head held still.
+    pub kind: SegmentKind,
     /// Head pose at the start.
     pub start: Isometry3,
     /// Head pose at the end.
@@ -66,7 +66,25 @@ pub struct Segment {
     pub joints: JointMotion,
 }
 
+/// What a segment is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum SegmentKind {
+    /// A stretch of a sweep row over a patch (face) of the object.
+    Sweep {
+        /// The patch's index among the object's.
+        patch: u32,
+    },
+    /// The head held still at one pose, facing a point (a spot the planner
+    /// offers its LP): on no patch.
+    Spot,
+}
+
 impl Segment {
+    /// Whether the head is held still here (a spot).
+    pub fn is_spot(&self) -> bool {
+        self.kind == SegmentKind::Spot
+    }
+
     /// Length travelled by the head, m.
     pub fn length_m(&self) -> f64 {
         (self.end.translation.vector - self.start.translation.vector).norm()

@@ -123,7 +123,7 @@ pub fn run(
                 m.robot.name(),
                 m.unreachable_points,
                 m.points,
-                m.status,
+                m.status.name(),
                 m.unreachable_by_object
                     .iter()
                     .map(|(o, k)| format!("{o} {k}"))

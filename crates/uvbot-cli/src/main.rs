@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use progress::{init_logging, quiet_on_broken_pipe, Bars};
-use uvbot_plan::{output, PlanSettings};
+use uvbot_plan::{output, Dosing, LampStops, PlanSettings, Policy, Spots};
 
 /// Plans, verifies and reports hotspot-aware UV-C disinfection by an
 /// autonomous mobile manipulator (three 4 W tubes on a TM5-700 arm, two 15 W
@@ -232,14 +232,29 @@ fn settings(opts: &PlanOpts) -> Result<PlanSettings> {
     if opts.direct_lp {
         s.lp.strategy = uvbot_optimize::Strategy::Direct;
     }
-    if opts.no_lamp_stops {
-        s.lamp_stops = uvbot_plan::LampStops::Off;
-    }
+    s.policy = Policy {
+        lamp_stops: lamp_stops(opts),
+        dosing: Dosing::Tiered { spots: spots(opts) },
+        ..Policy::default()
+    };
     s.paper_aim_only = opts.paper_aim_only;
-    if opts.spots {
-        s.spots = uvbot_plan::Spots::Offered;
-    }
     Ok(s)
+}
+
+fn lamp_stops(opts: &PlanOpts) -> LampStops {
+    if opts.no_lamp_stops {
+        LampStops::Off
+    } else {
+        LampStops::Offered
+    }
+}
+
+fn spots(opts: &PlanOpts) -> Spots {
+    if opts.spots {
+        Spots::Offered
+    } else {
+        Spots::Off
+    }
 }
 
 /// The plan `uvbot plan` makes and `uvbot export-lp` exports: only stops
@@ -302,6 +317,8 @@ fn mission_settings(opts: &PlanOpts, loc: &LocOpts) -> Result<uvbot_mission::Mis
     });
     Ok(uvbot_mission::MissionSettings {
         plan: settings(opts)?,
+        armbot_h: Policy::armbot_h(lamp_stops(opts), spots(opts)),
+        armbot_f: Policy::armbot_f(lamp_stops(opts)),
         localization,
         localization_seed: loc.localization_seed,
         ..Default::default()

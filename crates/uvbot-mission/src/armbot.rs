@@ -11,18 +11,8 @@ pub(super) fn run_armbot(
     shared: Option<&uvbot_plan::Assembly>,
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
-    let plan_settings = PlanSettings {
-        arm_objects: if robot == RobotKind::ArmbotH {
-            ArmObjects::Offered
-        } else {
-            ArmObjects::All
-        },
-        dosing: if robot == RobotKind::ArmbotH {
-            Dosing::Tiered
-        } else {
-            Dosing::Uniform
-        },
-        ..settings.plan.clone()
+    let Some(plan_settings) = settings.plan_of(robot) else {
+        return Err(MissionError::NotAnArmRobot(robot));
     };
     let plan = match shared {
         Some(a) => uvbot_plan::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
@@ -122,7 +112,7 @@ pub(super) fn run_armbot(
         card_dose_j_per_m2: card_dose.clone(),
         coverage: cov,
         objects: object_verdicts(scene, &plan.points, &point_dose),
-        status: format!("{:?}", plan.solution.status),
+        status: MissionStatus::Planned(plan.solution.status.clone()),
         unreachable_points: plan.solution.unreachable_rows.len(),
         unswept: plan
             .arm

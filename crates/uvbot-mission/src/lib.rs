@@ -25,7 +25,7 @@ use uvbot_nav::dwa::{drive, DwaSettings, LegStatus};
 use uvbot_nav::tour::{self, TourSettings};
 use uvbot_scene::Scene;
 
-use uvbot_plan::{ArmObjects, Dosing, PlanError, PlanSettings, Progress};
+use uvbot_plan::{ArmObjects, LampStops, PlanError, PlanSettings, Policy, Progress, Spots};
 
 mod armbot;
 mod belief;
@@ -61,6 +61,9 @@ pub enum MissionError {
     /// The room could not be rasterized.
     #[error(transparent)]
     Map(#[from] uvbot_map::MapError),
+    /// An arm robot's mission was asked of a robot without an arm.
+    #[error("{} has no arm: it does not plan", .0.name())]
+    NotAnArmRobot(RobotKind),
     /// The scene's start pose puts the chassis into an obstacle.
     #[error("scene `{scene}`: the start pose ({x_m:.2} m, {y_m:.2} m, {yaw_deg:.0}°) puts the {length_m} × {width_m} m chassis into an object or a wall; move [room].start_pose")]
     StartOccupied {
@@ -179,8 +182,16 @@ impl Default for TowerSettings {
 /// Settings of a mission.
 #[derive(Debug, Clone)]
 pub struct MissionSettings {
-    /// The plan (dose matrix, LP); `arm_objects` and `dosing` are set per robot.
+    /// How plans are made (dose matrix, LP, prices, aims). The missions'
+    /// robots plan with their own policies (`armbot_h`, `armbot_f`); this
+    /// one's is for plans of no robot of the paper's (`compare --perceive`).
     pub plan: PlanSettings,
+    /// What Armbot-H does with its arm and lamps. Default
+    /// [`Policy::armbot_h`], lamp-only stops offered, no spots.
+    pub armbot_h: Policy,
+    /// What Armbot-F does. Default [`Policy::armbot_f`], lamp-only stops
+    /// offered.
+    pub armbot_f: Policy,
     /// The controller.
     pub dwa: DwaSettings,
     /// The tour solver.
@@ -204,6 +215,8 @@ impl Default for MissionSettings {
     fn default() -> Self {
         MissionSettings {
             plan: PlanSettings::default(),
+            armbot_h: Policy::armbot_h(LampStops::Offered, Spots::Off),
+            armbot_f: Policy::armbot_f(LampStops::Offered),
             dwa: DwaSettings::default(),
             tour: TourSettings::default(),
             tower: TowerSettings::default(),
@@ -344,8 +357,8 @@ pub struct Mission {
     pub coverage: Coverage,
     /// Per target object, its share at target.
     pub objects: Vec<ObjectVerdict>,
-    /// LP status, or `fixed` for the Towerbot.
-    pub status: String,
+    /// How its UV times were set: its plan's LP, or fixed (the Towerbot).
+    pub status: MissionStatus,
     /// Points the arm's segments and stops cannot dose to target.
     pub unreachable_points: usize,
     /// Points the arm's segments and stops cannot dose to target, per object id (objects with any).
@@ -372,6 +385,32 @@ pub struct Mission {
     /// reached), for the dose cloud; not in the JSON.
     #[serde(skip)]
     pub dose_cloud: Option<DoseCloud>,
+}
+
+/// How a mission's UV times were set.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissionStatus {
+    /// By its plan's LP, which ended so.
+    Planned(uvbot_optimize::DwellStatus),
+    /// A fixed time at each stop of a fixed path (the Towerbot).
+    Fixed,
+}
+
+impl MissionStatus {
+    /// The name files and reports give it: the LP's status (`Optimal`,
+    /// `Infeasible`, `SolverFailed(…)`) or `fixed`.
+    pub fn name(&self) -> String {
+        match self {
+            MissionStatus::Planned(s) => format!("{s:?}"),
+            MissionStatus::Fixed => "fixed".into(),
+        }
+    }
+}
+
+impl Serialize for MissionStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
 }
 
 /// Where a mission's ET goes, s; the parts sum to ET.
@@ -529,6 +568,22 @@ pub enum CardWhy {
     },
 }
 
+impl MissionSettings {
+    /// The plan settings of an arm robot: [`MissionSettings::plan`] with
+    /// its policy; `None` for the Towerbot, which does not plan.
+    pub fn plan_of(&self, robot: RobotKind) -> Option<PlanSettings> {
+        let policy = match robot {
+            RobotKind::ArmbotH => self.armbot_h,
+            RobotKind::ArmbotF => self.armbot_f,
+            RobotKind::Towerbot => return None,
+        };
+        Some(PlanSettings {
+            policy,
+            ..self.plan.clone()
+        })
+    }
+}
+
 impl Mission {
     /// Legs that ended at their goal.
     pub fn legs_reached(&self) -> usize {
@@ -565,8 +620,13 @@ pub fn run_all(
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> Result<Vec<Mission>, MissionError> {
+    // the sweeps of every target object, with Armbot-F's lamp-only stops;
+    // Armbot-H's stops are these (ArmObjects::Offered)
     let all = PlanSettings {
-        arm_objects: ArmObjects::All,
+        policy: Policy {
+            arm_objects: ArmObjects::All,
+            ..settings.armbot_f
+        },
         ..settings.plan.clone()
     };
     let targets = uvbot_plan::arm_targets(scene, &all);
@@ -586,6 +646,10 @@ pub fn run_all(
         Some(&sweeps),
         progress,
     )?;
+    // an assembly holds its lamp-only stops: shared only when both robots
+    // are offered the same
+    let shared =
+        (settings.armbot_h.lamp_stops == settings.armbot_f.lamp_stops).then_some(&assembly);
     // the three missions are independent (each its own seeded sensors and
     // filters): they run side by side, each stage of theirs unseen, one
     // step of this stage each as it ends; the order is RobotKind::ALL's
@@ -600,7 +664,7 @@ pub fn run_all(
             let m = match robot {
                 RobotKind::Towerbot => run_tower(scene, room, settings, &()),
                 RobotKind::ArmbotH | RobotKind::ArmbotF => {
-                    run_armbot(scene, room, robot, settings, Some(&assembly), &())
+                    run_armbot(scene, room, robot, settings, shared, &())
                 }
             };
             progress.inc(1);

@@ -225,7 +225,7 @@ pub(super) fn run_tower(
         card_dose_j_per_m2: cards.clone(),
         coverage: cov,
         objects: object_verdicts(scene, &points, &point_dose),
-        status: "fixed".into(),
+        status: MissionStatus::Fixed,
         unreachable_points: 0,
         unreachable_by_object: Vec::new(),
         short_by_object: Vec::new(),

@@ -115,13 +115,11 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     let src = format!("{SCENE}{RAIL}");
     let scene = uvbot_scene::parse_scene(&src, "corridor.toml", std::path::Path::new(".")).unwrap();
     let room = mission::Room::new(&scene).unwrap();
-    let mut settings = MissionSettings::default();
-    // as `run` plans for Armbot-H
-    settings.plan.arm_objects = uvbot_plan::ArmObjects::Offered;
-    settings.plan.dosing = uvbot_plan::Dosing::Tiered;
+    let settings = MissionSettings::default();
     let m = mission::run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
-    let plan =
-        uvbot_plan::plan_where(&scene, &settings.plan, &|p| room.admissible(p), &()).unwrap();
+    // as `run` plans for Armbot-H
+    let h = settings.plan_of(RobotKind::ArmbotH).unwrap();
+    let plan = uvbot_plan::plan_where(&scene, &h, &|p| room.admissible(p), &()).unwrap();
     let ex = mission::execute(&scene, &room, &plan, &plan.points, &settings, &()).unwrap();
     assert_eq!(ex.legs.len(), m.legs.len());
     assert_eq!(ex.legs_reached(), m.legs_reached());

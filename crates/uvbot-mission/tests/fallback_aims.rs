@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 use std::collections::BTreeSet;
-use uvbot_plan::{plan_where, ArmObjects, PlanSettings};
+use uvbot_plan::{plan_where, ArmObjects, PlanSettings, Policy};
 
 #[test]
 fn fallback_aims_reach_hotspot_surface_the_papers_aim_leaves() {
@@ -15,7 +15,10 @@ fn fallback_aims_reach_hotspot_surface_the_papers_aim_leaves() {
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |paper_aim_only| {
         let s = PlanSettings {
-            arm_objects: ArmObjects::Hotspots,
+            policy: Policy {
+                arm_objects: ArmObjects::Hotspots,
+                ..Policy::default()
+            },
             paper_aim_only,
             ..Default::default()
         };

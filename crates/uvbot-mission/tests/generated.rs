@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used)]
 
 use rand::{Rng, SeedableRng};
-use uvbot_mission::{run, MissionSettings, RobotKind, Room};
+use uvbot_mission::{run, MissionSettings, MissionStatus, RobotKind, Room};
 
 fn object(out: &mut String, id: &str, class: &str, pos: [f64; 3], geometry: &str) {
     out.push_str(&format!(
@@ -174,7 +174,7 @@ fn armbot_h_on_rooms_nobody_tuned() {
         eprintln!(
             "room {seed}: HCR {:.1} % OCR {:.1} %, hotspot area {:.1} %, ET {:.0} s, {} of {} legs, {} of {} points unreachable, LP {}",
             c.hcr_percent(), c.ocr_percent(), 100.0 * c.hotspot_area_share, m.execution_time_s,
-            m.legs_reached(), m.legs.len(), m.unreachable_points, m.points, m.status
+            m.legs_reached(), m.legs.len(), m.unreachable_points, m.points, m.status.name()
         );
         for n in &m.card_notes {
             eprintln!(
@@ -187,7 +187,11 @@ fn armbot_h_on_rooms_nobody_tuned() {
         }
         // what must hold in any room: the plan is optimal over what it can
         // reach, every card below its line is explained, the loop closes
-        assert_eq!(m.status, "Optimal", "room {seed}");
+        assert_eq!(
+            m.status,
+            MissionStatus::Planned(uvbot_optimize::DwellStatus::Optimal),
+            "room {seed}"
+        );
         let below = m
             .card_dose_j_per_m2
             .iter()

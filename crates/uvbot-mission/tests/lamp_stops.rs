@@ -4,7 +4,7 @@
 //! worth; on the ward, Armbot-H's plan (hotspots swept) gets shorter.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, LAMP_STOP_WORTH_S};
+use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, Policy, LAMP_STOP_WORTH_S};
 
 #[test]
 fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
@@ -13,8 +13,11 @@ fn lamp_only_stops_shorten_the_plan_and_take_on_nothing_new() {
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |lamp_stops| {
         let s = PlanSettings {
-            arm_objects: ArmObjects::Hotspots,
-            lamp_stops,
+            policy: Policy {
+                arm_objects: ArmObjects::Hotspots,
+                lamp_stops,
+                ..Policy::default()
+            },
             ..Default::default()
         };
         plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap()
@@ -98,7 +101,10 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |arm_objects| {
         let s = PlanSettings {
-            arm_objects,
+            policy: Policy {
+                arm_objects,
+                ..Policy::default()
+            },
             ..Default::default()
         };
         plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap()
@@ -178,7 +184,10 @@ fn the_plans_lp_solved_again_gives_its_optimum() {
     scene.points_per_m2 = 100.0;
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let s = PlanSettings {
-        arm_objects: ArmObjects::Offered,
+        policy: Policy {
+            arm_objects: ArmObjects::Offered,
+            ..Policy::default()
+        },
         ..Default::default()
     };
     let plan = plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap();

@@ -3,7 +3,7 @@
 //! and at a price no point is worth becomes the hard plan again.
 #![allow(clippy::unwrap_used)]
 
-use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, SurfacePrice};
+use uvbot_plan::{plan_where, ArmObjects, LampStops, PlanSettings, Policy, SurfacePrice};
 
 #[test]
 fn soft_targets_leave_short_only_what_costs_more_than_its_price() {
@@ -12,9 +12,12 @@ fn soft_targets_leave_short_only_what_costs_more_than_its_price() {
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_at = |price: Option<(f64, f64)>| {
         let s = PlanSettings {
-            arm_objects: ArmObjects::Hotspots,
             // no lamp-only stops: no pruning, so both plans have the same columns
-            lamp_stops: LampStops::Off,
+            policy: Policy {
+                arm_objects: ArmObjects::Hotspots,
+                lamp_stops: LampStops::Off,
+                ..Policy::default()
+            },
             surface_price: price.map(|(h, o)| SurfacePrice {
                 hotspot_s_per_m2: h,
                 other_s_per_m2: o,

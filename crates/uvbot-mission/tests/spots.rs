@@ -5,7 +5,7 @@
 //! the stop it is worked from).
 #![allow(clippy::unwrap_used)]
 
-use uvbot_plan::{is_spot, plan_where, ArmObjects, Column, PlanSettings, Spots};
+use uvbot_plan::{plan_where, Column, LampStops, PlanSettings, Policy, Spots};
 
 #[test]
 fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_head() {
@@ -14,17 +14,16 @@ fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_
     let room = uvbot_mission::Room::new(&scene).unwrap();
     let plan_with = |spots| {
         let s = PlanSettings {
-            arm_objects: ArmObjects::Offered,
-            spots,
+            policy: Policy::armbot_h(LampStops::Offered, spots),
             ..Default::default()
         };
         plan_where(&scene, &s, &|q| room.admissible(q), &()).unwrap()
     };
     let (off, on) = (plan_with(Spots::Off), plan_with(Spots::Offered));
     let spots: Vec<usize> = (0..on.arm.segments.len())
-        .filter(|&j| is_spot(&on.arm.segments[j]))
+        .filter(|&j| on.arm.segments[j].is_spot())
         .collect();
-    assert!(off.arm.segments.iter().all(|s| !is_spot(s)));
+    assert!(off.arm.segments.iter().all(|s| !s.is_spot()));
     assert!(spots.len() >= 10, "{} spots kept", spots.len());
     // the same points taken on, each at its target on the plan's own matrix
     assert_eq!(on.solution.unreachable_rows, off.solution.unreachable_rows);
@@ -51,14 +50,14 @@ fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_
     for (c, col) in on.columns.iter().enumerate() {
         let Column::Segment(j) = *col else { continue };
         let s = &on.arm.segments[j];
-        if !is_spot(s) {
+        if !s.is_spot() {
             continue;
         }
         assert!(on.solution.dwell_s[c] >= min_dwell * (1.0 - 1e-6));
         assert_eq!(s.start, s.end);
         let next = on.arm.segments.get(j + 1);
         assert!(
-            next.is_none_or(|n| n.stop != s.stop || is_spot(n)),
+            next.is_none_or(|n| n.stop != s.stop || n.is_spot()),
             "spot {j} amid sweeps"
         );
         let chassis = on.arm.stops[s.stop].pose.to_isometry();

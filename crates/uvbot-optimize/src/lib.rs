@@ -136,33 +136,28 @@ pub struct LpSettings {
     /// The hardest rows (largest need per unit of the row's irradiance) in
     /// the first working set. Default 50. Each dose row is dense (hundreds
     /// of columns), and an interior-point iteration's KKT factorisation
-    /// grows much faster than linearly in the working set: on the ward's
-    /// plan LP an iteration took about 6 ms at 250 rows, 50 ms at 610 and
-    /// 700 ms at 1 030. Small working sets grown slowly end smaller (255
-    /// rows against 613 from 300 + 300), so more rounds cost less.
+    /// grows much faster than linearly in the working set, so small working
+    /// sets grown slowly, though they take more rounds, cost less
+    /// (`BENCHMARKS.md`).
     pub initial_rows: usize,
     /// Beside the hardest rows, the first working set takes, for each
     /// column, the hardest row whose best column it is — the hardest
     /// `spread_share` of those. Default 0.25. The hardest rows alone
     /// cluster where the dose is hard to bring (a few faces); these spread
     /// the set over every column's surface, where the binding rows are.
-    /// On the ward's plan LP: 3.2-4.0 s and 300-355 rows in the last LP
-    /// (100 hardest rows, 50 a round) -> 1.1-2.3 s and 235-252 rows
-    /// (seeds 1-3); the clinic's 0.9-1.2 -> 0.4-0.9 s. 0: none.
+    /// 0: none.
     pub spread_share: f64,
     /// Most violated rows added per round. Default 50 (see `initial_rows`).
     pub rows_per_round: usize,
     /// Whether each round drops the working rows that were slack in its LP
     /// (a dual at most 1e-6 of the largest), each row at most once, so the
-    /// rounds still end. Default true. Few rows bind (on the ward's plan 36
-    /// of the 252 the rounds gathered), and the rest only slow the next
-    /// factorisations: the ward's plan LP 1.6 -> 0.8 s, the clinic's
-    /// 0.57 -> 0.30 s, the same optima.
+    /// rounds still end. Default true. Few rows bind, and the rest only
+    /// slow the next factorisations; the optimum is the same.
     pub drop_slack: bool,
     /// KKT factorisation. Default [`KktSolver::Qdldl`].
     pub kkt: KktSolver,
     /// Wall-time limit of each interior-point solve, s; past it the status
-    /// is `SolverFailed("MaxTime")`. Default none.
+    /// is `SolverFailed(SolverStop::MaxTime)`. Default none.
     pub time_limit_s: Option<f64>,
     /// Rounds before giving up. Default 100.
     pub max_rounds: usize,
@@ -195,8 +190,64 @@ pub enum DwellStatus {
     /// The solver proved the LP that was solved infeasible (not expected:
     /// the upper bounds meet every reachable row; a sign of bad input).
     Infeasible,
-    /// The interior-point solver stopped without a solution.
-    SolverFailed(String),
+    /// The interior-point solver stopped without a solution, for this reason.
+    SolverFailed(SolverStop),
+}
+
+impl std::fmt::Display for DwellStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DwellStatus::Optimal => f.write_str("optimal"),
+            DwellStatus::Infeasible => f.write_str("infeasible"),
+            DwellStatus::SolverFailed(why) => write!(f, "solver failed: {why}"),
+        }
+    }
+}
+
+/// Why a solve ended without a solution: the interior-point solver's own
+/// status (Clarabel's `SolverStatus`, less its successes and the primal
+/// infeasibility that is [`DwellStatus::Infeasible`]), or constraint
+/// generation's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum SolverStop {
+    /// The solver did not run.
+    Unsolved,
+    /// A certificate of dual infeasibility: the objective is unbounded.
+    DualInfeasible,
+    /// Primal infeasibility, at reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// Dual infeasibility, at reduced accuracy.
+    AlmostDualInfeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The time limit ([`LpSettings::time_limit_s`]) was reached.
+    MaxTime,
+    /// A numerical error.
+    NumericalError,
+    /// No progress was being made.
+    InsufficientProgress,
+    /// A callback stopped it.
+    CallbackTerminated,
+    /// Constraint generation still left rows violated after this many rounds
+    /// ([`LpSettings::max_rounds`]).
+    RoundsExhausted {
+        /// Rounds run.
+        rounds: usize,
+    },
+}
+
+impl std::fmt::Display for SolverStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolverStop::RoundsExhausted { rounds } => {
+                write!(
+                    f,
+                    "constraint generation did not converge in {rounds} rounds"
+                )
+            }
+            other => write!(f, "{other:?}"),
+        }
+    }
 }
 
 /// The verified result.
@@ -410,12 +461,12 @@ pub fn solve_from(
                         row_dual_s_per_j_m2[active[k].0] = z.max(0.0);
                     }
                 }
-                Err(Failure::Status(s)) => {
-                    status = if s == "PrimalInfeasible" {
-                        DwellStatus::Infeasible
-                    } else {
-                        DwellStatus::SolverFailed(s)
-                    };
+                Err(Failure::Infeasible) => {
+                    status = DwellStatus::Infeasible;
+                    break;
+                }
+                Err(Failure::Stopped(why)) => {
+                    status = DwellStatus::SolverFailed(why);
                     break;
                 }
                 Err(Failure::Setup(e)) => return Err(OptimizeError::Solver(e)),
@@ -423,9 +474,7 @@ pub fn solve_from(
             let mut violated = violated_rows(m, &active, &in_working, &y);
             if violated.is_empty() || rounds >= settings.max_rounds {
                 if !violated.is_empty() {
-                    status = DwellStatus::SolverFailed(format!(
-                        "constraint generation did not converge in {rounds} rounds"
-                    ));
+                    status = DwellStatus::SolverFailed(SolverStop::RoundsExhausted { rounds });
                 }
                 break;
             }

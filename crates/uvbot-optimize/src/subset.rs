@@ -6,7 +6,7 @@ use clarabel::solver::{
     DefaultInfo, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 
-use crate::{DwellProblem, LpEvent, LpSettings};
+use crate::{DwellProblem, LpEvent, LpSettings, SolverStop};
 
 /// Entries sorted by column, repeated columns summed.
 fn merge_entries(mut entries: Vec<(usize, f64)>) -> Vec<(usize, f64)> {
@@ -33,9 +33,34 @@ pub(crate) struct SubsetSolution {
     pub(crate) iterations: u32,
 }
 
+/// Why [`solve_subset`] gave no solution.
 pub(crate) enum Failure {
-    Status(String),
+    /// The LP solved is primal infeasible.
+    Infeasible,
+    /// The solver stopped without a solution.
+    Stopped(SolverStop),
+    /// The solver rejected its setup (a bug or malformed input).
     Setup(String),
+}
+
+/// Clarabel's status, for one that is neither a solution nor primal
+/// infeasibility.
+fn stop_of(s: SolverStatus) -> SolverStop {
+    match s {
+        SolverStatus::DualInfeasible => SolverStop::DualInfeasible,
+        SolverStatus::AlmostPrimalInfeasible => SolverStop::AlmostPrimalInfeasible,
+        SolverStatus::AlmostDualInfeasible => SolverStop::AlmostDualInfeasible,
+        SolverStatus::MaxIterations => SolverStop::MaxIterations,
+        SolverStatus::MaxTime => SolverStop::MaxTime,
+        SolverStatus::NumericalError => SolverStop::NumericalError,
+        SolverStatus::InsufficientProgress => SolverStop::InsufficientProgress,
+        SolverStatus::CallbackTerminated => SolverStop::CallbackTerminated,
+        // the successes and primal infeasibility are handled before this
+        SolverStatus::Unsolved
+        | SolverStatus::Solved
+        | SolverStatus::AlmostSolved
+        | SolverStatus::PrimalInfeasible => SolverStop::Unsolved,
+    }
 }
 
 /// One clarabel solve of `min c·y  s.t.  A_W y ≥ b'_W, couplings, 0 ≤ y ≤ room`:
@@ -181,6 +206,7 @@ pub(crate) fn solve_subset(
                 iterations: solver.solution.iterations,
             })
         }
-        s => Err(Failure::Status(format!("{s:?}"))),
+        SolverStatus::PrimalInfeasible => Err(Failure::Infeasible),
+        s => Err(Failure::Stopped(stop_of(s))),
     }
 }

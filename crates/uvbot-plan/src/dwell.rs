@@ -17,7 +17,7 @@ use crate::{
 /// target on every target point (uniform).
 pub(crate) fn point_targets(scene: &Scene, points: &SurfacePoints, dosing: Dosing) -> Vec<f64> {
     match dosing {
-        Dosing::Tiered => points.points.iter().map(|p| p.target_j_per_m2).collect(),
+        Dosing::Tiered { .. } => points.points.iter().map(|p| p.target_j_per_m2).collect(),
         Dosing::Uniform => points
             .points
             .iter()
@@ -82,12 +82,9 @@ pub(crate) struct RowGoals<'a> {
 /// per m² brought to target: its target is soft at this price (or at the
 /// plan's own surface price, if lower), so it is dosed where that is cheap
 /// and left short, and listed, where it is not. Taking every such point on
-/// at any cost (as Armbot-F, whose stops are all its own, does) costs the
-/// clinic 3 h 06 -> 7 h 08 for 82.7 -> 86.7 % of the hotspot area at
-/// ≥ 25 mJ/cm²; leaving them all out (before) loses points for nothing
-/// where they are cheap (the ward's chair seat: 5 points, no time). At 600
-/// the clinic takes 3 h 21 (83.3 %), at 3 000 3 h 50 (83.4 %), at 12 000
-/// 4 h 38 (85.5 %); the ward 3 h 09 at each (seed 1).
+/// at any cost (as Armbot-F, whose stops are all its own, does) takes hours
+/// for a few per cent of the hotspot area; giving them all up loses points
+/// where they are cheap (the figures at several prices: `BENCHMARKS.md`).
 pub const BACK_LAMPS_HOTSPOT_PRICE_MIN_PER_M2: f64 = 600.0;
 
 /// Solves the dwell-time LP; then drops the lamp-only stops it gives too
@@ -108,7 +105,7 @@ pub(crate) fn solve_dwell(
 ) -> Result<Solved, PlanError> {
     // a stop offered to Armbot-H on an object that is not a hotspot
     let offered = |arm: &ArmPlan, k: usize| {
-        settings.arm_objects == ArmObjects::Offered
+        settings.policy.arm_objects == ArmObjects::Offered
             && arm.stops[k]
                 .object
                 .is_some_and(|o| !scene.objects[o].hotspot)
@@ -132,7 +129,7 @@ pub(crate) fn solve_dwell(
     drop_weak_stops(&lp, (&taken.target, goals.hotspot), &offered, &mut s)?;
     let mut not_taken = taken.not_taken.clone();
     s.lp_target_j_per_m2 = taken.target.clone();
-    if settings.dosing == Dosing::Tiered && settings.spots == spots::Spots::Offered {
+    if settings.policy.spots() {
         let before = with_spots(&lp, &taken.target, goals.points, &mut s)?;
         for &i in &before {
             s.lp_target_j_per_m2[i] = 0.0;
@@ -206,7 +203,7 @@ impl Lp<'_> {
     /// Solves for `target` from the first working set `first` (each solve
     /// after the first starts from the rows that bound in the last one:
     /// they bind here too, mostly, and the rest of its working set was
-    /// slack; the ward's re-solve 2.0 -> 1.6 s of LP, from 36 rows of 252).
+    /// slack).
     fn solve(
         &self,
         target: &[f64],
@@ -230,8 +227,8 @@ impl Lp<'_> {
             couplings: &l.couplings,
             shortfall_price: self.shortfall_price,
         };
-        match settings.dosing {
-            Dosing::Tiered => Ok(uvbot_optimize::solve_from(
+        match settings.policy.dosing {
+            Dosing::Tiered { .. } => Ok(uvbot_optimize::solve_from(
                 &problem,
                 &settings.lp,
                 &observe,

@@ -20,7 +20,7 @@ mod spots;
 
 pub use grouped::solve_grouped;
 pub use lamp_stops::{LampStops, LAMP_STOP_GRID_M, LAMP_STOP_WORTH_S};
-pub use spots::{is_spot, Spots, SPOTS_PER_ROUND, SPOT_ROUNDS, SPOT_ROWS, SPOT_STANDOFFS_M};
+pub use spots::{Spots, SPOTS_PER_ROUND, SPOT_ROUNDS, SPOT_ROWS, SPOT_STANDOFFS_M};
 
 use std::time::Instant;
 
@@ -63,40 +63,88 @@ pub enum ArmObjects {
 }
 
 /// How dose targets and dwell times are set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Dosing {
     /// Hotspot points to the hotspot target, the rest to the other target;
     /// one dwell time per segment (default, Armbot-H).
-    #[default]
-    Tiered,
+    Tiered {
+        /// Whether the LP is also offered spots: the head held still from a
+        /// stop of the plan, facing the points its duals find dearest
+        /// (column generation). Default off.
+        spots: Spots,
+    },
     /// Every point to the hotspot target, the head at one constant speed
     /// per object (Armbot-F: thorough, even disinfection, no tiers).
     Uniform,
 }
 
-/// Settings of a plan.
+impl Default for Dosing {
+    fn default() -> Self {
+        Dosing::Tiered { spots: Spots::Off }
+    }
+}
+
+/// What a robot does with its arm and lamps: which objects its arm sweeps,
+/// how it doses them, and whether its LP is offered lamp-only stops. One
+/// value per robot, read by the planner alone (the paper's robots:
+/// [`Policy::armbot_h`], [`Policy::armbot_f`]; the default is `plan`'s: every
+/// object swept, tiered targets, lamp-only stops offered).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Policy {
+    /// Which objects the arm sweeps.
+    pub arm_objects: ArmObjects,
+    /// Tiered (with or without spots) or uniform dosing.
+    pub dosing: Dosing,
+    /// Whether the LP is also offered stops where only the back lamps work.
+    pub lamp_stops: LampStops,
+}
+
+impl Policy {
+    /// Armbot-H: the arm sweeps the hotspots, the other objects' stops are
+    /// offered to the LP, targets are tiered.
+    pub fn armbot_h(lamp_stops: LampStops, spots: Spots) -> Policy {
+        Policy {
+            arm_objects: ArmObjects::Offered,
+            dosing: Dosing::Tiered { spots },
+            lamp_stops,
+        }
+    }
+
+    /// Armbot-F: the arm sweeps every object to the hotspot target at one
+    /// speed per object.
+    pub fn armbot_f(lamp_stops: LampStops) -> Policy {
+        Policy {
+            arm_objects: ArmObjects::All,
+            dosing: Dosing::Uniform,
+            lamp_stops,
+        }
+    }
+
+    /// Whether the LP is offered spots.
+    pub fn spots(&self) -> bool {
+        self.dosing
+            == Dosing::Tiered {
+                spots: Spots::Offered,
+            }
+    }
+}
+
+/// Settings of a plan: how it is computed, whatever the robot's
+/// [`Policy`].
 #[derive(Debug, Clone, Default)]
 pub struct PlanSettings {
     /// Dose-matrix assembly.
     pub dose: DoseMatrixSettings,
     /// The LP.
     pub lp: LpSettings,
-    /// Which objects the arm sweeps.
-    pub arm_objects: ArmObjects,
-    /// Tiered or uniform dosing.
-    pub dosing: Dosing,
-    /// Whether the LP is also offered stops where only the back lamps work.
-    pub lamp_stops: LampStops,
+    /// What the robot does with its arm and lamps.
+    pub policy: Policy,
     /// Soft targets at this price; `None` (default): every point that can
     /// be dosed meets its target, at whatever cost (the paper's LP).
     pub surface_price: Option<SurfacePrice>,
     /// Sweep only at the paper's aim (30 cm, straight over the surface):
     /// no fallback standoffs or leans (default false).
     pub paper_aim_only: bool,
-    /// With tiered dosing, whether the LP is offered spots: the head held
-    /// still from a stop of the plan, facing the points its duals find
-    /// dearest (column generation). Default off ([`Spots`]).
-    pub spots: Spots,
 }
 
 /// What a plan may spend to bring one m² of surface to its target, s of
@@ -242,7 +290,9 @@ pub fn plan_where(
 pub fn arm_targets(scene: &Scene, settings: &PlanSettings) -> Vec<usize> {
     (0..scene.objects.len())
         .filter(|&i| scene.objects[i].target)
-        .filter(|&i| settings.arm_objects != ArmObjects::Hotspots || scene.objects[i].hotspot)
+        .filter(|&i| {
+            settings.policy.arm_objects != ArmObjects::Hotspots || scene.objects[i].hotspot
+        })
         .collect()
 }
 
@@ -311,7 +361,7 @@ pub fn assemble(
     let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
     let back = back_tubes(robot);
     let mut lamp_only = 0;
-    if !back.is_empty() && settings.lamp_stops == LampStops::Offered {
+    if !back.is_empty() && settings.policy.lamp_stops == LampStops::Offered {
         let extra = lamp_stops::candidates(scene, &arm, admissible);
         lamp_only = extra.len();
         arm.stops.extend(extra);
@@ -372,13 +422,13 @@ pub fn plan_assembled(
         &arm,
         &head,
         &back,
-        settings.arm_objects == ArmObjects::Offered,
+        settings.policy.arm_objects == ArmObjects::Offered,
     );
 
     let t = Instant::now();
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
-    let target_j_per_m2 = dwell::point_targets(scene, &points, settings.dosing);
+    let target_j_per_m2 = dwell::point_targets(scene, &points, settings.policy.dosing);
     let shortfall_price =
         dwell::shortfall_prices(&points, &target_j_per_m2, settings.surface_price);
     let dwell::Solved {

@@ -236,15 +236,10 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
             plan.arm
                 .segments
                 .iter()
-                .filter(|s| s.aim != primary && !crate::is_spot(s))
+                .filter(|s| s.aim != primary && !s.is_spot())
                 .count()
         },
-        spots: plan
-            .arm
-            .segments
-            .iter()
-            .filter(|s| crate::is_spot(s))
-            .count(),
+        spots: plan.arm.segments.iter().filter(|s| s.is_spot()).count(),
         lp_columns: plan.columns.len(),
         lp_nonzeros: plan.matrix.nnz(),
         lp_active_rows: sol.active_rows,

@@ -11,7 +11,7 @@
 //! them), so the plan covers the same surface, faster.
 
 use rayon::prelude::*;
-use uvbot_arm::{Arm, ArmPlan, Segment};
+use uvbot_arm::{Arm, ArmPlan, Segment, SegmentKind};
 use uvbot_core::{any_orthogonal, Point3, Vector3};
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings, Emitter};
 use uvbot_optimize::DwellSolution;
@@ -22,13 +22,12 @@ use crate::{lamp_stops::Layout, Column, PlanError, SWEEP_COST};
 
 /// Whether the LP is offered spots.
 ///
-/// Off by default. On the ward (seed 1) they take Armbot-H from 3 h 09 to
-/// 2 h 27 at the same targets and coverage of the points planned, but the
-/// plans are tight: more hotspot surface lies between the 22 mJ/cm²
-/// planned and the 25 scored (93.3 -> 91.8 %), and on seeds 3, 4 and 5 a
-/// hotspot card reads under 25 (HCR 10/11): the slack that kept every card
-/// above 25 is what spots take away. Planning the hotspots at 25 with
-/// spots (`[dose] hotspot_target_mj_per_cm2 = 25`) keeps them there.
+/// Off by default. They shorten a plan at the same targets and coverage of
+/// the points planned, but the plans are tight: the slack that kept every
+/// hotspot card above the 25 mJ/cm² it is scored at, when it is planned at
+/// 22, is what spots take away, and some cards read under 25. Planning the
+/// hotspots at 25 with spots (`[dose] hotspot_target_mj_per_cm2 = 25`)
+/// keeps them there. Figures: `BENCHMARKS.md`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum Spots {
     /// Spots aimed at the dearest points, kept where the LP uses them.
@@ -38,26 +37,18 @@ pub enum Spots {
     Off,
 }
 
-/// The spot columns (segments standing still, `patch` `u32::MAX`) the LP
+/// The spot columns (segments standing still, [`SegmentKind::Spot`]) the LP
 /// gives less than the shortest dwell: they are dropped before the last
 /// solve, which holds the rest at least that long.
 fn idle_spots(arm: &ArmPlan, layout: &Layout, dwell_s: &[f64]) -> Vec<bool> {
     let mut idle = vec![false; arm.segments.len()];
     for (c, col) in layout.columns.iter().enumerate() {
         if let Column::Segment(j) = *col {
-            idle[j] = is_spot(&arm.segments[j]) && dwell_s[c] < layout.kept_lower_bound_s[c];
+            idle[j] = arm.segments[j].is_spot() && dwell_s[c] < layout.kept_lower_bound_s[c];
         }
     }
     idle
 }
-
-/// Whether a segment is a spot.
-pub fn is_spot(segment: &Segment) -> bool {
-    segment.patch == SPOT_PATCH
-}
-
-/// The `patch` of a spot's segment: it is on no patch of its object.
-pub const SPOT_PATCH: u32 = u32::MAX;
 
 /// Rounds of spot generation after the plan's own LP.
 pub const SPOT_ROUNDS: usize = 3;
@@ -295,7 +286,7 @@ fn carried(s: &SpotPlan, arm: &ArmPlan, cands: &[Candidate], order: &[usize]) ->
         out.push(Segment {
             object: s.points.points[cand.row].object as usize,
             stop,
-            patch: SPOT_PATCH,
+            kind: SegmentKind::Spot,
             start: *h,
             end: *h,
             aim: uvbot_arm::sweep::Aim {

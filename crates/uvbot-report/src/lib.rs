@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 use uvbot_core::{dose_mj_per_cm2, format_duration};
-use uvbot_mission::Mission;
+use uvbot_mission::{Mission, MissionStatus};
 use uvbot_scene::Scene;
 
 /// Cards saturate here, mJ/cm².
@@ -65,12 +65,19 @@ fn index_label(labels: &[String], x: f64) -> String {
 }
 
 /// The dose plan's status in words (the solver's own word stays in the JSON).
-fn plain_status(status: &str) -> String {
+fn plain_status(status: &MissionStatus) -> String {
+    use uvbot_optimize::DwellStatus;
     match status {
-        "Optimal" => "the shortest that doses every reachable point to its target".into(),
-        "fixed" => "fixed path and time (no optimization)".into(),
-        "Infeasible" => "no dwell times meet every target".into(),
-        other => format!("the optimizer failed ({other})"),
+        MissionStatus::Planned(DwellStatus::Optimal) => {
+            "the shortest that doses every reachable point to its target".into()
+        }
+        MissionStatus::Fixed => "fixed path and time (no optimization)".into(),
+        MissionStatus::Planned(DwellStatus::Infeasible) => {
+            "no dwell times meet every target".into()
+        }
+        MissionStatus::Planned(DwellStatus::SolverFailed(why)) => {
+            format!("the optimizer failed ({why})")
+        }
     }
 }
 

@@ -66,8 +66,7 @@ impl LineOfSight for Scene {
 /// `intersects_local_ray` on a mesh looks for the closest hit (a best-first
 /// search over a heap); a shadow ray only needs to know of one, so this
 /// walks the tree depth first and stops at the first triangle it meets.
-/// The same answer (a triangle within `max_toi`); the ward's dose matrix
-/// (23 M shadow rays) 2.9 -> 2.7 s.
+/// The same answer (a triangle within `max_toi`), found sooner.
 fn any_hit(mesh: &TriMesh, ray: &Ray, max_toi: f64) -> bool {
     let mut hit = false;
     mesh.bvh().traverse(|node| {
