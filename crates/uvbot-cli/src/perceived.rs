@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use uvbot_core::{dose_mj_per_cm2, format_duration, EstimatedPose, Pose2, TruePose};
-use uvbot_mission::{execute, Execution, MissionSettings, Room};
+use uvbot_mission::{execute, Execution, MissionSettings, Room, Rooms};
 use uvbot_perception::perceive::PerceiveSettings;
 use uvbot_perception::sim::{check, survey_places, survey_views, SurveySettings, View};
 use uvbot_plan::{card_doses, plan_where, Plan, PlanSettings, Progress};
@@ -235,6 +235,38 @@ fn driven_survey(
     (views, d)
 }
 
+/// The room the robot believes after its survey: the LiDAR map it
+/// localizes on with the obstacles of the floor map perception made laid
+/// over it, and its dock where it truly
+/// started (it starts every run there, the survey's too), the floor under
+/// it free. The truth gives the LiDAR map as a mapping run would have.
+fn believed_room(
+    truth: &Scene,
+    perceived: &Scene,
+    dir: &Path,
+    settings: &MissionSettings,
+    world: &Room,
+) -> Result<Room> {
+    let onboard = settings.localization.unwrap_or_default();
+    let section = uvbot_sense::Section::of(truth, onboard.lidar.mount_height_m);
+    let lidar = uvbot_localize::lidar_map(&section, onboard.map_resolution_m);
+    let floor = uvbot_map::ros::read(&dir.join("map.yaml"))?;
+    // a layered map, as a navigation stack's costmap: the LiDAR map it
+    // localizes on, on the planning grid of a given room (2.5 cm), with the
+    // obstacles perception found laid over it; where the camera did not
+    // look, the LiDAR map says
+    let fine = uvbot_map::RasterSettings::for_scene(truth).resolution_m;
+    let ((a0, a1), (b0, b1)) = (lidar.extent_m(), floor.extent_m());
+    let lo = [a0[0].min(b0[0]), a0[1].min(b0[1])];
+    let hi = [a1[0].max(b1[0]), a1[1].max(b1[1])];
+    let mut map = lidar.resampled(fine, lo, hi).with_obstacles_of(&floor);
+    let dock = world.start;
+    world
+        .footprint
+        .clear_under(&mut map, dock.x_m, dock.y_m, dock.yaw_rad);
+    Ok(Room::with_map_at(perceived, map, dock)?)
+}
+
 /// A plan on `scene` with stops admissible on `room`'s map.
 fn plan_on(scene: &Scene, room: &Room, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
     Ok(plan_where(scene, s, &|p| room.admissible(p), progress)?)
@@ -270,15 +302,18 @@ pub fn run(
     let truth_points = uvbot_surface::sample_scene(truth);
     let c = check(truth, &truth_points, p, views.len());
     let pl = &sv.placement;
-    // belief: the perceived scene, parked on the map perception made (its
-    // unknown cells are not free floor)
-    let map = uvbot_map::ros::read(&dir.join("map.yaml"))?;
-    let on_perceived = plan_on(&perceived, &Room::with_map(&perceived, map)?, s, progress)?;
+    let believed = believed_room(truth, &perceived, &dir, settings, &room)?;
+    let on_perceived = plan_on(&perceived, &believed, s, progress)?;
     let on_truth = plan_on(truth, &room, s, progress)?;
-    // both plans carried out in the true room
+    // both plans carried out in the true room, each driven on the room its
+    // robot had
     let mut rows = Vec::new();
-    for (plan, on) in [(&on_truth, "truth"), (&on_perceived, "perception")] {
-        let ex = execute(truth, &room, plan, &truth_points, settings, progress)?;
+    for (plan, nav, on) in [
+        (&on_truth, &room, "truth"),
+        (&on_perceived, &believed, "perception"),
+    ] {
+        let rooms = Rooms { nav, world: &room };
+        let ex = execute(truth, rooms, plan, &truth_points, settings, progress)?;
         rows.push(score(truth, &truth_points, plan, &ex, s, on)?);
     }
     print_survey(&driven, &c, survey_s, pl);

@@ -1,6 +1,6 @@
 //! The chassis as its real rectangle, tested against the grid.
 
-use crate::{DistanceField, GridMap};
+use crate::{DistanceField, GridMap, Occupancy};
 
 /// A rectangular footprint centred on the robot's origin, long side along
 /// its heading.
@@ -68,6 +68,46 @@ impl Footprint {
         })
     }
 
+    /// Marks known free every cell the footprint at `(x, y, yaw)` meets (by
+    /// the test of [`Footprint::collides`]): where the robot stands, nothing
+    /// solid is (a map's belief of the robot's own dock). Cells off the map
+    /// are left out.
+    pub fn clear_under(&self, map: &mut GridMap, x: f64, y: f64, yaw: f64) {
+        let (hl, hw) = (0.5 * self.length_m, 0.5 * self.width_m);
+        let (s, c) = yaw.sin_cos();
+        let ex = (c * hl).abs() + (s * hw).abs();
+        let ey = (s * hl).abs() + (c * hw).abs();
+        let h = 0.5 * map.resolution_m;
+        let reach = h * (c.abs() + s.abs());
+        let clamp = |v: f64, o: f64, n: usize| {
+            ((v - o) / map.resolution_m)
+                .floor()
+                .clamp(0.0, n as f64 - 1.0) as usize
+        };
+        let (i0, i1) = (
+            clamp(x - ex - h, map.origin_m[0], map.width),
+            clamp(x + ex + h, map.origin_m[0], map.width),
+        );
+        let (j0, j1) = (
+            clamp(y - ey - h, map.origin_m[1], map.height),
+            clamp(y + ey + h, map.origin_m[1], map.height),
+        );
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let [px, py] = map.center(i, j);
+                let (dx, dy) = (px - x, py - y);
+                let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+                if dx.abs() <= ex + h
+                    && dy.abs() <= ey + h
+                    && lx.abs() <= hl + reach
+                    && ly.abs() <= hw + reach
+                {
+                    map.cells[j * map.width + i] = Occupancy::Free;
+                }
+            }
+        }
+    }
+
     /// The offsets from `(x, y)` of the centres of the cells not known free
     /// whose squares come within `ex`, `ey` of it along the axes; `None` if
     /// that window leaves the map or a blocked cell surely lies within
@@ -108,5 +148,60 @@ impl Footprint {
                     [px - x, py - y]
                 })
         })))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Over 300 random maps and poses: after clearing, the footprint meets
+    /// nothing there, and every cell cleared was one it met (blocking that
+    /// cell alone again makes it collide), so nothing else was touched.
+    #[test]
+    fn clear_under_frees_exactly_the_cells_the_footprint_meets() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let fp = Footprint {
+            length_m: 0.8,
+            width_m: 0.6,
+        };
+        for case in 0..300 {
+            let mut map = GridMap::new(0.05, [0.0, 0.0], 60, 60, Occupancy::Free);
+            for c in &mut map.cells {
+                if rng.random_bool(0.3) {
+                    *c = if rng.random_bool(0.5) {
+                        Occupancy::Occupied
+                    } else {
+                        Occupancy::Unknown
+                    };
+                }
+            }
+            let (x, y, yaw) = (
+                rng.random_range(1.0..2.0),
+                rng.random_range(1.0..2.0),
+                rng.random_range(-3.2..3.2),
+            );
+            let before = map.clone();
+            fp.clear_under(&mut map, x, y, yaw);
+            assert!(
+                !fp.collides(&map, &DistanceField::new(&map), x, y, yaw),
+                "case {case}"
+            );
+            let mut cleared = 0;
+            for k in 0..map.cells.len() {
+                if map.cells[k] == before.cells[k] {
+                    continue;
+                }
+                cleared += 1;
+                let mut one = map.clone();
+                one.cells[k] = Occupancy::Occupied;
+                assert!(
+                    fp.collides(&one, &DistanceField::new(&one), x, y, yaw),
+                    "case {case}: cell {k} cleared but not under the footprint"
+                );
+            }
+            assert!(cleared > 0, "case {case}");
+        }
     }
 }

@@ -17,6 +17,7 @@ mod distance;
 mod footprint;
 mod logodds;
 pub mod octree;
+mod overlay;
 pub mod ros;
 
 pub use distance::DistanceField;

@@ -26,7 +26,14 @@ pub(super) fn run_armbot(
         dwell,
         at_stop,
         transit_at,
-    } = carry_out(scene, room, &plan, &kinematics, settings, progress);
+    } = carry_out(
+        scene,
+        Rooms::same(room),
+        &plan,
+        &kinematics,
+        settings,
+        progress,
+    );
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let any_missed = driven.missed.iter().any(|m| *m);
     let (point_dose, card_dose) = if any_missed {
@@ -176,7 +183,7 @@ pub(super) struct Carried {
 /// Drives a plan's tour in `room` and lights what was reached.
 pub(super) fn carry_out(
     scene: &Scene,
-    room: &Room,
+    rooms: Rooms,
     plan: &uvbot_plan::Plan,
     kinematics: &uvbot_arm::Arm,
     settings: &MissionSettings,
@@ -187,13 +194,14 @@ pub(super) fn carry_out(
         let dt = 1.0 / settings.dwa.control_rate_hz;
         TrueRobot::new(
             scene,
-            TruePose::new(room.start),
+            TruePose::new(rooms.world.start),
             &l,
             settings.localization_seed,
             dt,
+            rooms.world,
         )
     });
-    let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
+    let driven = drive_tour(rooms.nav, &stops, settings, true_robot.as_mut(), progress);
     // a stop the robot never reached disinfects nothing: its columns
     // are off in what is evaluated
     let column_stop = column_stops(plan);

@@ -11,9 +11,18 @@ use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
 
 use super::*;
 
+/// The true room's floor, as the simulator checks the true chassis against
+/// it (contacts); the robot itself drives on the room it believes.
+struct World {
+    map: GridMap,
+    field: DistanceField,
+    footprint: Footprint,
+}
+
 /// The true robot and its onboard localization.
 pub(super) struct TrueRobot {
     onboard: Onboard,
+    world: World,
     /// The robot's LiDAR map (belief).
     pub(super) map: GridMap,
     /// Its scanner.
@@ -34,11 +43,17 @@ impl TrueRobot {
         s: &OnboardSettings,
         seed: u64,
         dt_s: f64,
+        world: &Room,
     ) -> Self {
         let section = uvbot_sense::Section::of(scene, s.lidar.mount_height_m);
         let map = uvbot_localize::lidar_map(&section, s.map_resolution_m);
         TrueRobot {
             onboard: Onboard::new(scene, &map, start.pose(), s, seed),
+            world: World {
+                map: world.map.clone(),
+                field: world.field.clone(),
+                footprint: world.footprint,
+            },
             map,
             lidar: s.lidar,
             pose: start,
@@ -53,7 +68,7 @@ impl TrueRobot {
     /// The controller drives its estimate along `believed` (its first pose
     /// is where it thinks it is now) with Kanayama's tracking law, a twist
     /// per control step (a differential drive cannot move sideways).
-    pub(super) fn follow(&mut self, believed: &[Pose2], room: &Room) {
+    pub(super) fn follow(&mut self, believed: &[Pose2]) {
         for w in believed.windows(2) {
             let est = self.onboard.estimate();
             let now = self.pose.pose();
@@ -65,9 +80,10 @@ impl TrueRobot {
             self.heading_errors_rad
                 .push(uvbot_core::wrap_angle(est.yaw_rad - next.yaw_rad).abs());
             self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
-            self.contacts += usize::from(room.footprint.collides(
-                &room.map,
-                &room.field,
+            let w = &self.world;
+            self.contacts += usize::from(w.footprint.collides(
+                &w.map,
+                &w.field,
                 next.x_m,
                 next.y_m,
                 next.yaw_rad,

@@ -125,7 +125,7 @@ pub(super) fn drive_tour(
             );
             at = back[back.len() - 1];
             if let Some(t) = truth.as_deref_mut() {
-                t.follow(&back, room);
+                t.follow(&back);
             }
         }
         let mut attempts = 0;
@@ -134,7 +134,7 @@ pub(super) fn drive_tour(
             let leg = drive(&grid, &room.footprint, at, goal, &settings.dwa);
             time_s += leg.time_s;
             if let Some(t) = truth.as_deref_mut() {
-                t.follow(&leg.trajectory, room);
+                t.follow(&leg.trajectory);
             }
             history.extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
             trajectory.extend(
@@ -175,7 +175,7 @@ pub(super) fn drive_tour(
                 at = back[back.len() - 1];
                 retraced = true;
                 if let Some(t) = truth.as_deref_mut() {
-                    t.follow(&back, room);
+                    t.follow(&back);
                 }
             }
         } else if w[1] > 0 {

@@ -1,7 +1,8 @@
 //! A plan carried out in the true room. The plan may have been made on what
 //! the robot perceived (belief: `compare --perceive` plans on the perceived
-//! scene); the tour is driven on the true room's map, the lamps are lit
-//! where the robot got to, and everything is scored on the truth.
+//! scene); the tour is driven on the room the robot believes, the true robot
+//! moves in the true one, the lamps are lit where it got to, and everything
+//! is scored on the truth.
 
 use super::armbot::{at_the_true_pose, carry_out, sweeping_s, Carried};
 use super::truth::card_coverage;
@@ -39,12 +40,15 @@ impl Execution {
     }
 }
 
-/// Carries `plan` out in the true room (`truth`, its `room` and sampled
-/// `points`): the same driving, lighting and evaluation as a mission of
-/// `plan`'s robot, with the plan taken as given.
+/// Carries `plan` out in the true room (`truth`, its sampled `points`):
+/// the robot drives on `rooms.nav` (what it has: the map it localizes on
+/// and what it perceived), the true robot moves in `rooms.world` and the
+/// lamps are lit where it got to; everything is scored on the truth. The
+/// same driving, lighting and evaluation as a mission of `plan`'s robot,
+/// with the plan taken as given.
 pub fn execute(
     truth: &Scene,
-    room: &Room,
+    rooms: Rooms,
     plan: &uvbot_plan::Plan,
     points: &uvbot_surface::SurfacePoints,
     settings: &MissionSettings,
@@ -58,7 +62,7 @@ pub fn execute(
         dwell,
         at_stop,
         transit_at,
-    } = carry_out(truth, room, plan, &kinematics, settings, progress);
+    } = carry_out(truth, rooms, plan, &kinematics, settings, progress);
     let card_dose = uvbot_plan::card_doses(truth, &plan.emitters, &dwell, &settings.plan.dose)?;
     let (outcome, safety) = match &true_robot {
         Some(t) => {
@@ -147,6 +151,7 @@ pub fn drive_through(
             &l,
             settings.localization_seed,
             dt,
+            room,
         )
     });
     let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);

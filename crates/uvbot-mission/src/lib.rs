@@ -48,7 +48,7 @@ pub use belief::LocalizationStats;
 pub use drive::LEG_ATTEMPTS;
 pub use execute::{drive_through, execute, Arrival, Execution, Tour};
 pub use interlock::{InterlockSettings, PersonSafety, Safety, EXPOSURE_LIMIT_J_PER_M2};
-pub use room::{Access, Room};
+pub use room::{Access, Room, Rooms};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
 pub use truth::{AreaAtTruth, CardCoverage, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};
 

@@ -17,6 +17,27 @@ pub struct Room {
     pub connected: Vec<bool>,
 }
 
+/// The two rooms of a run: the one the robot drives on (its belief: a
+/// given scene's, or the map it localizes on with what it perceived) and the
+/// true one its chassis moves in.
+#[derive(Clone, Copy)]
+pub struct Rooms<'a> {
+    /// What the robot plans its legs and parks on.
+    pub nav: &'a Room,
+    /// Where the true chassis is (contacts are counted against it).
+    pub world: &'a Room,
+}
+
+impl<'a> Rooms<'a> {
+    /// A room the robot was given as it is: belief and truth the same.
+    pub fn same(room: &'a Room) -> Self {
+        Rooms {
+            nav: room,
+            world: room,
+        }
+    }
+}
+
 impl Room {
     /// Rasterizes the scene and takes its start pose (an error if the
     /// chassis does not fit there), or finds one: the pose nearest the
@@ -30,6 +51,17 @@ impl Room {
     /// As [`Room::new`], driving on a given map (e.g. one recorded by a real
     /// robot, read with [`uvbot_map::ros::read`]).
     pub fn with_map(scene: &Scene, map: GridMap) -> Result<Room, MissionError> {
+        Room::starting(scene, map, scene.start_pose.map(Pose2::from_array))
+    }
+
+    /// As [`Room::with_map`], the missions starting at `start` whatever the
+    /// scene says (a dock the robot knows; an error if the chassis does not
+    /// fit there).
+    pub fn with_map_at(scene: &Scene, map: GridMap, start: Pose2) -> Result<Room, MissionError> {
+        Room::starting(scene, map, Some(start))
+    }
+
+    fn starting(scene: &Scene, map: GridMap, start: Option<Pose2>) -> Result<Room, MissionError> {
         let (x0, y0) = (map.origin_m[0], map.origin_m[1]);
         let (x1, y1) = (
             x0 + map.width as f64 * map.resolution_m,
@@ -61,7 +93,12 @@ impl Room {
             [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
         });
         let turnable = |x: f64, y: f64| footprint.turnable(&map, &field, x, y);
-        if let Some([x, y, yaw]) = scene.start_pose {
+        if let Some(Pose2 {
+            x_m: x,
+            y_m: y,
+            yaw_rad: yaw,
+        }) = start
+        {
             if footprint.collides(&map, &field, x, y, yaw) {
                 return Err(MissionError::StartOccupied {
                     scene: scene.name.clone(),

@@ -91,6 +91,7 @@ pub(super) fn run_tower(
             &l,
             settings.localization_seed,
             dt,
+            room,
         )
     });
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);

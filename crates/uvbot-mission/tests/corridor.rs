@@ -120,7 +120,15 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     // as `run` plans for Armbot-H
     let h = settings.plan_of(RobotKind::ArmbotH).unwrap();
     let plan = uvbot_plan::plan_where(&scene, &h, &|p| room.admissible(p), &()).unwrap();
-    let ex = mission::execute(&scene, &room, &plan, &plan.points, &settings, &()).unwrap();
+    let ex = mission::execute(
+        &scene,
+        mission::Rooms::same(&room),
+        &plan,
+        &plan.points,
+        &settings,
+        &(),
+    )
+    .unwrap();
     assert_eq!(ex.legs.len(), m.legs.len());
     assert_eq!(ex.legs_reached(), m.legs_reached());
     assert_eq!(ex.missed_stops, m.missed_stops);
