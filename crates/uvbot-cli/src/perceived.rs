@@ -213,7 +213,7 @@ fn driven_survey(
         .legs
         .iter()
         .filter(|l| l.to > 0 && tour.arrivals[l.to - 1].is_none())
-        .map(|l| ([l.goal[0], l.goal[1]], format!("{:?}", l.status)))
+        .map(|l| ([l.goal.x_m, l.goal.y_m], format!("{:?}", l.status)))
         .collect();
     let dwa = &settings.dwa;
     let turning_s = (reached * (h - 1)) as f64

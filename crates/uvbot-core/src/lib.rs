@@ -11,7 +11,7 @@
 
 mod pose;
 
-pub use pose::{EstimatedPose, Pose2, TruePose};
+pub use pose::{pose_as_array, poses_as_arrays, EstimatedPose, Pose2, TruePose};
 
 /// A point in 3D, metres.
 pub type Point3 = nalgebra::Point3<f64>;

@@ -92,6 +92,18 @@ impl Pose2 {
     }
 }
 
+/// Writes a pose as `[x, y, yaw]` (files keep that form); for
+/// `#[serde(serialize_with = "uvbot_core::pose_as_array")]`.
+pub fn pose_as_array<S: serde::Serializer>(p: &Pose2, s: S) -> Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&p.to_array(), s)
+}
+
+/// Writes poses as `[[x, y, yaw], …]`; for
+/// `#[serde(serialize_with = "uvbot_core::poses_as_arrays")]`.
+pub fn poses_as_arrays<S: serde::Serializer>(p: &[Pose2], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(p.iter().map(|q| q.to_array()))
+}
+
 /// Where the robot truly is: the simulator's world state. Only the simulator
 /// makes one or reads one; the robot's stack sees [`EstimatedPose`]s.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]

@@ -121,7 +121,7 @@ pub(super) fn drive_tour(
             trajectory.extend(
                 back.iter()
                     .step_by(settings.trajectory_every.max(1))
-                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+                    .copied(),
             );
             at = back[back.len() - 1];
             if let Some(t) = truth.as_deref_mut() {
@@ -141,7 +141,7 @@ pub(super) fn drive_tour(
                 leg.trajectory
                     .iter()
                     .step_by(settings.trajectory_every.max(1))
-                    .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+                    .copied(),
             );
             if let Some(end) = leg.trajectory.last() {
                 at = *end;
@@ -170,7 +170,7 @@ pub(super) fn drive_tour(
                 trajectory.extend(
                     back.iter()
                         .step_by(settings.trajectory_every.max(1))
-                        .map(|p| [p.x_m, p.y_m, p.yaw_rad]),
+                        .copied(),
                 );
                 at = back[back.len() - 1];
                 retraced = true;
@@ -191,7 +191,7 @@ pub(super) fn drive_tour(
         legs.push(LegSummary {
             from: w[0],
             to: w[1],
-            goal: [goal.x_m, goal.y_m, goal.yaw_rad],
+            goal,
             status: leg.status,
             attempts,
             retraced,
@@ -200,7 +200,7 @@ pub(super) fn drive_tour(
             final_error_m: leg.final_error_m,
             final_error_rad: leg.final_error_rad,
             trajectory,
-            end: [at.x_m, at.y_m, at.yaw_rad],
+            end: at,
         });
         progress.inc(1);
     }

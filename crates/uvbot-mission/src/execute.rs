@@ -169,7 +169,7 @@ pub fn drive_through(
         // belief is truth: where each leg ended
         for l in &driven.legs {
             if l.to > 0 && l.status == LegStatus::Reached {
-                let end = TruePose::new(Pose2::from_array(l.end));
+                let end = TruePose::new(l.end);
                 arrivals[l.to - 1] = Some(Arrival {
                     truth: end,
                     estimate: end.as_perfect_estimate(),

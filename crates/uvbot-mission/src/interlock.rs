@@ -348,7 +348,7 @@ fn exits(scene: &Scene) -> Vec<([f64; 2], [f64; 2])> {
     }
     scene
         .start_pose
-        .map(|p| ([p[0], p[1]], [p[0], p[1]]))
+        .map(|p| ([p.x_m, p.y_m], [p.x_m, p.y_m]))
         .into_iter()
         .collect()
 }

@@ -51,7 +51,7 @@ impl Room {
     /// As [`Room::new`], driving on a given map (e.g. one recorded by a real
     /// robot, read with [`uvbot_map::ros::read`]).
     pub fn with_map(scene: &Scene, map: GridMap) -> Result<Room, MissionError> {
-        Room::starting(scene, map, scene.start_pose.map(Pose2::from_array))
+        Room::starting(scene, map, scene.start_pose)
     }
 
     /// As [`Room::with_map`], the missions starting at `start` whatever the

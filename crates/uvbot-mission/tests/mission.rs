@@ -10,6 +10,7 @@
 mod common;
 
 use common::{chassis_hits, solids};
+use uvbot_core::Pose2;
 use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
 
@@ -19,21 +20,14 @@ fn three_robots_on_the_clinic_room() {
     scene.points_per_m2 = 40.0;
     let room = Room::new(&scene).unwrap();
     let solids = solids(&scene);
-    assert_eq!(
-        chassis_hits(
-            &scene,
-            &solids,
-            &[room.start.x_m, room.start.y_m, room.start.yaw_rad]
-        ),
-        None
-    );
+    assert_eq!(chassis_hits(&scene, &solids, &room.start), None);
     // the oracle sees a collision where there is one
     let desk = scene.objects[scene.object_index("desk").unwrap()]
         .world_from_object
         .translation
         .vector;
-    assert!(chassis_hits(&scene, &solids, &[desk.x, desk.y, 0.0]).is_some());
-    assert!(chassis_hits(&scene, &solids, &[0.1, 2.0, 0.0]).is_some());
+    assert!(chassis_hits(&scene, &solids, &Pose2::new(desk.x, desk.y, 0.0)).is_some());
+    assert!(chassis_hits(&scene, &solids, &Pose2::new(0.1, 2.0, 0.0)).is_some());
     let settings = MissionSettings {
         trajectory_every: 1,
         ..MissionSettings::default()
@@ -58,17 +52,14 @@ fn three_robots_on_the_clinic_room() {
                 poses += 1;
             }
             if leg.status == LegStatus::Reached {
-                let (dx, dy) = (leg.end[0] - leg.goal[0], leg.end[1] - leg.goal[1]);
+                let (dx, dy) = (leg.end.x_m - leg.goal.x_m, leg.end.y_m - leg.goal.y_m);
                 assert!(dx.hypot(dy) <= 0.05, "{robot:?}: {} m off", dx.hypot(dy));
             }
         }
         // consecutive control steps are close: no pose was skipped
         for leg in &m.legs {
             for w in leg.trajectory.windows(2) {
-                assert!(
-                    (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) < 0.05,
-                    "{robot:?}: a jump"
-                );
+                assert!(w[1].distance(&w[0]) < 0.05, "{robot:?}: a jump");
             }
         }
         eprintln!("{robot:?}: {poses} poses clear");
@@ -97,10 +88,7 @@ fn three_robots_on_the_clinic_room() {
         );
         assert!((t.area.hotspot_share_true - t.area.hotspot_share_planned).abs() < 0.05);
         // the believed state carries over: each leg starts where the last ended
-        assert_eq!(
-            m.legs[0].trajectory[0],
-            [room.start.x_m, room.start.y_m, room.start.yaw_rad]
-        );
+        assert_eq!(m.legs[0].trajectory[0], room.start);
         for w in m.legs.windows(2) {
             assert_eq!(w[1].trajectory[0], w[0].end);
         }

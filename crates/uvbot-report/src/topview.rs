@@ -99,7 +99,7 @@ pub(crate) fn top_view(scene: &Scene, m: &Mission) -> Result<String, ReportError
             }))
             .map_err(&e)?;
         for leg in &m.legs {
-            let pts: Vec<(f64, f64)> = leg.trajectory.iter().map(|p| (p[0], p[1])).collect();
+            let pts: Vec<(f64, f64)> = leg.trajectory.iter().map(|p| (p.x_m, p.y_m)).collect();
             chart
                 .draw_series(std::iter::once(PathElement::new(pts, PATH.stroke_width(1))))
                 .map_err(&e)?;

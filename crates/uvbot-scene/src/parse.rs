@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use uvbot_core::{Isometry3, Point3, UnitVector3, Vector3};
+use uvbot_core::{Isometry3, Point3, Pose2, UnitVector3, Vector3};
 
 use crate::format::{CardFile, GeometryFile, LampFile, ObjectFile, RoomFile, SceneFile};
 use crate::locate::{line_of, locate, FieldPath};
@@ -167,7 +167,7 @@ pub fn parse_scene_bytes(bytes: &[u8], file: &str, base_dir: &Path) -> Result<Sc
 
 /// The room shell: floor polygon (made counter-clockwise), height, start pose.
 /// Floor polygon (counter-clockwise), height, start pose.
-type Shell = (Vec<[f64; 2]>, f64, Option<[f64; 3]>);
+type Shell = (Vec<[f64; 2]>, f64, Option<Pose2>);
 
 fn room(
     c: &Checker,
@@ -239,7 +239,7 @@ fn room(
                     format!("[{x}, {y}]"),
                 ));
             }
-            Some([x, y, yaw.to_radians()])
+            Some(Pose2::new(x, y, yaw.to_radians()))
         }
     };
 

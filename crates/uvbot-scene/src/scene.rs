@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use parry3d_f64::query::{PointQuery, Ray, RayCast};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
-use uvbot_core::{Isometry3, Point3, UnitVector3, Vector3};
+use uvbot_core::{Isometry3, Point3, Pose2, UnitVector3, Vector3};
 
 /// Sides of the polygon that stands in for a cylinder in the ray-cast mesh.
 pub const CYLINDER_SIDES: usize = 48;
@@ -400,8 +400,8 @@ pub struct Scene {
     pub points_per_m2: f64,
     /// Sampling seed.
     pub seed: u64,
-    /// Start pose `[x, y, yaw]` (m, rad), if the scene fixes one.
-    pub start_pose: Option<[f64; 3]>,
+    /// Start pose, if the scene fixes one.
+    pub start_pose: Option<Pose2>,
     /// People who walk in during the mission (truth: the robot only sees
     /// them through its LiDAR).
     pub people: Vec<crate::people::Person>,

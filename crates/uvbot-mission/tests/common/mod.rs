@@ -5,6 +5,7 @@
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query::{distance, intersection_test};
 use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, Shape};
+use uvbot_core::Pose2;
 use uvbot_scene::{point_in_polygon, Scene};
 
 /// An object as an exact solid: its id, pose and shape.
@@ -48,22 +49,22 @@ pub fn solids(scene: &Scene) -> Vec<Solid> {
 
 /// Whether the chassis at `[x, y, yaw]` touches an object or leaves the floor.
 #[allow(dead_code)]
-pub fn chassis_hits(scene: &Scene, solids: &[Solid], p: &[f64; 3]) -> Option<String> {
+pub fn chassis_hits(scene: &Scene, solids: &[Solid], p: &Pose2) -> Option<String> {
     let s = scene.robot.chassis_size_m;
-    let (c, si) = (p[2].cos(), p[2].sin());
+    let (c, si) = (p.yaw_rad.cos(), p.yaw_rad.sin());
     for (dx, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
         let (lx, ly) = (0.5 * s.x * dx, 0.5 * s.y * dy);
         if !point_in_polygon(
             &scene.floor_polygon_m,
-            p[0] + c * lx - si * ly,
-            p[1] + si * lx + c * ly,
+            p.x_m + c * lx - si * ly,
+            p.y_m + si * lx + c * ly,
         ) {
             return Some("a wall".into());
         }
     }
     let pose = Pose::new(
-        Vector::new(p[0], p[1], 0.5 * s.z),
-        Vector::new(0.0, 0.0, p[2]),
+        Vector::new(p.x_m, p.y_m, 0.5 * s.z),
+        Vector::new(0.0, 0.0, p.yaw_rad),
     );
     let chassis = Cuboid::new(Vector::new(0.5 * s.x, 0.5 * s.y, 0.5 * s.z));
     solids
