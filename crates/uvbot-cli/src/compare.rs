@@ -9,7 +9,7 @@ use uvbot_mission::{self as mission, Mission, MissionSettings, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
 use uvbot_plan::Progress;
 
-/// Runs the three robots and prints the table.
+/// Runs the three robots, prints the tables and writes the files.
 pub fn run(
     scene: &uvbot_scene::Scene,
     map: Option<&Path>,
@@ -28,6 +28,23 @@ pub fn run(
         "== {} — start ({:.2}, {:.2}) ==",
         scene.name, room.start.x_m, room.start.y_m
     );
+    print_table(&missions);
+    print_light(&missions);
+    print_access(scene, &room)?;
+    print_versus(&missions);
+    print_notes(&missions);
+    print_truth(&missions);
+    print_safety(&missions);
+    write_files(scene, &missions, out)?;
+    println!(
+        "wrote {}/{{report.html, compare.json, points-<robot>.ply, map.yaml, map.pgm}}",
+        out.display()
+    );
+    Ok(missions)
+}
+
+/// The paper's table: HCR, OCR, ET and its parts, stops, areas, legs.
+fn print_table(missions: &[Mission]) {
     println!(
         "{:<10} {:>7} {:>7} {:>11}   {:>11} {:>11} {:>11} {:>11} {:>11} {:>6} {:>9} {:>9}  legs",
         "robot",
@@ -43,7 +60,7 @@ pub fn run(
         "hot area",
         "all area"
     );
-    for m in &missions {
+    for m in missions {
         let c = &m.coverage;
         let reached = m.legs_reached();
         let failed: Vec<String> = m
@@ -75,10 +92,14 @@ pub fn run(
             }
         );
     }
+}
+
+/// Each robot's light against what its targets need.
+fn print_light(missions: &[Mission]) {
     println!(
         "light used: each lamp group's UV-C energy against what the targets need (Σ area × target)"
     );
-    for m in &missions {
+    for m in missions {
         let e = &m.energy;
         let groups: Vec<String> = e.groups.iter().map(|g| g.describe()).collect();
         println!(
@@ -89,11 +110,20 @@ pub fn run(
             100.0 * e.efficiency()
         );
     }
+}
+
+/// The hotspots the base cannot get to on this map.
+fn print_access(scene: &uvbot_scene::Scene, room: &Room) -> Result<()> {
     for (id, access) in room.hotspot_access(scene, &uvbot_arm::Arm::for_robot(&scene.robot)?) {
         if access != mission::Access::Reachable {
             println!("hotspot `{id}`: {access:?} — the base cannot get to it on this map");
         }
     }
+    Ok(())
+}
+
+/// Armbot-H's ET against Armbot-F's.
+fn print_versus(missions: &[Mission]) {
     let et = |k: RobotKind| {
         missions
             .iter()
@@ -105,7 +135,12 @@ pub fn run(
             println!("Armbot-H vs Armbot-F: ET {:+.1} %", 100.0 * (h / f - 1.0));
         }
     }
-    for m in &missions {
+}
+
+/// Each card below its threshold, the points no stop can dose, those left
+/// short.
+fn print_notes(missions: &[Mission]) {
+    for m in missions {
         for n in &m.card_notes {
             println!(
                 "{:<10} card {} on {}: {:.1} < {:.0} mJ/cm² — {}",
@@ -145,9 +180,11 @@ pub fn run(
             );
         }
     }
-    print_truth(&missions);
-    print_safety(&missions);
-    for m in &missions {
+}
+
+/// Each robot's dose cloud, `compare.json` and `report.html`.
+fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> Result<()> {
+    for m in missions {
         if let Some(c) = &m.dose_cloud {
             let name = m.robot.name().to_lowercase();
             let path = out.join(format!("points-{name}.ply"));
@@ -166,18 +203,14 @@ pub fn run(
         }
     }
     let path = out.join("compare.json");
-    let text = serde_json::to_string_pretty(&missions)?;
+    let text = serde_json::to_string_pretty(missions)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
-    let html = uvbot_report::render(scene, &missions)?;
+    let html = uvbot_report::render(scene, missions)?;
     let path = out.join("report.html");
     uvbot_core::write_atomic(&path, html.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
-    println!(
-        "wrote {}/{{report.html, compare.json, points-<robot>.ply, map.yaml, map.pgm}}",
-        out.display()
-    );
-    Ok(missions)
+    Ok(())
 }
 
 /// The table of belief against truth: localization error, cards at the

@@ -41,15 +41,28 @@ fn print_exposure(s: &output::Summary) {
     println!("{line}");
 }
 
+/// The whole summary `uvbot plan` prints, part by part.
 pub(crate) fn print_summary(
     scene: &uvbot_scene::Scene,
     plan: &uvbot_plan::Plan,
     s: &output::Summary,
     out: &Path,
 ) {
-    let t = &plan.timings;
-    let st = &plan.matrix_stats;
     println!("== {} ({}) ==", s.scene, scene.source);
+    print_room_mesh(scene);
+    print_work(plan, s);
+    print_verdict(plan, s);
+    print_objects(s);
+    print_cards(scene, plan);
+    print_shortfalls(plan, s);
+    println!(
+        "wrote          {}/{{plan.json, points.csv, points.ply, cards.csv}}",
+        out.display()
+    );
+}
+
+/// What was derived from a room given as one mesh.
+fn print_room_mesh(scene: &uvbot_scene::Scene) {
     if let Some(r) = &scene.room_mesh {
         let floor = if r.floor_corners > 0 {
             format!(
@@ -72,6 +85,12 @@ pub(crate) fn print_summary(
             r.degenerate_triangles,
         );
     }
+}
+
+/// The plan's size and each stage's work and time.
+fn print_work(plan: &uvbot_plan::Plan, s: &output::Summary) {
+    let t = &plan.timings;
+    let st = &plan.matrix_stats;
     println!(
         "surface points {:>8}   segments {:>6}   stops {:>3}   LP columns {:>6}",
         s.points, s.segments, s.stops, s.lp_columns
@@ -106,6 +125,10 @@ pub(crate) fn print_summary(
         "LP             {} active rows, {} in the last LP, {} rounds, {} IPM iterations, {:.2} s",
         s.lp_active_rows, s.lp_rows_solved, s.lp_rounds, plan.solution.iterations, t.lp_s
     );
+}
+
+/// The plan's verdict and its UV time, in plain words.
+fn print_verdict(plan: &uvbot_plan::Plan, s: &output::Summary) {
     // plain words here; the solver's own (status, slack, bounds) are in plan.json
     let unreachable = plan.solution.unreachable_rows.len();
     // with soft targets, points may be left short at the surface price
@@ -137,6 +160,10 @@ pub(crate) fn print_summary(
         s.total_dwell_s,
         s.arm_dwell_s,
     );
+}
+
+/// The table of objects: targets, points short, lowest doses, time.
+fn print_objects(s: &output::Summary) {
     println!(
         "{:<20} {:>3} {:>6} {:>6} {:>12} {:>12} {:>14} {:>8} {:>8} {:>9}",
         "object",
@@ -176,6 +203,10 @@ pub(crate) fn print_summary(
             note
         );
     }
+}
+
+/// The dosimeter cards against HCR's and OCR's thresholds.
+fn print_cards(scene: &uvbot_scene::Scene, plan: &uvbot_plan::Plan) {
     let hcr = scene.standards.hcr_threshold_j_per_m2;
     let ocr = scene.standards.ocr_threshold_j_per_m2;
     let hot: Vec<_> = scene
@@ -203,6 +234,11 @@ pub(crate) fn print_summary(
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );
+}
+
+/// The points that cannot reach their target, and those left short.
+fn print_shortfalls(plan: &uvbot_plan::Plan, s: &output::Summary) {
+    let unreachable = plan.solution.unreachable_rows.len();
     let per_object = |count: fn(&output::ObjectSummary) -> usize| {
         s.objects
             .iter()
@@ -229,8 +265,4 @@ pub(crate) fn print_summary(
             per_object(|o| o.short_points)
         );
     }
-    println!(
-        "wrote          {}/{{plan.json, points.csv, points.ply, cards.csv}}",
-        out.display()
-    );
 }

@@ -11,13 +11,7 @@ pub(super) fn run_armbot(
     shared: Option<&uvbot_plan::Assembly>,
     progress: &dyn Progress,
 ) -> Result<Mission, MissionError> {
-    let Some(plan_settings) = settings.plan_of(robot) else {
-        return Err(MissionError::NotAnArmRobot(robot));
-    };
-    let plan = match shared {
-        Some(a) => uvbot_plan::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
-        None => uvbot_plan::plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?,
-    };
+    let (plan, plan_settings) = plan_for(scene, room, robot, settings, shared, progress)?;
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
     let Carried {
         stops,
@@ -36,24 +30,8 @@ pub(super) fn run_armbot(
     );
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let any_missed = driven.missed.iter().any(|m| *m);
-    let (point_dose, card_dose) = if any_missed {
-        (
-            plan.matrix.mul(&dwell),
-            uvbot_plan::card_doses(scene, &plan.emitters, &dwell, &plan_settings.dose)?,
-        )
-    } else {
-        (
-            plan.point_dose_j_per_m2.clone(),
-            plan.card_dose_j_per_m2.clone(),
-        )
-    };
+    let (point_dose, card_dose) = delivered(scene, &plan, &dwell, any_missed, &plan_settings)?;
     let transit: f64 = transit_at.iter().sum();
-    let mut per_object = vec![0.0; scene.objects.len()];
-    for (c, col) in plan.columns.iter().enumerate() {
-        if let uvbot_plan::Column::Segment(k) = col {
-            per_object[plan.arm.segments[*k].object] += dwell[c];
-        }
-    }
     let uv: f64 = at_stop.iter().sum();
     let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
     let (truth, safety) = match &true_robot {
@@ -76,19 +54,7 @@ pub(super) fn run_armbot(
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     let sweeping = sweeping_s(&plan, &dwell);
-    let r = &scene.robot;
-    let head = uvbot_dose::LampSpec {
-        length_m: r.head_lamp.length_m,
-        uvc_flux_w: r.head_lamp.uvc_flux_w,
-    };
-    let head_tubes = uvbot_dose::head_tubes(head, r.head_spacing_m).len();
-    let energy = Energy {
-        groups: vec![
-            lamp_group("head", head_tubes, r.head_lamp.uvc_flux_w, sweeping),
-            lamp_group("back", r.back_lamp_count, r.back_lamp.uvc_flux_w, uv),
-        ],
-        needed_j: energy_needed_j(&plan.points),
-    };
+    let energy = arm_energy(scene, &plan, sweeping, uv);
     Ok(Mission {
         time: TimeBreakdown {
             arm_sweeping_s: sweeping,
@@ -109,30 +75,13 @@ pub(super) fn run_armbot(
         drive_time_s: drive_s,
         arm_transit_s: transit,
         execution_time_s: uv + drive_s + transit + paused,
-        object_time_s: scene
-            .objects
-            .iter()
-            .zip(&per_object)
-            .filter(|(_, t)| **t > 0.0)
-            .map(|(o, t)| (o.id.clone(), *t))
-            .collect(),
+        object_time_s: object_time(scene, &plan, &dwell),
         card_dose_j_per_m2: card_dose.clone(),
         coverage: cov,
         objects: object_verdicts(scene, &plan.points, &point_dose),
         status: MissionStatus::Planned(plan.solution.status.clone()),
         unreachable_points: plan.solution.unreachable_rows.len(),
-        unswept: plan
-            .arm
-            .unswept
-            .iter()
-            .map(|u| {
-                (
-                    scene.objects[u.object].id.clone(),
-                    u.reason.describe().to_string(),
-                    u.segments,
-                )
-            })
-            .collect(),
+        unswept: unswept(scene, &plan),
         unreachable_by_object: count_by_object(
             scene,
             &plan.points,
@@ -149,18 +98,112 @@ pub(super) fn run_armbot(
         ),
         truth,
         safety,
-        dose_cloud: Some(DoseCloud {
-            unreachable: {
-                let mut u = vec![false; plan.points.points.len()];
-                for &r in &plan.solution.unreachable_rows {
-                    u[r] = true;
-                }
-                u
-            },
-            points: plan.points.clone(),
-            dose_j_per_m2: point_dose,
-        }),
+        dose_cloud: Some(dose_cloud(&plan, point_dose)),
     })
+}
+
+/// The robot's plan with its own policy: from the shared assembly when
+/// there is one.
+fn plan_for(
+    scene: &Scene,
+    room: &Room,
+    robot: RobotKind,
+    settings: &MissionSettings,
+    shared: Option<&uvbot_plan::Assembly>,
+    progress: &dyn Progress,
+) -> Result<(uvbot_plan::Plan, PlanSettings), MissionError> {
+    let Some(plan_settings) = settings.plan_of(robot) else {
+        return Err(MissionError::NotAnArmRobot(robot));
+    };
+    let plan = match shared {
+        Some(a) => uvbot_plan::plan_assembled(scene, &plan_settings, a.clone(), progress)?,
+        None => uvbot_plan::plan_where(scene, &plan_settings, &|p| room.admissible(p), progress)?,
+    };
+    Ok((plan, plan_settings))
+}
+
+/// The doses on the points and cards as carried out: the plan's own, or,
+/// with stops missed, those of the dwell left.
+fn delivered(
+    scene: &Scene,
+    plan: &uvbot_plan::Plan,
+    dwell: &[f64],
+    any_missed: bool,
+    plan_settings: &PlanSettings,
+) -> Result<(Vec<f64>, Vec<f64>), MissionError> {
+    Ok(if any_missed {
+        (
+            plan.matrix.mul(dwell),
+            uvbot_plan::card_doses(scene, &plan.emitters, dwell, &plan_settings.dose)?,
+        )
+    } else {
+        (
+            plan.point_dose_j_per_m2.clone(),
+            plan.card_dose_j_per_m2.clone(),
+        )
+    })
+}
+
+/// The arm's sweeping time per object (objects with any), s.
+fn object_time(scene: &Scene, plan: &uvbot_plan::Plan, dwell: &[f64]) -> Vec<(String, f64)> {
+    let mut per_object = vec![0.0; scene.objects.len()];
+    for (c, col) in plan.columns.iter().enumerate() {
+        if let uvbot_plan::Column::Segment(k) = col {
+            per_object[plan.arm.segments[*k].object] += dwell[c];
+        }
+    }
+    scene
+        .objects
+        .iter()
+        .zip(&per_object)
+        .filter(|(_, t)| **t > 0.0)
+        .map(|(o, t)| (o.id.clone(), *t))
+        .collect()
+}
+
+/// The head's and back lamps' light against what the targets need.
+fn arm_energy(scene: &Scene, plan: &uvbot_plan::Plan, sweeping_s: f64, uv_s: f64) -> Energy {
+    let r = &scene.robot;
+    let head = uvbot_dose::LampSpec {
+        length_m: r.head_lamp.length_m,
+        uvc_flux_w: r.head_lamp.uvc_flux_w,
+    };
+    let head_tubes = uvbot_dose::head_tubes(head, r.head_spacing_m).len();
+    Energy {
+        groups: vec![
+            lamp_group("head", head_tubes, r.head_lamp.uvc_flux_w, sweeping_s),
+            lamp_group("back", r.back_lamp_count, r.back_lamp.uvc_flux_w, uv_s),
+        ],
+        needed_j: energy_needed_j(&plan.points),
+    }
+}
+
+/// What the arm's sweep leaves out: `(object id, reason, segments)`.
+fn unswept(scene: &Scene, plan: &uvbot_plan::Plan) -> Vec<(String, String, usize)> {
+    plan.arm
+        .unswept
+        .iter()
+        .map(|u| {
+            (
+                scene.objects[u.object].id.clone(),
+                u.reason.describe().to_string(),
+                u.segments,
+            )
+        })
+        .collect()
+}
+
+/// Every surface point and its dose, for the dose cloud.
+fn dose_cloud(plan: &uvbot_plan::Plan, dose_j_per_m2: Vec<f64>) -> DoseCloud {
+    let mut unreachable = vec![false; plan.points.points.len()];
+    for &r in &plan.solution.unreachable_rows {
+        unreachable[r] = true;
+    }
+    DoseCloud {
+        unreachable,
+        points: plan.points.clone(),
+        dose_j_per_m2,
+    }
 }
 
 /// A plan's stops driven to (on the estimate, the true robot beside it,

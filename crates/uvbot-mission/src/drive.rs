@@ -44,19 +44,12 @@ pub(super) struct Driven {
 ///
 /// With `truth`, the poses driven are the robot's belief: the true robot
 /// follows them closed-loop through its localization ([`TrueRobot`]).
-pub(super) fn drive_tour(
-    room: &Room,
-    stops: &[Pose2],
-    settings: &MissionSettings,
-    mut truth: Option<&mut TrueRobot>,
-    progress: &dyn Progress,
-) -> Driven {
-    let grid = room.grid();
-    let mut nodes = vec![room.start];
-    nodes.extend_from_slice(stops);
+/// The cost matrix of the tour over `nodes` (the start, then the stops):
+/// each node hands over to the grid at its nearest traversable cell, one
+/// Dijkstra per node fills its row; a pair with no path costs more than any
+/// path, so its leg comes last (and driving reports `NoPath`).
+fn tour_costs(room: &Room, grid: &NavGrid, nodes: &[Pose2]) -> Vec<Vec<f64>> {
     let n = nodes.len();
-    // each node hands over to the grid at its nearest traversable cell; one
-    // Dijkstra per node fills its row of the cost matrix
     let reach = room.footprint.circumscribed_radius_m();
     let entry: Vec<Option<[f64; 2]>> = nodes
         .iter()
@@ -64,7 +57,7 @@ pub(super) fn drive_tour(
         .collect();
     let mut cost = vec![vec![0.0; n]; n];
     for a in 0..n {
-        let field = entry[a].and_then(|e| cost_field(&grid, e).ok());
+        let field = entry[a].and_then(|e| cost_field(grid, e).ok());
         for b in 0..n {
             if a == b {
                 continue;
@@ -84,6 +77,34 @@ pub(super) fn drive_tour(
             cost[a][b] = via_grid.unwrap_or(100.0 + 10.0 * nodes[a].distance(&nodes[b]));
         }
     }
+    cost
+}
+
+/// Pops the poses driven back to the last one where the chassis can turn
+/// on the spot, and returns them in driving order (backing out along the
+/// way it came: collision-free, the same time).
+fn back_out(room: &Room, history: &mut Vec<Pose2>) -> Vec<Pose2> {
+    let turnable = |p: &Pose2| {
+        room.footprint
+            .turnable(&room.map, &room.field, p.x_m, p.y_m)
+    };
+    let i = uvbot_nav::dwa::backout_index(history, &turnable);
+    let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
+    history.truncate(i + 1);
+    back
+}
+
+pub(super) fn drive_tour(
+    room: &Room,
+    stops: &[Pose2],
+    settings: &MissionSettings,
+    mut truth: Option<&mut TrueRobot>,
+    progress: &dyn Progress,
+) -> Driven {
+    let grid = room.grid();
+    let mut nodes = vec![room.start];
+    nodes.extend_from_slice(stops);
+    let cost = tour_costs(room, &grid, &nodes);
     let t = tour::solve(&cost, &settings.tour);
     let mut legs = Vec::new();
     let mut total = 0.0;
@@ -101,16 +122,7 @@ pub(super) fn drive_tour(
     // out goes to the last pose where the chassis could turn, however many
     // legs ago (a row of stops along a corridor is left through its end).
     let mut history: Vec<Pose2> = vec![at];
-    let turnable = |p: &Pose2| {
-        room.footprint
-            .turnable(&room.map, &room.field, p.x_m, p.y_m)
-    };
-    let back_out = |history: &mut Vec<Pose2>| -> Vec<Pose2> {
-        let i = uvbot_nav::dwa::backout_index(history, &turnable);
-        let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
-        history.truncate(i + 1);
-        back
-    };
+    let back_out = |history: &mut Vec<Pose2>| back_out(room, history);
     progress.stage("driving the tour, legs", (order.len() - 1) as u64);
     for w in order.windows(2) {
         let goal = nodes[w[1]];

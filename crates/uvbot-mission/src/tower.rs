@@ -1,5 +1,6 @@
 //! The Towerbot: its tubes, its fixed loop of stops, its mission.
 
+use super::drive::Driven;
 use super::*;
 
 /// The tower's tubes in the chassis frame.
@@ -100,103 +101,29 @@ pub(super) fn run_tower(
     let tubes = tower_tubes(t);
     let emitters: Vec<Emitter> = visited
         .iter()
-        .map(|p| {
-            Emitter::standing(
-                tubes.clone(),
-                Pose2 {
-                    x_m: p.x_m,
-                    y_m: p.y_m,
-                    yaw_rad: p.yaw_rad,
-                }
-                .to_isometry(),
-            )
-        })
+        .map(|p| Emitter::standing(tubes.clone(), p.to_isometry()))
         .collect();
     // a stop never reached is not lit
     let dwell: Vec<f64> = order
         .iter()
         .map(|&k| if driven.missed[k] { 0.0 } else { t.stop_time_s })
         .collect();
-    progress.stage("sampling surfaces", 1);
-    let points = uvbot_surface::sample_scene(scene);
-    progress.finish();
-    progress.stage("tower doses", points.points.len() as u64);
-    let dose = DoseMatrixSettings {
-        relative_drop: 0.0,
-        ..settings.plan.dose.clone()
-    };
-    let (m, _) = DoseMatrix::assemble(
-        &points.positions(),
-        &points.normals(),
-        &emitters,
-        scene,
-        &dose,
-        &|n| progress.inc(n),
-    )?;
-    progress.finish();
-    let point_dose = m.mul(&dwell);
-    let cards = uvbot_plan::card_doses(scene, &emitters, &dwell, &settings.plan.dose)?;
+    let (points, point_dose, cards) = tower_doses(scene, &emitters, &dwell, settings, progress)?;
     let cov = coverage(scene, &points, &point_dose, &cards);
     let uv = dwell.iter().sum::<f64>();
-    let truth = match &true_robot {
-        Some(tr) => Some(super::truth::evaluate(
-            scene,
-            &super::truth::Evaluation {
-                emitters: &emitters,
-                column_stop: &order,
-                planned: &stops,
-                parked: &driven.parked,
-                dwell: &dwell,
-                uv_s: uv,
-                planned_cards: &cards,
-                with_margin: false,
-                points: &points,
-                planned_dose: None,
-            },
-            &settings.plan.dose,
-            tr.summary(),
-            settings.localization_seed,
-        )?),
-        None => None,
+    let run = TowerRun {
+        emitters: &emitters,
+        order: &order,
+        stops: &stops,
+        dwell: &dwell,
+        driven: &driven,
     };
-    let safety = match &true_robot {
-        Some(tr) if !scene.people.is_empty() => {
-            let actual: Vec<Option<Pose2>> = driven
-                .parked
-                .iter()
-                .map(|p| p.map(|q| q.truth.pose()))
-                .collect();
-            let true_emitters = super::truth::moved_emitters(&emitters, &order, &stops, &actual);
-            let mut lamps: Vec<super::interlock::StopLamps> = stops
-                .iter()
-                .map(|_| super::interlock::StopLamps {
-                    back: None,
-                    arm: Vec::new(),
-                    uv_s: 0.0,
-                    after_s: 0.0,
-                })
-                .collect();
-            for (c, &k) in order.iter().enumerate() {
-                lamps[k].back = Some((c, true_emitters[c].clone()));
-                lamps[k].uv_s = dwell[c];
-            }
-            Some(super::interlock::run_interlock(
-                scene,
-                &tr.map,
-                tr.lidar,
-                &super::interlock::Timeline {
-                    legs: &driven.legs,
-                    lamps: &lamps,
-                    parked: &driven.parked,
-                    true_emitters: &true_emitters,
-                    dwell: &dwell,
-                },
-                &settings.plan.dose,
-                &settings.interlock,
-                settings.localization_seed,
-            )?)
-        }
-        _ => None,
+    let (truth, safety) = match &true_robot {
+        Some(tr) => (
+            Some(tower_truth(scene, &run, tr, &points, &cards, settings)?),
+            tower_safety(scene, &run, tr, settings)?,
+        ),
+        None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
     Ok(Mission {
@@ -242,4 +169,127 @@ pub(super) fn run_tower(
             dose_j_per_m2: point_dose,
         }),
     })
+}
+
+/// The Towerbot's loop as driven: one column per visited stop, in visiting
+/// order.
+struct TowerRun<'a> {
+    /// The tower at each visited stop.
+    emitters: &'a [Emitter],
+    /// The stop of each column.
+    order: &'a [usize],
+    /// The loop's stops, as planned.
+    stops: &'a [Pose2],
+    /// Each column's time, s (0 where the stop was missed).
+    dwell: &'a [f64],
+    /// The tour.
+    driven: &'a Driven,
+}
+
+/// The surface points, their doses and the cards' under the tower's fixed
+/// times (every entry kept: no LP reads this matrix).
+fn tower_doses(
+    scene: &Scene,
+    emitters: &[Emitter],
+    dwell: &[f64],
+    settings: &MissionSettings,
+    progress: &dyn Progress,
+) -> Result<(uvbot_surface::SurfacePoints, Vec<f64>, Vec<f64>), MissionError> {
+    progress.stage("sampling surfaces", 1);
+    let points = uvbot_surface::sample_scene(scene);
+    progress.finish();
+    progress.stage("tower doses", points.points.len() as u64);
+    let dose = DoseMatrixSettings {
+        relative_drop: 0.0,
+        ..settings.plan.dose.clone()
+    };
+    let (m, _) = DoseMatrix::assemble(
+        &points.positions(),
+        &points.normals(),
+        emitters,
+        scene,
+        &dose,
+        &|n| progress.inc(n),
+    )?;
+    progress.finish();
+    let point_dose = m.mul(dwell);
+    let cards = uvbot_plan::card_doses(scene, emitters, dwell, &settings.plan.dose)?;
+    Ok((points, point_dose, cards))
+}
+
+/// The cards and area where the tower truly stood.
+fn tower_truth(
+    scene: &Scene,
+    run: &TowerRun,
+    tr: &TrueRobot,
+    points: &uvbot_surface::SurfacePoints,
+    cards: &[f64],
+    settings: &MissionSettings,
+) -> Result<TruthOutcome, MissionError> {
+    super::truth::evaluate(
+        scene,
+        &super::truth::Evaluation {
+            emitters: run.emitters,
+            column_stop: run.order,
+            planned: run.stops,
+            parked: &run.driven.parked,
+            dwell: run.dwell,
+            uv_s: run.dwell.iter().sum::<f64>(),
+            planned_cards: cards,
+            with_margin: false,
+            points,
+            planned_dose: None,
+        },
+        &settings.plan.dose,
+        tr.summary(),
+        settings.localization_seed,
+    )
+}
+
+/// The interlock's account when people walk in (none in an empty scene).
+fn tower_safety(
+    scene: &Scene,
+    run: &TowerRun,
+    tr: &TrueRobot,
+    settings: &MissionSettings,
+) -> Result<Option<Safety>, MissionError> {
+    if scene.people.is_empty() {
+        return Ok(None);
+    }
+    let actual: Vec<Option<Pose2>> = run
+        .driven
+        .parked
+        .iter()
+        .map(|p| p.map(|q| q.truth.pose()))
+        .collect();
+    let true_emitters = super::truth::moved_emitters(run.emitters, run.order, run.stops, &actual);
+    let mut lamps: Vec<super::interlock::StopLamps> = run
+        .stops
+        .iter()
+        .map(|_| super::interlock::StopLamps {
+            back: None,
+            arm: Vec::new(),
+            uv_s: 0.0,
+            after_s: 0.0,
+        })
+        .collect();
+    for (c, &k) in run.order.iter().enumerate() {
+        lamps[k].back = Some((c, true_emitters[c].clone()));
+        lamps[k].uv_s = run.dwell[c];
+    }
+    Ok(Some(super::interlock::run_interlock(
+        scene,
+        &tr.map,
+        tr.lidar,
+        &super::interlock::Timeline {
+            legs: &run.driven.legs,
+            lamps: &lamps,
+            parked: &run.driven.parked,
+            true_emitters: &true_emitters,
+            dwell: run.dwell,
+        },
+        &settings.plan.dose,
+        &settings.interlock,
+        settings.localization_seed,
+    )?))
 }
