@@ -64,6 +64,14 @@ fn key_line(text: &str, key: &str) -> usize {
 
 /// Reads a map from its YAML file.
 pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
+    let (text, y) = parse_yaml(yaml_path)?;
+    check_yaml(yaml_path, &text, &y)?;
+    let grey = read_image(yaml_path, &text, &y)?;
+    Ok(cells_of(&y, &grey))
+}
+
+/// The YAML file's text and its keys.
+fn parse_yaml(yaml_path: &Path) -> Result<(String, MapYaml), MapError> {
     let bytes = std::fs::read(yaml_path).map_err(|error| MapError::Io {
         file: yaml_path.display().to_string(),
         error,
@@ -86,7 +94,12 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
             ),
         )
     })?;
-    let bad = |key: &str, msg: String| yaml_err(yaml_path, key_line(&text, key), msg);
+    Ok((text, y))
+}
+
+/// Each key's value in its range, or an error naming the line.
+fn check_yaml(yaml_path: &Path, text: &str, y: &MapYaml) -> Result<(), MapError> {
+    let bad = |key: &str, msg: String| yaml_err(yaml_path, key_line(text, key), msg);
     if !(y.resolution.is_finite() && y.resolution > 0.0 && y.resolution <= MAX_RESOLUTION_M) {
         return Err(bad(
             "resolution",
@@ -143,6 +156,12 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The map's greyscale image, beside the YAML.
+fn read_image(yaml_path: &Path, text: &str, y: &MapYaml) -> Result<image::GrayImage, MapError> {
+    let bad = |key: &str, msg: String| yaml_err(yaml_path, key_line(text, key), msg);
     let image_path: PathBuf = yaml_path.parent().unwrap_or(Path::new(".")).join(&y.image);
     if y.image.trim().is_empty() || image_path.is_dir() {
         return Err(bad(
@@ -187,6 +206,13 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
     if w == 0 || h == 0 {
         return Err(img_err("is empty".into()));
     }
+    Ok(grey)
+}
+
+/// The cells from the image's pixels by map_server's trinary rule (the
+/// image's top row is the map's last).
+fn cells_of(y: &MapYaml, grey: &image::GrayImage) -> GridMap {
+    let (w, h) = (grey.width() as usize, grey.height() as usize);
     let mut map = GridMap::new(
         y.resolution,
         [y.origin[0], y.origin[1]],
@@ -211,7 +237,7 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
         let j = h - 1 - py as usize;
         map.cells[j * w + px as usize] = cell;
     }
-    Ok(map)
+    map
 }
 
 /// Writes a map as `<stem>.yaml` + `<stem>.pgm` in `dir` (free 254,

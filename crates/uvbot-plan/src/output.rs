@@ -121,92 +121,10 @@ pub struct Summary {
 /// Builds the summary of a plan.
 pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
     let sol = &plan.solution;
-    let mut objects: Vec<ObjectSummary> = scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(i, o)| ObjectSummary {
-            id: o.id.clone(),
-            class: o.class.clone(),
-            hotspot: o.hotspot,
-            target_mj_per_cm2: dose_mj_per_cm2(if o.hotspot {
-                scene.standards.hotspot_target_j_per_m2
-            } else {
-                scene.standards.other_target_j_per_m2
-            }),
-            points: 0,
-            contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
-            enclosed_points_dropped: plan.points.dropped_enclosed.get(i).copied().unwrap_or(0),
-            normals_flipped: plan.points.normals_flipped.get(i).copied().unwrap_or(0),
-            faces_turned: o.faces_turned(),
-            unreachable_points: 0,
-            short_points: 0,
-            min_dose_mj_per_cm2: f64::INFINITY,
-            lowest_dose_mj_per_cm2: f64::INFINITY,
-            segments: 0,
-            segments_head_collision: 0,
-            segments_out_of_reach: 0,
-            stops: plan
-                .arm
-                .stops
-                .iter()
-                .filter(|s| s.object == Some(i))
-                .count(),
-            arm_time_s: 0.0,
-            stop_time_s: 0.0,
-        })
-        .collect();
-    let mut unreachable = vec![false; plan.points.points.len()];
-    for &r in &sol.unreachable_rows {
-        unreachable[r] = true;
-    }
-    for &r in &sol.short_rows {
-        objects[plan.points.points[r].object as usize].short_points += 1;
-    }
-    for (k, p) in plan.points.points.iter().enumerate() {
-        let o = &mut objects[p.object as usize];
-        o.points += 1;
-        o.lowest_dose_mj_per_cm2 = o
-            .lowest_dose_mj_per_cm2
-            .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0);
-        if unreachable[k] {
-            o.unreachable_points += 1;
-        } else {
-            o.min_dose_mj_per_cm2 = o
-                .min_dose_mj_per_cm2
-                .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]));
-        }
-    }
-    for u in &plan.arm.unswept {
-        match u.reason {
-            uvbot_arm::UnsweptReason::HeadCollision | uvbot_arm::UnsweptReason::ArmCollision => {
-                objects[u.object].segments_head_collision += u.segments
-            }
-            uvbot_arm::UnsweptReason::OutOfReach
-            | uvbot_arm::UnsweptReason::TooHigh
-            | uvbot_arm::UnsweptReason::TooLow => {
-                objects[u.object].segments_out_of_reach += u.segments
-            }
-        }
-    }
-    let (mut arm, mut back) = (0.0, 0.0);
-    for (c, col) in plan.columns.iter().enumerate() {
-        let dt = sol.dwell_s[c];
-        match *col {
-            Column::Segment(k) => {
-                let o = &mut objects[plan.arm.segments[k].object];
-                o.segments += 1;
-                o.arm_time_s += dt;
-                arm += dt;
-            }
-            Column::Stop(k) => {
-                if let Some(o) = plan.arm.stops[k].object {
-                    objects[o].stop_time_s += dt;
-                }
-                back += dt;
-            }
-        }
-    }
+    let mut objects = object_rows(scene, plan);
+    count_points(&mut objects, plan);
+    count_unswept(&mut objects, plan);
+    let (arm, back) = add_times(&mut objects, plan);
     for o in &mut objects {
         if !o.min_dose_mj_per_cm2.is_finite() {
             o.min_dose_mj_per_cm2 = 0.0;
@@ -256,6 +174,112 @@ pub fn summarize(scene: &Scene, plan: &Plan, relative_drop: f64) -> Summary {
         short_points: sol.short_rows.len(),
         objects,
     }
+}
+
+/// One row per object, its counts and times still to be added.
+fn object_rows(scene: &Scene, plan: &Plan) -> Vec<ObjectSummary> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ObjectSummary {
+            id: o.id.clone(),
+            class: o.class.clone(),
+            hotspot: o.hotspot,
+            target_mj_per_cm2: dose_mj_per_cm2(if o.hotspot {
+                scene.standards.hotspot_target_j_per_m2
+            } else {
+                scene.standards.other_target_j_per_m2
+            }),
+            points: 0,
+            contact_points_dropped: plan.points.dropped_contact.get(i).copied().unwrap_or(0),
+            enclosed_points_dropped: plan.points.dropped_enclosed.get(i).copied().unwrap_or(0),
+            normals_flipped: plan.points.normals_flipped.get(i).copied().unwrap_or(0),
+            faces_turned: o.faces_turned(),
+            unreachable_points: 0,
+            short_points: 0,
+            min_dose_mj_per_cm2: f64::INFINITY,
+            lowest_dose_mj_per_cm2: f64::INFINITY,
+            segments: 0,
+            segments_head_collision: 0,
+            segments_out_of_reach: 0,
+            stops: plan
+                .arm
+                .stops
+                .iter()
+                .filter(|s| s.object == Some(i))
+                .count(),
+            arm_time_s: 0.0,
+            stop_time_s: 0.0,
+        })
+        .collect()
+}
+
+/// Each object's points, those no column can bring to target and those left
+/// short, and its lowest doses.
+fn count_points(objects: &mut [ObjectSummary], plan: &Plan) {
+    let sol = &plan.solution;
+    let mut unreachable = vec![false; plan.points.points.len()];
+    for &r in &sol.unreachable_rows {
+        unreachable[r] = true;
+    }
+    for &r in &sol.short_rows {
+        objects[plan.points.points[r].object as usize].short_points += 1;
+    }
+    for (k, p) in plan.points.points.iter().enumerate() {
+        let o = &mut objects[p.object as usize];
+        o.points += 1;
+        o.lowest_dose_mj_per_cm2 = o
+            .lowest_dose_mj_per_cm2
+            .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]) + 0.0);
+        if unreachable[k] {
+            o.unreachable_points += 1;
+        } else {
+            o.min_dose_mj_per_cm2 = o
+                .min_dose_mj_per_cm2
+                .min(dose_mj_per_cm2(plan.point_dose_j_per_m2[k]));
+        }
+    }
+}
+
+/// Each object's segments left out, by why.
+fn count_unswept(objects: &mut [ObjectSummary], plan: &Plan) {
+    for u in &plan.arm.unswept {
+        match u.reason {
+            uvbot_arm::UnsweptReason::HeadCollision | uvbot_arm::UnsweptReason::ArmCollision => {
+                objects[u.object].segments_head_collision += u.segments
+            }
+            uvbot_arm::UnsweptReason::OutOfReach
+            | uvbot_arm::UnsweptReason::TooHigh
+            | uvbot_arm::UnsweptReason::TooLow => {
+                objects[u.object].segments_out_of_reach += u.segments
+            }
+        }
+    }
+}
+
+/// Each object's sweeping and stop time; returns the totals `(arm, stops)`, s.
+fn add_times(objects: &mut [ObjectSummary], plan: &Plan) -> (f64, f64) {
+    let sol = &plan.solution;
+    let (mut arm, mut back) = (0.0, 0.0);
+    for (c, col) in plan.columns.iter().enumerate() {
+        let dt = sol.dwell_s[c];
+        match *col {
+            Column::Segment(k) => {
+                let o = &mut objects[plan.arm.segments[k].object];
+                o.segments += 1;
+                o.arm_time_s += dt;
+                arm += dt;
+            }
+            Column::Stop(k) => {
+                if let Some(o) = plan.arm.stops[k].object {
+                    objects[o].stop_time_s += dt;
+                }
+                back += dt;
+            }
+        }
+    }
+    (arm, back)
 }
 
 #[derive(Serialize)]

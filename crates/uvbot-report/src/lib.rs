@@ -411,6 +411,36 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
          section{{margin:2em 0}}.legend span{{margin-right:1.2em;white-space:nowrap}}.legend svg{{vertical-align:middle}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
     );
     html.push_str(&truth::verdict_section(scene, missions));
+    coverage_table(&mut html, missions);
+    light_table(&mut html, scene, missions);
+    tour_table(&mut html, missions);
+    html.push_str("</table></section>\n");
+    html.push_str(&truth::truth_section(missions));
+    html.push_str(&truth::safety_section(missions));
+    html.push_str("<section id=\"maps\"><h2>Top views</h2>\n");
+    html.push_str(&legend(&topview::legend_items()));
+    for m in missions {
+        html.push_str(&topview::top_view(scene, m)?);
+        html.push('\n');
+    }
+    html.push_str("</section>\n");
+    html.push_str(&surfaces::surface_section(scene, missions));
+    html.push_str("<section id=\"cards\"><h2>Cards</h2>\n");
+    html.push_str(&card_bars(scene, missions)?);
+    card_notes_table(&mut html, missions);
+    unswept_table(&mut html, missions);
+    html.push_str("</table>\n");
+    short_table(&mut html, missions);
+    html.push_str("</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
+    html.push_str(&object_bars(missions)?);
+    html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
+    html.push_str(&timeline(missions)?);
+    html.push_str("\n</section>\n</body>\n</html>\n");
+    Ok(html)
+}
+
+/// The table of HCR, OCR, areas and ET's parts, per robot.
+fn coverage_table(html: &mut String, missions: &[Mission]) {
     html.push_str(
         "<section id=\"table\"><h2>Coverage and execution time</h2>\n<table>\n<tr><th>robot</th><th>HCR</th><th>OCR</th>\
          <th>hotspot area ≥ 25</th><th>area ≥ 5</th><th>ET</th><th>UV</th><th>arm sweeps</th><th>lamps alone</th><th>driving</th><th>arm transit</th></tr>\n",
@@ -437,10 +467,17 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             format_duration(m.arm_transit_s),
         );
     }
-    html.push_str(
+}
+
+/// Each robot's light against what the surfaces need.
+fn light_table(html: &mut String, scene: &Scene, missions: &[Mission]) {
+    let _ = write!(
+        html,
         "</table>\n<h3>Light used</h3>\n<p>Each lamp group's UV-C energy against what the surfaces need: the sum over \
-         every surface point of its area times its target (22 mJ/cm² on hotspots, 5 elsewhere).</p>\n<table id=\"energy\">\n\
+         every surface point of its area times its target ({} mJ/cm² on hotspots, {} elsewhere).</p>\n<table id=\"energy\">\n\
          <tr><th>robot</th><th>lamps</th><th>emitted</th><th>targets need</th><th>share of the light</th></tr>\n",
+        dose_mj_per_cm2(scene.standards.hotspot_target_j_per_m2),
+        dose_mj_per_cm2(scene.standards.other_target_j_per_m2),
     );
     for m in missions {
         let e = &m.energy;
@@ -455,6 +492,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             100.0 * e.efficiency()
         );
     }
+}
+
+/// Each robot's stops, legs and dose plan.
+fn tour_table(html: &mut String, missions: &[Mission]) {
     html.push_str(
         "</table>\n<h3>The tour</h3>\n<table id=\"tour\">\n<tr><th>robot</th><th>stops</th><th>stops missed</th>\
          <th>legs reached</th><th>dose plan</th></tr>\n",
@@ -471,19 +512,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             escape(&plain_status(&m.status)),
         );
     }
-    html.push_str("</table></section>\n");
-    html.push_str(&truth::truth_section(missions));
-    html.push_str(&truth::safety_section(missions));
-    html.push_str("<section id=\"maps\"><h2>Top views</h2>\n");
-    html.push_str(&legend(&topview::legend_items()));
-    for m in missions {
-        html.push_str(&topview::top_view(scene, m)?);
-        html.push('\n');
-    }
-    html.push_str("</section>\n");
-    html.push_str(&surfaces::surface_section(scene, missions));
-    html.push_str("<section id=\"cards\"><h2>Cards</h2>\n");
-    html.push_str(&card_bars(scene, missions)?);
+}
+
+/// The cards below threshold, and why.
+fn card_notes_table(html: &mut String, missions: &[Mission]) {
     html.push_str("\n<h3>Cards below threshold, and why</h3>\n<table id=\"card-notes\">\n<tr><th>robot</th><th>card</th><th>object</th><th>dose, mJ/cm²</th><th>threshold, mJ/cm²</th><th>why</th></tr>\n");
     for m in missions {
         for n in &m.card_notes {
@@ -499,6 +531,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
+}
+
+/// What each robot's arm cannot sweep, by object and reason.
+fn unswept_table(html: &mut String, missions: &[Mission]) {
     html.push_str("</table>\n<h3>What the arm cannot sweep, and why</h3>\n<table id=\"unswept\">\n<tr><th>robot</th><th>object</th><th>segments left out, by reason</th><th>surface points no arm stop can dose</th></tr>\n");
     for m in missions {
         // one row per object: its reasons together, its points once
@@ -530,7 +566,10 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
             );
         }
     }
-    html.push_str("</table>\n");
+}
+
+/// The points left short at the surface price, when any are.
+fn short_table(html: &mut String, missions: &[Mission]) {
     if missions.iter().any(|m| !m.short_by_object.is_empty()) {
         html.push_str("<h3>What is left short at the surface price</h3>\n<p>Soft targets: these points stay below target because meeting them would cost more lamp time than the price set for the plan.</p>\n<table id=\"short\">\n<tr><th>robot</th><th>object</th><th>surface points left short</th></tr>\n");
         for m in missions {
@@ -545,10 +584,4 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
         }
         html.push_str("</table>\n");
     }
-    html.push_str("</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
-    html.push_str(&object_bars(missions)?);
-    html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
-    html.push_str(&timeline(missions)?);
-    html.push_str("\n</section>\n</body>\n</html>\n");
-    Ok(html)
 }

@@ -1,6 +1,6 @@
 //! The dose on the surfaces: per object, orthographic 3-D views of its
 //! sampled surface points coloured by the dose each robot delivers, against
-//! the 5 and 25 mJ/cm² lines.
+//! the scene's two card thresholds (5 and 25 mJ/cm² by default).
 //!
 //! Written as plain SVG by hand (a few thousand dots sorted back to front,
 //! no axes): plotters' 3-D charts draw every point with its own style
@@ -25,20 +25,56 @@ const HEAD_H: f64 = 52.0;
 /// Camera elevation above the horizon, rad.
 const ELEVATION_RAD: f64 = 0.6;
 
-/// The dose bands, mJ/cm²: below 5, 5 to 25, 25 and more.
-pub(crate) const BANDS: [(&str, &str); 3] = [
-    ("#d62728", "below 5 mJ/cm²"),
-    ("#f2c200", "5 to 25 mJ/cm² (enough for other surfaces)"),
-    ("#2ca02c", "25 mJ/cm² or more (enough for hotspots)"),
-];
+/// The colours of the dose bands: below the other surfaces' threshold,
+/// between it and the hotspots', at the hotspots' or more.
+const BAND_COLOURS: [&str; 3] = ["#d62728", "#f2c200", "#2ca02c"];
 
-fn band(dose_mj: f64) -> usize {
-    if dose_mj >= 25.0 {
-        2
-    } else if dose_mj >= 5.0 {
-        1
-    } else {
-        0
+/// The scene's two card thresholds (`[standards]`: 25 and 5 mJ/cm² by
+/// default), which the dose views' colours and shares are drawn against.
+#[derive(Debug, Clone, Copy)]
+struct Lines {
+    /// HCR's threshold, mJ/cm².
+    hot_mj: f64,
+    /// OCR's threshold, mJ/cm².
+    other_mj: f64,
+}
+
+impl Lines {
+    fn of(scene: &Scene) -> Lines {
+        Lines {
+            hot_mj: dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2),
+            other_mj: dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2),
+        }
+    }
+
+    /// The band of a dose, mJ/cm².
+    fn band(&self, dose_mj: f64) -> usize {
+        if dose_mj >= self.hot_mj {
+            2
+        } else if dose_mj >= self.other_mj {
+            1
+        } else {
+            0
+        }
+    }
+
+    /// The bands' legend entries.
+    fn legend(&self) -> [String; 3] {
+        let (h, o) = (self.hot_mj, self.other_mj);
+        [
+            format!("below {o} mJ/cm²"),
+            format!("{o} to {h} mJ/cm² (enough for other surfaces)"),
+            format!("{h} mJ/cm² or more (enough for hotspots)"),
+        ]
+    }
+
+    /// An object's threshold, mJ/cm².
+    fn of_object(&self, hotspot: bool) -> f64 {
+        if hotspot {
+            self.hot_mj
+        } else {
+            self.other_mj
+        }
     }
 }
 
@@ -71,17 +107,20 @@ pub(crate) fn surface_section(scene: &Scene, missions: &[Mission]) -> String {
     let Some(cloud) = shown.first().and_then(|m| m.dose_cloud.as_ref()) else {
         return String::new();
     };
-    let mut html = String::from(
+    let lines = Lines::of(scene);
+    let mut html = format!(
         "<section id=\"surfaces\"><h2>The dose on the surfaces</h2>\n<p>Every object's sampled surface, seen from the \
          room's middle and from behind, two views per robot. Each dot is a point facing the viewer, coloured by the dose \
          it gets as planned at the stops the robot reached; a dark ring marks a point no lamp position can bring to \
-         its target. The figure after each robot's name is the share of the object's area at its threshold (25 mJ/cm² on \
-         hotspots, 5 elsewhere).</p>\n",
+         its target. The figure after each robot's name is the share of the object's area at its threshold ({} mJ/cm² on \
+         hotspots, {} elsewhere).</p>\n",
+        lines.hot_mj, lines.other_mj
     );
     html.push_str(&crate::legend(
-        &BANDS
+        &BAND_COLOURS
             .iter()
-            .map(|&(c, l)| (crate::Swatch::Dot(c.to_string()), l.to_string()))
+            .zip(lines.legend())
+            .map(|(&c, l)| (crate::Swatch::Dot(c.to_string()), l))
             .chain(std::iter::once((
                 crate::Swatch::Ring,
                 "cannot be brought to target".to_string(),
@@ -105,6 +144,7 @@ pub(crate) fn surface_section(scene: &Scene, missions: &[Mission]) -> String {
             centre,
             yaw,
             hotspot: object.hotspot,
+            lines,
         };
         html.push_str(&object_figure(&title, o, cloud, &idx, &shown, &frame));
         html.push('\n');
@@ -133,9 +173,9 @@ fn room_centre(scene: &Scene) -> [f64; 2] {
 }
 
 /// Share of object `o`'s area (all its points, not only those drawn) at
-/// the threshold: 25 mJ/cm² on a hotspot, 5 elsewhere.
-pub(crate) fn share_at_threshold(cloud: &DoseCloud, o: usize, hotspot: bool) -> f64 {
-    let need = if hotspot { 25.0 } else { 5.0 };
+/// its threshold, `need_mj` mJ/cm².
+fn share_at_threshold(cloud: &DoseCloud, o: usize, need_mj: f64) -> f64 {
+    let need = need_mj;
     let (mut ok, mut all) = (0.0, 0.0);
     for (i, p) in cloud.points.points.iter().enumerate() {
         if p.object as usize != o {
@@ -154,11 +194,13 @@ pub(crate) fn share_at_threshold(cloud: &DoseCloud, o: usize, hotspot: bool) -> 
     }
 }
 
-/// Where an object stands: the room's middle, its own heading, its tier.
+/// Where an object stands: the room's middle, its own heading, its tier,
+/// and the thresholds it is drawn against.
 struct Frame {
     centre: [f64; 2],
     yaw: f64,
     hotspot: bool,
+    lines: Lines,
 }
 
 /// One object (`o`): a pair of panels (the two views) per robot. The views
@@ -239,8 +281,8 @@ fn object_figure(
             "<text x=\"{:.0}\" y=\"32\" text-anchor=\"middle\">{} · {:.0} % at {}</text>",
             left + PANEL_W,
             escape(m.robot.name()),
-            100.0 * share_at_threshold(cloud, o, hotspot),
-            if hotspot { "25" } else { "5" },
+            100.0 * share_at_threshold(cloud, o, frame.lines.of_object(hotspot)),
+            frame.lines.of_object(hotspot),
         );
         for (v, view) in views.iter().enumerate() {
             let left = left + PANEL_W * v as f64;
@@ -256,7 +298,19 @@ fn object_figure(
                 PANEL_H - 4.0
             );
             let (cx, cy) = (left + 0.5 * PANEL_W, HEAD_H + 0.5 * PANEL_H - 6.0);
-            svg.push_str(&dots(cloud, idx, view, v == 0, scale, origin[v], (cx, cy)));
+            let colours = Colouring {
+                cloud,
+                lines: frame.lines,
+            };
+            svg.push_str(&dots(
+                &colours,
+                idx,
+                view,
+                v == 0,
+                scale,
+                origin[v],
+                (cx, cy),
+            ));
             // a scale bar: the longest round length within 40 % of the panel
             let bar_m = [2.0, 1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
                 .into_iter()
@@ -282,12 +336,18 @@ fn object_figure(
     svg
 }
 
+/// A robot's dose cloud and the thresholds its colours are drawn against.
+struct Colouring<'a> {
+    cloud: &'a DoseCloud,
+    lines: Lines,
+}
+
 /// The points facing the viewer, back to front, grouped by colour where
 /// consecutive. A point seen edge-on belongs to the `first` of the two
 /// opposite views: between them every point whose normal does not point
 /// down is drawn once at least.
 fn dots(
-    cloud: &DoseCloud,
+    colours: &Colouring,
     idx: &[usize],
     view: &View,
     first: bool,
@@ -295,6 +355,7 @@ fn dots(
     origin: [f64; 2],
     centre: (f64, f64),
 ) -> String {
+    let cloud = colours.cloud;
     let mut drawn: Vec<(f64, f64, f64, usize, bool)> = Vec::new();
     for &i in idx {
         let p = &cloud.points.points[i];
@@ -312,7 +373,7 @@ fn dots(
         let (u, w, depth) = view.project([p.position_m.x, p.position_m.y, p.position_m.z]);
         let x = centre.0 + scale * (u - origin[0]);
         let y = centre.1 - scale * (w - origin[1]);
-        let b = band(dose_mj_per_cm2(cloud.dose_j_per_m2[i]));
+        let b = colours.lines.band(dose_mj_per_cm2(cloud.dose_j_per_m2[i]));
         drawn.push((depth, x, y, b, cloud.unreachable[i]));
     }
     drawn.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -328,7 +389,7 @@ fn dots(
             } else {
                 ""
             };
-            let _ = write!(svg, "<g fill=\"{}\"{stroke}>", BANDS[b].0);
+            let _ = write!(svg, "<g fill=\"{}\"{stroke}>", BAND_COLOURS[b]);
             open = Some((b, ring));
         }
         let _ = write!(svg, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2.6\"/>");
@@ -337,4 +398,29 @@ fn dots(
         svg.push_str("</g>");
     }
     svg
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The colours and words follow the scene's own thresholds, not 25 / 5.
+    #[test]
+    fn the_dose_bands_are_the_scenes_thresholds() {
+        let mut scene = uvbot_scene::builtin("clinic-room").unwrap().unwrap();
+        let lines = Lines::of(&scene);
+        assert_eq!((lines.hot_mj, lines.other_mj), (25.0, 5.0));
+        scene.standards.hcr_threshold_j_per_m2 = 300.0;
+        scene.standards.ocr_threshold_j_per_m2 = 80.0;
+        let lines = Lines::of(&scene);
+        for (dose, band) in [(7.9, 0), (8.0, 1), (26.0, 1), (29.99, 1), (30.0, 2)] {
+            assert_eq!(lines.band(dose), band, "{dose} mJ/cm²");
+        }
+        assert_eq!(
+            lines.legend()[1],
+            "8 to 30 mJ/cm² (enough for other surfaces)"
+        );
+        assert_eq!((lines.of_object(true), lines.of_object(false)), (30.0, 8.0));
+    }
 }
