@@ -47,25 +47,17 @@ impl Footprint {
     /// distance field decides most poses at once; the rest are checked cell
     /// by cell.
     pub fn collides(&self, map: &GridMap, field: &DistanceField, x: f64, y: f64, yaw: f64) -> bool {
-        let (hl, hw) = (0.5 * self.length_m, 0.5 * self.width_m);
-        let (s, c) = yaw.sin_cos();
-        let ex = (c * hl).abs() + (s * hw).abs();
-        let ey = (s * hl).abs() + (c * hw).abs();
-        let h = 0.5 * map.resolution_m;
-        // a cell's square reaches h (|cos| + |sin|) along the chassis' axes
-        let reach = h * (c.abs() + s.abs());
-        let Some(mut cells) =
-            self.cells_near(map, field, [x, y], self.inscribed_radius_m(), [ex, ey])
-        else {
+        let sat = Sat::new(self, yaw, map.resolution_m);
+        let Some(mut cells) = self.cells_near(
+            map,
+            field,
+            [x, y],
+            self.inscribed_radius_m(),
+            [sat.ex, sat.ey],
+        ) else {
             return true;
         };
-        cells.any(|[dx, dy]| {
-            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-            dx.abs() <= ex + h
-                && dy.abs() <= ey + h
-                && lx.abs() <= hl + reach
-                && ly.abs() <= hw + reach
-        })
+        cells.any(|[dx, dy]| sat.meets(dx, dy))
     }
 
     /// Marks known free every cell the footprint at `(x, y, yaw)` meets (by
@@ -73,12 +65,8 @@ impl Footprint {
     /// solid is (a map's belief of the robot's own dock). Cells off the map
     /// are left out.
     pub fn clear_under(&self, map: &mut GridMap, x: f64, y: f64, yaw: f64) {
-        let (hl, hw) = (0.5 * self.length_m, 0.5 * self.width_m);
-        let (s, c) = yaw.sin_cos();
-        let ex = (c * hl).abs() + (s * hw).abs();
-        let ey = (s * hl).abs() + (c * hw).abs();
-        let h = 0.5 * map.resolution_m;
-        let reach = h * (c.abs() + s.abs());
+        let sat = Sat::new(self, yaw, map.resolution_m);
+        let (ex, ey, h) = (sat.ex, sat.ey, sat.h);
         let clamp = |v: f64, o: f64, n: usize| {
             ((v - o) / map.resolution_m)
                 .floor()
@@ -95,13 +83,7 @@ impl Footprint {
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let [px, py] = map.center(i, j);
-                let (dx, dy) = (px - x, py - y);
-                let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-                if dx.abs() <= ex + h
-                    && dy.abs() <= ey + h
-                    && lx.abs() <= hl + reach
-                    && ly.abs() <= hw + reach
-                {
+                if sat.meets(px - x, py - y) {
                     map.cells[j * map.width + i] = Occupancy::Free;
                 }
             }
@@ -148,6 +130,52 @@ impl Footprint {
                     [px - x, py - y]
                 })
         })))
+    }
+}
+
+/// The separating-axis test of a chassis at one heading against the cells
+/// of one map, as squares: a cell whose centre is `(dx, dy)` from the
+/// chassis centre meets the chassis when it is within reach on the map's
+/// axes and on the chassis' own.
+struct Sat {
+    /// Half length and half width of the chassis, m.
+    hl: f64,
+    hw: f64,
+    /// sin and cos of the heading.
+    s: f64,
+    c: f64,
+    /// The chassis' half extents along the map's axes, m.
+    ex: f64,
+    ey: f64,
+    /// Half a cell, m.
+    h: f64,
+    /// A cell's square's reach along the chassis' axes, h (|cos| + |sin|), m.
+    reach: f64,
+}
+
+impl Sat {
+    fn new(fp: &Footprint, yaw: f64, resolution_m: f64) -> Sat {
+        let (hl, hw) = (0.5 * fp.length_m, 0.5 * fp.width_m);
+        let (s, c) = yaw.sin_cos();
+        let h = 0.5 * resolution_m;
+        Sat {
+            hl,
+            hw,
+            s,
+            c,
+            ex: (c * hl).abs() + (s * hw).abs(),
+            ey: (s * hl).abs() + (c * hw).abs(),
+            h,
+            reach: h * (c.abs() + s.abs()),
+        }
+    }
+
+    fn meets(&self, dx: f64, dy: f64) -> bool {
+        let (lx, ly) = (self.c * dx + self.s * dy, -self.s * dx + self.c * dy);
+        dx.abs() <= self.ex + self.h
+            && dy.abs() <= self.ey + self.h
+            && lx.abs() <= self.hl + self.reach
+            && ly.abs() <= self.hw + self.reach
     }
 }
 

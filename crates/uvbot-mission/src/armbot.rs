@@ -233,17 +233,7 @@ pub(super) fn carry_out(
     progress: &dyn Progress,
 ) -> Carried {
     let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| s.pose).collect();
-    let mut true_robot = settings.localization.map(|l| {
-        let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(
-            scene,
-            TruePose::new(rooms.world.start),
-            &l,
-            settings.localization_seed,
-            dt,
-            rooms.world,
-        )
-    });
+    let mut true_robot = TrueRobot::on_mission(scene, rooms.world, settings);
     let driven = drive_tour(rooms.nav, &stops, settings, true_robot.as_mut(), progress);
     // a stop the robot never reached disinfects nothing: its columns
     // are off in what is evaluated

@@ -37,6 +37,26 @@ pub(super) struct TrueRobot {
 }
 
 impl TrueRobot {
+    /// The true robot of a mission in `world`, on its dock, when the
+    /// mission simulates localization (`None`: belief is truth).
+    pub(super) fn on_mission(
+        scene: &Scene,
+        world: &Room,
+        settings: &MissionSettings,
+    ) -> Option<Self> {
+        settings.localization.map(|l| {
+            let dt = 1.0 / settings.dwa.control_rate_hz;
+            TrueRobot::new(
+                scene,
+                TruePose::new(world.start),
+                &l,
+                settings.localization_seed,
+                dt,
+                world,
+            )
+        })
+    }
+
     pub(super) fn new(
         scene: &Scene,
         start: TruePose,

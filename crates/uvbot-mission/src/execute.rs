@@ -143,17 +143,7 @@ pub fn drive_through(
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> Tour {
-    let mut true_robot = settings.localization.map(|l| {
-        let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(
-            truth,
-            TruePose::new(room.start),
-            &l,
-            settings.localization_seed,
-            dt,
-            room,
-        )
-    });
+    let mut true_robot = TrueRobot::on_mission(truth, room, settings);
     let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);
     let mut arrivals: Vec<Option<Arrival>> = driven
         .parked

@@ -84,17 +84,7 @@ pub(super) fn run_tower(
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
     let stops = tower_stops(scene, room, t);
-    let mut true_robot = settings.localization.map(|l| {
-        let dt = 1.0 / settings.dwa.control_rate_hz;
-        TrueRobot::new(
-            scene,
-            TruePose::new(room.start),
-            &l,
-            settings.localization_seed,
-            dt,
-            room,
-        )
-    });
+    let mut true_robot = TrueRobot::on_mission(scene, room, settings);
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
