@@ -153,7 +153,8 @@ fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
 /// free poses for about a second, on one thread.
 fn sensing() -> Result<()> {
     use uvbot_core::Pose2;
-    use uvbot_sense::{Lidar, LidarSpec};
+    use uvbot_sense::LidarSpec;
+    use uvbot_sim::Lidar;
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let mut lidar = Lidar::new(&ward, LidarSpec::default(), 1);
     let poses = [
@@ -241,11 +242,11 @@ fn sensing() -> Result<()> {
     );
     // the interlock's watch at a stop: the room's ranges cached, a person's
     // legs cast, noise drawn, the detector run (one control tick)
-    let lmap = uvbot_localize::lidar_map(&lidar.section, 0.05);
+    let lmap = uvbot_sim::lidar_map(&lidar.section, 0.05);
     let mut det =
         uvbot_localize::PersonDetector::new(&lmap, uvbot_localize::DetectorSettings::default());
     let still = lidar.static_ranges(start);
-    let body = uvbot_sense::legs([2.0, 2.5], 0.0);
+    let body = uvbot_sim::legs([2.0, 2.5], 0.0);
     let sensor = lidar.sensor_pose(start);
     let ticks = 20_000;
     let t = Instant::now();

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use uvbot_localize::mapping::{self, MappingSettings};
-use uvbot_localize::{read_log, replay, AmclStatus, ReplaySettings};
+use uvbot_localize::{read_log, AmclStatus};
+use uvbot_sim::{replay, ReplaySettings};
 
 /// The command's options.
 #[derive(clap::Args)]
@@ -85,7 +86,7 @@ pub fn run(a: &LocalizeArgs) -> Result<()> {
 
 fn print_figures(
     log: &uvbot_localize::CarmenLog,
-    r: &uvbot_localize::Replay,
+    r: &uvbot_sim::Replay,
     s: &ReplaySettings,
     source: &str,
     yaml: &Path,

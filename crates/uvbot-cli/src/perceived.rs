@@ -8,9 +8,9 @@ use anyhow::Result;
 use uvbot_core::{dose_mj_per_cm2, format_duration, EstimatedPose, Pose2, TruePose};
 use uvbot_mission::{execute, Execution, MissionSettings, Room, Rooms};
 use uvbot_perception::perceive::PerceiveSettings;
-use uvbot_perception::sim::{check, survey_places, survey_views, SurveySettings, View};
 use uvbot_plan::{card_doses, plan_where, Plan, PlanSettings, Progress};
 use uvbot_scene::Scene;
+use uvbot_sim::survey::{check, survey_places, survey_views, SurveySettings, View};
 
 /// A plan's light on the truth.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -248,8 +248,8 @@ fn believed_room(
     world: &Room,
 ) -> Result<Room> {
     let onboard = settings.localization.unwrap_or_default();
-    let section = uvbot_sense::Section::of(truth, onboard.lidar.mount_height_m);
-    let lidar = uvbot_localize::lidar_map(&section, onboard.map_resolution_m);
+    let section = uvbot_sim::Section::of(truth, onboard.lidar.mount_height_m);
+    let lidar = uvbot_sim::lidar_map(&section, onboard.map_resolution_m);
     let floor = uvbot_map::ros::read(&dir.join("map.yaml"))?;
     // a layered map, as a navigation stack's costmap: the LiDAR map it
     // localizes on, on the planning grid of a given room (2.5 cm), with the
@@ -345,9 +345,9 @@ pub fn run(
 /// The survey's and perception's figures, on stdout.
 fn print_survey(
     driven: &SurveyDriven,
-    c: &uvbot_perception::sim::TruthCheck,
+    c: &uvbot_sim::survey::TruthCheck,
     survey_s: f64,
-    pl: &uvbot_perception::sim::placement::PlacementCheck,
+    pl: &uvbot_sim::survey::placement::PlacementCheck,
 ) {
     if driven.places_without_spot > 0 {
         println!(
@@ -457,8 +457,8 @@ fn print_plans(rows: &[OnTruth], driven: &SurveyDriven) {
 
 /// The report section's figures.
 fn report_figures(
-    c: &uvbot_perception::sim::TruthCheck,
-    pl: &uvbot_perception::sim::placement::PlacementCheck,
+    c: &uvbot_sim::survey::TruthCheck,
+    pl: &uvbot_sim::survey::placement::PlacementCheck,
     driven: &SurveyDriven,
     rows: &[OnTruth],
 ) -> uvbot_report::perception::PerceptionFigures {

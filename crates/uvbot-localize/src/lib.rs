@@ -4,8 +4,9 @@
 //! [`amcl`]: nav2_amcl's particle filter on the grid map (diff motion
 //! model, likelihood field on the exact distance field, KLD-sampling,
 //! low-variance resampling, α_slow/α_fast recovery). [`carmen`] reads real
-//! laser logs, [`mapping`] maps them with their known poses, and
-//! [`replay`] runs the EKF and AMCL over them.
+//! laser logs and [`mapping`] maps them with their known poses;
+//! [`onboard`] is a robot's whole stack on readings (the replay of a log
+//! and the simulated readings are `uvbot-sim`'s).
 //!
 //! Units: m, rad, s.
 #![warn(missing_docs)]
@@ -17,12 +18,11 @@ pub mod ekf;
 pub mod mapping;
 pub mod onboard;
 pub mod people;
-pub mod replay;
 
 pub use amcl::{Amcl, AmclSettings, AmclStatus};
 pub use carmen::{read_log, CarmenLog, LogError, LogScan};
+pub use deadreckoning::{DeadReckoning, DeadReckoningSettings};
 pub use ekf::{Ekf, EkfSettings};
 pub use mapping::{build_map, check_map, MappingSettings};
-pub use onboard::{lidar_map, Onboard, OnboardSettings};
+pub use onboard::{Onboard, OnboardSettings};
 pub use people::{DetectorSettings, PersonDetector};
-pub use replay::{replay, Replay, ReplayRow, ReplaySettings};

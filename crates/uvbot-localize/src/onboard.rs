@@ -1,16 +1,11 @@
-//! The robot's localization on a mission: its sensors simulated from the
-//! true motion (the simulator's input, never read back), dead reckoning in
-//! the EKF, and AMCL on a LiDAR map of the room. What it returns is belief.
-//!
-//! **The LiDAR map** is the room's cross-section at the scanner's height
-//! rasterized at 5 cm (what mapping the room with known poses gives; the
-//! planning map, which blocks everything below the chassis top, is not
-//! what the scanner sees).
+//! The robot's localization on a mission: its sensors' readings (wheels
+//! and gyro each step, a LiDAR scan when it asks for one) fused by dead
+//! reckoning in the EKF and by AMCL on its LiDAR map of the room. It sees
+//! readings only, never where they were made: what it returns is belief.
 
 use uvbot_core::Pose2;
-use uvbot_map::{GridMap, LogOddsGrid, LogOddsSettings, Occupancy};
-use uvbot_scene::Scene;
-use uvbot_sense::{Lidar, LidarSpec, Section};
+use uvbot_map::GridMap;
+use uvbot_sense::{LidarSpec, MotionReading, Scan};
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
 use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
@@ -47,59 +42,8 @@ impl Default for OnboardSettings {
     }
 }
 
-/// The room's cross-section as an occupancy grid: cells the walls, box and
-/// mesh outlines and cylinder circles pass through are occupied, the rest
-/// free.
-pub fn lidar_map(section: &Section, resolution_m: f64) -> GridMap {
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    let mut grow = |p: [f64; 2], r: f64| {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k] - r);
-            hi[k] = hi[k].max(p[k] + r);
-        }
-    };
-    for s in &section.segments {
-        grow(s[0], 0.0);
-        grow(s[1], 0.0);
-    }
-    for (c, r) in &section.circles {
-        grow(*c, *r);
-    }
-    let margin = 4.0 * resolution_m;
-    let grid = LogOddsGrid::covering(
-        lo.map(|v| v - margin),
-        hi.map(|v| v + margin),
-        resolution_m,
-        LogOddsSettings::default(),
-    );
-    let mut map = GridMap::new(
-        resolution_m,
-        grid.origin_m,
-        grid.width,
-        grid.height,
-        Occupancy::Free,
-    );
-    let mut mark =
-        |a: [f64; 2], b: [f64; 2]| grid.walk(a, b, |k| map.cells[k] = Occupancy::Occupied);
-    for s in &section.segments {
-        mark(s[0], s[1]);
-    }
-    for (c, r) in &section.circles {
-        let n = ((std::f64::consts::TAU * r / (0.5 * resolution_m)).ceil() as usize).max(8);
-        let at = |k: usize| {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            [c[0] + r * a.cos(), c[1] + r * a.sin()]
-        };
-        for k in 0..n {
-            mark(at(k), at(k + 1));
-        }
-    }
-    map
-}
-
 /// The localization stack of one robot.
 pub struct Onboard {
-    lidar: Lidar,
     dr: DeadReckoning,
     amcl: Amcl,
     /// (AMCL pose, EKF pose) at the last AMCL update.
@@ -110,18 +54,16 @@ pub struct Onboard {
 }
 
 impl Onboard {
-    /// The stack in `scene` (the true world its sensors see) with `map`
-    /// (its belief of the room), starting on its dock at `start` (truly
-    /// there, and believing so within `initial_sigma`), a first scan fused
-    /// there; every draw from `seed`.
+    /// The stack with `map` (its belief of the room), on its dock at
+    /// `start` (believed within `initial_sigma`), `first_scan` (taken
+    /// there) fused; every draw from `seed`.
     pub fn new(
-        scene: &Scene,
         map: &GridMap,
         start: Pose2,
+        first_scan: &Scan,
         s: &OnboardSettings,
         seed: u64,
     ) -> Onboard {
-        let mut lidar = Lidar::new(scene, s.lidar, seed ^ 0x11da);
         let mut amcl = Amcl::at_pose(
             s.amcl,
             map,
@@ -130,17 +72,15 @@ impl Onboard {
             s.initial_sigma,
             seed ^ 0xa3c1,
         );
-        let scan = lidar.scan(start);
         amcl.update(
             start,
-            scan.angle_min_rad,
-            scan.angle_step_rad,
-            &scan.ranges_m,
+            first_scan.angle_min_rad,
+            first_scan.angle_step_rad,
+            &first_scan.ranges_m,
         );
         let anchor = (amcl.estimate().0, start);
         Onboard {
-            lidar,
-            dr: DeadReckoning::new(&s.dead_reckoning, start, seed),
+            dr: DeadReckoning::new(&s.dead_reckoning, start),
             amcl,
             anchor,
             last_scan_odom: start,
@@ -148,28 +88,32 @@ impl Onboard {
         }
     }
 
-    /// The robot truly moved from `from` to `to` in `dt_s`: the sensors
-    /// sense it, the filters run (a scan is cast and fused once the
-    /// odometry has moved AMCL's update thresholds); returns the estimate.
-    pub fn step(&mut self, from: Pose2, to: Pose2, dt_s: f64) -> Pose2 {
-        self.dr.leg(from, to, dt_s);
-        let odom = self.dr.ekf.pose();
+    /// Fuses the wheels' and the gyro's readings of a motion.
+    pub fn fuse_motion(&mut self, readings: &[MotionReading]) {
+        self.dr.fuse_all(readings);
+    }
+
+    /// Whether the odometry has moved AMCL's update thresholds since the
+    /// last scan it was handed (then the robot takes one).
+    pub fn wants_scan(&self) -> bool {
         let s = self.amcl.settings;
-        let d = self.last_scan_odom.between(&odom);
-        if d.x_m.hypot(d.y_m) >= s.update_min_d || d.yaw_rad.abs() >= s.update_min_a {
-            let scan = self.lidar.scan(to);
-            if self.amcl.update(
-                odom,
-                scan.angle_min_rad,
-                scan.angle_step_rad,
-                &scan.ranges_m,
-            ) {
-                self.anchor = (self.amcl.estimate().0, odom);
-                self.updates += 1;
-            }
-            self.last_scan_odom = odom;
+        let d = self.last_scan_odom.between(&self.dr.ekf.pose());
+        d.x_m.hypot(d.y_m) >= s.update_min_d || d.yaw_rad.abs() >= s.update_min_a
+    }
+
+    /// Fuses a scan taken now in AMCL.
+    pub fn fuse_scan(&mut self, scan: &Scan) {
+        let odom = self.dr.ekf.pose();
+        if self.amcl.update(
+            odom,
+            scan.angle_min_rad,
+            scan.angle_step_rad,
+            &scan.ranges_m,
+        ) {
+            self.anchor = (self.amcl.estimate().0, odom);
+            self.updates += 1;
         }
-        self.estimate()
+        self.last_scan_odom = odom;
     }
 
     /// The pose estimate: AMCL's last pose carried on by the odometry since.

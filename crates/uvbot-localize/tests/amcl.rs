@@ -9,7 +9,8 @@ use uvbot_core::Pose2;
 use uvbot_localize::amcl::{kld_limit, low_variance_resample, normal_quantile, scan_likelihood};
 use uvbot_localize::{Amcl, AmclSettings, AmclStatus};
 use uvbot_map::{DistanceField, GridMap, RasterSettings};
-use uvbot_sense::{Lidar, LidarSpec, Odometry, OdometrySpec};
+use uvbot_sense::{LidarSpec, OdometrySpec};
+use uvbot_sim::{Lidar, Odometry};
 
 /// The regularized lower incomplete gamma P(a, x) by its series.
 fn gamma_p(a: f64, x: f64) -> f64 {

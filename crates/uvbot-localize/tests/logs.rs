@@ -10,9 +10,10 @@ use std::path::PathBuf;
 use uvbot_core::Pose2;
 use uvbot_localize::carmen::{parse_log, read_log, LogError};
 use uvbot_localize::mapping::{self, MappingSettings};
-use uvbot_localize::{replay, ReplaySettings};
 use uvbot_map::{DistanceField, Occupancy};
-use uvbot_sense::{Lidar, LidarSpec, Section};
+use uvbot_sense::LidarSpec;
+use uvbot_sim::{replay, ReplaySettings};
+use uvbot_sim::{Lidar, Section};
 
 fn shared(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

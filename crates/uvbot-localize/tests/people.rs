@@ -5,8 +5,9 @@
 
 use rand::{Rng, SeedableRng};
 use uvbot_core::Pose2;
-use uvbot_localize::{lidar_map, DetectorSettings, PersonDetector};
-use uvbot_sense::{legs, normal, Lidar, LidarSpec, Section};
+use uvbot_localize::{DetectorSettings, PersonDetector};
+use uvbot_sense::{normal, LidarSpec};
+use uvbot_sim::{legs, lidar_map, Lidar, Section};
 
 fn free_pose(
     map: &uvbot_map::GridMap,

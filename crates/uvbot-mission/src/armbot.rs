@@ -212,7 +212,7 @@ pub(super) struct Carried {
     /// The planned stop poses.
     pub(super) stops: Vec<Pose2>,
     /// The true robot, when localization is simulated.
-    pub(super) true_robot: Option<TrueRobot>,
+    pub(super) true_robot: Option<SimulatedRobot>,
     /// The tour as driven.
     pub(super) driven: super::drive::Driven,
     /// Each column's dwell, 0 at stops not reached, s.
@@ -233,7 +233,7 @@ pub(super) fn carry_out(
     progress: &dyn Progress,
 ) -> Carried {
     let stops: Vec<Pose2> = plan.arm.stops.iter().map(|s| s.pose).collect();
-    let mut true_robot = TrueRobot::on_mission(scene, rooms.world, settings);
+    let mut true_robot = SimulatedRobot::on_mission(scene, rooms.world, settings);
     let driven = drive_tour(rooms.nav, &stops, settings, true_robot.as_mut(), progress);
     // a stop the robot never reached disinfects nothing: its columns
     // are off in what is evaluated
@@ -335,7 +335,11 @@ pub(super) fn at_the_true_pose(
     dwell: &[f64],
     card_dose: &[f64],
     (at_stop, transit_at): (&[f64], &[f64]),
-    (t, points, planned_dose): (&TrueRobot, &uvbot_surface::SurfacePoints, Option<&[f64]>),
+    (t, points, planned_dose): (
+        &SimulatedRobot,
+        &uvbot_surface::SurfacePoints,
+        Option<&[f64]>,
+    ),
     settings: &MissionSettings,
 ) -> Result<(TruthOutcome, Option<Safety>), MissionError> {
     let column_stop = column_stops(plan);

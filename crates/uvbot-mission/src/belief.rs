@@ -2,43 +2,32 @@
 //! poses (a leg's trajectory, backing out, a retrace) are what it makes its
 //! *estimate* follow; each control step it commands the motion from its
 //! current estimate towards the next pose (Kanayama's tracking law, a
-//! twist), the true robot makes that motion, and the onboard stack
-//! ([`Onboard`]: LiDAR, odometry, gyro, EKF, AMCL) senses it and updates
-//! the estimate. The true pose drifts from the believed one by the
+//! twist), the true robot ([`TrueRobot`], the simulator's) makes that
+//! motion and its sensors read it, and the onboard stack ([`Onboard`]:
+//! EKF, AMCL) fuses the readings into the estimate. The true pose drifts from the believed one by the
 //! localization error.
 
 use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
+use uvbot_sim::{Floor, SensorSpecs, TrueRobot};
 
 use super::*;
 
-/// The true room's floor, as the simulator checks the true chassis against
-/// it (contacts); the robot itself drives on the room it believes.
-struct World {
-    map: GridMap,
-    field: DistanceField,
-    footprint: Footprint,
-}
-
-/// The true robot and its onboard localization.
-pub(super) struct TrueRobot {
+/// The robot in the simulated room: its true body ([`TrueRobot`], the
+/// simulator's) and its onboard stack, which sees the body's readings only.
+pub(super) struct SimulatedRobot {
+    body: TrueRobot,
     onboard: Onboard,
-    world: World,
     /// The robot's LiDAR map (belief).
     pub(super) map: GridMap,
     /// Its scanner.
     pub(super) lidar: uvbot_sense::LidarSpec,
-    /// The true pose.
-    pub(super) pose: TruePose,
     dt_s: f64,
-    errors_m: Vec<f64>,
-    heading_errors_rad: Vec<f64>,
     lost_steps: usize,
-    contacts: usize,
 }
 
-impl TrueRobot {
-    /// The true robot of a mission in `world`, on its dock, when the
-    /// mission simulates localization (`None`: belief is truth).
+impl SimulatedRobot {
+    /// The robot of a mission in `world`, on its dock, when the mission
+    /// simulates localization (`None`: belief is truth).
     pub(super) fn on_mission(
         scene: &Scene,
         world: &Room,
@@ -46,7 +35,7 @@ impl TrueRobot {
     ) -> Option<Self> {
         settings.localization.map(|l| {
             let dt = 1.0 / settings.dwa.control_rate_hz;
-            TrueRobot::new(
+            SimulatedRobot::new(
                 scene,
                 TruePose::new(world.start),
                 &l,
@@ -57,7 +46,7 @@ impl TrueRobot {
         })
     }
 
-    pub(super) fn new(
+    fn new(
         scene: &Scene,
         start: TruePose,
         s: &OnboardSettings,
@@ -65,49 +54,52 @@ impl TrueRobot {
         dt_s: f64,
         world: &Room,
     ) -> Self {
-        let section = uvbot_sense::Section::of(scene, s.lidar.mount_height_m);
-        let map = uvbot_localize::lidar_map(&section, s.map_resolution_m);
-        TrueRobot {
-            onboard: Onboard::new(scene, &map, start.pose(), s, seed),
-            world: World {
-                map: world.map.clone(),
-                field: world.field.clone(),
-                footprint: world.footprint,
-            },
+        let section = uvbot_sim::Section::of(scene, s.lidar.mount_height_m);
+        let map = uvbot_sim::lidar_map(&section, s.map_resolution_m);
+        let floor = Floor {
+            map: world.map.clone(),
+            field: world.field.clone(),
+            footprint: world.footprint,
+        };
+        let specs = SensorSpecs {
+            lidar: s.lidar,
+            odometry: s.dead_reckoning.odometry_spec(),
+            gyro: s.dead_reckoning.gyro,
+        };
+        let mut body = TrueRobot::new(scene, floor, start, &specs, seed);
+        // the robot knows its dock: it starts believing it is there
+        let dock = start.as_perfect_estimate();
+        let first_scan = body.scan();
+        SimulatedRobot {
+            onboard: Onboard::new(&map, dock.pose(), &first_scan, s, seed),
+            body,
             map,
             lidar: s.lidar,
-            pose: start,
             dt_s,
-            errors_m: Vec::new(),
-            heading_errors_rad: Vec::new(),
             lost_steps: 0,
-            contacts: 0,
         }
+    }
+
+    /// Where the robot truly is (the simulator's; for scoring).
+    pub(super) fn true_pose(&self) -> TruePose {
+        self.body.pose()
     }
 
     /// The controller drives its estimate along `believed` (its first pose
     /// is where it thinks it is now) with Kanayama's tracking law, a twist
-    /// per control step (a differential drive cannot move sideways).
+    /// per control step (a differential drive cannot move sideways); the
+    /// body makes each motion and the stack fuses what its sensors read.
     pub(super) fn follow(&mut self, believed: &[Pose2]) {
         for w in believed.windows(2) {
-            let est = self.onboard.estimate();
-            let now = self.pose.pose();
-            let next = now.compose(&track(est, w[0], w[1], self.dt_s));
-            let est = self.onboard.step(now, next, self.dt_s);
-            self.pose = TruePose::new(next);
-            self.errors_m
-                .push((est.x_m - next.x_m).hypot(est.y_m - next.y_m));
-            self.heading_errors_rad
-                .push(uvbot_core::wrap_angle(est.yaw_rad - next.yaw_rad).abs());
+            let motion = track(self.onboard.estimate(), w[0], w[1], self.dt_s);
+            let readings = self.body.drive(&motion, self.dt_s);
+            self.onboard.fuse_motion(&readings);
+            if self.onboard.wants_scan() {
+                let scan = self.body.scan();
+                self.onboard.fuse_scan(&scan);
+            }
+            self.body.judge(self.estimate());
             self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
-            let w = &self.world;
-            self.contacts += usize::from(w.footprint.collides(
-                &w.map,
-                &w.field,
-                next.x_m,
-                next.y_m,
-                next.yaw_rad,
-            ));
         }
     }
 
@@ -123,22 +115,15 @@ impl TrueRobot {
     }
 
     pub(super) fn summary(&self) -> LocalizationStats {
-        let q = |v: &[f64], f: f64| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            v.get(((v.len() as f64 * f) as usize).min(v.len().saturating_sub(1)))
-                .copied()
-                .unwrap_or(0.0)
-        };
-        let n = self.errors_m.len().max(1) as f64;
+        let e = self.body.errors();
         LocalizationStats {
-            error_mean_m: self.errors_m.iter().sum::<f64>() / n,
-            error_p95_m: q(&self.errors_m, 0.95),
-            error_max_m: q(&self.errors_m, 1.0),
-            heading_error_p95_rad: q(&self.heading_errors_rad, 0.95),
-            control_steps: self.errors_m.len(),
+            error_mean_m: e.error_mean_m,
+            error_p95_m: e.error_p95_m,
+            error_max_m: e.error_max_m,
+            heading_error_p95_rad: e.heading_error_p95_rad,
+            control_steps: e.judged,
             lost_steps: self.lost_steps,
-            contacts: self.contacts,
+            contacts: e.contacts,
             amcl_updates: self.onboard.updates(),
         }
     }

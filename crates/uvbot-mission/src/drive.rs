@@ -43,7 +43,7 @@ pub(super) struct Driven {
 /// again from there, up to [`LEG_ATTEMPTS`] times.
 ///
 /// With `truth`, the poses driven are the robot's belief: the true robot
-/// follows them closed-loop through its localization ([`TrueRobot`]).
+/// follows them closed-loop through its localization ([`SimulatedRobot`]).
 /// The cost matrix of the tour over `nodes` (the start, then the stops):
 /// each node hands over to the grid at its nearest traversable cell, one
 /// Dijkstra per node fills its row; a pair with no path costs more than any
@@ -98,7 +98,7 @@ pub(super) fn drive_tour(
     room: &Room,
     stops: &[Pose2],
     settings: &MissionSettings,
-    mut truth: Option<&mut TrueRobot>,
+    mut truth: Option<&mut SimulatedRobot>,
     progress: &dyn Progress,
 ) -> Driven {
     let grid = room.grid();
@@ -193,7 +193,7 @@ pub(super) fn drive_tour(
         } else if w[1] > 0 {
             if let Some(t) = truth.as_deref_mut() {
                 parked[w[1] - 1] = Some(Parked {
-                    truth: t.pose,
+                    truth: t.true_pose(),
                     estimate: t.estimate(),
                     cov: t.covariance(),
                 });

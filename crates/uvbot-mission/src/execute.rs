@@ -143,7 +143,7 @@ pub fn drive_through(
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> Tour {
-    let mut true_robot = TrueRobot::on_mission(truth, room, settings);
+    let mut true_robot = SimulatedRobot::on_mission(truth, room, settings);
     let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);
     let mut arrivals: Vec<Option<Arrival>> = driven
         .parked

@@ -33,7 +33,8 @@
 
 use uvbot_core::LineOfSight;
 use uvbot_localize::{DetectorSettings, PersonDetector};
-use uvbot_sense::{legs, Lidar, LidarSpec};
+use uvbot_sense::LidarSpec;
+use uvbot_sim::{legs, Lidar};
 
 use super::drive::Parked;
 use super::*;

@@ -40,7 +40,7 @@ mod tower;
 mod truth;
 
 use armbot::run_armbot;
-use belief::TrueRobot;
+use belief::SimulatedRobot;
 use cards::{card_notes, coverage, object_verdicts};
 use drive::drive_tour;
 use outcome::{energy_needed_j, lamp_group};

@@ -84,7 +84,7 @@ pub(super) fn run_tower(
 ) -> Result<Mission, MissionError> {
     let t = &settings.tower;
     let stops = tower_stops(scene, room, t);
-    let mut true_robot = TrueRobot::on_mission(scene, room, settings);
+    let mut true_robot = SimulatedRobot::on_mission(scene, room, settings);
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
@@ -211,7 +211,7 @@ fn tower_doses(
 fn tower_truth(
     scene: &Scene,
     run: &TowerRun,
-    tr: &TrueRobot,
+    tr: &SimulatedRobot,
     points: &uvbot_surface::SurfacePoints,
     cards: &[f64],
     settings: &MissionSettings,
@@ -240,7 +240,7 @@ fn tower_truth(
 fn tower_safety(
     scene: &Scene,
     run: &TowerRun,
-    tr: &TrueRobot,
+    tr: &SimulatedRobot,
     settings: &MissionSettings,
 ) -> Result<Option<Safety>, MissionError> {
     if scene.people.is_empty() {

@@ -9,9 +9,10 @@
 //! - [`instances`]: detections placed in 3-D by depth and merged across frames;
 //! - [`perceive`]: the pipeline (detections, instances, the OctoMap-compatible octree of
 //!   `uvbot-map`, a cloud per hotspot instance, the floor map and its hotspot layer), and
-//!   [`output`], what it writes;
-//! - [`sim`]: perception in the loop in simulation (a survey with the simulated D435, a
-//!   simulated detector, the same perception) and its check against the truth.
+//!   [`output`], what it writes.
+//!
+//! Perception in the loop in simulation (the simulated D435 and detector, the survey and its
+//! check against the truth) is `uvbot-sim`'s: nothing here reads the truth.
 
 pub mod classes;
 pub mod cloud;
@@ -21,7 +22,6 @@ pub mod instances;
 pub mod output;
 pub mod perceive;
 pub mod preprocess;
-pub mod sim;
 pub mod tum;
 
 pub use classes::{Risk, RiskTable, COCO80};

@@ -1,25 +1,22 @@
-//! The robot's sensors, simulated from the true state (issue 12, first
-//! slice: the LiDAR, wheel odometry and the gyro). Every random process takes a seed: the same seed and
-//! poses give the same scans, byte for byte.
+//! The robot's sensors as its stack knows them: their figures and mounting
+//! and the readings they give — the LiDAR's [`Scan`], the wheels' and the
+//! gyro's [`MotionReading`]. Both sides meet here: `uvbot-sim` makes the
+//! readings from the true world; the stack (`uvbot-localize`) reads them
+//! and never sees where they came from.
 //!
-//! Owns: the room's cross-section at the scanner's height ([`Section`]),
-//! exact ray casts against it, the Hokuyo UTM-30LX-EW's beams and noise
-//! ([`LidarSpec`], [`Lidar`]); encoder odometry with the nav2 diff noise
-//! ([`Odometry`]) and a yaw-rate gyro ([`Gyro`]); people seen by the
-//! scanner as their legs ([`legs`]). Does not own: the map, localization,
-//! detection.
+//! Owns: the Hokuyo UTM-30LX-EW's beams and mounting ([`LidarSpec`]),
+//! the differential drive's encoders ([`OdometrySpec`]), the gyro
+//! ([`GyroSpec`]), the seeded normal draws every sensor model and filter
+//! uses. Does not own: simulation, the map, localization, detection.
 //!
 //! Units: m, rad, s.
 #![warn(missing_docs)]
 
-pub mod camera;
 pub mod lidar;
 pub mod odometry;
-pub mod section;
 
-pub use lidar::{legs, Lidar, LidarSpec, Scan};
-pub use odometry::{Gyro, GyroSpec, Odometry, OdometrySpec};
-pub use section::Section;
+pub use lidar::{LidarSpec, Scan};
+pub use odometry::{GyroSpec, MotionReading, OdometrySpec};
 
 use rand::Rng;
 

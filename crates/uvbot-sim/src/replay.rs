@@ -4,8 +4,9 @@
 //! as its odometry and the log's real scans as its sensor.
 //!
 //! **Odometry model.** Between two scans the corrected motion is driven
-//! the way a differential drive can (turn, straight, turn) through
-//! [`DeadReckoning`]: simulated encoders and gyro, fused in the EKF.
+//! the way a differential drive can (turn, straight, turn) by
+//! [`MotionSensors::advance`]: simulated encoders and gyro, fused in the
+//! stack's EKF ([`DeadReckoning`]).
 //!
 //! **Estimate per scan.** AMCL updates when the EKF pose has moved
 //! 0.25 m or turned 0.2 rad since its last update (nav2's thresholds);
@@ -17,9 +18,10 @@ use std::time::Instant;
 use uvbot_core::Pose2;
 use uvbot_map::GridMap;
 
-use crate::amcl::{Amcl, AmclSettings, AmclStatus};
-use crate::carmen::CarmenLog;
-use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
+use uvbot_localize::{Amcl, AmclSettings, AmclStatus, CarmenLog};
+use uvbot_localize::{DeadReckoning, DeadReckoningSettings};
+
+use crate::MotionSensors;
 
 /// How a log is replayed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -137,14 +139,17 @@ pub fn replay(log: &CarmenLog, map: &GridMap, s: &ReplaySettings) -> Replay {
             s.seed,
         )
     };
-    let mut dr = DeadReckoning::new(&s.dead_reckoning, first, s.seed);
+    let dr_settings = &s.dead_reckoning;
+    let mut dr = DeadReckoning::new(dr_settings, first);
+    let mut sensors =
+        MotionSensors::new(dr_settings.odometry_spec(), dr_settings.gyro, first, s.seed);
     let (mut rows, mut update_ms) = (Vec::new(), Vec::new());
     let mut anchor: Option<(Pose2, Pose2)> = None; // (AMCL pose, EKF pose) at the last update
     let mut prev: Option<(Pose2, f64)> = None;
     for scan in &log.scans {
         let truth = log.chassis_pose(scan);
         if let Some((p, t)) = prev {
-            dr.advance(p, truth, scan.t_s - t);
+            dr.fuse_all(&sensors.advance(p, truth, scan.t_s - t));
         }
         prev = Some((truth, scan.t_s));
         let odom = dr.ekf.pose();

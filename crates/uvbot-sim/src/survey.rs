@@ -1,5 +1,5 @@
 //! Perception in the loop, in simulation: a survey of a scene (the truth) with the simulated
-//! D435 ([`uvbot_sense::camera`]), a simulated detector, the same perception as on real data,
+//! D435 ([`crate::camera`]), a simulated detector, the same perception as on real data,
 //! and how what was perceived compares with the truth.
 //!
 //! **The simulated detector** reads which object each pixel sees (the truth; the real detector
@@ -10,6 +10,7 @@
 //! probability `p_false`: a box of 40–160 px at a random place, class `chair` (a hotspot), score
 //! uniform in 0.25–0.5. Seeded per frame.
 
+use crate::camera::{self, DepthCameraSpec, DepthFrame};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,11 +18,10 @@ use rand_distr::{Distribution, Normal};
 use uvbot_core::{EstimatedPose, Pose2, TruePose};
 use uvbot_scene::raycast::Surface;
 use uvbot_scene::Scene;
-use uvbot_sense::camera::{self, DepthCameraSpec, DepthFrame};
 
-use crate::perceive::{perceive_frames, FrameInput, PerceiveSettings, Perception};
-use crate::tum::{Camera, DepthImage};
-use crate::{Detection, PerceptionError, RiskTable};
+use uvbot_perception::perceive::{perceive_frames, FrameInput, PerceiveSettings, Perception};
+use uvbot_perception::tum::{Camera, DepthImage};
+use uvbot_perception::{Detection, PerceptionError, RiskTable};
 
 pub mod placement;
 
@@ -295,7 +295,7 @@ pub fn survey_views(
 ) -> Result<Survey, PerceptionError> {
     let cam = camera_model(&s.camera);
     let risk = scene_risk(scene);
-    let mut lidar = uvbot_sense::Lidar::new(scene, uvbot_sense::LidarSpec::default(), s.seed);
+    let mut lidar = crate::Lidar::new(scene, uvbot_sense::LidarSpec::default(), s.seed);
     let errors = std::cell::RefCell::new(placement::PlacementCheck::default());
     let frames = views.iter().enumerate().map(|(k, view)| {
         let pose = camera_pose(s, view.believed.pose());

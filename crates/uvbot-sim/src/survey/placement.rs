@@ -1,5 +1,5 @@
 //! Two ways to place a detection in the room, measured against the truth in simulation:
-//! by the depth image (the median depth of the box's middle, [`crate::instances::place`]), and the
+//! by the depth image (the median depth of the box's middle, [`uvbot_perception::instances::place`]), and the
 //! paper's way — the 2-D LiDAR's points projected into the image, the median of those that fall
 //! inside the box.
 //!
@@ -14,13 +14,13 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use uvbot_core::{EstimatedPose, Pose2, TruePose};
 
-use crate::tum::{Camera, DepthImage};
-use crate::Detection;
+use uvbot_perception::tum::{Camera, DepthImage};
+use uvbot_perception::Detection;
 
 /// The LiDAR's returns of one scan from a chassis truly at `truth`, put into the
 /// world from where the robot believes it is.
 pub fn scan_points(
-    lidar: &mut uvbot_sense::Lidar,
+    lidar: &mut crate::Lidar,
     truth: TruePose,
     believed: EstimatedPose,
 ) -> Vec<Point3<f64>> {
@@ -124,7 +124,7 @@ impl PlacementCheck {
         stride: u32,
     ) {
         self.detections += 1;
-        if let Some(p) = crate::instances::place(det, depth, cam, pose, stride) {
+        if let Some(p) = uvbot_perception::instances::place(det, depth, cam, pose, stride) {
             self.depth_errors
                 .push(footprint_distance(obj, &p.position_m));
         }
@@ -168,7 +168,7 @@ mod tests {
         };
         // camera at 1.3 m looking along +x, level: a point 2 m ahead at 0.25 m is 1.05 m below
         // the axis, v = 239.5 + 400 · 1.05 / 2 = 449.5
-        let pose = uvbot_sense::camera::look_at(Point3::new(0.0, 0.0, 1.3), Vector3::x());
+        let pose = crate::camera::look_at(Point3::new(0.0, 0.0, 1.3), Vector3::x());
         let pts = vec![
             Point3::new(2.0, 0.0, 0.25),
             Point3::new(2.0, 0.01, 0.25),

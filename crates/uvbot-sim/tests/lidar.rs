@@ -5,7 +5,8 @@
 
 use rand::{Rng, SeedableRng};
 use uvbot_core::Point3;
-use uvbot_sense::{Lidar, LidarSpec};
+use uvbot_sense::LidarSpec;
+use uvbot_sim::Lidar;
 
 /// Distance along a beam to the first point that is not free space, by
 /// marching 0.5 mm steps through the scene's own solids (walls, boxes,

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use uvbot_perception::perceive::PerceiveSettings;
-use uvbot_perception::sim::{check, survey, survey_poses, SurveySettings};
+use uvbot_sim::survey::{check, survey, survey_poses, SurveySettings};
 
 #[test]
 fn the_clinic_surveyed_is_the_clinic() {

@@ -3,7 +3,8 @@
 
 use rand::{Rng, SeedableRng};
 use uvbot_core::Pose2;
-use uvbot_sense::{Gyro, GyroSpec, Odometry, OdometrySpec};
+use uvbot_sense::{GyroSpec, OdometrySpec};
+use uvbot_sim::{Gyro, Odometry};
 
 fn exact() -> OdometrySpec {
     OdometrySpec {

@@ -1,0 +1,140 @@
+//! The true robot: where it is, the sensors riding on it, and the true
+//! room's floor it may touch. The robot's stack commands a motion; the
+//! true robot makes it, counts a contact where its true footprint
+//! overlaps furniture, and gives back what its encoders, gyro and LiDAR
+//! read. How far the stack's estimate is from the truth is scored here
+//! too, since only here is the truth known.
+
+use uvbot_core::{EstimatedPose, Pose2, TruePose};
+use uvbot_map::{DistanceField, Footprint, GridMap};
+use uvbot_scene::Scene;
+use uvbot_sense::{GyroSpec, LidarSpec, MotionReading, OdometrySpec, Scan};
+
+use crate::{Lidar, MotionSensors};
+
+/// The true room's floor as the true chassis meets it.
+pub struct Floor {
+    /// The room's occupancy at the truth.
+    pub map: GridMap,
+    /// Its distance field.
+    pub field: DistanceField,
+    /// The true chassis.
+    pub footprint: Footprint,
+}
+
+/// The figures of the sensors the robot carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSpecs {
+    /// The LiDAR.
+    pub lidar: LidarSpec,
+    /// The wheel odometry (its noise as simulated).
+    pub odometry: OdometrySpec,
+    /// The gyro.
+    pub gyro: GyroSpec,
+}
+
+/// The true robot in a simulated room.
+pub struct TrueRobot {
+    pose: TruePose,
+    lidar: Lidar,
+    motion: MotionSensors,
+    floor: Floor,
+    contacts: usize,
+    errors_m: Vec<f64>,
+    heading_errors_rad: Vec<f64>,
+}
+
+impl TrueRobot {
+    /// The robot at `start` in `scene` (what its LiDAR sees) on `floor`
+    /// (what its chassis touches), its sensors' noise drawn from `seed`.
+    pub fn new(
+        scene: &Scene,
+        floor: Floor,
+        start: TruePose,
+        specs: &SensorSpecs,
+        seed: u64,
+    ) -> TrueRobot {
+        TrueRobot {
+            pose: start,
+            lidar: Lidar::new(scene, specs.lidar, seed ^ 0x11da),
+            motion: MotionSensors::new(specs.odometry, specs.gyro, start.pose(), seed),
+            floor,
+            contacts: 0,
+            errors_m: Vec::new(),
+            heading_errors_rad: Vec::new(),
+        }
+    }
+
+    /// Where the robot truly is.
+    pub fn pose(&self) -> TruePose {
+        self.pose
+    }
+
+    /// The robot drives `motion` (in its own frame, one control step of
+    /// `dt_s`): the wheels and the gyro read it; a contact is counted where
+    /// the true footprint ends on an obstacle.
+    pub fn drive(&mut self, motion: &Pose2, dt_s: f64) -> Vec<MotionReading> {
+        let now = self.pose.pose();
+        let next = now.compose(motion);
+        let readings = self.motion.leg(now, next, dt_s);
+        self.pose = TruePose::new(next);
+        let f = &self.floor;
+        self.contacts +=
+            usize::from(
+                f.footprint
+                    .collides(&f.map, &f.field, next.x_m, next.y_m, next.yaw_rad),
+            );
+        readings
+    }
+
+    /// One LiDAR scan from where the robot truly is.
+    pub fn scan(&mut self) -> Scan {
+        self.lidar.scan(self.pose.pose())
+    }
+
+    /// Scores the stack's `estimate` now against the truth.
+    pub fn judge(&mut self, estimate: EstimatedPose) {
+        let (est, truth) = (estimate.pose(), self.pose.pose());
+        self.errors_m
+            .push((est.x_m - truth.x_m).hypot(est.y_m - truth.y_m));
+        self.heading_errors_rad
+            .push(uvbot_core::wrap_angle(est.yaw_rad - truth.yaw_rad).abs());
+    }
+
+    /// The estimate's scores so far.
+    pub fn errors(&self) -> TrackingErrors {
+        let q = |v: &[f64], f: f64| {
+            let mut v = v.to_vec();
+            v.sort_by(f64::total_cmp);
+            v.get(((v.len() as f64 * f) as usize).min(v.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(0.0)
+        };
+        let n = self.errors_m.len().max(1) as f64;
+        TrackingErrors {
+            error_mean_m: self.errors_m.iter().sum::<f64>() / n,
+            error_p95_m: q(&self.errors_m, 0.95),
+            error_max_m: q(&self.errors_m, 1.0),
+            heading_error_p95_rad: q(&self.heading_errors_rad, 0.95),
+            judged: self.errors_m.len(),
+            contacts: self.contacts,
+        }
+    }
+}
+
+/// How far the estimate was from the truth, over the poses judged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingErrors {
+    /// Position error, mean, m.
+    pub error_mean_m: f64,
+    /// … its 95th percentile, m.
+    pub error_p95_m: f64,
+    /// … its largest, m.
+    pub error_max_m: f64,
+    /// Heading error, 95th percentile, rad.
+    pub heading_error_p95_rad: f64,
+    /// Poses judged.
+    pub judged: usize,
+    /// Control steps at which the true footprint overlapped an obstacle.
+    pub contacts: usize,
+}
