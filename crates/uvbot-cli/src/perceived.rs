@@ -40,18 +40,7 @@ fn score(
     s: &PlanSettings,
     planned_on: &'static str,
 ) -> Result<OnTruth> {
-    let (hcr_t, ocr_t) = (
-        truth.standards.hcr_threshold_j_per_m2,
-        truth.standards.ocr_threshold_j_per_m2,
-    );
     let cards = card_doses(truth, &plan.emitters, &ex.dwell_s, &s.dose)?;
-    let hot: Vec<f64> = truth
-        .cards
-        .iter()
-        .zip(&cards)
-        .filter(|(c, _)| truth.objects[c.object].hotspot)
-        .map(|(_, d)| *d)
-        .collect();
     let settings = uvbot_dose::DoseMatrixSettings {
         relative_drop: 0.0,
         ..s.dose.clone()
@@ -64,43 +53,15 @@ fn score(
         &settings,
         &|_| {},
     )?;
-    let dose = m.mul(&ex.dwell_s);
-    let share = |hotspot: bool, thr: f64| {
-        let (mut a, mut ok) = (0.0, 0.0);
-        for (p, d) in points.points.iter().zip(&dose) {
-            if p.hotspot == hotspot {
-                a += p.area_m2;
-                if *d >= thr {
-                    ok += p.area_m2;
-                }
-            }
-        }
-        if a > 0.0 {
-            ok / a
-        } else {
-            1.0
-        }
-    };
-    let cards_below = truth
-        .cards
-        .iter()
-        .zip(&cards)
-        .filter(|(c, d)| {
-            **d < if truth.objects[c.object].hotspot {
-                hcr_t
-            } else {
-                ocr_t
-            }
-        })
-        .map(|(c, _)| format!("{} on {}", c.id, truth.objects[c.object].id))
-        .collect();
+    let area = uvbot_sim::area_shares(truth, &points.points, &m.mul(&ex.dwell_s));
+    let c = uvbot_sim::card_coverage(truth, &cards);
     Ok(OnTruth {
-        cards_below,
+        cards_below: uvbot_sim::cards_below(truth, &cards),
         planned_on,
-        hcr: [hot.iter().filter(|d| **d >= hcr_t).count(), hot.len()],
-        ocr: [cards.iter().filter(|d| **d >= ocr_t).count(), cards.len()],
-        hotspot_area_at_25: share(true, hcr_t),
-        other_area_at_5: share(false, ocr_t),
+        hcr: [c.hotspot_cards_ok, c.hotspot_cards],
+        ocr: [c.cards_ok, c.cards],
+        hotspot_area_at_25: area.hotspot,
+        other_area_at_5: area.other,
         uv_time_s: ex.time.arm_sweeping_s + ex.time.lamps_alone_s,
         legs: [ex.legs_reached(), ex.legs.len()],
         drive_time_s: ex.time.driving_s,

@@ -209,28 +209,14 @@ fn print_objects(s: &output::Summary) {
 fn print_cards(scene: &uvbot_scene::Scene, plan: &uvbot_plan::Plan) {
     let hcr = scene.standards.hcr_threshold_j_per_m2;
     let ocr = scene.standards.ocr_threshold_j_per_m2;
-    let hot: Vec<_> = scene
-        .cards
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| scene.objects[c.object].hotspot)
-        .collect();
-    let hot_ok = hot
-        .iter()
-        .filter(|(k, _)| plan.card_dose_j_per_m2[*k] >= hcr)
-        .count();
-    let all_ok = plan
-        .card_dose_j_per_m2
-        .iter()
-        .filter(|d| **d >= ocr)
-        .count();
+    let c = uvbot_sim::card_coverage(scene, &plan.card_dose_j_per_m2);
     println!(
         "cards          HCR {}/{} ≥ {:.0} mJ/cm², OCR {}/{} ≥ {:.0} mJ/cm²; lowest card {:.1} mJ/cm²",
-        hot_ok,
-        hot.len(),
+        c.hotspot_cards_ok,
+        c.hotspot_cards,
         dose_mj_per_cm2(hcr),
-        all_ok,
-        scene.cards.len(),
+        c.cards_ok,
+        c.cards,
         dose_mj_per_cm2(ocr),
         dose_mj_per_cm2(plan.card_dose_j_per_m2.iter().copied().fold(f64::INFINITY, f64::min))
     );

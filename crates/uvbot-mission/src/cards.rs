@@ -14,11 +14,7 @@ pub(super) fn card_notes(
     let mut out = Vec::new();
     for (k, (card, &d)) in scene.cards.iter().zip(cards).enumerate() {
         let obj = &scene.objects[card.object];
-        let thr = if obj.hotspot {
-            scene.standards.hcr_threshold_j_per_m2
-        } else {
-            scene.standards.ocr_threshold_j_per_m2
-        };
+        let thr = scene.card_threshold_j_per_m2(k);
         if d >= thr {
             continue;
         }
@@ -122,32 +118,15 @@ pub(super) fn coverage(
     point_dose: &[f64],
     cards: &[f64],
 ) -> Coverage {
-    let eval = scene.standards.hcr_threshold_j_per_m2;
-    let other = scene.standards.ocr_threshold_j_per_m2;
-    let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
-    for (p, &d) in points.points.iter().zip(point_dose) {
-        if p.target_j_per_m2 <= 0.0 {
-            continue;
-        }
-        a += p.area_m2;
-        if d >= other {
-            aok += p.area_m2;
-        }
-        if p.hotspot {
-            ha += p.area_m2;
-            if d >= eval {
-                hok += p.area_m2;
-            }
-        }
-    }
-    let c = super::truth::card_coverage(scene, cards);
+    let c = uvbot_sim::card_coverage(scene, cards);
+    let area = uvbot_sim::area_shares(scene, &points.points, point_dose);
     Coverage {
         hotspot_cards_ok: c.hotspot_cards_ok,
         hotspot_cards: c.hotspot_cards,
         cards_ok: c.cards_ok,
         cards: c.cards,
-        hotspot_area_share: if ha > 0.0 { hok / ha } else { 1.0 },
-        area_share: if a > 0.0 { aok / a } else { 1.0 },
+        hotspot_area_share: area.hotspot,
+        area_share: area.all,
     }
 }
 

@@ -5,8 +5,8 @@
 //! is scored on the truth.
 
 use super::armbot::{at_the_true_pose, carry_out, sweeping_s, Carried};
-use super::truth::card_coverage;
 use super::*;
+use uvbot_sim::card_coverage;
 
 /// A plan driven and lit in the true room.
 #[derive(Debug, Clone, Serialize)]

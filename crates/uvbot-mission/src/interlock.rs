@@ -31,10 +31,10 @@
 //! call it: nothing could be found, no alarm in 3 000 empty-room scans,
 //! `uvbot-localize`'s tests).
 
-use uvbot_core::LineOfSight;
 use uvbot_localize::{DetectorSettings, PersonDetector};
 use uvbot_sense::LidarSpec;
-use uvbot_sim::{legs, Lidar};
+use uvbot_sim::people::exposure_rate;
+use uvbot_sim::{present_at, Lidar, ParkedScanner, Present};
 
 use super::drive::Parked;
 use super::*;
@@ -171,130 +171,136 @@ impl StopLamps {
     }
 }
 
-/// Irradiance at `p` of `tubes`, each face-on and seen through the room
-/// (the visible share of three points along it), W/m².
-fn irradiance_at(scene: &Scene, p: Point3, tubes: &[Tube]) -> f64 {
-    tubes
-        .iter()
-        .map(|t| {
-            let to = t.center_m - p;
-            let Some(n) = uvbot_core::UnitVector3::try_new(to, 1e-9) else {
-                return 0.0;
-            };
-            let h = 0.5 * t.length_m;
-            let seen = [-h, 0.0, h]
-                .iter()
-                .filter(|&&l| scene.is_clear(&p, &(t.center_m + t.axis.into_inner() * l)))
-                .count();
-            t.irradiance_exact(&p, &n) * seen as f64 / 3.0
-        })
-        .sum()
+/// One stop's clock under the interlock: mission time, lamps-on time so
+/// far, and whether (since when) the lamps are off.
+struct StopClock<'a> {
+    scene: &'a Scene,
+    s: &'a InterlockSettings,
+    lamps: &'a StopLamps,
+    t: f64,
+    tau: f64,
+    off: Option<f64>,
+    clear_since: Option<f64>,
+    first_pause_tau: Option<f64>,
 }
 
-/// One stop watched tick by tick: returns the time it took (lamps on +
-/// pauses) and the lamps-on fraction delivered before the first pause.
-#[allow(clippy::too_many_arguments)]
-fn watch_stop(
-    scene: &Scene,
-    lamps: &StopLamps,
-    at: &Parked,
-    lidar: &mut Lidar,
-    detector: &mut PersonDetector,
-    s: &InterlockSettings,
-    t0: f64,
-    log: &mut Watch,
-) -> (f64, Option<f64>) {
-    detector.tracks.clear();
-    // someone in view as the robot left the last stop is lost from view here
-    if std::mem::take(&mut log.was_seen) {
-        log.lost_inside = log.lost_far_from_exits(scene, s);
-    }
-    let static_ranges = lidar.static_ranges(at.truth.pose());
-    let sensor = lidar.sensor_pose(at.estimate.pose());
-    let (mut t, mut tau) = (t0, 0.0);
-    // a person presumed in the room keeps the lamps off from the start
-    let mut off: Option<f64> = log.lost_inside.then_some(t0);
-    let mut clear_since: Option<f64> = None;
-    let mut first_pause_tau = off.map(|_| 0.0);
-    while tau < lamps.uv_s {
-        let present: Vec<(usize, [f64; 2], f64)> = scene
-            .people
-            .iter()
-            .enumerate()
-            .filter_map(|(k, p)| p.at(t).map(|(q, h)| (k, q, h)))
-            .collect();
-        let bodies: Vec<([f64; 2], f64)> =
-            present.iter().flat_map(|(_, q, h)| legs(*q, *h)).collect();
-        let ranges = lidar.with_people(at.truth.pose(), &static_ranges, &bodies);
-        let scan = lidar.noisy(&ranges);
-        let seen = detector.update(sensor, &scan);
+impl StopClock<'_> {
+    /// Notes what the detector said this tick: who was seen when, false
+    /// alarms, since when the room has looked clear.
+    fn note(&mut self, seen: bool, present: &[Present], log: &mut Watch) {
         if seen {
-            log.last_seen = detector
-                .tracks
-                .iter()
-                .filter(|k| k.hits >= detector.settings.confirm_scans)
-                .map(|k| k.position_m)
-                .collect();
-            log.lost_inside = false;
-        } else if std::mem::take(&mut log.was_seen) {
-            log.lost_inside = log.lost_far_from_exits(scene, s);
-        }
-        log.was_seen = seen;
-        if seen {
-            for (k, _, _) in &present {
-                log.people[*k].detected_s.get_or_insert(t);
+            for p in present {
+                log.people[p.index].detected_s.get_or_insert(self.t);
             }
-            if present.is_empty() && off.is_none() {
+            if present.is_empty() && self.off.is_none() {
                 log.false_alarms += 1;
             }
-            clear_since = None;
-        } else if off.is_some() && !log.lost_inside {
-            clear_since.get_or_insert(t);
+            self.clear_since = None;
+        } else if self.off.is_some() && !log.lost_inside {
+            self.clear_since.get_or_insert(self.t);
         }
+    }
+
+    /// One tick: the lamps go off on a sighting, burn (and expose whoever
+    /// is present) while the room is clear, come back on once it has
+    /// looked clear long enough. Returns false when the stop's rest is
+    /// given up.
+    fn tick(&mut self, seen: bool, present: &[Present], log: &mut Watch) -> bool {
+        let s = self.s;
         let mut step = s.tick_s;
-        match off {
+        match self.off {
             None if seen => {
-                off = Some(t);
-                first_pause_tau.get_or_insert(tau);
-                for (k, _, _) in &present {
-                    log.people[*k].lamps_off_s.get_or_insert(t);
+                self.off = Some(self.t);
+                self.first_pause_tau.get_or_insert(self.tau);
+                for p in present {
+                    log.people[p.index].lamps_off_s.get_or_insert(self.t);
                 }
             }
             None => {
-                let dt = s.tick_s.min(lamps.uv_s - tau);
-                let tubes = lamps.lit(tau);
-                for (k, q, _) in &present {
-                    let p = &scene.people[*k];
-                    let eye = Point3::new(q[0], q[1], p.eye_height_m);
-                    let skin = Point3::new(q[0], q[1], s.skin_height_m);
-                    log.people[*k].eye_j_per_m2 += irradiance_at(scene, eye, &tubes) * dt;
-                    log.people[*k].skin_j_per_m2 += irradiance_at(scene, skin, &tubes) * dt;
+                let dt = s.tick_s.min(self.lamps.uv_s - self.tau);
+                let tubes = self.lamps.lit(self.tau);
+                for p in present {
+                    let [eye, skin] = exposure_rate(self.scene, p, &tubes, s.skin_height_m);
+                    log.people[p.index].eye_j_per_m2 += eye * dt;
+                    log.people[p.index].skin_j_per_m2 += skin * dt;
                 }
-                tau += dt;
+                self.tau += dt;
                 step = dt;
             }
-            Some(t_off) if t - t_off > s.max_wait_s => {
+            Some(t_off) if self.t - t_off > s.max_wait_s => {
                 // the room never cleared: the rest of this stop is given up
-                log.pauses.push([t_off, t]);
+                log.pauses.push([t_off, self.t]);
                 log.gave_up += 1;
-                break;
+                return false;
             }
             Some(t_off) => {
-                if clear_since.is_some_and(|c| t - c >= s.resume_after_s) {
-                    log.pauses.push([t_off, t]);
+                if self
+                    .clear_since
+                    .is_some_and(|c| self.t - c >= s.resume_after_s)
+                {
+                    log.pauses.push([t_off, self.t]);
                     for e in &mut log.people {
                         if e.lamps_off_s.is_some() && e.resumed_s.is_none() {
-                            e.resumed_s = Some(t);
+                            e.resumed_s = Some(self.t);
                         }
                     }
-                    off = None;
-                    clear_since = None;
+                    self.off = None;
+                    self.clear_since = None;
                 }
             }
         }
-        t += step;
+        self.t += step;
+        true
     }
-    (t - t0, first_pause_tau)
+}
+
+/// What the interlock watches with, over a whole mission.
+struct Watcher<'a> {
+    scene: &'a Scene,
+    s: &'a InterlockSettings,
+    /// The robot's scanner (the simulator's: it reads the true room).
+    lidar: Lidar,
+    detector: PersonDetector,
+    log: Watch,
+}
+
+impl Watcher<'_> {
+    /// One stop watched tick by tick from mission time `t0`: returns the
+    /// time it took (lamps on + pauses) and the lamps-on time delivered
+    /// before the first pause.
+    fn watch_stop(&mut self, lamps: &StopLamps, at: &Parked, t0: f64) -> (f64, Option<f64>) {
+        let (scene, s) = (self.scene, self.s);
+        self.detector.tracks.clear();
+        // someone in view as the robot left the last stop is lost from view here
+        if std::mem::take(&mut self.log.was_seen) {
+            self.log.lost_inside = self.log.lost_far_from_exits(scene, s);
+        }
+        // the robot knows where its scanner is only from its estimate
+        let sensor = self.lidar.spec.sensor_pose(at.estimate.pose());
+        let mut scanner = ParkedScanner::new(&mut self.lidar, at.truth);
+        // a person presumed in the room keeps the lamps off from the start
+        let off = self.log.lost_inside.then_some(t0);
+        let mut clock = StopClock {
+            scene,
+            s,
+            lamps,
+            t: t0,
+            tau: 0.0,
+            off,
+            clear_since: None,
+            first_pause_tau: off.map(|_| 0.0),
+        };
+        while clock.tau < lamps.uv_s {
+            let present = present_at(scene, clock.t);
+            let seen = self.detector.update(sensor, &scanner.scan(&present));
+            self.log.sighting(seen, &self.detector, scene, s);
+            clock.note(seen, &present, &mut self.log);
+            if !clock.tick(seen, &present, &mut self.log) {
+                break;
+            }
+        }
+        (clock.t - t0, clock.first_pause_tau)
+    }
 }
 
 struct PersonLog {
@@ -319,6 +325,53 @@ struct Watch {
 }
 
 impl Watch {
+    /// Nothing seen yet, for the scene's people.
+    fn new(scene: &Scene) -> Watch {
+        Watch {
+            people: scene
+                .people
+                .iter()
+                .map(|_| PersonLog {
+                    detected_s: None,
+                    lamps_off_s: None,
+                    resumed_s: None,
+                    eye_j_per_m2: 0.0,
+                    skin_j_per_m2: 0.0,
+                })
+                .collect(),
+            pauses: Vec::new(),
+            false_alarms: 0,
+            gave_up: 0,
+            was_seen: false,
+            last_seen: Vec::new(),
+            lost_inside: false,
+        }
+    }
+
+    /// Notes whether a person is in view this tick: where the confirmed
+    /// tracks are while one is, whether the last one was lost far from the
+    /// exits when none is.
+    fn sighting(
+        &mut self,
+        seen: bool,
+        detector: &PersonDetector,
+        scene: &Scene,
+        s: &InterlockSettings,
+    ) {
+        if seen {
+            self.last_seen = detector
+                .tracks
+                .iter()
+                .filter(|k| k.hits >= detector.settings.confirm_scans)
+                .map(|k| k.position_m)
+                .collect();
+            self.lost_inside = false;
+        } else if std::mem::take(&mut self.was_seen) {
+            self.lost_inside = self.lost_far_from_exits(scene, s);
+        }
+        self.was_seen = seen;
+    }
+
     /// Whether any person last seen was farther than the exit radius from
     /// every exit (with no exit known, a person lost from view has left).
     fn lost_far_from_exits(&self, scene: &Scene, s: &InterlockSettings) -> bool {
@@ -386,41 +439,24 @@ pub(super) fn run_interlock(
     s: &InterlockSettings,
     seed: u64,
 ) -> Result<Safety, MissionError> {
-    let (legs_driven, lamps, parked) = (tl.legs, tl.lamps, tl.parked);
-    let columns = tl.dwell.len();
-    let mut lidar = Lidar::new(scene, spec, seed ^ 0x5afe);
-    let mut detector = PersonDetector::new(map, s.detector);
-    let mut log = Watch {
-        people: scene
-            .people
-            .iter()
-            .map(|_| PersonLog {
-                detected_s: None,
-                lamps_off_s: None,
-                resumed_s: None,
-                eye_j_per_m2: 0.0,
-                skin_j_per_m2: 0.0,
-            })
-            .collect(),
-        pauses: Vec::new(),
-        false_alarms: 0,
-        gave_up: 0,
-        was_seen: false,
-        last_seen: Vec::new(),
-        lost_inside: false,
+    let mut w = Watcher {
+        scene,
+        s,
+        lidar: Lidar::new(scene, spec, seed ^ 0x5afe),
+        detector: PersonDetector::new(map, s.detector),
+        log: Watch::new(scene),
     };
-    let mut share = vec![1.0; columns];
+    let mut share = vec![1.0; tl.dwell.len()];
     let (mut t, mut paused) = (0.0, 0.0);
-    for leg in legs_driven {
+    for leg in tl.legs {
         t += leg.time_s;
         let Some(k) = leg.to.checked_sub(1) else {
             continue;
         };
-        let (Some(at), Some(l)) = (parked[k].as_ref(), lamps.get(k)) else {
+        let (Some(at), Some(l)) = (tl.parked[k].as_ref(), tl.lamps.get(k)) else {
             continue;
         };
-        let (took, first_pause) =
-            watch_stop(scene, l, at, &mut lidar, &mut detector, s, t, &mut log);
+        let (took, first_pause) = w.watch_stop(l, at, t);
         paused += (took - l.uv_s).max(0.0);
         if let Some(tau) = first_pause {
             for (c, f) in l.delivered(tau) {
@@ -429,6 +465,7 @@ pub(super) fn run_interlock(
         }
         t += took + l.after_s;
     }
+    let log = w.log;
     let people = scene
         .people
         .iter()
@@ -453,7 +490,7 @@ pub(super) fn run_interlock(
         .collect();
     let cut: Vec<f64> = tl.dwell.iter().zip(&share).map(|(d, f)| d * f).collect();
     let cards = uvbot_plan::card_doses(scene, tl.true_emitters, &cut, dose)?;
-    let without = super::truth::card_coverage(scene, &cards);
+    let without = uvbot_sim::card_coverage(scene, &cards);
     Ok(Safety {
         people,
         pauses: log.pauses,

@@ -58,7 +58,8 @@ pub use outcome::{
 };
 pub use room::{Access, Room, Rooms};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
-pub use truth::{AreaAtTruth, CardCoverage, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};
+pub use truth::{AreaAtTruth, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};
+pub use uvbot_sim::CardCoverage;
 
 /// The robots compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -29,30 +29,6 @@ pub const MARGIN_DRAWS: usize = 16;
 /// The largest margin applied (dwell × 2).
 pub const MAX_MARGIN: f64 = 1.0;
 
-/// Cards at or above their thresholds.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct CardCoverage {
-    /// Hotspot cards ≥ 25 mJ/cm².
-    pub hotspot_cards_ok: usize,
-    /// Hotspot cards.
-    pub hotspot_cards: usize,
-    /// Cards ≥ 5 mJ/cm².
-    pub cards_ok: usize,
-    /// Cards.
-    pub cards: usize,
-}
-
-impl CardCoverage {
-    /// HCR, %.
-    pub fn hcr_percent(&self) -> f64 {
-        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
-    }
-    /// OCR, %.
-    pub fn ocr_percent(&self) -> f64 {
-        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
-    }
-}
-
 /// What localization did to a mission.
 #[derive(Debug, Clone, Serialize)]
 pub struct TruthOutcome {
@@ -80,28 +56,6 @@ impl TruthOutcome {
     /// The worst true parking error over the stops reached, m.
     pub fn worst_stop_error_m(&self) -> f64 {
         self.stop_error_m.iter().fold(0.0, |a: f64, &b| a.max(b))
-    }
-}
-
-pub(super) fn card_coverage(scene: &Scene, dose: &[f64]) -> CardCoverage {
-    let (hot, other) = (
-        scene.standards.hcr_threshold_j_per_m2,
-        scene.standards.ocr_threshold_j_per_m2,
-    );
-    let is_hot: Vec<bool> = scene
-        .cards
-        .iter()
-        .map(|c| scene.objects[c.object].hotspot)
-        .collect();
-    CardCoverage {
-        hotspot_cards_ok: dose
-            .iter()
-            .zip(&is_hot)
-            .filter(|(d, h)| **h && **d >= hot)
-            .count(),
-        hotspot_cards: is_hot.iter().filter(|h| **h).count(),
-        cards_ok: dose.iter().filter(|d| **d >= other).count(),
-        cards: dose.len(),
     }
 }
 
@@ -207,25 +161,8 @@ fn area_at_truth(
         Ok(m.mul(ev.dwell))
     };
     let shares = |d: Vec<f64>| -> (f64, f64) {
-        let (mut ha, mut hok, mut a, mut aok) = (0.0, 0.0, 0.0, 0.0);
-        for (p, &d) in pick.iter().zip(&d) {
-            a += p.area_m2;
-            aok += if d >= scene.standards.ocr_threshold_j_per_m2 {
-                p.area_m2
-            } else {
-                0.0
-            };
-            if p.hotspot {
-                ha += p.area_m2;
-                hok += if d >= scene.standards.hcr_threshold_j_per_m2 {
-                    p.area_m2
-                } else {
-                    0.0
-                };
-            }
-        }
-        let share = |ok: f64, of: f64| if of > 0.0 { ok / of } else { 1.0 };
-        (share(hok, ha), share(aok, a))
+        let a = uvbot_sim::area_shares(scene, pick.iter().copied(), &d);
+        (a.hotspot, a.all)
     };
     let planned = match ev.planned_dose {
         Some(d) => picked.iter().map(|&k| d[k]).collect(),
@@ -272,16 +209,8 @@ pub(super) fn evaluate(
     let true_cards = uvbot_plan::card_doses(scene, &true_emitters, dwell, dose)?;
     let area = area_at_truth(scene, ev, &true_emitters, dose)?;
     // the margin, from belief only: errors drawn from AMCL's covariances
-    let thr: Vec<f64> = scene
-        .cards
-        .iter()
-        .map(|c| {
-            if scene.objects[c.object].hotspot {
-                scene.standards.hcr_threshold_j_per_m2
-            } else {
-                scene.standards.ocr_threshold_j_per_m2
-            }
-        })
+    let thr: Vec<f64> = (0..scene.cards.len())
+        .map(|k| scene.card_threshold_j_per_m2(k))
         .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a91);
     let mut margin: f64 = 0.0;
@@ -324,11 +253,11 @@ pub(super) fn evaluate(
     Ok(TruthOutcome {
         localization: stats,
         stop_error_m,
-        coverage: card_coverage(scene, &true_cards),
+        coverage: uvbot_sim::card_coverage(scene, &true_cards),
         card_dose_j_per_m2: true_cards,
         margin,
         margin_capped: capped,
-        coverage_with_margin: card_coverage(scene, &with),
+        coverage_with_margin: uvbot_sim::card_coverage(scene, &with),
         margin_cost_s: margin * uv_s,
         area,
     })
@@ -459,13 +388,7 @@ mod tests {
         assert!((out.margin_cost_s - out.margin * 3600.0).abs() < 1e-9);
         // fresh draws (another seed) of the same errors: with the margin, the
         // cards the plan met mostly stay met; without, fewer do
-        let thr = |k: usize| {
-            if scene.objects[scene.cards[k].object].hotspot {
-                scene.standards.hcr_threshold_j_per_m2
-            } else {
-                scene.standards.ocr_threshold_j_per_m2
-            }
-        };
+        let thr = |k: usize| scene.card_threshold_j_per_m2(k);
         let mut rng = ChaCha8Rng::seed_from_u64(99);
         let (mut met, mut met_without, mut total) = (0, 0, 0);
         for _ in 0..16 {

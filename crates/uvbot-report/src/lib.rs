@@ -143,12 +143,7 @@ fn dose_colour(dose_mj: f64, need_mj: f64) -> RGBColor {
 }
 
 fn card_need_mj(scene: &Scene, k: usize) -> f64 {
-    let c = &scene.cards[k];
-    dose_mj_per_cm2(if scene.objects[c.object].hotspot {
-        scene.standards.hcr_threshold_j_per_m2
-    } else {
-        scene.standards.ocr_threshold_j_per_m2
-    })
+    dose_mj_per_cm2(scene.card_threshold_j_per_m2(k))
 }
 
 /// Card doses of every robot.

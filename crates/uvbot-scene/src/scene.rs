@@ -421,6 +421,16 @@ impl std::fmt::Debug for Scene {
 }
 
 impl Scene {
+    /// The dose card `card` is judged by: the HCR threshold on a hotspot
+    /// object, the OCR threshold elsewhere, J/m².
+    pub fn card_threshold_j_per_m2(&self, card: usize) -> f64 {
+        if self.objects[self.cards[card].object].hotspot {
+            self.standards.hcr_threshold_j_per_m2
+        } else {
+            self.standards.ocr_threshold_j_per_m2
+        }
+    }
+
     /// Whether a point lies inside the room's floor polygon (x, y only).
     pub fn floor_contains(&self, x: f64, y: f64) -> bool {
         point_in_polygon(&self.floor_polygon_m, x, y)

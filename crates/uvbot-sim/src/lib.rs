@@ -12,7 +12,9 @@
 //! depth camera ([`camera`]) and the simulated detector, the perception
 //! survey and its check against the truth ([`survey`]); AMCL replayed on
 //! a real laser log with odometry made from its corrected poses
-//! ([`replay`]). Every random process takes a seed.
+//! ([`replay`]); people in the room, as the LiDAR sees them and as the UV
+//! reaches them ([`people`]); and the one scorer of cards and surface area
+//! every mode is judged by ([`score`]). Every random process takes a seed.
 //!
 //! Units: m, rad, s.
 #![warn(missing_docs)]
@@ -22,8 +24,10 @@ pub mod lidar;
 pub mod mapping;
 pub mod motion;
 pub mod odometry;
+pub mod people;
 pub mod replay;
 pub mod robot;
+pub mod score;
 pub mod section;
 pub mod survey;
 
@@ -31,6 +35,8 @@ pub use lidar::{legs, Lidar};
 pub use mapping::lidar_map;
 pub use motion::MotionSensors;
 pub use odometry::{Gyro, Odometry};
+pub use people::{present_at, ParkedScanner, Present};
 pub use replay::{replay, Replay, ReplayRow, ReplaySettings};
 pub use robot::{Floor, SensorSpecs, TrackingErrors, TrueRobot};
+pub use score::{area_shares, card_coverage, cards_below, AreaShares, CardCoverage};
 pub use section::Section;
