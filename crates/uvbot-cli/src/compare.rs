@@ -36,10 +36,6 @@ pub fn run(
     print_truth(&missions);
     print_safety(&missions);
     write_files(scene, &missions, out)?;
-    println!(
-        "wrote {}/{{report.html, compare.json, points-<robot>.ply, map.yaml, map.pgm}}",
-        out.display()
-    );
     Ok(missions)
 }
 
@@ -182,7 +178,7 @@ fn print_notes(missions: &[Mission]) {
     }
 }
 
-/// Each robot's dose cloud, `compare.json` and `report.html`.
+/// Each robot's dose cloud and `compare.json`.
 fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> Result<()> {
     for m in missions {
         if let Some(c) = &m.dose_cloud {
@@ -206,10 +202,25 @@ fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> 
     let text = serde_json::to_string_pretty(missions)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
-    let html = uvbot_report::render(scene, missions)?;
+    Ok(())
+}
+
+/// `report.html`, once every part of the run is in (`perception`: the
+/// section of `--perceive`).
+pub fn write_report(
+    scene: &uvbot_scene::Scene,
+    missions: &[Mission],
+    perception: Option<&uvbot_report::perception::PerceptionFigures>,
+    out: &Path,
+) -> Result<()> {
+    let html = uvbot_report::render(scene, missions, perception)?;
     let path = out.join("report.html");
     uvbot_core::write_atomic(&path, html.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "wrote {}/{{report.html, compare.json, points-<robot>.ply, map.yaml, map.pgm}}",
+        out.display()
+    );
     Ok(())
 }
 

@@ -293,6 +293,7 @@ fn run_compare(
     out: &Path,
     opts: &PlanOpts,
     loc: &LocOpts,
+    perceive: bool,
 ) -> Result<()> {
     if !(loc.odometry_noise.is_finite() && (0.0..=100.0).contains(&loc.odometry_noise)) {
         anyhow::bail!(
@@ -304,8 +305,14 @@ fn run_compare(
     let settings = mission_settings(opts, loc)?;
     let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
-    compare::run(&scene, map, &settings, out, &bars)?;
-    Ok(())
+    let missions = compare::run(&scene, map, &settings, out, &bars)?;
+    // with --perceive: the room surveyed, perceived and planned on too
+    let perception = if perceive {
+        Some(perceived::run(&scene, &settings, out, &bars)?)
+    } else {
+        None
+    };
+    compare::write_report(&scene, &missions, perception.as_ref(), out)
 }
 
 /// A mission's settings from the plan and localization options.
@@ -342,24 +349,13 @@ fn main() -> std::process::ExitCode {
             perceive,
             opts,
             loc,
-        } => run_compare(&scene, map.as_deref(), &output, &opts, &loc).and_then(|()| {
-            if !perceive {
-                return Ok(());
-            }
-            let scene = load(&scene, &opts)?;
-            perceived::run(
-                &scene,
-                &mission_settings(&opts, &loc)?,
-                &output,
-                &Bars::new(opts.quiet),
-            )
-        }),
+        } => run_compare(&scene, map.as_deref(), &output, &opts, &loc, perceive),
         Command::Demo { output, opts, loc } => uvbot_core::check_output_dir(&output)
             .map_err(anyhow::Error::msg)
             .and_then(|()| {
                 uvbot_scene::BUILTIN_NAMES.iter().try_for_each(|name| {
                     run_plan(name, &output.join(name), &opts)?;
-                    run_compare(name, None, &output.join(name), &opts, &loc)
+                    run_compare(name, None, &output.join(name), &opts, &loc, false)
                 })
             }),
         Command::ExportLp {

@@ -36,6 +36,7 @@ mod execute;
 mod interlock;
 mod outcome;
 mod room;
+pub mod survey;
 mod tower;
 mod truth;
 

@@ -394,8 +394,12 @@ fn timeline(missions: &[Mission]) -> Result<String, ReportError> {
     Ok(format!("{svg}\n{}", legend(&items)))
 }
 
-/// The whole page.
-pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError> {
+/// The whole page; with `perception`, its section last (`compare --perceive`).
+pub fn render(
+    scene: &Scene,
+    missions: &[Mission],
+    perception: Option<&perception::PerceptionFigures>,
+) -> Result<String, ReportError> {
     let mut html = String::new();
     let title = format!("uvbot — {}", escape(&scene.name));
     let _ = write!(
@@ -430,7 +434,11 @@ pub fn render(scene: &Scene, missions: &[Mission]) -> Result<String, ReportError
     html.push_str(&object_bars(missions)?);
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
     html.push_str(&timeline(missions)?);
-    html.push_str("\n</section>\n</body>\n</html>\n");
+    html.push_str("\n</section>\n");
+    if let Some(f) = perception {
+        html.push_str(&perception::section(f));
+    }
+    html.push_str("</body>\n</html>\n");
     Ok(html)
 }
 

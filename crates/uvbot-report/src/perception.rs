@@ -128,14 +128,6 @@ pub fn section(f: &PerceptionFigures) -> String {
     h
 }
 
-/// `html` (a rendered report) with the section inserted before its end.
-pub fn insert(html: &str, f: &PerceptionFigures) -> String {
-    match html.rfind("</body>") {
-        Some(i) => format!("{}{}{}", &html[..i], section(f), &html[i..]),
-        None => format!("{html}{}", section(f)),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,8 +157,8 @@ mod tests {
                 hcr_true_pose: Some([7, 8]),
             }],
         };
-        let html = insert("<html><body><h1>x</h1></body></html>", &f);
-        assert!(html.ends_with("</section>\n</body></html>"), "{html}");
+        let html = section(&f);
+        assert!(html.ends_with("</section>\n"), "{html}");
         for want in [
             "4 of 5 places",
             "6 min 40 s on the robot",

@@ -15,7 +15,7 @@ fn report_is_self_contained_with_labelled_plots() {
         .iter()
         .map(|&r| run(&scene, &room, r, &settings, &()).unwrap())
         .collect();
-    let html = uvbot_report::render(&scene, &missions).unwrap();
+    let html = uvbot_report::render(&scene, &missions, None).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.trim_end().ends_with("</html>"));
     // nothing fetched from elsewhere
@@ -263,5 +263,5 @@ fn report_is_self_contained_with_labelled_plots() {
     assert!(rows > 0);
     assert_eq!(unswept.matches("<tr><td>").count(), rows);
     // deterministic
-    assert_eq!(html, uvbot_report::render(&scene, &missions).unwrap());
+    assert_eq!(html, uvbot_report::render(&scene, &missions, None).unwrap());
 }
