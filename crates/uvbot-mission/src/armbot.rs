@@ -13,14 +13,7 @@ pub(super) fn run_armbot(
 ) -> Result<Mission, MissionError> {
     let (plan, plan_settings) = plan_for(scene, room, robot, settings, shared, progress)?;
     let kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
-    let Carried {
-        stops,
-        true_robot,
-        driven,
-        dwell,
-        at_stop,
-        transit_at,
-    } = carry_out(
+    let c = carry_out(
         scene,
         Rooms::same(room),
         &plan,
@@ -28,56 +21,36 @@ pub(super) fn run_armbot(
         settings,
         progress,
     );
-    let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
-    let any_missed = driven.missed.iter().any(|m| *m);
-    let (point_dose, card_dose) = delivered(scene, &plan, &dwell, any_missed, &plan_settings)?;
-    let transit: f64 = transit_at.iter().sum();
-    let uv: f64 = at_stop.iter().sum();
-    let cov = coverage(scene, &plan.points, &point_dose, &card_dose);
-    let (truth, safety) = match &true_robot {
-        Some(t) => {
-            let (truth, safety) = at_the_true_pose(
-                scene,
-                &plan,
-                &plan_settings,
-                &stops,
-                &driven,
-                &dwell,
-                &card_dose,
-                (&at_stop, &transit_at),
-                (t, &plan.points, Some(&point_dose)),
-                settings,
-            )?;
-            (Some(truth), safety)
-        }
+    let any_missed = c.driven.missed.iter().any(|m| *m);
+    let (point_dose, card_dose) = delivered(scene, &plan, &c.dwell, any_missed, &plan_settings)?;
+    let judged = Judged {
+        card_dose: &card_dose,
+        points: &plan.points,
+        planned_dose: Some(&point_dose),
+        dose: &plan_settings.dose,
+    };
+    let (truth, safety) = match at_the_true_pose(scene, &plan, &c, &judged, settings)? {
+        Some((truth, safety)) => (Some(truth), safety),
         None => (None, None),
     };
-    let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
-    let sweeping = sweeping_s(&plan, &dwell);
-    let energy = arm_energy(scene, &plan, sweeping, uv);
+    let time = c.time(&plan, safety.as_ref());
+    let order = &c.driven.order;
+    let missed = &c.driven.missed;
     Ok(Mission {
-        time: TimeBreakdown {
-            arm_sweeping_s: sweeping,
-            lamps_alone_s: (uv - sweeping).max(0.0),
-            driving_s: drive_s,
-            arm_transit_s: transit,
-            paused_s: paused,
-        },
-        energy,
+        energy: arm_energy(scene, &plan, time.arm_sweeping_s, time.uv_s()),
         robot,
         start: room.start,
-        stops: order.iter().map(|&k| stops[k]).collect(),
-        stop_uv_s: order.iter().map(|&k| at_stop[k]).collect(),
-        tour_exact: exact,
-        missed_stops: order.iter().filter(|&&k| driven.missed[k]).count(),
-        legs: driven.legs,
-        uv_time_s: uv,
-        drive_time_s: drive_s,
-        arm_transit_s: transit,
-        execution_time_s: uv + drive_s + transit + paused,
-        object_time_s: object_time(scene, &plan, &dwell),
+        stops: order.iter().map(|&k| c.stops[k]).collect(),
+        stop_uv_s: order.iter().map(|&k| c.at_stop[k]).collect(),
+        tour_exact: c.driven.exact,
+        missed_stops: order.iter().filter(|&&k| missed[k]).count(),
+        uv_time_s: time.uv_s(),
+        drive_time_s: time.driving_s,
+        arm_transit_s: time.arm_transit_s,
+        execution_time_s: time.execution_time_s(),
+        object_time_s: object_time(scene, &plan, &c.dwell),
         card_dose_j_per_m2: card_dose.clone(),
-        coverage: cov,
+        coverage: coverage(scene, &plan.points, &point_dose, &card_dose),
         objects: object_verdicts(scene, &plan.points, &point_dose),
         status: MissionStatus::Planned(plan.solution.status.clone()),
         unreachable_points: plan.solution.unreachable_rows.len(),
@@ -94,10 +67,12 @@ pub(super) fn run_armbot(
             scene,
             &card_dose,
             Some(&plan),
-            driven.missed.iter().filter(|m| **m).count(),
+            missed.iter().filter(|m| **m).count(),
         ),
         truth,
         safety,
+        time,
+        legs: c.driven.legs,
         dose_cloud: Some(dose_cloud(&plan, point_dose)),
     })
 }
@@ -223,6 +198,22 @@ pub(super) struct Carried {
     pub(super) transit_at: Vec<f64>,
 }
 
+impl Carried {
+    /// The mission's time, by part: the arm sweeps inside the stops'
+    /// lamps-on time, the back lamps burn alone for the rest of it.
+    pub(super) fn time(&self, plan: &uvbot_plan::Plan, safety: Option<&Safety>) -> TimeBreakdown {
+        let uv: f64 = self.at_stop.iter().sum();
+        let sweeping = sweeping_s(plan, &self.dwell);
+        TimeBreakdown {
+            arm_sweeping_s: sweeping,
+            lamps_alone_s: (uv - sweeping).max(0.0),
+            driving_s: self.driven.drive_s,
+            arm_transit_s: self.transit_at.iter().sum(),
+            paused_s: safety.map_or(0.0, |s| s.paused_s),
+        }
+    }
+}
+
 /// Drives a plan's tour in `room` and lights what was reached.
 pub(super) fn carry_out(
     scene: &Scene,
@@ -323,27 +314,34 @@ fn transit_per_stop(
     transit_at
 }
 
-/// The mission at the true poses (cards, area, margin, on `scene` and its
-/// sampled `points`) and, with people in the scene, the interlock's account.
-#[allow(clippy::too_many_arguments)]
+/// What a mission is judged on at the true poses.
+pub(super) struct Judged<'a> {
+    /// The cards' doses at the planned poses, J/m².
+    pub(super) card_dose: &'a [f64],
+    /// The sampled surface.
+    pub(super) points: &'a uvbot_surface::SurfacePoints,
+    /// Its dose at the planned poses, when known, J/m².
+    pub(super) planned_dose: Option<&'a [f64]>,
+    /// The dose model.
+    pub(super) dose: &'a DoseMatrixSettings,
+}
+
+/// The mission carried out as `c` at the true poses (cards, area, margin,
+/// on `scene` and the surface of `j`) and, with people in the scene, the
+/// interlock's account; `None` when the true robot is not simulated.
 pub(super) fn at_the_true_pose(
     scene: &Scene,
     plan: &uvbot_plan::Plan,
-    plan_settings: &PlanSettings,
-    stops: &[Pose2],
-    driven: &super::drive::Driven,
-    dwell: &[f64],
-    card_dose: &[f64],
-    (at_stop, transit_at): (&[f64], &[f64]),
-    (t, points, planned_dose): (
-        &SimulatedRobot,
-        &uvbot_surface::SurfacePoints,
-        Option<&[f64]>,
-    ),
+    c: &Carried,
+    j: &Judged,
     settings: &MissionSettings,
-) -> Result<(TruthOutcome, Option<Safety>), MissionError> {
+) -> Result<Option<(TruthOutcome, Option<Safety>)>, MissionError> {
+    let Some(t) = &c.true_robot else {
+        return Ok(None);
+    };
+    let (stops, driven, dwell) = (&c.stops, &c.driven, &c.dwell);
     let column_stop = column_stops(plan);
-    let uv: f64 = at_stop.iter().sum();
+    let uv: f64 = c.at_stop.iter().sum();
     let truth = truth::evaluate(
         scene,
         &truth::Evaluation {
@@ -353,17 +351,17 @@ pub(super) fn at_the_true_pose(
             parked: &driven.parked,
             dwell,
             uv_s: uv,
-            planned_cards: card_dose,
+            planned_cards: j.card_dose,
             with_margin: true,
-            points,
-            planned_dose,
+            points: j.points,
+            planned_dose: j.planned_dose,
         },
-        &plan_settings.dose,
+        j.dose,
         t.summary(),
         settings.localization_seed,
     )?;
     if scene.people.is_empty() {
-        return Ok((truth, None));
+        return Ok(Some((truth, None)));
     }
     let actual: Vec<Option<Pose2>> = driven
         .parked
@@ -376,8 +374,8 @@ pub(super) fn at_the_true_pose(
         &column_stop,
         &true_emitters,
         dwell,
-        at_stop,
-        transit_at,
+        &c.at_stop,
+        &c.transit_at,
     );
     let safety = interlock::run_interlock(
         scene,
@@ -390,11 +388,11 @@ pub(super) fn at_the_true_pose(
             true_emitters: &true_emitters,
             dwell,
         },
-        &plan_settings.dose,
+        j.dose,
         &settings.interlock,
         settings.localization_seed,
     )?;
-    Ok((truth, Some(safety)))
+    Ok(Some((truth, Some(safety))))
 }
 
 /// How many of `rows` fall on each object, by object id (objects with any).

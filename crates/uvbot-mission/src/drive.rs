@@ -38,12 +38,6 @@ pub(super) struct Driven {
     pub(super) parked: Vec<Option<Parked>>,
 }
 
-/// Orders the stops and drives the loop start → stops → start: each leg
-/// starts where the last one ended; a leg that ends off its goal is driven
-/// again from there, up to [`LEG_ATTEMPTS`] times.
-///
-/// With `truth`, the poses driven are the robot's belief: the true robot
-/// follows them closed-loop through its localization ([`SimulatedRobot`]).
 /// The cost matrix of the tour over `nodes` (the start, then the stops):
 /// each node hands over to the grid at its nearest traversable cell, one
 /// Dijkstra per node fills its row; a pair with no path costs more than any
@@ -94,11 +88,17 @@ fn back_out(room: &Room, history: &mut Vec<Pose2>) -> Vec<Pose2> {
     back
 }
 
+/// Orders the stops and drives the loop start → stops → start: each leg
+/// starts where the last one ended; a leg that ends off its goal is driven
+/// again from there, up to [`LEG_ATTEMPTS`] times.
+///
+/// With `truth`, the poses driven are the robot's belief: the true robot
+/// follows them closed-loop through its localization ([`SimulatedRobot`]).
 pub(super) fn drive_tour(
     room: &Room,
     stops: &[Pose2],
     settings: &MissionSettings,
-    mut truth: Option<&mut SimulatedRobot>,
+    truth: Option<&mut SimulatedRobot>,
     progress: &dyn Progress,
 ) -> Driven {
     let grid = room.grid();
@@ -106,123 +106,171 @@ pub(super) fn drive_tour(
     nodes.extend_from_slice(stops);
     let cost = tour_costs(room, &grid, &nodes);
     let t = tour::solve(&cost, &settings.tour);
-    let mut legs = Vec::new();
-    let mut total = 0.0;
     let mut order = t.order.clone();
     order.push(0);
+    let mut d = TourDrive {
+        room,
+        grid: &grid,
+        settings,
+        truth,
+        at: nodes[order[0]],
+        history: vec![nodes[order[0]]],
+        undock: None,
+        dt: 1.0 / settings.dwa.control_rate_hz,
+    };
+    let mut legs = Vec::new();
     let mut missed = vec![false; stops.len()];
     let mut parked = vec![None; stops.len()];
-    let mut at = nodes[order[0]];
-    // how to leave the stop the robot is parked at: back out along the way
-    // it came (collision-free, the same time) to the nearest pose where it
-    // can turn on the spot
-    let mut undock: Option<(Vec<Pose2>, f64)> = None;
-    let dt = 1.0 / settings.dwa.control_rate_hz;
-    // every pose driven at full rate, as a stack: backing out pops it. Backing
-    // out goes to the last pose where the chassis could turn, however many
-    // legs ago (a row of stops along a corridor is left through its end).
-    let mut history: Vec<Pose2> = vec![at];
-    let back_out = |history: &mut Vec<Pose2>| back_out(room, history);
     progress.stage("driving the tour, legs", (order.len() - 1) as u64);
     for w in order.windows(2) {
-        let goal = nodes[w[1]];
-        let mut time_s = 0.0;
-        let mut trajectory = Vec::new();
-        if let Some((back, t)) = undock.take() {
-            time_s += t;
-            trajectory.extend(
-                back.iter()
-                    .step_by(settings.trajectory_every.max(1))
-                    .copied(),
-            );
-            at = back[back.len() - 1];
-            if let Some(t) = truth.as_deref_mut() {
-                t.follow(&back);
-            }
-        }
-        let mut attempts = 0;
-        let leg = loop {
-            attempts += 1;
-            let leg = drive(&grid, &room.footprint, at, goal, &settings.dwa);
-            time_s += leg.time_s;
-            if let Some(t) = truth.as_deref_mut() {
-                t.follow(&leg.trajectory);
-            }
-            history.extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
-            trajectory.extend(
-                leg.trajectory
-                    .iter()
-                    .step_by(settings.trajectory_every.max(1))
-                    .copied(),
-            );
-            if let Some(end) = leg.trajectory.last() {
-                at = *end;
-            }
+        let leg = d.leg(w[0], w[1], nodes[w[1]]);
+        if let Some(k) = w[1].checked_sub(1) {
             if leg.status == LegStatus::Reached {
-                let back = back_out(&mut history);
-                let t = (back.len() - 1) as f64 * dt;
-                undock = Some((back, t));
-            }
-            let retry = matches!(leg.status, LegStatus::Stuck);
-            if leg.status == LegStatus::Reached || !retry || attempts >= LEG_ATTEMPTS {
-                break leg;
-            }
-        };
-        let mut retraced = false;
-        if leg.status != LegStatus::Reached {
-            if w[1] > 0 {
-                missed[w[1] - 1] = true;
-            }
-            // recovery: drive back along the poses driven (collision-free by
-            // construction, the controls reversed, the same time) to the last
-            // one where the chassis could turn, and go on from there
-            let back = back_out(&mut history);
-            if back.len() > 1 {
-                time_s += (back.len() - 1) as f64 * dt;
-                trajectory.extend(
-                    back.iter()
-                        .step_by(settings.trajectory_every.max(1))
-                        .copied(),
-                );
-                at = back[back.len() - 1];
-                retraced = true;
-                if let Some(t) = truth.as_deref_mut() {
-                    t.follow(&back);
-                }
-            }
-        } else if w[1] > 0 {
-            if let Some(t) = truth.as_deref_mut() {
-                parked[w[1] - 1] = Some(Parked {
-                    truth: t.true_pose(),
-                    estimate: t.estimate(),
-                    cov: t.covariance(),
-                });
+                parked[k] = d.parked();
+            } else {
+                missed[k] = true;
             }
         }
-        total += time_s;
-        legs.push(LegSummary {
-            from: w[0],
-            to: w[1],
-            goal,
-            status: leg.status,
-            attempts,
-            retraced,
-            time_s,
-            path_length_m: leg.path_length_m,
-            final_error_m: leg.final_error_m,
-            final_error_rad: leg.final_error_rad,
-            trajectory,
-            end: at,
-        });
+        legs.push(leg);
         progress.inc(1);
     }
     progress.finish();
     Driven {
         order: t.order[1..].iter().map(|&k| k - 1).collect(),
         exact: t.exact,
+        drive_s: legs.iter().map(|l| l.time_s).sum(),
         legs,
-        drive_s: total,
         missed,
         parked,
+    }
+}
+
+/// The robot on its tour: where it is (belief), every pose it drove, and
+/// how it will leave the stop it is parked at.
+struct TourDrive<'a> {
+    room: &'a Room,
+    grid: &'a NavGrid<'a>,
+    settings: &'a MissionSettings,
+    /// The true robot, when simulated.
+    truth: Option<&'a mut SimulatedRobot>,
+    at: Pose2,
+    /// Every pose driven at full rate, as a stack: backing out pops it.
+    /// Backing out goes to the last pose where the chassis could turn,
+    /// however many legs ago (a row of stops along a corridor is left
+    /// through its end).
+    history: Vec<Pose2>,
+    /// How to leave the stop the robot is parked at: back out along the
+    /// way it came (collision-free, the same time) to the nearest pose
+    /// where it can turn on the spot; with its time.
+    undock: Option<(Vec<Pose2>, f64)>,
+    dt: f64,
+}
+
+/// A leg's time and trajectory as it is driven.
+#[derive(Default)]
+struct LegLog {
+    time_s: f64,
+    trajectory: Vec<Pose2>,
+}
+
+impl TourDrive<'_> {
+    /// One leg from node `from` to node `to` at `goal`: undock, drive (with
+    /// retries), and on failure back out to where the robot can turn.
+    fn leg(&mut self, from: usize, to: usize, goal: Pose2) -> LegSummary {
+        let mut log = LegLog::default();
+        if let Some((back, t)) = self.undock.take() {
+            log.time_s += t;
+            self.retrace(&back, &mut log);
+        }
+        let (leg, attempts) = self.drive_to(goal, &mut log);
+        let mut retraced = false;
+        if leg.status != LegStatus::Reached {
+            // recovery: drive back along the poses driven (collision-free by
+            // construction, the controls reversed, the same time) to the last
+            // one where the chassis could turn, and go on from there
+            let back = back_out(self.room, &mut self.history);
+            if back.len() > 1 {
+                log.time_s += (back.len() - 1) as f64 * self.dt;
+                self.retrace(&back, &mut log);
+                retraced = true;
+            }
+        }
+        LegSummary {
+            from,
+            to,
+            goal,
+            status: leg.status,
+            attempts,
+            retraced,
+            time_s: log.time_s,
+            path_length_m: leg.path_length_m,
+            final_error_m: leg.final_error_m,
+            final_error_rad: leg.final_error_rad,
+            trajectory: log.trajectory,
+            end: self.at,
+        }
+    }
+
+    /// Drives towards `goal`, again from where it came to rest while it is
+    /// stuck, up to [`LEG_ATTEMPTS`] times; returns the last attempt and
+    /// how many there were. Reaching the goal readies the undocking.
+    fn drive_to(&mut self, goal: Pose2, log: &mut LegLog) -> (uvbot_nav::dwa::Leg, usize) {
+        let mut attempts = 0;
+        loop {
+            attempts += 1;
+            let leg = drive(
+                self.grid,
+                &self.room.footprint,
+                self.at,
+                goal,
+                &self.settings.dwa,
+            );
+            log.time_s += leg.time_s;
+            self.follow(&leg.trajectory);
+            self.history
+                .extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
+            self.record(&leg.trajectory, log);
+            if let Some(end) = leg.trajectory.last() {
+                self.at = *end;
+            }
+            if leg.status == LegStatus::Reached {
+                let back = back_out(self.room, &mut self.history);
+                let t = (back.len() - 1) as f64 * self.dt;
+                self.undock = Some((back, t));
+            }
+            let retry = matches!(leg.status, LegStatus::Stuck);
+            if leg.status == LegStatus::Reached || !retry || attempts >= LEG_ATTEMPTS {
+                return (leg, attempts);
+            }
+        }
+    }
+
+    /// Drives `back` (poses already known clear), ending at its last.
+    fn retrace(&mut self, back: &[Pose2], log: &mut LegLog) {
+        self.record(back, log);
+        self.at = back[back.len() - 1];
+        self.follow(back);
+    }
+
+    /// Keeps every `trajectory_every`-th pose of `poses` in the leg's trajectory.
+    fn record(&self, poses: &[Pose2], log: &mut LegLog) {
+        let every = self.settings.trajectory_every.max(1);
+        log.trajectory.extend(poses.iter().step_by(every).copied());
+    }
+
+    /// The true robot follows `believed`, when it is simulated.
+    fn follow(&mut self, believed: &[Pose2]) {
+        if let Some(t) = self.truth.as_deref_mut() {
+            t.follow(believed);
+        }
+    }
+
+    /// Where the true robot parked, when it is simulated.
+    fn parked(&self) -> Option<Parked> {
+        self.truth.as_deref().map(|t| Parked {
+            truth: t.true_pose(),
+            estimate: t.estimate(),
+            cov: t.covariance(),
+        })
     }
 }

@@ -4,7 +4,7 @@
 //! moves in the true one, the lamps are lit where it got to, and everything
 //! is scored on the truth.
 
-use super::armbot::{at_the_true_pose, carry_out, sweeping_s, Carried};
+use super::armbot::{at_the_true_pose, carry_out, Judged};
 use super::*;
 use uvbot_sim::card_coverage;
 
@@ -55,52 +55,25 @@ pub fn execute(
     progress: &dyn Progress,
 ) -> Result<Execution, MissionError> {
     let kinematics = uvbot_arm::Arm::for_robot(&truth.robot)?;
-    let Carried {
-        stops,
-        true_robot,
-        driven,
-        dwell,
-        at_stop,
-        transit_at,
-    } = carry_out(truth, rooms, plan, &kinematics, settings, progress);
-    let card_dose = uvbot_plan::card_doses(truth, &plan.emitters, &dwell, &settings.plan.dose)?;
-    let (outcome, safety) = match &true_robot {
-        Some(t) => {
-            let (o, s) = at_the_true_pose(
-                truth,
-                plan,
-                &settings.plan,
-                &stops,
-                &driven,
-                &dwell,
-                &card_dose,
-                (&at_stop, &transit_at),
-                (t, points, None),
-                settings,
-            )?;
-            (Some(o), s)
-        }
+    let c = carry_out(truth, rooms, plan, &kinematics, settings, progress);
+    let card_dose = uvbot_plan::card_doses(truth, &plan.emitters, &c.dwell, &settings.plan.dose)?;
+    let judged = Judged {
+        card_dose: &card_dose,
+        points,
+        planned_dose: None,
+        dose: &settings.plan.dose,
+    };
+    let (outcome, safety) = match at_the_true_pose(truth, plan, &c, &judged, settings)? {
+        Some((o, s)) => (Some(o), s),
         None => (None, None),
     };
-    let uv: f64 = at_stop.iter().sum();
-    let sweeping = sweeping_s(plan, &dwell);
-    let time = TimeBreakdown {
-        arm_sweeping_s: sweeping,
-        lamps_alone_s: (uv - sweeping).max(0.0),
-        driving_s: driven.drive_s,
-        arm_transit_s: transit_at.iter().sum(),
-        paused_s: safety.as_ref().map_or(0.0, |s| s.paused_s),
-    };
+    let time = c.time(plan, safety.as_ref());
     Ok(Execution {
-        stops: stops.len(),
-        missed_stops: driven.missed.iter().filter(|m| **m).count(),
-        legs: driven.legs,
-        dwell_s: dwell,
-        execution_time_s: time.arm_sweeping_s
-            + time.lamps_alone_s
-            + time.driving_s
-            + time.arm_transit_s
-            + time.paused_s,
+        stops: c.stops.len(),
+        missed_stops: c.driven.missed.iter().filter(|m| **m).count(),
+        legs: c.driven.legs,
+        dwell_s: c.dwell,
+        execution_time_s: time.execution_time_s(),
         time,
         cards: card_coverage(truth, &card_dose),
         truth: outcome,

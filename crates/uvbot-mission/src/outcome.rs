@@ -207,6 +207,19 @@ pub struct TimeBreakdown {
     pub paused_s: f64,
 }
 
+impl TimeBreakdown {
+    /// Lamps-on time: the arm sweeping and the lamps alone, s.
+    pub fn uv_s(&self) -> f64 {
+        self.arm_sweeping_s + self.lamps_alone_s
+    }
+
+    /// Execution time ET: lamps on, driving, arm transit and the
+    /// interlock's pauses, s.
+    pub fn execution_time_s(&self) -> f64 {
+        self.uv_s() + self.driving_s + self.arm_transit_s + self.paused_s
+    }
+}
+
 /// The UV-C energy each lamp group emits on a mission, against the energy
 /// its targets need: Σ over surface points of area × target (hotspots
 /// 22 mJ/cm², others 5). `needed / emitted` is how well the light is used.

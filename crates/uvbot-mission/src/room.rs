@@ -62,100 +62,33 @@ impl Room {
     }
 
     fn starting(scene: &Scene, map: GridMap, start: Option<Pose2>) -> Result<Room, MissionError> {
-        let (x0, y0) = (map.origin_m[0], map.origin_m[1]);
-        let (x1, y1) = (
-            x0 + map.width as f64 * map.resolution_m,
-            y0 + map.height as f64 * map.resolution_m,
-        );
-        if let Some(c) = scene
-            .floor_polygon_m
-            .iter()
-            .find(|c| !(c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1))
-        {
-            return Err(MissionError::MapDoesNotCover {
-                scene: scene.name.clone(),
-                corner: *c,
-                extent: [x0, y0, x1, y1],
-            });
-        }
+        check_covers(scene, &map)?;
         let field = DistanceField::new(&map);
         let footprint = Footprint {
             length_m: scene.robot.chassis_size_m.x,
             width_m: scene.robot.chassis_size_m.y,
         };
-        let n = scene.floor_polygon_m.len() as f64;
-        let centroid = scene
-            .floor_polygon_m
-            .iter()
-            .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
-        let door = scene.objects.iter().find(|o| o.class == "door").map(|o| {
-            let (lo, hi) = o.bounds();
-            [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
-        });
-        let turnable = |x: f64, y: f64| footprint.turnable(&map, &field, x, y);
-        if let Some(Pose2 {
-            x_m: x,
-            y_m: y,
-            yaw_rad: yaw,
-        }) = start
-        {
-            if footprint.collides(&map, &field, x, y, yaw) {
-                return Err(MissionError::StartOccupied {
-                    scene: scene.name.clone(),
-                    length_m: footprint.length_m,
-                    width_m: footprint.width_m,
-                    x_m: x,
-                    y_m: y,
-                    yaw_deg: yaw.to_degrees(),
-                });
-            }
-            let mut room = Room {
-                map,
-                field,
-                footprint,
-                start: Pose2::new(x, y, yaw),
-                connected: Vec::new(),
-            };
-            room.connected = connected_cells(&room.grid(), &room.start);
-            return Ok(room);
-        }
-        let mut best: Option<([f64; 2], f64)> = None;
-        for j in 0..map.height {
-            for i in 0..map.width {
-                let c = map.center(i, j);
-                if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
-                    || !turnable(c[0], c[1])
-                {
-                    continue;
+        let start = match start {
+            Some(p) => {
+                if footprint.collides(&map, &field, p.x_m, p.y_m, p.yaw_rad) {
+                    return Err(MissionError::StartOccupied {
+                        scene: scene.name.clone(),
+                        length_m: footprint.length_m,
+                        width_m: footprint.width_m,
+                        x_m: p.x_m,
+                        y_m: p.y_m,
+                        yaw_deg: p.yaw_rad.to_degrees(),
+                    });
                 }
-                let score = match door {
-                    Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
-                    None => -field.at(i, j),
-                };
-                if best.is_none_or(|(_, b)| score < b) {
-                    best = Some((c, score));
-                }
+                p
             }
-        }
-        let Some((c, _)) = best else {
-            let widest = (0..map.height)
-                .flat_map(|j| (0..map.width).map(move |i| (i, j)))
-                .map(|(i, j)| field.at(i, j))
-                .fold(0.0f64, f64::max);
-            return Err(MissionError::NoStart {
-                scene: scene.name.clone(),
-                length_m: footprint.length_m,
-                width_m: footprint.width_m,
-                turn_radius_m: footprint.circumscribed_radius_m(),
-                widest_m: widest,
-            });
+            None => dock(scene, &map, &field, &footprint)?,
         };
-        let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
         let mut room = Room {
             map,
             field,
             footprint,
-            start: Pose2::new(c[0], c[1], yaw),
+            start,
             connected: Vec::new(),
         };
         room.connected = connected_cells(&room.grid(), &room.start);
@@ -280,6 +213,80 @@ impl Room {
             })
             .collect()
     }
+}
+
+/// An error unless `map` covers every corner of the scene's floor.
+fn check_covers(scene: &Scene, map: &GridMap) -> Result<(), MissionError> {
+    let (x0, y0) = (map.origin_m[0], map.origin_m[1]);
+    let (x1, y1) = (
+        x0 + map.width as f64 * map.resolution_m,
+        y0 + map.height as f64 * map.resolution_m,
+    );
+    match scene
+        .floor_polygon_m
+        .iter()
+        .find(|c| !(c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1))
+    {
+        Some(c) => Err(MissionError::MapDoesNotCover {
+            scene: scene.name.clone(),
+            corner: *c,
+            extent: [x0, y0, x1, y1],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Where missions start when the scene names no start: the cell nearest
+/// the door (else the most open one) where the chassis can turn on the
+/// spot, facing the floor's centroid.
+fn dock(
+    scene: &Scene,
+    map: &GridMap,
+    field: &DistanceField,
+    footprint: &Footprint,
+) -> Result<Pose2, MissionError> {
+    let n = scene.floor_polygon_m.len() as f64;
+    let centroid = scene
+        .floor_polygon_m
+        .iter()
+        .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
+    let door = scene.objects.iter().find(|o| o.class == "door").map(|o| {
+        let (lo, hi) = o.bounds();
+        [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
+    });
+    let mut best: Option<([f64; 2], f64)> = None;
+    for j in 0..map.height {
+        for i in 0..map.width {
+            let c = map.center(i, j);
+            if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
+                || !footprint.turnable(map, field, c[0], c[1])
+            {
+                continue;
+            }
+            let score = match door {
+                Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
+                None => -field.at(i, j),
+            };
+            if best.is_none_or(|(_, b)| score < b) {
+                best = Some((c, score));
+            }
+        }
+    }
+    let Some((c, _)) = best else {
+        let widest = (0..map.height)
+            .flat_map(|j| (0..map.width).map(move |i| (i, j)))
+            .map(|(i, j)| field.at(i, j))
+            .fold(0.0f64, f64::max);
+        return Err(MissionError::NoStart {
+            scene: scene.name.clone(),
+            length_m: footprint.length_m,
+            width_m: footprint.width_m,
+            turn_radius_m: footprint.circumscribed_radius_m(),
+            widest_m: widest,
+        });
+    };
+    let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
+    Ok(Pose2::new(c[0], c[1], yaw))
 }
 
 /// Traversable cells connected to the start's (8-connected flood fill).

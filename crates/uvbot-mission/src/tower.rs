@@ -116,14 +116,14 @@ pub(super) fn run_tower(
         None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
+    let time = TimeBreakdown {
+        arm_sweeping_s: 0.0,
+        lamps_alone_s: uv,
+        driving_s: drive_s,
+        arm_transit_s: 0.0,
+        paused_s: paused,
+    };
     Ok(Mission {
-        time: TimeBreakdown {
-            arm_sweeping_s: 0.0,
-            lamps_alone_s: uv,
-            driving_s: drive_s,
-            arm_transit_s: 0.0,
-            paused_s: paused,
-        },
         energy: Energy {
             groups: vec![lamp_group("tower", t.tubes, t.lamp.uvc_flux_w, uv)],
             needed_j: energy_needed_j(&points),
@@ -138,7 +138,8 @@ pub(super) fn run_tower(
         uv_time_s: uv,
         drive_time_s: drive_s,
         arm_transit_s: 0.0,
-        execution_time_s: uv + drive_s + paused,
+        execution_time_s: time.execution_time_s(),
+        time,
         object_time_s: Vec::new(),
         card_dose_j_per_m2: cards.clone(),
         coverage: cov,

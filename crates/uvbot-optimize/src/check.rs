@@ -4,13 +4,40 @@
 
 use crate::{DwellProblem, OptimizeError, Verification};
 
+/// Checks the problem's data before a solve: sizes, values, couplings.
 pub(crate) fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
+    check_rows(problem)?;
+    check_columns(problem)?;
+    let m = problem.matrix;
+    if let Some(v) = m
+        .value_w_per_m2
+        .iter()
+        .find(|v| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
+    }
+    check_couplings(problem)
+}
+
+/// One target per row, each finite and ≥ 0; shortfall prices, if any, one
+/// per row and > 0.
+fn check_rows(problem: &DwellProblem) -> Result<(), OptimizeError> {
     let m = problem.matrix;
     if problem.target_j_per_m2.len() != m.rows {
         return Err(OptimizeError::Malformed(format!(
             "{} targets for {} rows",
             problem.target_j_per_m2.len(),
             m.rows
+        )));
+    }
+    if let Some((i, t)) = problem
+        .target_j_per_m2
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !(t.is_finite() && **t >= 0.0))
+    {
+        return Err(OptimizeError::Malformed(format!(
+            "target of row {i} is {t}"
         )));
     }
     if !problem.shortfall_price.is_empty() && problem.shortfall_price.len() != m.rows {
@@ -30,21 +57,18 @@ pub(crate) fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             "shortfall price of row {i} is {p} (expected > 0, or ∞ for a hard target)"
         )));
     }
+    Ok(())
+}
+
+/// Bounds and costs, one per column: lower bounds finite and ≥ 0, upper
+/// bounds not below them, costs finite and ≥ 0.
+fn check_columns(problem: &DwellProblem) -> Result<(), OptimizeError> {
+    let m = problem.matrix;
     if problem.lower_bound_s.len() != m.cols {
         return Err(OptimizeError::Malformed(format!(
             "{} lower bounds for {} columns",
             problem.lower_bound_s.len(),
             m.cols
-        )));
-    }
-    if let Some((i, t)) = problem
-        .target_j_per_m2
-        .iter()
-        .enumerate()
-        .find(|(_, t)| !(t.is_finite() && **t >= 0.0))
-    {
-        return Err(OptimizeError::Malformed(format!(
-            "target of row {i} is {t}"
         )));
     }
     if let Some((j, t)) = problem
@@ -76,13 +100,6 @@ pub(crate) fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
             )));
         }
     }
-    if let Some(v) = m
-        .value_w_per_m2
-        .iter()
-        .find(|v| !(v.is_finite() && **v >= 0.0))
-    {
-        return Err(OptimizeError::Malformed(format!("matrix entry {v}")));
-    }
     if !problem.cost.is_empty() && problem.cost.len() != m.cols {
         return Err(OptimizeError::Malformed(format!(
             "{} costs for {} columns",
@@ -93,6 +110,13 @@ pub(crate) fn check(problem: &DwellProblem) -> Result<(), OptimizeError> {
     if let Some(c) = problem.cost.iter().find(|c| !(c.is_finite() && **c >= 0.0)) {
         return Err(OptimizeError::Malformed(format!("column cost {c}")));
     }
+    Ok(())
+}
+
+/// Each coupling refers to real columns with good weights, and its
+/// column's bounds (and cap) admit its parts' bounds.
+fn check_couplings(problem: &DwellProblem) -> Result<(), OptimizeError> {
+    let m = problem.matrix;
     let lb = problem.lower_bound_s;
     let ub = problem.upper_bound_s;
     for (k, c) in problem.couplings.iter().enumerate() {

@@ -50,7 +50,7 @@ use check::check;
 pub use check::verify;
 pub use mps::{read_mps, solve_program, write_mps, MpsProgram, MpsRow};
 use rows::{classify_rows, finish_dwell, first_working_set, violated_rows};
-use subset::{solve_subset, Failure};
+use subset::{solve_subset, Failure, RoundLp};
 
 /// A linking constraint `x_total ≥ Σ weight · x_part` (e.g. a stop's time
 /// covers the arm's dwell at it, so lamps on the chassis burn throughout).
@@ -407,85 +407,138 @@ pub fn solve_from(
     let ub = problem.upper_bound_s;
     let (unreachable_rows, active) = classify_rows(problem);
     let room: Vec<f64> = lb.iter().zip(ub).map(|(l, u)| u - l).collect();
-    let n = m.cols;
-    let mut y = vec![0.0; n];
-    let mut row_dual_s_per_j_m2 = vec![0.0; m.rows];
-    // the last LP's shortfall of each soft row in its working set, J/m²
-    let mut shortfall: Vec<(usize, f64)> = Vec::new();
-    let mut rounds = 0;
-    let mut iterations = 0;
-    let mut rows_in_lp = 0;
-    let mut status = DwellStatus::Optimal;
+    let mut g = Generation::new(m.cols, m.rows);
     let mut is_short = vec![false; m.rows];
-    let mut last_working: Vec<usize> = Vec::new();
     if !active.is_empty() {
-        let mut hinted = vec![false; m.rows];
-        for &i in first_rows.iter().filter(|&&i| i < m.rows) {
-            hinted[i] = true;
-        }
-        let from_hint: Vec<usize> = (0..active.len()).filter(|&k| hinted[active[k].0]).collect();
-        let mut working: Vec<usize> = match settings.strategy {
-            Strategy::Direct => (0..active.len()).collect(),
-            Strategy::ConstraintGeneration if !from_hint.is_empty() => from_hint,
-            Strategy::ConstraintGeneration => first_working_set(m, &active, settings),
+        let working = first_working(problem, &active, settings, first_rows);
+        let lp = RoundLp {
+            problem,
+            active: &active,
+            room: &room,
+            settings,
+            observe,
         };
+        g.run(&lp, working)?;
+        is_short = finish_dwell(problem, &active, &g.shortfall, &room, &g.status, &mut g.y);
+    }
+    let short_rows: Vec<usize> = (0..m.rows).filter(|&i| is_short[i]).collect();
+    let working_rows = g.last_working.iter().map(|&k| active[k].0).collect();
+    let dwell_s: Vec<f64> = lb.iter().zip(&g.y).map(|(l, v)| l + v).collect();
+    let total_s = dwell_s
+        .iter()
+        .enumerate()
+        .map(|(j, x)| problem.cost_of(j) * x)
+        .sum();
+    let verification = if g.status != DwellStatus::Optimal {
+        Verification {
+            rows_checked: 0,
+            min_relative_slack: f64::NAN,
+            columns_checked: 0,
+        }
+    } else {
+        let skipped: Vec<usize> = unreachable_rows
+            .iter()
+            .chain(&short_rows)
+            .copied()
+            .collect();
+        verify(problem, &dwell_s, &skipped, settings.verify_rel_tol)?
+    };
+    Ok(DwellSolution {
+        status: g.status,
+        dwell_s,
+        total_s,
+        unreachable_rows,
+        short_rows,
+        working_rows,
+        row_dual_s_per_j_m2: g.row_dual_s_per_j_m2,
+        active_rows: active.len(),
+        rows_in_lp: g.rows_in_lp,
+        rounds: g.rounds,
+        iterations: g.iterations,
+        solve_secs: started.elapsed().as_secs_f64(),
+        verification,
+    })
+}
+
+/// The first working set (indices into `active`): every row for the
+/// direct solve; for constraint generation the rows of `first_rows`
+/// among the active ones, or, with none, the hardest `initial_rows`.
+fn first_working(
+    problem: &DwellProblem,
+    active: &[(usize, f64)],
+    settings: &LpSettings,
+    first_rows: &[usize],
+) -> Vec<usize> {
+    let m = problem.matrix;
+    let mut hinted = vec![false; m.rows];
+    for &i in first_rows.iter().filter(|&&i| i < m.rows) {
+        hinted[i] = true;
+    }
+    let from_hint: Vec<usize> = (0..active.len()).filter(|&k| hinted[active[k].0]).collect();
+    match settings.strategy {
+        Strategy::Direct => (0..active.len()).collect(),
+        Strategy::ConstraintGeneration if !from_hint.is_empty() => from_hint,
+        Strategy::ConstraintGeneration => first_working_set(m, active, settings),
+    }
+}
+
+/// Constraint generation's state: the last round's solution and duals,
+/// and how the rounds went.
+struct Generation {
+    /// The shifted dwell `y = Δt − lb`, s.
+    y: Vec<f64>,
+    row_dual_s_per_j_m2: Vec<f64>,
+    /// The last LP's shortfall of each soft row in its working set, J/m².
+    shortfall: Vec<(usize, f64)>,
+    rounds: usize,
+    iterations: u32,
+    rows_in_lp: usize,
+    status: DwellStatus,
+    last_working: Vec<usize>,
+}
+
+impl Generation {
+    fn new(cols: usize, rows: usize) -> Generation {
+        Generation {
+            y: vec![0.0; cols],
+            row_dual_s_per_j_m2: vec![0.0; rows],
+            shortfall: Vec::new(),
+            rounds: 0,
+            iterations: 0,
+            rows_in_lp: 0,
+            status: DwellStatus::Optimal,
+            last_working: Vec::new(),
+        }
+    }
+
+    /// Solves the LP on `working`, then on the rows it violates, round by
+    /// round, until none is violated, the solver fails or the rounds run out.
+    fn run(&mut self, lp: &RoundLp, mut working: Vec<usize>) -> Result<(), OptimizeError> {
+        let (active, settings) = (lp.active, lp.settings);
         let mut in_working = vec![false; active.len()];
         let mut dropped = vec![false; active.len()];
         for &k in &working {
             in_working[k] = true;
         }
         loop {
-            rounds += 1;
-            rows_in_lp = working.len();
-            last_working.clone_from(&working);
-            let round = LpEvent::Round {
-                round: rounds,
-                rows: rows_in_lp,
-                active: active.len(),
-            };
-            log_event(&round);
-            observe(&round);
-            let observed = |info: &LpEvent| {
-                log_event(info);
-                observe(info);
-            };
-            match solve_subset(
-                problem, &active, &working, &room, settings, rounds, &observed,
-            ) {
-                Ok(sol) => {
-                    iterations += sol.iterations;
-                    y = sol.y;
-                    shortfall = sol.shortfall;
-                    row_dual_s_per_j_m2.iter_mut().for_each(|d| *d = 0.0);
-                    for (&k, &z) in working.iter().zip(&sol.duals) {
-                        row_dual_s_per_j_m2[active[k].0] = z.max(0.0);
-                    }
-                }
-                Err(Failure::Infeasible) => {
-                    status = DwellStatus::Infeasible;
-                    break;
-                }
-                Err(Failure::Stopped(why)) => {
-                    status = DwellStatus::SolverFailed(why);
-                    break;
-                }
-                Err(Failure::Setup(e)) => return Err(OptimizeError::Solver(e)),
+            if !self.round(lp, &working)? {
+                return Ok(());
             }
-            let mut violated = violated_rows(m, &active, &in_working, &y);
-            if violated.is_empty() || rounds >= settings.max_rounds {
+            let m = lp.problem.matrix;
+            let mut violated = violated_rows(m, active, &in_working, &self.y);
+            if violated.is_empty() || self.rounds >= settings.max_rounds {
                 if !violated.is_empty() {
-                    status = DwellStatus::SolverFailed(SolverStop::RoundsExhausted { rounds });
+                    let rounds = self.rounds;
+                    self.status = DwellStatus::SolverFailed(SolverStop::RoundsExhausted { rounds });
                 }
-                break;
+                return Ok(());
             }
             if settings.drop_slack {
                 // each row at most once, so the rounds end as without dropping
-                let top = working
-                    .iter()
-                    .map(|&k| row_dual_s_per_j_m2[active[k].0])
-                    .fold(0.0, f64::max);
+                let dual = |k: usize| self.row_dual_s_per_j_m2[active[k].0];
+                let top = working.iter().map(|&k| dual(k)).fold(0.0, f64::max);
                 working.retain(|&k| {
-                    let slack = row_dual_s_per_j_m2[active[k].0] <= 1e-6 * top;
+                    let slack = dual(k) <= 1e-6 * top;
                     if slack && !dropped[k] {
                         dropped[k] = true;
                         in_working[k] = false;
@@ -501,45 +554,48 @@ pub fn solve_from(
             }
             working.sort_unstable();
         }
-        is_short = finish_dwell(problem, &active, &shortfall, &room, &status, &mut y);
     }
-    let short_rows: Vec<usize> = (0..m.rows).filter(|&i| is_short[i]).collect();
-    let working_rows = last_working.iter().map(|&k| active[k].0).collect();
-    let dwell_s: Vec<f64> = lb.iter().zip(&y).map(|(l, v)| l + v).collect();
-    let total_s = dwell_s
-        .iter()
-        .enumerate()
-        .map(|(j, x)| problem.cost_of(j) * x)
-        .sum();
-    let verification = if status != DwellStatus::Optimal {
-        Verification {
-            rows_checked: 0,
-            min_relative_slack: f64::NAN,
-            columns_checked: 0,
+
+    /// One round: the LP on `working`; false when it gave no solution
+    /// (the status says why).
+    fn round(&mut self, lp: &RoundLp, working: &[usize]) -> Result<bool, OptimizeError> {
+        self.rounds += 1;
+        self.rows_in_lp = working.len();
+        self.last_working = working.to_vec();
+        let round = LpEvent::Round {
+            round: self.rounds,
+            rows: self.rows_in_lp,
+            active: lp.active.len(),
+        };
+        log_event(&round);
+        (lp.observe)(&round);
+        let observed = |info: &LpEvent| {
+            log_event(info);
+            (lp.observe)(info);
+        };
+        let solved = solve_subset(lp, working, self.rounds, &observed);
+        match solved {
+            Ok(sol) => {
+                self.iterations += sol.iterations;
+                self.y = sol.y;
+                self.shortfall = sol.shortfall;
+                self.row_dual_s_per_j_m2.iter_mut().for_each(|d| *d = 0.0);
+                for (&k, &z) in working.iter().zip(&sol.duals) {
+                    self.row_dual_s_per_j_m2[lp.active[k].0] = z.max(0.0);
+                }
+                Ok(true)
+            }
+            Err(Failure::Infeasible) => {
+                self.status = DwellStatus::Infeasible;
+                Ok(false)
+            }
+            Err(Failure::Stopped(why)) => {
+                self.status = DwellStatus::SolverFailed(why);
+                Ok(false)
+            }
+            Err(Failure::Setup(e)) => Err(OptimizeError::Solver(e)),
         }
-    } else {
-        let skipped: Vec<usize> = unreachable_rows
-            .iter()
-            .chain(&short_rows)
-            .copied()
-            .collect();
-        verify(problem, &dwell_s, &skipped, settings.verify_rel_tol)?
-    };
-    Ok(DwellSolution {
-        status,
-        dwell_s,
-        total_s,
-        unreachable_rows,
-        short_rows,
-        working_rows,
-        row_dual_s_per_j_m2,
-        active_rows: active.len(),
-        rows_in_lp,
-        rounds,
-        iterations,
-        solve_secs: started.elapsed().as_secs_f64(),
-        verification,
-    })
+    }
 }
 
 /// A soft row is short when the LP leaves it more than this share of its

@@ -25,83 +25,144 @@ pub fn write_mps(
     for &i in unreachable_rows {
         keep[i] = false;
     }
-    let kept = keep.iter().filter(|&&k| k).count();
-    writeln!(
-        out,
-        "* uvbot dwell-time LP: minimise the total time (s) so that every"
-    )?;
-    writeln!(
-        out,
-        "* kept point gets its dose target (J/m^2); matrix entries in W/m^2."
-    )?;
-    writeln!(
-        out,
-        "* {} of {} points are rows P<i>; {} unreachable points (that the plan's arm stops cannot bring",
-        kept,
-        m.rows,
-        unreachable_rows.len()
-    )?;
-    writeln!(
-        out,
-        "* to target, even at every upper bound) are left out, as uvbot's solve"
-    )?;
-    writeln!(
-        out,
-        "* leaves them out; points with no entry and no target are always met."
-    )?;
-    if problem.shortfall_price.iter().any(|p| p.is_finite()) {
+    let w = MpsWriter { problem, keep };
+    w.header(unreachable_rows.len(), out)?;
+    writeln!(out, "NAME {name}")?;
+    w.rows(out)?;
+    w.columns(out)?;
+    w.rhs(out)?;
+    w.bounds(out)?;
+    writeln!(out, "ENDATA")?;
+    Ok(())
+}
+
+/// The LP being written and which of its dose rows are kept.
+struct MpsWriter<'a> {
+    problem: &'a DwellProblem<'a>,
+    keep: Vec<bool>,
+}
+
+impl MpsWriter<'_> {
+    /// The kept dose rows' indices.
+    fn kept(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.keep.len()).filter(|&i| self.keep[i])
+    }
+
+    /// The comment saying what the file holds and what was left out.
+    fn header(&self, unreachable: usize, out: &mut dyn Write) -> std::io::Result<()> {
         writeln!(
             out,
-            "* Soft targets: U<i> is point i's shortfall (J/m^2), priced in TIME (s per J/m^2)."
+            "* uvbot dwell-time LP: minimise the total time (s) so that every"
         )?;
-    }
-    writeln!(out, "NAME {name}")?;
-    writeln!(out, "ROWS")?;
-    writeln!(out, " N TIME")?;
-    for i in (0..m.rows).filter(|&i| keep[i]) {
-        writeln!(out, " G P{i}")?;
-    }
-    for k in 0..problem.couplings.len() {
-        writeln!(out, " G L{k}")?;
-    }
-    for (k, c) in problem.couplings.iter().enumerate() {
-        if c.cap_s.is_some() {
-            writeln!(out, " G C{k}")?;
+        writeln!(
+            out,
+            "* kept point gets its dose target (J/m^2); matrix entries in W/m^2."
+        )?;
+        writeln!(
+            out,
+            "* {} of {} points are rows P<i>; {} unreachable points (that the plan's arm stops cannot bring",
+            self.kept().count(),
+            self.problem.matrix.rows,
+            unreachable
+        )?;
+        writeln!(
+            out,
+            "* to target, even at every upper bound) are left out, as uvbot's solve"
+        )?;
+        writeln!(
+            out,
+            "* leaves them out; points with no entry and no target are always met."
+        )?;
+        if self.problem.shortfall_price.iter().any(|p| p.is_finite()) {
+            writeln!(
+                out,
+                "* Soft targets: U<i> is point i's shortfall (J/m^2), priced in TIME (s per J/m^2)."
+            )?;
         }
+        Ok(())
     }
-    // columns: gather the transpose
-    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
-    for i in (0..m.rows).filter(|&i| keep[i]) {
-        for (j, v) in m.row(i) {
-            cols[j].push((i, v));
+
+    /// ROWS: the objective, the kept dose rows, the couplings and their caps.
+    fn rows(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "ROWS")?;
+        writeln!(out, " N TIME")?;
+        for i in self.kept() {
+            writeln!(out, " G P{i}")?;
         }
-    }
-    // link rows by number: coupling k is row k, its cap row n + k
-    let nc = problem.couplings.len();
-    let mut links: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
-    for (k, c) in problem.couplings.iter().enumerate() {
-        links[c.total].push((k, 1.0));
-        for &(j, w) in &c.parts {
-            links[j].push((k, -w));
+        let couplings = &self.problem.couplings;
+        for k in 0..couplings.len() {
+            writeln!(out, " G L{k}")?;
         }
-        if c.cap_s.is_some() {
-            links[c.total].push((nc + k, -1.0));
-            for &(j, w) in &c.parts {
-                links[j].push((nc + k, w));
+        for (k, c) in couplings.iter().enumerate() {
+            if c.cap_s.is_some() {
+                writeln!(out, " G C{k}")?;
             }
         }
+        Ok(())
     }
-    writeln!(out, "COLUMNS")?;
-    for (j, c) in cols.iter().enumerate() {
-        let cost = problem.cost_of(j);
-        if cost != 0.0 {
-            writeln!(out, " S{j} TIME {cost:e}")?;
+
+    /// Each column's coupling entries, by row: coupling `k` is row `k`, its
+    /// cap row `n + k` (`n` couplings).
+    fn links(&self) -> Vec<Vec<(usize, f64)>> {
+        let couplings = &self.problem.couplings;
+        let nc = couplings.len();
+        let mut links: Vec<Vec<(usize, f64)>> = vec![Vec::new(); self.problem.matrix.cols];
+        for (k, c) in couplings.iter().enumerate() {
+            links[c.total].push((k, 1.0));
+            for &(j, w) in &c.parts {
+                links[j].push((k, -w));
+            }
+            if c.cap_s.is_some() {
+                links[c.total].push((nc + k, -1.0));
+                for &(j, w) in &c.parts {
+                    links[j].push((nc + k, w));
+                }
+            }
         }
-        for &(i, v) in c {
-            writeln!(out, " S{j} P{i} {v:e}")?;
+        links
+    }
+
+    /// COLUMNS: each dwell column's cost, dose entries and coupling
+    /// entries; then the soft targets' shortfall columns.
+    fn columns(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        let (problem, m) = (self.problem, self.problem.matrix);
+        // the transpose of the kept rows
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); m.cols];
+        for i in self.kept() {
+            for (j, v) in m.row(i) {
+                cols[j].push((i, v));
+            }
         }
-        // a column may appear twice in one coupling: sum its entries
-        let mut l = links[j].clone();
+        let links = self.links();
+        writeln!(out, "COLUMNS")?;
+        for (j, c) in cols.iter().enumerate() {
+            let cost = problem.cost_of(j);
+            if cost != 0.0 {
+                writeln!(out, " S{j} TIME {cost:e}")?;
+            }
+            for &(i, v) in c {
+                writeln!(out, " S{j} P{i} {v:e}")?;
+            }
+            self.link_entries(j, &links[j], out)?;
+        }
+        // a soft target's shortfall U<i> ≥ 0 (MPS's default bounds), at its price
+        for i in self.kept().filter(|&i| problem.price_of(i).is_finite()) {
+            writeln!(out, " U{i} TIME {:e}", problem.price_of(i))?;
+            writeln!(out, " U{i} P{i} 1")?;
+        }
+        Ok(())
+    }
+
+    /// Column `j`'s coupling entries (a column may appear twice in one
+    /// coupling: its entries summed).
+    fn link_entries(
+        &self,
+        j: usize,
+        links: &[(usize, f64)],
+        out: &mut dyn Write,
+    ) -> std::io::Result<()> {
+        let nc = self.problem.couplings.len();
+        let mut l = links.to_vec();
         l.sort_by_key(|e| e.0);
         let mut k = 0;
         while k < l.len() {
@@ -117,34 +178,39 @@ pub fn write_mps(
             }
             k += 1;
         }
+        Ok(())
     }
-    // a soft target's shortfall U<i> ≥ 0 (MPS's default bounds), at its price
-    for i in (0..m.rows).filter(|&i| keep[i] && problem.price_of(i).is_finite()) {
-        writeln!(out, " U{i} TIME {:e}", problem.price_of(i))?;
-        writeln!(out, " U{i} P{i} 1")?;
-    }
-    writeln!(out, "RHS")?;
-    for i in (0..m.rows).filter(|&i| keep[i]) {
-        let t = problem.target_j_per_m2[i];
-        if t != 0.0 {
-            writeln!(out, " RHS P{i} {t:e}")?;
+
+    /// RHS: the dose targets and the caps.
+    fn rhs(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "RHS")?;
+        for i in self.kept() {
+            let t = self.problem.target_j_per_m2[i];
+            if t != 0.0 {
+                writeln!(out, " RHS P{i} {t:e}")?;
+            }
         }
-    }
-    for (k, c) in problem.couplings.iter().enumerate() {
-        if let Some(cap) = c.cap_s {
-            writeln!(out, " RHS C{k} {:e}", -cap)?;
+        for (k, c) in self.problem.couplings.iter().enumerate() {
+            if let Some(cap) = c.cap_s {
+                writeln!(out, " RHS C{k} {:e}", -cap)?;
+            }
         }
+        Ok(())
     }
-    writeln!(out, "BOUNDS")?;
-    for (j, lb) in problem.lower_bound_s.iter().enumerate() {
-        writeln!(out, " LO BND S{j} {lb:e}")?;
-        let ub = problem.upper_bound_s[j];
-        if ub.is_finite() {
-            writeln!(out, " UP BND S{j} {ub:e}")?;
+
+    /// BOUNDS: each dwell's lower and (finite) upper bound.
+    fn bounds(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "BOUNDS")?;
+        let p = self.problem;
+        for (j, lb) in p.lower_bound_s.iter().enumerate() {
+            writeln!(out, " LO BND S{j} {lb:e}")?;
+            let ub = p.upper_bound_s[j];
+            if ub.is_finite() {
+                writeln!(out, " UP BND S{j} {ub:e}")?;
+            }
         }
+        Ok(())
     }
-    writeln!(out, "ENDATA")?;
-    Ok(())
 }
 
 /// A linear program as read from a free-MPS file: `min c·x` subject to
@@ -180,11 +246,7 @@ pub struct MpsRow {
 /// FR, MI, PL; `*` comments), written by uvbot or by another tool, so an
 /// exported LP can be re-solved independently. Errors name the line.
 pub fn read_mps(text: &str) -> Result<MpsProgram, String> {
-    use std::collections::HashMap;
-    let mut lp = MpsProgram::default();
-    let mut objective_row: Option<String> = None;
-    let mut row_index: HashMap<String, usize> = HashMap::new();
-    let mut col_index: HashMap<String, usize> = HashMap::new();
+    let mut r = MpsReader::default();
     let mut section = "";
     for (n, line) in text.lines().enumerate() {
         let at = |msg: &str| format!("line {}: {msg}: `{line}`", n + 1);
@@ -199,90 +261,129 @@ pub fn read_mps(text: &str) -> Result<MpsProgram, String> {
             }
             continue;
         }
-        let num = |s: &str| s.parse::<f64>().map_err(|_| at("not a number"));
         match section {
-            "ROWS" => {
-                let [sense, name] = f[..] else {
-                    return Err(at("expected `<N|G|L|E> <row>`"));
-                };
-                match sense {
-                    "N" if objective_row.is_none() => objective_row = Some(name.to_string()),
-                    "N" => {}
-                    "G" | "L" | "E" => {
-                        row_index.insert(name.to_string(), lp.rows.len());
-                        lp.rows.push(MpsRow {
-                            name: name.to_string(),
-                            sense: sense.chars().next().unwrap_or('G'),
-                            entries: Vec::new(),
-                            rhs: 0.0,
-                        });
-                    }
-                    _ => return Err(at("unknown row sense")),
-                }
-            }
-            "COLUMNS" => {
-                if f.len() < 3 || f.len().is_multiple_of(2) {
-                    return Err(at("expected `<column> <row> <value> [<row> <value>]`"));
-                }
-                let j = *col_index.entry(f[0].to_string()).or_insert_with(|| {
-                    lp.columns.push(f[0].to_string());
-                    lp.objective.push(0.0);
-                    lp.lower.push(0.0);
-                    lp.upper.push(f64::INFINITY);
-                    lp.columns.len() - 1
-                });
-                for pair in f[1..].chunks(2) {
-                    let v = num(pair[1])?;
-                    if objective_row.as_deref() == Some(pair[0]) {
-                        lp.objective[j] += v;
-                    } else if let Some(&r) = row_index.get(pair[0]) {
-                        lp.rows[r].entries.push((j, v));
-                    } else {
-                        return Err(at("unknown row"));
-                    }
-                }
-            }
-            "RHS" => {
-                if f.len() < 3 || f.len().is_multiple_of(2) {
-                    return Err(at("expected `<set> <row> <value> [<row> <value>]`"));
-                }
-                for pair in f[1..].chunks(2) {
-                    let v = num(pair[1])?;
-                    match row_index.get(pair[0]) {
-                        Some(&r) => lp.rows[r].rhs = v,
-                        None if objective_row.as_deref() == Some(pair[0]) => {}
-                        None => return Err(at("unknown row")),
-                    }
-                }
-            }
-            "BOUNDS" => {
-                let (kind, col, value) = match f[..] {
-                    [k, _, c, v] => (k, c, Some(num(v)?)),
-                    [k, _, c] => (k, c, None),
-                    _ => return Err(at("expected `<kind> <set> <column> [<value>]`")),
-                };
-                let &j = col_index.get(col).ok_or_else(|| at("unknown column"))?;
-                let need = || value.ok_or_else(|| at("bound needs a value"));
-                match kind {
-                    "LO" => lp.lower[j] = need()?,
-                    "UP" => lp.upper[j] = need()?,
-                    "FX" => {
-                        lp.lower[j] = need()?;
-                        lp.upper[j] = lp.lower[j];
-                    }
-                    "FR" => {
-                        lp.lower[j] = f64::NEG_INFINITY;
-                        lp.upper[j] = f64::INFINITY;
-                    }
-                    "MI" => lp.lower[j] = f64::NEG_INFINITY,
-                    "PL" => lp.upper[j] = f64::INFINITY,
-                    _ => return Err(at("unknown bound kind")),
-                }
-            }
+            "ROWS" => r.row(&f, &at)?,
+            "COLUMNS" => r.column(&f, &at)?,
+            "RHS" => r.rhs(&f, &at)?,
+            "BOUNDS" => r.bound(&f, &at)?,
             _ => return Err(at("data outside a section")),
         }
     }
-    Ok(lp)
+    Ok(r.lp)
+}
+
+/// The program read so far, with its rows and columns by name.
+#[derive(Default)]
+struct MpsReader {
+    lp: MpsProgram,
+    objective_row: Option<String>,
+    row_index: std::collections::HashMap<String, usize>,
+    col_index: std::collections::HashMap<String, usize>,
+}
+
+/// A line's error message, with its number and text.
+type At<'a> = dyn Fn(&str) -> String + 'a;
+
+/// A field as a number.
+fn number(s: &str, at: &At) -> Result<f64, String> {
+    s.parse::<f64>().map_err(|_| at("not a number"))
+}
+
+impl MpsReader {
+    /// A ROWS line: `<N|G|L|E> <row>` (the first N row is the objective).
+    fn row(&mut self, f: &[&str], at: &At) -> Result<(), String> {
+        let [sense, name] = f[..] else {
+            return Err(at("expected `<N|G|L|E> <row>`"));
+        };
+        match sense {
+            "N" if self.objective_row.is_none() => self.objective_row = Some(name.to_string()),
+            "N" => {}
+            "G" | "L" | "E" => {
+                self.row_index.insert(name.to_string(), self.lp.rows.len());
+                self.lp.rows.push(MpsRow {
+                    name: name.to_string(),
+                    sense: sense.chars().next().unwrap_or('G'),
+                    entries: Vec::new(),
+                    rhs: 0.0,
+                });
+            }
+            _ => return Err(at("unknown row sense")),
+        }
+        Ok(())
+    }
+
+    /// A COLUMNS line: `<column> <row> <value> [<row> <value>]`.
+    fn column(&mut self, f: &[&str], at: &At) -> Result<(), String> {
+        if f.len() < 3 || f.len().is_multiple_of(2) {
+            return Err(at("expected `<column> <row> <value> [<row> <value>]`"));
+        }
+        let lp = &mut self.lp;
+        let j = *self.col_index.entry(f[0].to_string()).or_insert_with(|| {
+            lp.columns.push(f[0].to_string());
+            lp.objective.push(0.0);
+            lp.lower.push(0.0);
+            lp.upper.push(f64::INFINITY);
+            lp.columns.len() - 1
+        });
+        for pair in f[1..].chunks(2) {
+            let v = number(pair[1], at)?;
+            if self.objective_row.as_deref() == Some(pair[0]) {
+                lp.objective[j] += v;
+            } else if let Some(&r) = self.row_index.get(pair[0]) {
+                lp.rows[r].entries.push((j, v));
+            } else {
+                return Err(at("unknown row"));
+            }
+        }
+        Ok(())
+    }
+
+    /// An RHS line: `<set> <row> <value> [<row> <value>]`.
+    fn rhs(&mut self, f: &[&str], at: &At) -> Result<(), String> {
+        if f.len() < 3 || f.len().is_multiple_of(2) {
+            return Err(at("expected `<set> <row> <value> [<row> <value>]`"));
+        }
+        for pair in f[1..].chunks(2) {
+            let v = number(pair[1], at)?;
+            match self.row_index.get(pair[0]) {
+                Some(&r) => self.lp.rows[r].rhs = v,
+                None if self.objective_row.as_deref() == Some(pair[0]) => {}
+                None => return Err(at("unknown row")),
+            }
+        }
+        Ok(())
+    }
+
+    /// A BOUNDS line: `<kind> <set> <column> [<value>]`.
+    fn bound(&mut self, f: &[&str], at: &At) -> Result<(), String> {
+        let (kind, col, value) = match f[..] {
+            [k, _, c, v] => (k, c, Some(number(v, at)?)),
+            [k, _, c] => (k, c, None),
+            _ => return Err(at("expected `<kind> <set> <column> [<value>]`")),
+        };
+        let &j = self
+            .col_index
+            .get(col)
+            .ok_or_else(|| at("unknown column"))?;
+        let need = || value.ok_or_else(|| at("bound needs a value"));
+        let lp = &mut self.lp;
+        match kind {
+            "LO" => lp.lower[j] = need()?,
+            "UP" => lp.upper[j] = need()?,
+            "FX" => {
+                lp.lower[j] = need()?;
+                lp.upper[j] = lp.lower[j];
+            }
+            "FR" => {
+                lp.lower[j] = f64::NEG_INFINITY;
+                lp.upper[j] = f64::INFINITY;
+            }
+            "MI" => lp.lower[j] = f64::NEG_INFINITY,
+            "PL" => lp.upper[j] = f64::INFINITY,
+            _ => return Err(at("unknown bound kind")),
+        }
+        Ok(())
+    }
 }
 
 /// Solves an [`MpsProgram`] as it stands, by one plain clarabel

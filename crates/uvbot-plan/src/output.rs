@@ -395,6 +395,33 @@ pub fn write_plan(
     dir: &Path,
 ) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
+    write_plan_json(scene, plan, summary, dir)?;
+    let mut unreachable = vec![false; plan.points.points.len()];
+    for &r in &plan.solution.unreachable_rows {
+        unreachable[r] = true;
+    }
+    write_points_csv(scene, plan, &unreachable, dir)?;
+    write_points_ply(
+        &plan.points,
+        &plan.point_dose_j_per_m2,
+        &unreachable,
+        &format!(
+            "uvbot plan of {}: planned UV-C dose per surface point",
+            scene.name
+        ),
+        &dir.join("points.ply"),
+    )?;
+    write_cards_csv(scene, plan, dir)
+}
+
+/// `plan.json`: the summary, each stop with its lamps-only time, each
+/// segment with its poses and dwell.
+fn write_plan_json(
+    scene: &Scene,
+    plan: &Plan,
+    summary: &Summary,
+    dir: &Path,
+) -> std::io::Result<()> {
     let sol = &plan.solution;
     let mut stop_dwell = vec![0.0; plan.arm.stops.len()];
     let mut segments = Vec::new();
@@ -440,12 +467,17 @@ pub fn write_plan(
         segments,
     };
     let json = serde_json::to_string_pretty(&file).map_err(std::io::Error::other)?;
-    uvbot_core::write_atomic(&dir.join("plan.json"), (json + "\n").as_bytes())?;
+    uvbot_core::write_atomic(&dir.join("plan.json"), (json + "\n").as_bytes())
+}
 
-    let mut unreachable = vec![false; plan.points.points.len()];
-    for &r in &sol.unreachable_rows {
-        unreachable[r] = true;
-    }
+/// `points.csv`: every surface point with its normal, area, object,
+/// target, planned dose and status.
+fn write_points_csv(
+    scene: &Scene,
+    plan: &Plan,
+    unreachable: &[bool],
+    dir: &Path,
+) -> std::io::Result<()> {
     let mut csv = String::from("x_m,y_m,z_m,nx,ny,nz,area_m2,object,hotspot,target_mj_per_cm2,planned_dose_mj_per_cm2,status\n");
     for (k, p) in plan.points.points.iter().enumerate() {
         // + 0.0: no negative zero in the files
@@ -470,17 +502,11 @@ pub fn write_plan(
         );
     }
     uvbot_core::write_atomic(&dir.join("points.csv"), csv.as_bytes())?;
-    write_points_ply(
-        &plan.points,
-        &plan.point_dose_j_per_m2,
-        &unreachable,
-        &format!(
-            "uvbot plan of {}: planned UV-C dose per surface point",
-            scene.name
-        ),
-        &dir.join("points.ply"),
-    )?;
+    Ok(())
+}
 
+/// `cards.csv`: each card's dose and reading against HCR's and OCR's thresholds.
+fn write_cards_csv(scene: &Scene, plan: &Plan, dir: &Path) -> std::io::Result<()> {
     let hcr = dose_mj_per_cm2(scene.standards.hcr_threshold_j_per_m2);
     let ocr = dose_mj_per_cm2(scene.standards.ocr_threshold_j_per_m2);
     let mut csv = format!("card,object,hotspot,dose_mj_per_cm2,card_reading_mj_per_cm2,passes_hcr_{hcr}_mj,passes_ocr_{ocr}_mj\n");

@@ -203,22 +203,25 @@ struct Frame {
     lines: Lines,
 }
 
-/// One object (`o`): a pair of panels (the two views) per robot. The views
-/// are framed on `first`'s points `idx`; each robot's own cloud is drawn.
-fn object_figure(
-    title: &str,
-    o: usize,
-    first: &DoseCloud,
-    idx: &[usize],
-    missions: &[&Mission],
-    frame: &Frame,
-) -> String {
-    let (centre, hotspot) = (frame.centre, frame.hotspot);
+/// The two views of an object, one scale for all panels, and each view's
+/// centre in its own plane.
+struct Views {
+    views: [View; 2],
+    scale: f64,
+    origin: [[f64; 2]; 2],
+}
+
+/// The views of the points `idx` of `first`: the first looks from the
+/// room's middle at the object, snapped to the nearest diagonal of the
+/// object's own frame (two opposite views then show every side face of a
+/// box between them), the second from behind; scaled to fit the larger
+/// extent of the two.
+fn views_of(first: &DoseCloud, idx: &[usize], frame: &Frame) -> Views {
+    let centre = frame.centre;
     let pos = |i: usize| {
         let p = first.points.points[i].position_m;
         [p.x, p.y, p.z]
     };
-    // the first view looks from the room's middle at the object
     let mean = idx.iter().fold([0.0; 3], |a, &i| {
         let p = pos(i);
         [a[0] + p[0], a[1] + p[1], a[2] + p[2]]
@@ -231,13 +234,10 @@ fn object_figure(
     } else {
         -0.75 * std::f64::consts::PI
     };
-    // snapped to the nearest diagonal of the object's own frame: two
-    // opposite views then show every side face of a box between them
     let quarter = std::f64::consts::FRAC_PI_2;
     let rel = toward_middle - frame.yaw - 0.5 * quarter;
     let az = frame.yaw + 0.5 * quarter + (rel / quarter).round() * quarter;
     let views = [View::new(az), View::new(az + std::f64::consts::PI)];
-    // one scale for all panels: the larger extent of the two views
     let mut scale = f64::INFINITY;
     let mut origin = [[0.0; 2]; 2];
     for (v, view) in views.iter().enumerate() {
@@ -259,6 +259,24 @@ fn object_figure(
         scale = scale.min(s);
         origin[v] = [0.5 * (u0 + u1), 0.5 * (w0 + w1)];
     }
+    Views {
+        views,
+        scale,
+        origin,
+    }
+}
+
+/// One object (`o`): a pair of panels (the two views) per robot. The views
+/// are framed on `first`'s points `idx`; each robot's own cloud is drawn.
+fn object_figure(
+    title: &str,
+    o: usize,
+    first: &DoseCloud,
+    idx: &[usize],
+    missions: &[&Mission],
+    frame: &Frame,
+) -> String {
+    let views = views_of(first, idx, frame);
     let width = 2.0 * PANEL_W * missions.len() as f64;
     let height = HEAD_H + PANEL_H;
     let mut svg = String::new();
@@ -270,11 +288,11 @@ fn object_figure(
          <text x=\"4\" y=\"15\" font-size=\"14\" font-weight=\"bold\">{}</text>",
         escape(title),
     );
+    let hotspot = frame.hotspot;
     for (r, m) in missions.iter().enumerate() {
         let Some(cloud) = m.dose_cloud.as_ref() else {
             continue;
         };
-        let idx = &points_of(cloud, o);
         let left = 2.0 * PANEL_W * r as f64;
         let _ = write!(
             svg,
@@ -284,55 +302,65 @@ fn object_figure(
             100.0 * share_at_threshold(cloud, o, frame.lines.of_object(hotspot)),
             frame.lines.of_object(hotspot),
         );
-        for (v, view) in views.iter().enumerate() {
+        let colours = Colouring {
+            cloud,
+            lines: frame.lines,
+        };
+        let idx = points_of(cloud, o);
+        for v in 0..2 {
             let left = left + PANEL_W * v as f64;
-            let _ = write!(
-                svg,
-                "<text x=\"{:.0}\" y=\"46\" text-anchor=\"middle\" font-size=\"10\" fill=\"#555\">{}</text>\
-                 <rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"#ccc\"/>",
-                left + 0.5 * PANEL_W,
-                ["from the room's middle", "from behind"][v],
-                left + 2.0,
-                HEAD_H + 2.0,
-                PANEL_W - 4.0,
-                PANEL_H - 4.0
-            );
-            let (cx, cy) = (left + 0.5 * PANEL_W, HEAD_H + 0.5 * PANEL_H - 6.0);
-            let colours = Colouring {
-                cloud,
-                lines: frame.lines,
-            };
-            svg.push_str(&dots(
-                &colours,
-                idx,
-                view,
-                v == 0,
-                scale,
-                origin[v],
-                (cx, cy),
-            ));
-            // a scale bar: the longest round length within 40 % of the panel
-            let bar_m = [2.0, 1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
-                .into_iter()
-                .find(|l| l * scale <= 0.4 * PANEL_W)
-                .unwrap_or(0.01);
-            let bar = bar_m * scale;
-            let (bx, by) = (left + 10.0, HEAD_H + PANEL_H - 12.0);
-            let label = if bar_m >= 1.0 {
-                format!("{bar_m:.0} m")
-            } else {
-                format!("{:.0} cm", 100.0 * bar_m)
-            };
-            let _ = write!(
-                svg,
-                "<path d=\"M{bx:.1} {by:.1}h{bar:.1}\" stroke=\"black\" stroke-width=\"2\"/>\
-                 <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{label}</text>",
-                bx + bar + 4.0,
-                by + 4.0
-            );
+            svg.push_str(&panel(&colours, &idx, &views, v, left));
         }
     }
     svg.push_str("</svg>");
+    svg
+}
+
+/// View `v` of a robot's cloud in the panel at `left`: its caption and
+/// frame, the dots, a scale bar (the longest round length within 40 % of
+/// the panel).
+fn panel(colours: &Colouring, idx: &[usize], views: &Views, v: usize, left: f64) -> String {
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        "<text x=\"{:.0}\" y=\"46\" text-anchor=\"middle\" font-size=\"10\" fill=\"#555\">{}</text>\
+         <rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"#ccc\"/>",
+        left + 0.5 * PANEL_W,
+        ["from the room's middle", "from behind"][v],
+        left + 2.0,
+        HEAD_H + 2.0,
+        PANEL_W - 4.0,
+        PANEL_H - 4.0
+    );
+    let (cx, cy) = (left + 0.5 * PANEL_W, HEAD_H + 0.5 * PANEL_H - 6.0);
+    let scale = views.scale;
+    svg.push_str(&dots(
+        colours,
+        idx,
+        &views.views[v],
+        v == 0,
+        scale,
+        views.origin[v],
+        (cx, cy),
+    ));
+    let bar_m = [2.0, 1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01]
+        .into_iter()
+        .find(|l| l * scale <= 0.4 * PANEL_W)
+        .unwrap_or(0.01);
+    let bar = bar_m * scale;
+    let (bx, by) = (left + 10.0, HEAD_H + PANEL_H - 12.0);
+    let label = if bar_m >= 1.0 {
+        format!("{bar_m:.0} m")
+    } else {
+        format!("{:.0} cm", 100.0 * bar_m)
+    };
+    let _ = write!(
+        svg,
+        "<path d=\"M{bx:.1} {by:.1}h{bar:.1}\" stroke=\"black\" stroke-width=\"2\"/>\
+         <text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\">{label}</text>",
+        bx + bar + 4.0,
+        by + 4.0
+    );
     svg
 }
 

@@ -26,7 +26,7 @@ use uvbot_core::Point3;
 
 use crate::format::RoomMeshFile;
 use crate::locate::{locate, FieldPath};
-use crate::mesh::load_mesh;
+use crate::mesh::{load_mesh, RawMesh};
 use crate::parse::Checker;
 use crate::scene::triangle_area;
 use crate::SceneError;
@@ -92,6 +92,9 @@ pub fn name_matches(pattern: &str, name: &str) -> bool {
     go(pattern.as_bytes(), name.as_bytes())
 }
 
+/// Named runs of a mesh's triangles: `(name, triangle range)`.
+type Runs = [(String, std::ops::Range<usize>)];
+
 /// Reads and splits the room mesh, derives the floor and height.
 pub(crate) fn derive(
     c: &Checker,
@@ -109,21 +112,62 @@ pub(crate) fn derive(
     };
     let scale = c.positive_upto(path.clone().key("scale"), m.scale, 1e6)?;
     let mesh = load_mesh(&full).map_err(&fail)?;
-    let world = |t: &[u32; 3]| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale));
     let stem = full
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or("part")
         .to_string();
-    let mut degenerate = 0;
-    let mut keep = |t: [Point3; 3]| {
-        let ok = triangle_area(&t) > 0.0;
-        degenerate += usize::from(!ok);
-        ok
-    };
-    // parts by the file's names (merged by name), else by components
-    let split_path = path.clone().key("split");
-    let named_runs = match m.split.as_deref() {
+    let named_runs = split_rule(c, m, &mesh, &full)?;
+    let (mut parts, split_by, degenerate) = split_parts(&mesh, scale, &stem, named_runs);
+    let n_parts = parts.len();
+    let (shell_idx, chosen) = choose_shell(&parts, &m.shell).map_err(&fail)?;
+    let shell: Vec<[Point3; 3]> = shell_idx
+        .iter()
+        .flat_map(|&k| parts[k].triangles.iter().copied())
+        .collect();
+    let shell_parts: Vec<String> = shell_idx.iter().map(|&k| parts[k].name.clone()).collect();
+    let floor = floor_outline(&shell).map_err(&fail)?;
+    let height_m = shell
+        .iter()
+        .flatten()
+        .map(|v| v.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut k = 0;
+    parts.retain(|_| {
+        k += 1;
+        !shell_idx.contains(&(k - 1))
+    });
+    let area = polygon_area(&floor);
+    Ok(DerivedRoom {
+        report: RoomMeshReport {
+            file: full.display().to_string(),
+            split_by: split_by.into(),
+            parts: n_parts,
+            shell_parts,
+            shell_chosen: chosen.into(),
+            shell_triangles: shell.len(),
+            degenerate_triangles: degenerate,
+            floor_corners: floor.len(),
+            floor_area_m2: area,
+            height_m,
+        },
+        floor_polygon_m: floor,
+        height_m,
+        parts,
+    })
+}
+
+/// How the mesh is split into parts, by `split`: its named runs (OBJ
+/// objects and groups, or materials) with what they are, or `None` for
+/// connected components (the default without names).
+fn split_rule<'a>(
+    c: &Checker,
+    m: &RoomMeshFile,
+    mesh: &'a RawMesh,
+    full: &Path,
+) -> Result<Option<(&'a Runs, &'static str)>, SceneError> {
+    let split_path = FieldPath::default().key("room").key("mesh").key("split");
+    Ok(match m.split.as_deref() {
         None if mesh.parts.len() > 1 => Some((&mesh.parts, "OBJ objects and groups")),
         None | Some("components") => None,
         Some("groups") => Some((&mesh.parts, "OBJ objects and groups")),
@@ -142,12 +186,32 @@ pub(crate) fn derive(
                 format!("{other:?}"),
             ));
         }
+    })
+}
+
+/// The mesh's parts at `scale`: its named runs merged by name (a blank
+/// name is the file's `stem`), or its connected components named
+/// `stem-1`, `stem-2`, …; degenerate triangles dropped (and counted),
+/// empty parts too. Returns the parts, what split them, and the
+/// degenerate count.
+fn split_parts(
+    mesh: &RawMesh,
+    scale: f64,
+    stem: &str,
+    named_runs: Option<(&Runs, &'static str)>,
+) -> (Vec<Part>, &'static str, usize) {
+    let world = |t: &[u32; 3]| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale));
+    let mut degenerate = 0;
+    let mut keep = |t: [Point3; 3]| {
+        let ok = triangle_area(&t) > 0.0;
+        degenerate += usize::from(!ok);
+        ok
     };
     let (mut parts, split_by) = if let Some((runs, split_by)) = named_runs {
         let mut named: Vec<Part> = Vec::new();
         for (name, range) in runs {
             let name = if name.trim().is_empty() {
-                stem.clone()
+                stem.to_string()
             } else {
                 name.trim().to_string()
             };
@@ -183,66 +247,32 @@ pub(crate) fn derive(
         (parts, "connected components")
     };
     parts.retain(|p| !p.triangles.is_empty());
-    let n_parts = parts.len();
-    let names = || {
-        parts
-            .iter()
-            .map(|p| p.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    (parts, split_by, degenerate)
+}
+
+/// The shell's parts: those whose names match a `shell` pattern, else the
+/// one spanning the room ([`shell_by_extent`]); with how they were chosen.
+fn choose_shell(parts: &[Part], shell: &[String]) -> Result<(Vec<usize>, &'static str), String> {
     let by_name: Vec<usize> = (0..parts.len())
-        .filter(|&k| m.shell.iter().any(|pat| name_matches(pat, &parts[k].name)))
+        .filter(|&k| shell.iter().any(|pat| name_matches(pat, &parts[k].name)))
         .collect();
-    let (shell_idx, chosen) = if by_name.is_empty() {
-        match shell_by_extent(&parts) {
-            Some(k) => (vec![k], "by extent"),
-            None => {
-                return Err(fail(format!(
-                    "no part is the room's shell: none matches {:?} and none spans 90 % of the room in x and y; \
-                     parts found: {}",
-                    m.shell,
-                    names()
-                )))
-            }
+    if !by_name.is_empty() {
+        return Ok((by_name, "by name"));
+    }
+    match shell_by_extent(parts) {
+        Some(k) => Ok((vec![k], "by extent")),
+        None => {
+            let names = parts
+                .iter()
+                .map(|p| p.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ");
+            Err(format!(
+                "no part is the room's shell: none matches {shell:?} and none spans 90 % of the room in x and y; \
+                 parts found: {names}"
+            ))
         }
-    } else {
-        (by_name, "by name")
-    };
-    let shell: Vec<[Point3; 3]> = shell_idx
-        .iter()
-        .flat_map(|&k| parts[k].triangles.iter().copied())
-        .collect();
-    let shell_parts: Vec<String> = shell_idx.iter().map(|&k| parts[k].name.clone()).collect();
-    let floor = floor_outline(&shell).map_err(&fail)?;
-    let height_m = shell
-        .iter()
-        .flatten()
-        .map(|v| v.z)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut k = 0;
-    parts.retain(|_| {
-        k += 1;
-        !shell_idx.contains(&(k - 1))
-    });
-    let area = polygon_area(&floor);
-    Ok(DerivedRoom {
-        report: RoomMeshReport {
-            file: full.display().to_string(),
-            split_by: split_by.into(),
-            parts: n_parts,
-            shell_parts,
-            shell_chosen: chosen.into(),
-            shell_triangles: shell.len(),
-            degenerate_triangles: degenerate,
-            floor_corners: floor.len(),
-            floor_area_m2: area,
-            height_m,
-        },
-        floor_polygon_m: floor,
-        height_m,
-        parts,
-    })
+    }
 }
 
 /// The part that spans ≥ 90 % of the whole mesh in x and y, the largest.

@@ -186,125 +186,149 @@ pub fn is_contact(scene: &Scene, own: usize, p: &Point3, n: &UnitVector3) -> boo
             .any(|(k, o)| k != own && o.contains(&probe))
 }
 
+/// A point sample: position, outward normal, area share (m²).
+type Sample = (Point3, UnitVector3, f64);
+
 /// Points of one object with their area shares (see [`sample_scene`]).
-fn sample_stratified(
-    obj: &Object,
-    density_per_m2: f64,
-    rng: &mut ChaCha8Rng,
-) -> Vec<(Point3, UnitVector3, f64)> {
+fn sample_stratified(obj: &Object, density_per_m2: f64, rng: &mut ChaCha8Rng) -> Vec<Sample> {
     let mut out = Vec::new();
     match &obj.shape {
-        Shape::Box { .. } => {
-            for t in &obj.triangles {
-                let area = triangle_area(t);
-                let k = ((area * density_per_m2).sqrt().round() as usize).max(1);
-                let share = area / (k * k) as f64;
-                let [a, b, c] = *t;
-                let normal = UnitVector3::new_normalize((b - a).cross(&(c - a)));
-                let at = |i: usize, j: usize| {
-                    a + (b - a) * (i as f64 / k as f64) + (c - a) * (j as f64 / k as f64)
-                };
-                // the k² congruent sub-triangles: k(k+1)/2 upright, k(k-1)/2 inverted
-                for i in 0..k {
-                    for j in 0..k - i {
-                        out.push((
-                            uniform_in(&[at(i, j), at(i + 1, j), at(i, j + 1)], rng),
-                            normal,
-                            share,
-                        ));
-                        if i + j + 2 <= k {
-                            out.push((
-                                uniform_in(&[at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)], rng),
-                                normal,
-                                share,
-                            ));
-                        }
-                    }
-                }
-            }
-        }
+        Shape::Box { .. } => sample_box(obj, density_per_m2, rng, &mut out),
         Shape::Cylinder { radius_m, height_m } => {
-            let (r, h) = (*radius_m, *height_m);
-            let tau = std::f64::consts::TAU;
-            let pose = obj.world_from_object;
-            let push = |local: Point3, n: Vector3, share: f64, out: &mut Vec<_>| {
+            sample_cylinder(obj, (*radius_m, *height_m), density_per_m2, rng, &mut out)
+        }
+        Shape::Cloud { samples, .. } => thin_cloud(samples, density_per_m2, rng, &mut out),
+        Shape::Mesh { .. } => sample_mesh(obj, density_per_m2, rng, &mut out),
+    }
+    out
+}
+
+/// A box's faces, each triangle cut into k² congruent sub-triangles
+/// (k(k+1)/2 upright, k(k-1)/2 inverted), one uniform point in each.
+fn sample_box(obj: &Object, density_per_m2: f64, rng: &mut ChaCha8Rng, out: &mut Vec<Sample>) {
+    for t in &obj.triangles {
+        let area = triangle_area(t);
+        let k = ((area * density_per_m2).sqrt().round() as usize).max(1);
+        let share = area / (k * k) as f64;
+        let [a, b, c] = *t;
+        let normal = UnitVector3::new_normalize((b - a).cross(&(c - a)));
+        let at = |i: usize, j: usize| {
+            a + (b - a) * (i as f64 / k as f64) + (c - a) * (j as f64 / k as f64)
+        };
+        // the k² congruent sub-triangles: k(k+1)/2 upright, k(k-1)/2 inverted
+        for i in 0..k {
+            for j in 0..k - i {
                 out.push((
-                    pose * local,
-                    UnitVector3::new_normalize(pose.rotation * n),
+                    uniform_in(&[at(i, j), at(i + 1, j), at(i, j + 1)], rng),
+                    normal,
                     share,
                 ));
-            };
-            // the side: a grid over (angle, height) with square-ish cells
-            let side = tau * r * h;
-            let n = (side * density_per_m2).max(1.0);
-            let na = ((n * tau * r / h).sqrt().round() as usize).max(3);
-            let nz = ((n / na as f64).round() as usize).max(1);
-            let share = side / (na * nz) as f64;
-            for ia in 0..na {
-                for iz in 0..nz {
-                    let a = tau * (ia as f64 + rng.random::<f64>()) / na as f64;
-                    let z = h * (iz as f64 + rng.random::<f64>()) / nz as f64;
-                    push(
-                        Point3::new(r * a.cos(), r * a.sin(), z),
-                        Vector3::new(a.cos(), a.sin(), 0.0),
+                if i + j + 2 <= k {
+                    out.push((
+                        uniform_in(&[at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)], rng),
+                        normal,
                         share,
-                        &mut out,
-                    );
+                    ));
                 }
-            }
-            // the caps: rings of equal area, each cut into sectors
-            let cap = std::f64::consts::PI * r * r;
-            let n = (cap * density_per_m2).max(1.0);
-            let rings = ((n / std::f64::consts::PI).sqrt().round() as usize).max(1);
-            for (z, nz) in [(h, 1.0), (0.0, -1.0)] {
-                for ir in 0..rings {
-                    // ring ir spans r² in [ir, ir+1] / rings; sectors keep cells square-ish
-                    let sectors = (((2 * ir + 1) as f64 * n / (rings * rings) as f64).round()
-                        as usize)
-                        .max(1);
-                    let share = cap / rings as f64 / sectors as f64;
-                    for is in 0..sectors {
-                        let rr = r * ((ir as f64 + rng.random::<f64>()) / rings as f64).sqrt();
-                        let a = tau * (is as f64 + rng.random::<f64>()) / sectors as f64;
-                        push(
-                            Point3::new(rr * a.cos(), rr * a.sin(), z),
-                            Vector3::new(0.0, 0.0, nz),
-                            share,
-                            &mut out,
-                        );
-                    }
-                }
-            }
-        }
-        Shape::Cloud { samples, .. } => {
-            // the cloud's own samples, thinned to the density: each kept with probability
-            // q (its area divided by q), so the area is kept on average
-            let area: f64 = samples.iter().map(|s| s.area_m2).sum();
-            let q = (area * density_per_m2 / samples.len().max(1) as f64).min(1.0);
-            for s in samples.iter() {
-                if q >= 1.0 || rng.random::<f64>() < q {
-                    out.push((s.position_m, s.normal, s.area_m2 / q));
-                }
-            }
-        }
-        Shape::Mesh { .. } => {
-            let area = surface_area(obj);
-            let n = ((area * density_per_m2).round() as usize).max(1);
-            let cumulative: Vec<f64> = obj
-                .triangles
-                .iter()
-                .scan(0.0, |sum, t| {
-                    *sum += triangle_area(t);
-                    Some(*sum)
-                })
-                .collect();
-            for _ in 0..n {
-                let (p, normal) = sample_triangles(&obj.triangles, &cumulative, rng);
-                out.push((p, normal, area / n as f64));
             }
         }
     }
-    out
+}
+
+/// A cylinder of radius and height `(r, h)`: the side as a grid over
+/// (angle, height) with square-ish cells, the caps as rings of equal area
+/// cut into sectors; one jittered point per cell.
+fn sample_cylinder(
+    obj: &Object,
+    (r, h): (f64, f64),
+    density_per_m2: f64,
+    rng: &mut ChaCha8Rng,
+    out: &mut Vec<Sample>,
+) {
+    let tau = std::f64::consts::TAU;
+    let pose = obj.world_from_object;
+    let push = |local: Point3, n: Vector3, share: f64, out: &mut Vec<_>| {
+        out.push((
+            pose * local,
+            UnitVector3::new_normalize(pose.rotation * n),
+            share,
+        ));
+    };
+    // the side: a grid over (angle, height) with square-ish cells
+    let side = tau * r * h;
+    let n = (side * density_per_m2).max(1.0);
+    let na = ((n * tau * r / h).sqrt().round() as usize).max(3);
+    let nz = ((n / na as f64).round() as usize).max(1);
+    let share = side / (na * nz) as f64;
+    for ia in 0..na {
+        for iz in 0..nz {
+            let a = tau * (ia as f64 + rng.random::<f64>()) / na as f64;
+            let z = h * (iz as f64 + rng.random::<f64>()) / nz as f64;
+            push(
+                Point3::new(r * a.cos(), r * a.sin(), z),
+                Vector3::new(a.cos(), a.sin(), 0.0),
+                share,
+                out,
+            );
+        }
+    }
+    // the caps: rings of equal area, each cut into sectors
+    let cap = std::f64::consts::PI * r * r;
+    let n = (cap * density_per_m2).max(1.0);
+    let rings = ((n / std::f64::consts::PI).sqrt().round() as usize).max(1);
+    for (z, nz) in [(h, 1.0), (0.0, -1.0)] {
+        for ir in 0..rings {
+            // ring ir spans r² in [ir, ir+1] / rings; sectors keep cells square-ish
+            let sectors =
+                (((2 * ir + 1) as f64 * n / (rings * rings) as f64).round() as usize).max(1);
+            let share = cap / rings as f64 / sectors as f64;
+            for is in 0..sectors {
+                let rr = r * ((ir as f64 + rng.random::<f64>()) / rings as f64).sqrt();
+                let a = tau * (is as f64 + rng.random::<f64>()) / sectors as f64;
+                push(
+                    Point3::new(rr * a.cos(), rr * a.sin(), z),
+                    Vector3::new(0.0, 0.0, nz),
+                    share,
+                    out,
+                );
+            }
+        }
+    }
+}
+
+/// A cloud's own samples, thinned to the density: each kept with
+/// probability q (its area divided by q), so the area is kept on average.
+fn thin_cloud(
+    samples: &[uvbot_scene::cloud::CloudSample],
+    density_per_m2: f64,
+    rng: &mut ChaCha8Rng,
+    out: &mut Vec<Sample>,
+) {
+    let area: f64 = samples.iter().map(|s| s.area_m2).sum();
+    let q = (area * density_per_m2 / samples.len().max(1) as f64).min(1.0);
+    for s in samples.iter() {
+        if q >= 1.0 || rng.random::<f64>() < q {
+            out.push((s.position_m, s.normal, s.area_m2 / q));
+        }
+    }
+}
+
+/// A mesh: area-weighted random points over its triangles.
+fn sample_mesh(obj: &Object, density_per_m2: f64, rng: &mut ChaCha8Rng, out: &mut Vec<Sample>) {
+    let area = surface_area(obj);
+    let n = ((area * density_per_m2).round() as usize).max(1);
+    let cumulative: Vec<f64> = obj
+        .triangles
+        .iter()
+        .scan(0.0, |sum, t| {
+            *sum += triangle_area(t);
+            Some(*sum)
+        })
+        .collect();
+    for _ in 0..n {
+        let (p, normal) = sample_triangles(&obj.triangles, &cumulative, rng);
+        out.push((p, normal, area / n as f64));
+    }
 }
 
 /// A uniform point in a triangle.
