@@ -48,47 +48,15 @@ pub const MESH_SAMPLE_SPACING_M: f64 = 0.02;
 /// caps and side strips, a mesh's near-planar regions
 /// ([`crate::patches::surface_patches`]).
 pub fn patches(scene: &Scene, obj: &Object) -> Vec<Patch> {
-    let robot = &scene.robot;
-    let pose = obj.world_from_object;
-    let mut out = Vec::new();
-    let mut push_box = |size: Vector3, offset: Vector3| {
-        for k in 0..3 {
-            for sign in [1.0, -1.0] {
-                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                let mut c = offset + Vector3::new(0.0, 0.0, 0.5 * size.z);
-                c[k] += sign * 0.5 * size[k];
-                let mut n = Vector3::zeros();
-                n[k] = sign;
-                let (mut ea, mut eb) = (Vector3::zeros(), Vector3::zeros());
-                ea[a] = 1.0;
-                eb[b] = 1.0;
-                let (u, v, lu, lv) = if size[a] >= size[b] {
-                    (ea, eb, size[a], size[b])
-                } else {
-                    (eb, ea, size[b], size[a])
-                };
-                out.push(Patch {
-                    center: pose * Point3::from(c),
-                    normal: pose.rotation * n,
-                    u: pose.rotation * u,
-                    v: pose.rotation * v,
-                    len_u_m: lu,
-                    len_v_m: lv,
-                });
-            }
-        }
-    };
+    let settings = crate::patches::PatchSettings::default();
     match &obj.shape {
-        Shape::Box { size_m } => push_box(*size_m, Vector3::zeros()),
+        Shape::Box { size_m } => box_patches(&obj.world_from_object, *size_m),
         Shape::Mesh { .. } => {
             // the mesh's own surface, grown into near-planar patches
             // only its exposed surface: no rows over internal layers
             let exposed = crate::patches::exposed_triangles(scene, obj);
             let samples = crate::patches::mesh_samples(&exposed, MESH_SAMPLE_SPACING_M);
-            out.extend(crate::patches::surface_patches(
-                &samples,
-                &crate::patches::PatchSettings::default(),
-            ));
+            crate::patches::surface_patches(&samples, &settings)
         }
         Shape::Cloud { samples, .. } => {
             // the cloud's own samples (their PCA normals), grown into patches
@@ -100,43 +68,78 @@ pub fn patches(scene: &Scene, obj: &Object) -> Vec<Patch> {
                     area_m2: s.area_m2,
                 })
                 .collect();
-            out.extend(crate::patches::surface_patches(
-                &samples,
-                &crate::patches::PatchSettings::default(),
-            ));
+            crate::patches::surface_patches(&samples, &settings)
         }
         Shape::Cylinder { radius_m, height_m } => {
-            let (r, h) = (*radius_m, *height_m);
-            // caps as their inscribed squares (the rim is lit from 30 cm anyway)
-            for sign in [1.0, -1.0] {
-                let z = if sign > 0.0 { h } else { 0.0 };
-                out.push(Patch {
-                    center: pose * Point3::new(0.0, 0.0, z),
-                    normal: pose.rotation * Vector3::new(0.0, 0.0, sign),
-                    u: pose.rotation * Vector3::x(),
-                    v: pose.rotation * Vector3::y(),
-                    len_u_m: std::f64::consts::SQRT_2 * r,
-                    len_v_m: std::f64::consts::SQRT_2 * r,
-                });
-            }
-            // the side as vertical strips, one row each
-            let strips = ((std::f64::consts::TAU * (r + robot.standoff_m) / robot.row_spacing_m)
-                .ceil() as usize)
-                .clamp(3, 64);
-            let width = std::f64::consts::TAU * r / strips as f64;
-            for s in 0..strips {
-                let a = std::f64::consts::TAU * s as f64 / strips as f64;
-                let n = Vector3::new(a.cos(), a.sin(), 0.0);
-                out.push(Patch {
-                    center: pose * Point3::new(r * a.cos(), r * a.sin(), 0.5 * h),
-                    normal: pose.rotation * n,
-                    u: pose.rotation * Vector3::z(),
-                    v: pose.rotation * Vector3::new(-a.sin(), a.cos(), 0.0),
-                    len_u_m: h,
-                    len_v_m: width.min(robot.row_spacing_m),
-                });
-            }
+            cylinder_patches(scene, &obj.world_from_object, *radius_m, *height_m)
         }
+    }
+}
+
+/// A box's six faces at `pose` (its base centre), each with its longer
+/// side as `u`.
+fn box_patches(pose: &Isometry3, size: Vector3) -> Vec<Patch> {
+    let mut out = Vec::new();
+    for k in 0..3 {
+        for sign in [1.0, -1.0] {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            let mut c = Vector3::new(0.0, 0.0, 0.5 * size.z);
+            c[k] += sign * 0.5 * size[k];
+            let mut n = Vector3::zeros();
+            n[k] = sign;
+            let (mut ea, mut eb) = (Vector3::zeros(), Vector3::zeros());
+            ea[a] = 1.0;
+            eb[b] = 1.0;
+            let (u, v, lu, lv) = if size[a] >= size[b] {
+                (ea, eb, size[a], size[b])
+            } else {
+                (eb, ea, size[b], size[a])
+            };
+            out.push(Patch {
+                center: pose * Point3::from(c),
+                normal: pose.rotation * n,
+                u: pose.rotation * u,
+                v: pose.rotation * v,
+                len_u_m: lu,
+                len_v_m: lv,
+            });
+        }
+    }
+    out
+}
+
+/// A cylinder of radius `r` and height `h` at `pose`: its caps as their
+/// inscribed squares (the rim is lit from 30 cm anyway), its side as
+/// vertical strips, one row each.
+fn cylinder_patches(scene: &Scene, pose: &Isometry3, r: f64, h: f64) -> Vec<Patch> {
+    let robot = &scene.robot;
+    let mut out = Vec::new();
+    for sign in [1.0, -1.0] {
+        let z = if sign > 0.0 { h } else { 0.0 };
+        out.push(Patch {
+            center: pose * Point3::new(0.0, 0.0, z),
+            normal: pose.rotation * Vector3::new(0.0, 0.0, sign),
+            u: pose.rotation * Vector3::x(),
+            v: pose.rotation * Vector3::y(),
+            len_u_m: std::f64::consts::SQRT_2 * r,
+            len_v_m: std::f64::consts::SQRT_2 * r,
+        });
+    }
+    let strips = ((std::f64::consts::TAU * (r + robot.standoff_m) / robot.row_spacing_m).ceil()
+        as usize)
+        .clamp(3, 64);
+    let width = std::f64::consts::TAU * r / strips as f64;
+    for s in 0..strips {
+        let a = std::f64::consts::TAU * s as f64 / strips as f64;
+        let n = Vector3::new(a.cos(), a.sin(), 0.0);
+        out.push(Patch {
+            center: pose * Point3::new(r * a.cos(), r * a.sin(), 0.5 * h),
+            normal: pose.rotation * n,
+            u: pose.rotation * Vector3::z(),
+            v: pose.rotation * Vector3::new(-a.sin(), a.cos(), 0.0),
+            len_u_m: h,
+            len_v_m: width.min(robot.row_spacing_m),
+        });
     }
     out
 }

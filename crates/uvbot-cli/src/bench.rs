@@ -2,12 +2,17 @@
 
 use std::time::Instant;
 
+mod mesh;
 mod perception;
 
 use anyhow::Result;
+use uvbot_core::Pose2;
 use uvbot_dose::{DoseMatrix, DoseMatrixSettings};
+use uvbot_localize::{Amcl, AmclSettings, Ekf, EkfSettings};
 use uvbot_optimize::{LpSettings, Strategy};
 use uvbot_plan::{PlanSettings, Progress};
+use uvbot_sense::LidarSpec;
+use uvbot_sim::Lidar;
 
 /// A table 4 m × 2 m × 5 cm in a 8 m × 6 m room: one object of 16.6 m², sampled at `density`
 /// (600 per m² ≈ 10⁴ points, 6000 ≈ 10⁵).
@@ -25,138 +30,21 @@ fn table_scene(density: f64) -> Result<uvbot_scene::Scene> {
     )?)
 }
 
-/// Plan time against room size: the patient ward with every solid a
-/// scanned-like mesh ([`uvbot_scene::synth`]) at three triangle counts;
-/// each stage's time and the cost of one clearance query (a point against
-/// every object) and of one link capsule query (the arm's collision check)
-/// at that size; then the clinic
-/// (15 objects) and the ward (21) at three sampling densities.
-fn mesh_rooms(quick: bool, progress: &dyn Progress) -> Result<()> {
-    use rand::{Rng, SeedableRng};
-    let edges: &[f64] = if quick {
-        &[0.15]
-    } else {
-        &[0.085, 0.048, 0.026]
-    };
-    for &edge_m in edges {
-        let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
-        // scanned-like: 3 mm noise, internal layers, 5 % of the faces inward
-        let settings = uvbot_scene::synth::MeshedSettings {
-            edge_m,
-            noise_m: 0.003,
-            seed: 1,
-            internal_layers: true,
-            turned_share: 0.05,
-        };
-        let (scene, triangles) =
-            uvbot_scene::synth::meshed_builtin("patient-ward", &dir, &settings)
-                .map_err(anyhow::Error::msg)?;
-        let _ = std::fs::remove_dir_all(&dir);
-        let (checks0, check_s0) = uvbot_arm::joints::collision_checks();
-        let t = Instant::now();
-        let plan = uvbot_plan::plan(&scene, &PlanSettings::default(), progress)?;
-        let total = t.elapsed().as_secs_f64();
-        let (checks1, check_s1) = uvbot_arm::joints::collision_checks();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-        // one clearance query: random points within 30 cm of the objects
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let probes: Vec<uvbot_core::Point3> = (0..20_000)
-            .map(|k| {
-                let p = &plan.points.points[k % plan.points.points.len()];
-                p.position_m + p.normal.into_inner() * rng.random_range(0.0..0.3)
-            })
-            .collect();
-        let t = Instant::now();
-        let clear = probes
-            .iter()
-            .filter(|p| scene.is_clear_of_everything(p, 0.05))
-            .count();
-        let query_us = 1e6 * t.elapsed().as_secs_f64() / probes.len() as f64;
-        // one capsule query, as for each arm link: 30 cm from each probe,
-        // 5 cm in radius
-        let links: Vec<(uvbot_core::Point3, uvbot_core::Point3)> = probes
-            .iter()
-            .map(|a| {
-                let d = uvbot_core::Vector3::new(
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                );
-                (*a, a + d.normalize() * 0.3)
-            })
-            .collect();
-        let t = Instant::now();
-        let links_clear = links
-            .iter()
-            .filter(|(a, b)| scene.capsule_is_clear(a, b, 0.05))
-            .count();
-        let capsule_us = 1e6 * t.elapsed().as_secs_f64() / links.len() as f64;
-        let tm = &plan.timings;
-        println!(
-            "mesh ward, {triangles:>6} triangles, {:>5} points, {:>4} segments: plan {total:.1} s \
-             (sampling {:.2}, sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1}); clearance query {query_us:.2} µs ({clear} of {} probes clear); \
-             link capsule query {capsule_us:.2} µs ({links_clear} of {} clear); \
-             arm collision checks {} in {:.1} s over all threads, {:.0} % of the sweeps stage's {:.1} s × {threads} threads",
-            plan.points.points.len(),
-            plan.arm.segments.len(),
-            tm.sampling_s,
-            tm.sweeps_s,
-            tm.matrix_s,
-            tm.lp_s,
-            probes.len(),
-            links.len(),
-            checks1 - checks0,
-            check_s1 - check_s0,
-            100.0 * (check_s1 - check_s0) / (tm.sweeps_s * threads),
-            tm.sweeps_s,
-        );
-    }
-    // against sampled points and against objects, at the smallest mesh
-    let (rooms, densities): (&[&str], &[f64]) = if quick {
-        (&["clinic-room"], &[100.0])
-    } else {
-        (&["clinic-room", "patient-ward"], &[100.0, 400.0, 1600.0])
-    };
-    for &room in rooms {
-        for &density in densities {
-            let dir = std::env::temp_dir().join(format!("uvbot-bench-mesh-{}", std::process::id()));
-            let settings = uvbot_scene::synth::MeshedSettings {
-                edge_m: edges[0],
-                internal_layers: true,
-                turned_share: 0.05,
-                ..Default::default()
-            };
-            let (mut scene, triangles) = uvbot_scene::synth::meshed_builtin(room, &dir, &settings)
-                .map_err(anyhow::Error::msg)?;
-            let _ = std::fs::remove_dir_all(&dir);
-            scene.points_per_m2 = density;
-            let t = Instant::now();
-            let plan = uvbot_plan::plan(&scene, &PlanSettings::default(), progress)?;
-            let tm = &plan.timings;
-            println!(
-                "mesh {room}, {:>2} objects, {triangles:>6} triangles, {density:>5.0} points/m² = {:>6} points, {:>4} segments: \
-                 plan {:.1} s (sweeps and stops {:.1}, dose matrix {:.1}, LP {:.1})",
-                scene.objects.len(),
-                plan.points.points.len(),
-                plan.arm.segments.len(),
-                t.elapsed().as_secs_f64(),
-                tm.sweeps_s,
-                tm.matrix_s,
-                tm.lp_s,
-            );
-        }
-    }
-    Ok(())
-}
-
 /// The simulated LiDAR on the patient ward: noisy 1 081-beam scans from
 /// free poses for about a second, on one thread.
 fn sensing() -> Result<()> {
-    use uvbot_core::Pose2;
-    use uvbot_sense::LidarSpec;
-    use uvbot_sim::Lidar;
     let ward = uvbot_scene::builtin("patient-ward").expect("built-in")?;
     let mut lidar = Lidar::new(&ward, LidarSpec::default(), 1);
+    bench_lidar(&mut lidar);
+    bench_ekf();
+    let start = Pose2::new(1.2, 1.5, 0.3);
+    bench_amcl(&ward, &mut lidar, start)?;
+    bench_watch(&mut lidar, start);
+    Ok(())
+}
+
+/// Noisy scans from four free poses for about a second.
+fn bench_lidar(lidar: &mut Lidar) {
     let poses = [
         Pose2::new(1.2, 1.5, 0.3),
         Pose2::new(2.5, 2.2, 1.9),
@@ -181,8 +69,10 @@ fn sensing() -> Result<()> {
         scans as f64 / secs,
         lidar.spec.rate_hz
     );
-    // the EKF: one predict and one gyro update per 100 Hz step, a twist every 5th
-    use uvbot_localize::{Ekf, EkfSettings};
+}
+
+/// The EKF: one predict and one gyro update per 100 Hz step, a twist every 5th.
+fn bench_ekf() {
     let mut ekf = Ekf::new(
         EkfSettings::default(),
         nalgebra::Vector5::new(0.0, 0.0, 0.0, 0.2, 0.1),
@@ -203,15 +93,16 @@ fn sensing() -> Result<()> {
         "EKF: {n} steps (predict + gyro, twist every 5th) in {secs:.2} s → {:.2} µs per step",
         1e6 * secs / n as f64
     );
-    // AMCL: full updates (motion, 60-beam likelihood, KLD resampling) with
-    // 2 000 particles held (min_particles = max_particles)
-    use uvbot_localize::{Amcl, AmclSettings};
-    let map = uvbot_map::GridMap::from_scene(&ward, &uvbot_map::RasterSettings::for_scene(&ward))?;
+}
+
+/// AMCL: full updates (motion, 60-beam likelihood, KLD resampling) with
+/// 2 000 particles held (min_particles = max_particles).
+fn bench_amcl(ward: &uvbot_scene::Scene, lidar: &mut Lidar, start: Pose2) -> Result<()> {
+    let map = uvbot_map::GridMap::from_scene(ward, &uvbot_map::RasterSettings::for_scene(ward))?;
     let settings = AmclSettings {
         min_particles: 2000,
         ..AmclSettings::default()
     };
-    let start = Pose2::new(1.2, 1.5, 0.3);
     let mut amcl = Amcl::at_pose(
         settings,
         &map,
@@ -240,8 +131,12 @@ fn sensing() -> Result<()> {
         settings.max_beams,
         1e3 * secs / updates as f64
     );
-    // the interlock's watch at a stop: the room's ranges cached, a person's
-    // legs cast, noise drawn, the detector run (one control tick)
+    Ok(())
+}
+
+/// The interlock's watch at a stop: the room's ranges cached, a person's
+/// legs cast, noise drawn, the detector run (one control tick).
+fn bench_watch(lidar: &mut Lidar, start: Pose2) {
     let lmap = uvbot_sim::lidar_map(&lidar.section, 0.05);
     let mut det =
         uvbot_localize::PersonDetector::new(&lmap, uvbot_localize::DetectorSettings::default());
@@ -261,7 +156,6 @@ fn sensing() -> Result<()> {
         "Interlock watch: {ticks} ticks (1 081 beams, one person) in {secs:.2} s → {:.1} µs per tick; person confirmed on {seen} of them",
         1e6 * secs / ticks as f64
     );
-    Ok(())
 }
 
 /// A* on a 400 × 400 grid, the tour solver at 12 and 50 stops, one full
@@ -354,22 +248,7 @@ fn kinematics() -> Result<()> {
             chain.flange(&q)
         })
         .collect::<Result<_, _>>()?;
-    for (label, max_solutions) in [("first solution", 1), ("up to 8 branches", 8)] {
-        let s = uvbot_kinematics::IkSettings {
-            max_solutions,
-            ..Default::default()
-        };
-        let t = Instant::now();
-        let mut solved = 0;
-        for p in &poses {
-            solved += usize::from(!chain.ik_flange(p, &s)?.is_empty());
-        }
-        println!(
-            "IK TM5-700 ({label}): {:.1} µs per solve, {solved} of {} solved",
-            1e6 * t.elapsed().as_secs_f64() / poses.len() as f64,
-            poses.len()
-        );
-    }
+    bench_flange_ik(&chain, &poses)?;
     // the roll-free IK the planner uses, and the reachability map
     let facings: Vec<_> = poses
         .iter()
@@ -381,10 +260,40 @@ fn kinematics() -> Result<()> {
             }
         })
         .collect();
+    let ik_s = bench_facing_ik(&chain, &facings)?;
+    bench_reach_map(&chain, &facings, ik_s)
+}
+
+/// The full IK at random flange poses: the first solution, up to 8 branches.
+fn bench_flange_ik(chain: &uvbot_kinematics::Chain, poses: &[uvbot_core::Isometry3]) -> Result<()> {
+    for (label, max_solutions) in [("first solution", 1), ("up to 8 branches", 8)] {
+        let s = uvbot_kinematics::IkSettings {
+            max_solutions,
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let mut solved = 0;
+        for p in poses {
+            solved += usize::from(!chain.ik_flange(p, &s)?.is_empty());
+        }
+        println!(
+            "IK TM5-700 ({label}): {:.1} µs per solve, {solved} of {} solved",
+            1e6 * t.elapsed().as_secs_f64() / poses.len() as f64,
+            poses.len()
+        );
+    }
+    Ok(())
+}
+
+/// The roll-free IK, by DLS and in closed form; returns the DLS solve's time, s.
+fn bench_facing_ik(
+    chain: &uvbot_kinematics::Chain,
+    facings: &[uvbot_kinematics::Facing],
+) -> Result<f64> {
     let s = uvbot_kinematics::IkSettings::default();
     let t = Instant::now();
     let mut solved = 0;
-    for f in &facings {
+    for f in facings {
         solved += usize::from(!chain.ik_facing(f, &[], &s)?.is_empty());
     }
     let ik_s = t.elapsed().as_secs_f64() / facings.len() as f64;
@@ -395,7 +304,7 @@ fn kinematics() -> Result<()> {
     );
     let t = Instant::now();
     let (mut solved, mut branches) = (0, 0);
-    for f in &facings {
+    for f in facings {
         let all = chain.ik_facing_all(f)?;
         solved += usize::from(!all.is_empty());
         branches += all.len();
@@ -406,16 +315,25 @@ fn kinematics() -> Result<()> {
         facings.len(),
         branches as f64 / facings.len() as f64
     );
+    Ok(ik_s)
+}
+
+/// The reachability map: its build, its size, a lookup against the IK's `ik_s`.
+fn bench_reach_map(
+    chain: &uvbot_kinematics::Chain,
+    facings: &[uvbot_kinematics::Facing],
+    ik_s: f64,
+) -> Result<()> {
     let settings = uvbot_kinematics::ReachSettings::default();
     let t = Instant::now();
-    let map = uvbot_kinematics::ReachMap::build(&chain, &settings)?;
+    let map = uvbot_kinematics::ReachMap::build(chain, &settings)?;
     let build_s = t.elapsed().as_secs_f64();
     let bytes = serde_json::to_string(&map)?.len();
     let t = Instant::now();
     let mut reached = 0;
     let reps = 100;
     for _ in 0..reps {
-        for f in &facings {
+        for f in facings {
             reached += usize::from(map.lookup(f).0 >= settings.min_manipulability);
         }
     }
@@ -474,7 +392,7 @@ pub fn run(quick: bool, only: &[Section], progress: &dyn Progress) -> Result<()>
         progress.finish();
     }
     if wanted(Section::MeshRooms) {
-        mesh_rooms(quick, progress)?;
+        mesh::mesh_rooms(quick, progress)?;
     }
     if wanted(Section::DoseMatrix) {
         dose_matrix(progress)?;

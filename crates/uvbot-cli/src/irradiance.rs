@@ -69,72 +69,85 @@ pub fn compute(text: &str, file: &str) -> Result<String> {
     let mut out =
         String::from("line,exact_w_per_m2,eq3_w_per_m2,exact_uw_per_cm2,eq3_uw_per_cm2\n");
     for (ln, line) in lines {
-        let line_no = ln + 1;
+        let at = format!("{file}:{}", ln + 1);
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
         if cells.len() > names.len() {
             bail!(
-                "{file}:{line_no}: {} cells, but the header names {} columns",
+                "{at}: {} cells, but the header names {} columns",
                 cells.len(),
                 names.len()
             );
         }
-        let mut v = [0.0f64; 14];
-        for (k, c) in COLUMNS.iter().enumerate() {
-            let cell = cells
-                .get(index[k])
-                .with_context(|| format!("{file}:{line_no}: column `{c}` is missing"))?;
-            let x: f64 = cell
-                .parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite() && x.abs() <= 1e6)
-                .with_context(|| {
-                    format!(
-                        "{file}:{line_no}: column `{c}`: expected a number in [-1e6, 1e6], got `{cell}`"
-                    )
-                })?;
-            v[k] = x;
-        }
-        let axis = Vector3::new(v[3], v[4], v[5]);
-        let normal = Vector3::new(v[11], v[12], v[13]);
-        if axis.norm() < 1e-12 {
-            bail!("{file}:{line_no}: columns `ax,ay,az`: expected a non-zero axis");
-        }
-        if normal.norm() < 1e-12 {
-            bail!("{file}:{line_no}: columns `nx,ny,nz`: expected a non-zero normal");
-        }
-        if v[6] <= 0.0 {
-            bail!(
-                "{file}:{line_no}: column `length_m`: expected a length > 0, got {}",
-                v[6]
-            );
-        }
-        if v[7] < 0.0 {
-            bail!(
-                "{file}:{line_no}: column `uvc_flux_w`: expected a flux ≥ 0, got {}",
-                v[7]
-            );
-        }
-        let tube = Tube {
-            center_m: Point3::new(v[0], v[1], v[2]),
-            axis: UnitVector3::new_normalize(axis),
-            length_m: v[6],
-            uvc_flux_w: v[7],
-        };
-        let p = Point3::new(v[8], v[9], v[10]);
-        let n = UnitVector3::new_normalize(normal);
+        let v = row_values(&cells, &index, &at)?;
+        let (tube, p, n) = tube_and_point(&v, &at)?;
         let exact = tube.irradiance_exact(&p, &n);
         let eq3 = tube.irradiance_eq3(&p, &n);
         if !exact.is_finite() || !eq3.is_finite() {
-            bail!("{file}:{line_no}: the point lies on the tube's axis segment; irradiance is undefined there");
+            bail!("{at}: the point lies on the tube's axis segment; irradiance is undefined there");
         }
         let _ = writeln!(
             out,
-            "{line_no},{exact:.9e},{eq3:.9e},{:.6},{:.6}",
+            "{},{exact:.9e},{eq3:.9e},{:.6},{:.6}",
+            ln + 1,
             irradiance_uw_per_cm2(exact),
             irradiance_uw_per_cm2(eq3)
         );
     }
     Ok(out)
+}
+
+/// A row's fourteen numbers in [`COLUMNS`]' order (`index`: their
+/// positions in the row), each finite and within ±10⁶; `at` is `file:line`.
+fn row_values(cells: &[&str], index: &[usize; 14], at: &str) -> Result<[f64; 14]> {
+    let mut v = [0.0f64; 14];
+    for (k, c) in COLUMNS.iter().enumerate() {
+        let cell = cells
+            .get(index[k])
+            .with_context(|| format!("{at}: column `{c}` is missing"))?;
+        v[k] = cell
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite() && x.abs() <= 1e6)
+            .with_context(|| {
+                format!("{at}: column `{c}`: expected a number in [-1e6, 1e6], got `{cell}`")
+            })?;
+    }
+    Ok(v)
+}
+
+/// The tube and the surface point (with its normal) of a row's numbers.
+fn tube_and_point(v: &[f64; 14], at: &str) -> Result<(Tube, Point3, UnitVector3)> {
+    let axis = Vector3::new(v[3], v[4], v[5]);
+    let normal = Vector3::new(v[11], v[12], v[13]);
+    if axis.norm() < 1e-12 {
+        bail!("{at}: columns `ax,ay,az`: expected a non-zero axis");
+    }
+    if normal.norm() < 1e-12 {
+        bail!("{at}: columns `nx,ny,nz`: expected a non-zero normal");
+    }
+    if v[6] <= 0.0 {
+        bail!(
+            "{at}: column `length_m`: expected a length > 0, got {}",
+            v[6]
+        );
+    }
+    if v[7] < 0.0 {
+        bail!(
+            "{at}: column `uvc_flux_w`: expected a flux ≥ 0, got {}",
+            v[7]
+        );
+    }
+    let tube = Tube {
+        center_m: Point3::new(v[0], v[1], v[2]),
+        axis: UnitVector3::new_normalize(axis),
+        length_m: v[6],
+        uvc_flux_w: v[7],
+    };
+    Ok((
+        tube,
+        Point3::new(v[8], v[9], v[10]),
+        UnitVector3::new_normalize(normal),
+    ))
 }
 
 #[cfg(test)]

@@ -188,51 +188,64 @@ impl ReachMap {
             nphi,
             values: Vec::new(),
         };
-        let per_node = ntheta * nphi;
-        let closed = chain.has_closed_form();
-        let (dt, dp) = (map.theta_step(), map.phi_step());
         let nodes: Vec<Vec<f32>> = (0..nr * nz)
             .into_par_iter()
-            .map(|node| {
-                let (ir, iz) = (node / nz, node % nz);
-                let p = Vector3::new(ir as f64 * s.cell_m, 0.0, z_min_m + iz as f64 * s.cell_m);
-                let mut out = vec![0.0f32; per_node];
-                if (p - Vector3::new(0.0, 0.0, shoulder_z)).norm() > bound + 1e-9 {
-                    return out;
-                }
-                let mut previous: Vec<[f64; 6]> = Vec::new();
-                for it in 0..ntheta {
-                    for ip in 0..nphi {
-                        let (t, f) = (it as f64 * dt, ip as f64 * dp);
-                        let target = Facing {
-                            position_m: p,
-                            facing: Vector3::new(t.sin() * f.cos(), t.sin() * f.sin(), t.cos()),
-                        };
-                        let ik = IkSettings {
-                            seeds: s.seeds,
-                            max_solutions: 4,
-                            seed: (node * per_node + it * nphi + ip) as u64,
-                            ..IkSettings::default()
-                        };
-                        let sols = if closed {
-                            chain.ik_facing_all(&target)
-                        } else {
-                            chain.ik_facing(&target, &previous, &ik)
-                        };
-                        let sols = sols.unwrap_or_default();
-                        if let Some(best) = sols.first() {
-                            out[it * nphi + ip] = chain.manipulability(best).unwrap_or(0.0) as f32;
-                        }
-                        if !sols.is_empty() {
-                            previous = sols;
-                        }
-                    }
-                }
-                out
-            })
+            .map(|node| map.node_values(chain, node, bound))
             .collect();
         map.values = nodes.into_iter().flatten().collect();
         Ok(map)
+    }
+
+    /// The manipulability at every facing of node `node` (of the
+    /// `(r, z)` grid; zero outside the reach `bound_m` and where no IK
+    /// solution is found). Each facing's IK starts from the last
+    /// solutions found at the node.
+    fn node_values(&self, chain: &Chain, node: usize, bound_m: f64) -> Vec<f32> {
+        let s = &self.settings;
+        let (ntheta, nphi) = (self.ntheta, self.nphi);
+        let per_node = ntheta * nphi;
+        let shoulder_z = chain.joints[0].xyz_m[2];
+        let (dt, dp) = (self.theta_step(), self.phi_step());
+        let (ir, iz) = (node / self.nz, node % self.nz);
+        let p = Vector3::new(
+            ir as f64 * s.cell_m,
+            0.0,
+            self.z_min_m + iz as f64 * s.cell_m,
+        );
+        let mut out = vec![0.0f32; per_node];
+        if (p - Vector3::new(0.0, 0.0, shoulder_z)).norm() > bound_m + 1e-9 {
+            return out;
+        }
+        let closed = chain.has_closed_form();
+        let mut previous: Vec<[f64; 6]> = Vec::new();
+        for it in 0..ntheta {
+            for ip in 0..nphi {
+                let (t, f) = (it as f64 * dt, ip as f64 * dp);
+                let target = Facing {
+                    position_m: p,
+                    facing: Vector3::new(t.sin() * f.cos(), t.sin() * f.sin(), t.cos()),
+                };
+                let ik = IkSettings {
+                    seeds: s.seeds,
+                    max_solutions: 4,
+                    seed: (node * per_node + it * nphi + ip) as u64,
+                    ..IkSettings::default()
+                };
+                let sols = if closed {
+                    chain.ik_facing_all(&target)
+                } else {
+                    chain.ik_facing(&target, &previous, &ik)
+                };
+                let sols = sols.unwrap_or_default();
+                if let Some(best) = sols.first() {
+                    out[it * nphi + ip] = chain.manipulability(best).unwrap_or(0.0) as f32;
+                }
+                if !sols.is_empty() {
+                    previous = sols;
+                }
+            }
+        }
+        out
     }
 
     /// Loads the map for `chain` from `dir` if one built with the same

@@ -88,16 +88,7 @@ pub(super) fn run_tower(
     let driven = drive_tour(room, &stops, settings, true_robot.as_mut(), progress);
     let (order, exact, drive_s) = (driven.order.clone(), driven.exact, driven.drive_s);
     let visited: Vec<Pose2> = order.iter().map(|&k| stops[k]).collect();
-    let tubes = tower_tubes(t);
-    let emitters: Vec<Emitter> = visited
-        .iter()
-        .map(|p| Emitter::standing(tubes.clone(), p.to_isometry()))
-        .collect();
-    // a stop never reached is not lit
-    let dwell: Vec<f64> = order
-        .iter()
-        .map(|&k| if driven.missed[k] { 0.0 } else { t.stop_time_s })
-        .collect();
+    let (emitters, dwell) = lit_loop(&visited, &order, &driven.missed, t);
     let (points, point_dose, cards) = tower_doses(scene, &emitters, &dwell, settings, progress)?;
     let cov = coverage(scene, &points, &point_dose, &cards);
     let uv = dwell.iter().sum::<f64>();
@@ -109,10 +100,7 @@ pub(super) fn run_tower(
         driven: &driven,
     };
     let (truth, safety) = match &true_robot {
-        Some(tr) => (
-            Some(tower_truth(scene, &run, tr, &points, &cards, settings)?),
-            tower_safety(scene, &run, tr, settings)?,
-        ),
+        Some(tr) => at_truth(scene, &run, tr, &points, &cards, settings)?,
         None => (None, None),
     };
     let paused = safety.as_ref().map_or(0.0, |s| s.paused_s);
@@ -160,6 +148,42 @@ pub(super) fn run_tower(
             dose_j_per_m2: point_dose,
         }),
     })
+}
+
+/// The tower at each visited stop, and its time there: the fixed stop
+/// time, none where the stop was never reached.
+fn lit_loop(
+    visited: &[Pose2],
+    order: &[usize],
+    missed: &[bool],
+    t: &TowerSettings,
+) -> (Vec<Emitter>, Vec<f64>) {
+    let tubes = tower_tubes(t);
+    let emitters = visited
+        .iter()
+        .map(|p| Emitter::standing(tubes.clone(), p.to_isometry()))
+        .collect();
+    let dwell = order
+        .iter()
+        .map(|&k| if missed[k] { 0.0 } else { t.stop_time_s })
+        .collect();
+    (emitters, dwell)
+}
+
+/// The loop at the true poses and, with people in the scene, the
+/// interlock's account.
+fn at_truth(
+    scene: &Scene,
+    run: &TowerRun,
+    tr: &SimulatedRobot,
+    points: &uvbot_surface::SurfacePoints,
+    cards: &[f64],
+    settings: &MissionSettings,
+) -> Result<(Option<TruthOutcome>, Option<Safety>), MissionError> {
+    Ok((
+        Some(tower_truth(scene, run, tr, points, cards, settings)?),
+        tower_safety(scene, run, tr, settings)?,
+    ))
 }
 
 /// The Towerbot's loop as driven: one column per visited stop, in visiting

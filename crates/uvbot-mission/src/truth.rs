@@ -194,7 +194,7 @@ pub(super) fn evaluate(
         parked,
         dwell,
         uv_s,
-        planned_cards,
+        planned_cards: _,
         with_margin,
         points: _,
         planned_dose: _,
@@ -208,40 +208,11 @@ pub(super) fn evaluate(
     let true_emitters = moved_emitters(emitters, column_stop, planned, actual);
     let true_cards = uvbot_plan::card_doses(scene, &true_emitters, dwell, dose)?;
     let area = area_at_truth(scene, ev, &true_emitters, dose)?;
-    // the margin, from belief only: errors drawn from AMCL's covariances
-    let thr: Vec<f64> = (0..scene.cards.len())
-        .map(|k| scene.card_threshold_j_per_m2(k))
-        .collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a91);
-    let mut margin: f64 = 0.0;
-    for _ in 0..if with_margin { MARGIN_DRAWS } else { 0 } {
-        let drawn: Vec<Option<Pose2>> = planned
-            .iter()
-            .zip(actual.iter().zip(&believed_cov))
-            .map(|(p, (a, (c, var_th)))| {
-                a.map(|_| {
-                    // a 2-D normal by the Cholesky factor of the covariance
-                    let l11 = c[0].max(0.0).sqrt();
-                    let l21 = if l11 > 0.0 { c[1] / l11 } else { 0.0 };
-                    let l22 = (c[2] - l21 * l21).max(0.0).sqrt();
-                    let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
-                    let g2 = uvbot_sense::normal(&mut rng);
-                    Pose2::new(
-                        p.x_m + l11 * g0,
-                        p.y_m + l21 * g0 + l22 * g1,
-                        p.yaw_rad + var_th.max(0.0).sqrt() * g2,
-                    )
-                })
-            })
-            .collect();
-        let e = moved_emitters(emitters, column_stop, planned, &drawn);
-        let cards = uvbot_plan::card_doses(scene, &e, dwell, dose)?;
-        for k in 0..cards.len() {
-            if planned_cards[k] >= thr[k] && cards[k] < thr[k] {
-                margin = margin.max(thr[k] / cards[k].max(1e-12) - 1.0);
-            }
-        }
-    }
+    let margin = if with_margin {
+        belief_margin(scene, ev, &believed_cov, dose, seed)?
+    } else {
+        0.0
+    };
     let capped = margin > MAX_MARGIN;
     let margin = margin.min(MAX_MARGIN);
     let with: Vec<f64> = true_cards.iter().map(|d| d * (1.0 + margin)).collect();
@@ -261,6 +232,54 @@ pub(super) fn evaluate(
         margin_cost_s: margin * uv_s,
         area,
     })
+}
+
+/// The dose margin from belief only: stop poses drawn [`MARGIN_DRAWS`]
+/// times from AMCL's covariances `believed_cov` around the planned ones;
+/// the largest factor (less 1) by which a card the plan met fell short of
+/// its threshold in a draw.
+fn belief_margin(
+    scene: &Scene,
+    ev: &Evaluation,
+    believed_cov: &[([f64; 3], f64)],
+    dose: &DoseMatrixSettings,
+    seed: u64,
+) -> Result<f64, MissionError> {
+    let thr: Vec<f64> = (0..scene.cards.len())
+        .map(|k| scene.card_threshold_j_per_m2(k))
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3a91);
+    let mut margin: f64 = 0.0;
+    for _ in 0..MARGIN_DRAWS {
+        let drawn: Vec<Option<Pose2>> = ev
+            .planned
+            .iter()
+            .zip(ev.parked.iter().zip(believed_cov))
+            .map(|(p, (a, (c, var_th)))| {
+                a.map(|_| {
+                    // a 2-D normal by the Cholesky factor of the covariance
+                    let l11 = c[0].max(0.0).sqrt();
+                    let l21 = if l11 > 0.0 { c[1] / l11 } else { 0.0 };
+                    let l22 = (c[2] - l21 * l21).max(0.0).sqrt();
+                    let (g0, g1) = uvbot_sense::normal_pair(&mut rng);
+                    let g2 = uvbot_sense::normal(&mut rng);
+                    Pose2::new(
+                        p.x_m + l11 * g0,
+                        p.y_m + l21 * g0 + l22 * g1,
+                        p.yaw_rad + var_th.max(0.0).sqrt() * g2,
+                    )
+                })
+            })
+            .collect();
+        let e = moved_emitters(ev.emitters, ev.column_stop, ev.planned, &drawn);
+        let cards = uvbot_plan::card_doses(scene, &e, ev.dwell, dose)?;
+        for k in 0..cards.len() {
+            if ev.planned_cards[k] >= thr[k] && cards[k] < thr[k] {
+                margin = margin.max(thr[k] / cards[k].max(1e-12) - 1.0);
+            }
+        }
+    }
+    Ok(margin)
 }
 
 #[cfg(test)]

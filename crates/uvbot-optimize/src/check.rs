@@ -169,7 +169,22 @@ pub fn verify(
     unreachable_rows: &[usize],
     rel_tol: f64,
 ) -> Result<Verification, OptimizeError> {
-    let m = problem.matrix;
+    verify_columns(problem, dwell_s, rel_tol)?;
+    verify_couplings(problem, dwell_s, rel_tol)?;
+    let (checked, min_slack) = verify_rows(problem, dwell_s, unreachable_rows, rel_tol)?;
+    Ok(Verification {
+        rows_checked: checked,
+        min_relative_slack: min_slack,
+        columns_checked: dwell_s.len(),
+    })
+}
+
+/// Every dwell finite and within its bounds.
+fn verify_columns(
+    problem: &DwellProblem,
+    dwell_s: &[f64],
+    rel_tol: f64,
+) -> Result<(), OptimizeError> {
     for (j, (&x, &lb)) in dwell_s.iter().zip(problem.lower_bound_s).enumerate() {
         if !x.is_finite() || x < lb * (1.0 - rel_tol) {
             return Err(OptimizeError::VerificationFailed {
@@ -189,6 +204,15 @@ pub fn verify(
             });
         }
     }
+    Ok(())
+}
+
+/// Every coupling's column covers its parts, within its cap.
+fn verify_couplings(
+    problem: &DwellProblem,
+    dwell_s: &[f64],
+    rel_tol: f64,
+) -> Result<(), OptimizeError> {
     for (k, c) in problem.couplings.iter().enumerate() {
         let need: f64 = c.parts.iter().map(|&(j, w)| w * dwell_s[j]).sum();
         let got = dwell_s[c.total];
@@ -211,6 +235,18 @@ pub fn verify(
             }
         }
     }
+    Ok(())
+}
+
+/// Every row but the unreachable ones at its target, its dose recomputed
+/// from the matrix; returns the rows checked and the least relative slack.
+fn verify_rows(
+    problem: &DwellProblem,
+    dwell_s: &[f64],
+    unreachable_rows: &[usize],
+    rel_tol: f64,
+) -> Result<(usize, f64), OptimizeError> {
+    let m = problem.matrix;
     let mut skip = vec![false; m.rows];
     for &i in unreachable_rows {
         skip[i] = true;
@@ -240,9 +276,5 @@ pub fn verify(
             }
         }
     }
-    Ok(Verification {
-        rows_checked: checked,
-        min_relative_slack: min_slack,
-        columns_checked: dwell_s.len(),
-    })
+    Ok((checked, min_slack))
 }

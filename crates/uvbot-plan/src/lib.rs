@@ -414,17 +414,7 @@ pub fn plan_assembled(
         mut timings,
     } = assembly;
     debug_assert_eq!(objects, arm_targets(scene, settings));
-    let robot = &scene.robot;
-    let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
-    let back = back_tubes(robot);
-    let layout = dwell::columns_of(
-        scene,
-        &arm,
-        &head,
-        &back,
-        settings.policy.arm_objects == ArmObjects::Offered,
-    );
-
+    let layout = layout_of(scene, settings, &arm);
     let t = Instant::now();
     // an unknown number of steps: one per interior-point iteration
     progress.stage("dwell-time LP iterations", 0);
@@ -488,6 +478,22 @@ pub fn plan_assembled(
         card_dose_j_per_m2,
         timings,
     })
+}
+
+/// The LP's columns for `arm`'s sweeps and stops: the head's tubes on
+/// the segments, the back lamps at the stops (offered stops as the policy
+/// says).
+fn layout_of(scene: &Scene, settings: &PlanSettings, arm: &ArmPlan) -> lamp_stops::Layout {
+    let robot = &scene.robot;
+    let head = head_tubes(lamp(robot.head_lamp), robot.head_spacing_m);
+    let back = back_tubes(robot);
+    dwell::columns_of(
+        scene,
+        arm,
+        &head,
+        &back,
+        settings.policy.arm_objects == ArmObjects::Offered,
+    )
 }
 
 impl Plan {

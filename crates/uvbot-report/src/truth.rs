@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use uvbot_core::format_duration;
+use uvbot_core::{dose_mj_per_cm2, format_duration};
 use uvbot_mission::Mission;
 
 use crate::escape;
@@ -140,31 +140,48 @@ pub(crate) fn verdict_section(scene: &uvbot_scene::Scene, missions: &[Mission]) 
         env!("CARGO_PKG_VERSION"),
         date_of(when)
     );
+    let st = &scene.standards;
+    let [hcr, ocr] = [st.hcr_threshold_j_per_m2, st.ocr_threshold_j_per_m2].map(dose_mj_per_cm2);
     for m in missions {
-        let c = &m.coverage;
-        let ok = c.hotspot_cards_ok == c.hotspot_cards && c.cards_ok == c.cards;
-        let _ = writeln!(
-            html,
-            "<li><b>{}</b>: {} — every hotspot card ≥ 25 mJ/cm²: {}/{}, every card ≥ 5: {}/{}; {:.0} % of the hotspot \
-             surface ≥ 25. Takes {} (UV {}, driving {}, arm moves {}).</li>",
-            m.robot.name(),
-            if ok { "meets the standard on every card" } else { "<b>does not</b> meet the standard on every card" },
-            c.hotspot_cards_ok,
-            c.hotspot_cards,
-            c.cards_ok,
-            c.cards,
-            100.0 * c.hotspot_area_share,
-            format_duration(m.execution_time_s),
-            format_duration(m.uv_time_s),
-            format_duration(m.drive_time_s),
-            format_duration(m.arm_transit_s),
-        );
+        robot_line(&mut html, m, hcr, ocr);
     }
-    html.push_str(
-        "</ul>\n<p><b>HCR</b>: the share of dosimeter cards on high-touch (hotspot) objects that read at least 25 mJ/cm². \
-         <b>OCR</b>: the share of all cards at least 5 mJ/cm². <b>ET</b>: the execution time, lamps-on time plus driving \
-         plus the arm's moves between sweeps. Hotspots are planned to 22 mJ/cm², all other surfaces to 5.</p>\n",
+    let _ = write!(
+        html,
+        "</ul>\n<p><b>HCR</b>: the share of dosimeter cards on high-touch (hotspot) objects that read at least {hcr} mJ/cm². \
+         <b>OCR</b>: the share of all cards at least {ocr} mJ/cm². <b>ET</b>: the execution time, lamps-on time plus driving \
+         plus the arm's moves between sweeps. Hotspots are planned to {} mJ/cm², all other surfaces to {}.</p>\n",
+        dose_mj_per_cm2(st.hotspot_target_j_per_m2),
+        dose_mj_per_cm2(st.other_target_j_per_m2),
     );
+    objects_table(&mut html, missions);
+    html
+}
+
+/// One robot's line of the verdict: its cards against the thresholds
+/// (`hcr`, `ocr`, mJ/cm²), its hotspot area, its time.
+fn robot_line(html: &mut String, m: &Mission, hcr: f64, ocr: f64) {
+    let c = &m.coverage;
+    let ok = c.hotspot_cards_ok == c.hotspot_cards && c.cards_ok == c.cards;
+    let _ = writeln!(
+        html,
+        "<li><b>{}</b>: {} — every hotspot card ≥ {hcr} mJ/cm²: {}/{}, every card ≥ {ocr}: {}/{}; {:.0} % of the hotspot \
+         surface ≥ {hcr}. Takes {} (UV {}, driving {}, arm moves {}).</li>",
+        m.robot.name(),
+        if ok { "meets the standard on every card" } else { "<b>does not</b> meet the standard on every card" },
+        c.hotspot_cards_ok,
+        c.hotspot_cards,
+        c.cards_ok,
+        c.cards,
+        100.0 * c.hotspot_area_share,
+        format_duration(m.execution_time_s),
+        format_duration(m.uv_time_s),
+        format_duration(m.drive_time_s),
+        format_duration(m.arm_transit_s),
+    );
+}
+
+/// Per object: each robot's share of its surface at its planning target.
+fn objects_table(html: &mut String, missions: &[Mission]) {
     html.push_str(
         "<p>Per object: the share of its surface at its planning target, by area, and the sampled points below it.</p>\n\
          <table id=\"objects-verdict\">\n<tr><th>object</th><th>hotspot</th>",
@@ -210,7 +227,6 @@ pub(crate) fn verdict_section(scene: &uvbot_scene::Scene, missions: &[Mission]) 
         html.push_str("</tr>\n");
     }
     html.push_str("</table></section>\n");
-    html
 }
 
 #[cfg(test)]

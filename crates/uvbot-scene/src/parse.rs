@@ -291,52 +291,19 @@ fn object(
         GeometryFile::Mesh {
             file: mesh_file,
             scale,
-        } => {
-            let scale = c.positive_upto(gpath.clone().key("scale"), *scale, 1e6)?;
-            let full = base_dir.join(mesh_file);
-            let mesh = load_mesh(&full).map_err(|r| file_error(c, &gpath, &full, r))?;
-            let tris = mesh
-                .triangles
-                .iter()
-                .map(|t| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale)))
-                .filter(|t| triangle_area(t) > 0.0)
-                .collect::<Vec<_>>();
-            if tris.is_empty() {
-                return Err(c.invalid(
-                    gpath.clone().key("file"),
-                    "a mesh with at least one triangle of non-zero area",
-                    format!(
-                        "{}: all {} triangles have zero area at scale {scale}",
-                        full.display(),
-                        mesh.triangles.len()
-                    ),
-                ));
-            }
-            (Shape::Mesh { file: full }, tris)
-        }
+        } => mesh_geometry(c, &gpath, &base_dir.join(mesh_file), *scale)?,
         GeometryFile::Cloud {
             file: cloud_file,
             voxel_m,
         } => {
-            let voxel_m = c.positive_upto(gpath.clone().key("voxel_m"), *voxel_m, 0.5)?;
-            if yaw != 0.0 {
-                return Err(c.invalid(
-                    path.key("yaw_deg"),
-                    "0: a cloud's points are in room coordinates (position_m may shift them)",
-                    format!("{}", o.yaw_deg),
-                ));
-            }
-            let full = base_dir.join(cloud_file);
-            let points =
-                crate::cloud::load_cloud(&full).map_err(|r| file_error(c, &gpath, &full, r))?;
-            let shifted: Vec<_> = points.iter().map(|&(p, n, a)| (p + pos, n, a)).collect();
-            let (shape, world) = cloud_shape(full, &shifted, voxel_m);
-            // its triangles are already in the world: undo the pose applied below
-            let local = world
-                .iter()
-                .map(|t| t.map(|v| world_from_object.inverse_transform_point(&v)))
-                .collect();
-            (shape, local)
+            let at = GeometryAt {
+                c,
+                path: &path,
+                yaw_deg: o.yaw_deg,
+                yaw_rad: yaw,
+                pose: &world_from_object,
+            };
+            cloud_geometry(&at, &base_dir.join(cloud_file), *voxel_m)?
         }
     };
     let triangles = local
@@ -355,6 +322,79 @@ fn object(
         shape,
         triangles,
     ))
+}
+
+/// A mesh object's triangles at `scale` (degenerate ones dropped) in its
+/// own frame; an error if none is left.
+fn mesh_geometry(
+    c: &Checker,
+    gpath: &FieldPath,
+    full: &Path,
+    scale: f64,
+) -> Result<(Shape, Vec<[Point3; 3]>), SceneError> {
+    let scale = c.positive_upto(gpath.clone().key("scale"), scale, 1e6)?;
+    let mesh = load_mesh(full).map_err(|r| file_error(c, gpath, full, r))?;
+    let tris = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|k| Point3::from(mesh.vertices[k as usize].coords * scale)))
+        .filter(|t| triangle_area(t) > 0.0)
+        .collect::<Vec<_>>();
+    if tris.is_empty() {
+        return Err(c.invalid(
+            gpath.clone().key("file"),
+            "a mesh with at least one triangle of non-zero area",
+            format!(
+                "{}: all {} triangles have zero area at scale {scale}",
+                full.display(),
+                mesh.triangles.len()
+            ),
+        ));
+    }
+    Ok((
+        Shape::Mesh {
+            file: full.to_path_buf(),
+        },
+        tris,
+    ))
+}
+
+/// Where a cloud object is: its field path, its yaw as given, its pose.
+struct GeometryAt<'a> {
+    c: &'a Checker<'a>,
+    path: &'a FieldPath,
+    yaw_deg: f64,
+    yaw_rad: f64,
+    pose: &'a Isometry3,
+}
+
+/// A cloud object's solid (voxels of `voxel_m`) and its triangles in its
+/// own frame; its points are in room coordinates, so its yaw must be 0.
+fn cloud_geometry(
+    at: &GeometryAt,
+    full: &Path,
+    voxel_m: f64,
+) -> Result<(Shape, Vec<[Point3; 3]>), SceneError> {
+    let (c, path, world_from_object) = (at.c, at.path, at.pose);
+    let gpath = path.clone().key("geometry");
+    let pos = world_from_object.translation.vector;
+    let voxel_m = c.positive_upto(gpath.clone().key("voxel_m"), voxel_m, 0.5)?;
+    if at.yaw_rad != 0.0 {
+        return Err(c.invalid(
+            path.clone().key("yaw_deg"),
+            "0: a cloud's points are in room coordinates (position_m may shift them)",
+            format!("{}", at.yaw_deg),
+        ));
+    }
+    let points = crate::cloud::load_cloud(full).map_err(|r| file_error(c, &gpath, full, r))?;
+    let shifted: Vec<_> = points.iter().map(|&(p, n, a)| (p + pos, n, a)).collect();
+    let (shape, world) = cloud_shape(full.to_path_buf(), &shifted, voxel_m);
+    // its triangles are already in the world: undo the pose applied below
+    let local = world
+        .iter()
+        .map(|t| t.map(|v| world_from_object.inverse_transform_point(&v)))
+        .collect();
+    Ok((shape, local))
 }
 
 /// The dosimeter cards, each on its own object.

@@ -132,54 +132,7 @@ pub(crate) fn people(
                 format!("{n} waypoints"),
             ));
         }
-        let mut walk: Vec<(f64, [f64; 2])> = Vec::with_capacity(n);
-        for (k, w) in p.path.iter().enumerate() {
-            let wp = path.clone().key("path").index(k);
-            let t = c.finite(wp.clone().key("t_s"), w.t_s)?;
-            if !(0.0..=1e7).contains(&t) {
-                return Err(c.invalid(wp.key("t_s"), "a mission time from 0 to 1e7 s", t));
-            }
-            let x = c.finite(wp.clone().key("position_m").index(0), w.position_m[0])?;
-            let y = c.finite(wp.clone().key("position_m").index(1), w.position_m[1])?;
-            if !point_in_polygon(floor, x, y) {
-                return Err(c.invalid(
-                    wp.key("position_m"),
-                    "a point on the floor, inside the walls",
-                    format!("[{x}, {y}]"),
-                ));
-            }
-            if let Some(&(t0, q)) = walk.last() {
-                if t <= t0 {
-                    return Err(c.invalid(
-                        wp.key("t_s"),
-                        &format!("a time after the previous waypoint's {t0} s"),
-                        t,
-                    ));
-                }
-                if let Some(e) = (0..floor.len())
-                    .find(|&e| segments_cross(q, [x, y], floor[e], floor[(e + 1) % floor.len()]))
-                {
-                    let (a, b) = (floor[e], floor[(e + 1) % floor.len()]);
-                    return Err(c.invalid(
-                        wp.key("position_m"),
-                        "a walk from the previous waypoint that stays inside the room",
-                        format!(
-                            "[{x}, {y}], through the wall from [{}, {}] to [{}, {}]",
-                            a[0], a[1], b[0], b[1]
-                        ),
-                    ));
-                }
-                let v = (x - q[0]).hypot(y - q[1]) / (t - t0);
-                if v > MAX_WALK_SPEED_M_PER_S {
-                    return Err(c.invalid(
-                        wp.key("t_s"),
-                        &format!("a walk of at most {MAX_WALK_SPEED_M_PER_S} m/s from the previous waypoint"),
-                        format!("{t} ({v:.1} m/s)"),
-                    ));
-                }
-            }
-            walk.push((t, [x, y]));
-        }
+        let walk = waypoints(c, &path, &p.path, floor)?;
         out.push(Person {
             id: p.id.clone(),
             eye_height_m: eye,
@@ -187,4 +140,66 @@ pub(crate) fn people(
         });
     }
     Ok(out)
+}
+
+/// A person's waypoints (`path`: their field), each at a time from 0 to
+/// 10⁷ s after the last, on the floor, reached without crossing a wall
+/// at no more than a walking speed.
+fn waypoints(
+    c: &Checker,
+    path: &FieldPath,
+    raw: &[WaypointFile],
+    floor: &[[f64; 2]],
+) -> Result<Vec<(f64, [f64; 2])>, SceneError> {
+    let mut walk: Vec<(f64, [f64; 2])> = Vec::with_capacity(raw.len());
+    for (k, w) in raw.iter().enumerate() {
+        let wp = path.clone().key("path").index(k);
+        let t = c.finite(wp.clone().key("t_s"), w.t_s)?;
+        if !(0.0..=1e7).contains(&t) {
+            return Err(c.invalid(wp.key("t_s"), "a mission time from 0 to 1e7 s", t));
+        }
+        let x = c.finite(wp.clone().key("position_m").index(0), w.position_m[0])?;
+        let y = c.finite(wp.clone().key("position_m").index(1), w.position_m[1])?;
+        if !point_in_polygon(floor, x, y) {
+            return Err(c.invalid(
+                wp.key("position_m"),
+                "a point on the floor, inside the walls",
+                format!("[{x}, {y}]"),
+            ));
+        }
+        if let Some(&(t0, q)) = walk.last() {
+            if t <= t0 {
+                return Err(c.invalid(
+                    wp.key("t_s"),
+                    &format!("a time after the previous waypoint's {t0} s"),
+                    t,
+                ));
+            }
+            if let Some(e) = (0..floor.len())
+                .find(|&e| segments_cross(q, [x, y], floor[e], floor[(e + 1) % floor.len()]))
+            {
+                let (a, b) = (floor[e], floor[(e + 1) % floor.len()]);
+                return Err(c.invalid(
+                    wp.key("position_m"),
+                    "a walk from the previous waypoint that stays inside the room",
+                    format!(
+                        "[{x}, {y}], through the wall from [{}, {}] to [{}, {}]",
+                        a[0], a[1], b[0], b[1]
+                    ),
+                ));
+            }
+            let v = (x - q[0]).hypot(y - q[1]) / (t - t0);
+            if v > MAX_WALK_SPEED_M_PER_S {
+                return Err(c.invalid(
+                    wp.key("t_s"),
+                    &format!(
+                        "a walk of at most {MAX_WALK_SPEED_M_PER_S} m/s from the previous waypoint"
+                    ),
+                    format!("{t} ({v:.1} m/s)"),
+                ));
+            }
+        }
+        walk.push((t, [x, y]));
+    }
+    Ok(walk)
 }

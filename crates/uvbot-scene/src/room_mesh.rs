@@ -366,6 +366,27 @@ fn polygon_area(poly: &[[f64; 2]]) -> f64 {
 
 /// The floor outline of the shell (module docs).
 fn floor_outline(shell: &[[Point3; 3]]) -> Result<Vec<[f64; 2]>, String> {
+    let floor = floor_faces(shell)?;
+    let (points, boundary) = boundary_edges(&floor);
+    let mut best = largest_loop(&points, &boundary);
+    if best.len() < 3 {
+        return Err("the floor's outline is not a closed loop".into());
+    }
+    if signed_area2(&best) < 0.0 {
+        best.reverse();
+    }
+    Ok(simplify(&best, OUTLINE_TOLERANCE_M))
+}
+
+/// A welded vertex's key.
+type Key = [i64; 3];
+
+/// Each welded vertex's floor position.
+type FloorPoints = HashMap<Key, [f64; 2]>;
+
+/// The shell's floor: faces within 5° of horizontal within
+/// `FLOOR_BAND_M` of its lowest point, which must be at z = 0.
+fn floor_faces(shell: &[[Point3; 3]]) -> Result<Vec<&[Point3; 3]>, String> {
     let lowest = shell
         .iter()
         .flatten()
@@ -390,10 +411,15 @@ fn floor_outline(shell: &[[Point3; 3]]) -> Result<Vec<[f64; 2]>, String> {
             "the shell has no floor: no face within 5° of horizontal within {FLOOR_BAND_M} m of its lowest point"
         ));
     }
-    // boundary edges: used by one floor face only
+    Ok(floor)
+}
+
+/// The floor's boundary edges (used by one floor face only), sorted, and
+/// each welded vertex's floor position.
+fn boundary_edges(floor: &[&[Point3; 3]]) -> (FloorPoints, Vec<(Key, Key)>) {
     let mut points: HashMap<[i64; 3], [f64; 2]> = HashMap::new();
     let mut edges: HashMap<([i64; 3], [i64; 3]), usize> = HashMap::new();
-    for t in &floor {
+    for t in floor {
         for k in 0..3 {
             let (a, b) = (key(&t[k]), key(&t[(k + 1) % 3]));
             points.insert(a, [t[k].x, t[k].y]);
@@ -401,21 +427,25 @@ fn floor_outline(shell: &[[Point3; 3]]) -> Result<Vec<[f64; 2]>, String> {
             *edges.entry(e).or_default() += 1;
         }
     }
-    let mut next: HashMap<[i64; 3], Vec<[i64; 3]>> = HashMap::new();
     let mut boundary: Vec<([i64; 3], [i64; 3])> = edges
         .into_iter()
         .filter(|(_, n)| *n == 1)
         .map(|(e, _)| e)
         .collect();
     boundary.sort_unstable();
-    for &(a, b) in &boundary {
+    (points, boundary)
+}
+
+/// Every loop of the boundary walked; the largest by area (empty: none).
+fn largest_loop(points: &FloorPoints, boundary: &[(Key, Key)]) -> Vec<[f64; 2]> {
+    let mut next: HashMap<Key, Vec<Key>> = HashMap::new();
+    for &(a, b) in boundary {
         next.entry(a).or_default().push(b);
         next.entry(b).or_default().push(a);
     }
-    // walk every loop; keep the largest
     let mut used: HashMap<([i64; 3], [i64; 3]), bool> = HashMap::new();
     let mut best: Vec<[f64; 2]> = Vec::new();
-    for &(a, b) in &boundary {
+    for &(a, b) in boundary {
         if used.contains_key(&(a, b)) {
             continue;
         }
@@ -443,13 +473,7 @@ fn floor_outline(shell: &[[Point3; 3]]) -> Result<Vec<[f64; 2]>, String> {
             best = poly;
         }
     }
-    if best.len() < 3 {
-        return Err("the floor's outline is not a closed loop".into());
-    }
-    if signed_area2(&best) < 0.0 {
-        best.reverse();
-    }
-    Ok(simplify(&best, OUTLINE_TOLERANCE_M))
+    best
 }
 
 /// Douglas–Peucker on a closed ring: from its outermost corner and the

@@ -5,7 +5,7 @@ use uvbot_core::{dose_j_per_m2, Vector3};
 
 use crate::locate::FieldPath;
 use crate::parse::Checker;
-use crate::scene::{Object, Robot, Shape, Standards};
+use crate::scene::{Lamp, Object, Robot, Shape, Standards};
 use crate::SceneError;
 
 pub(crate) fn robot(
@@ -26,24 +26,7 @@ pub(crate) fn robot(
         s
     };
     let back_lamp = c.lamp(rp().key("back_lamp"), &r.back_lamp)?;
-    let back_lamp_height_m =
-        c.positive_upto(rp().key("back_lamp_height_m"), r.back_lamp_height_m, 20.0)?;
-    if r.back_lamp_count > 0 {
-        let (lo, hi) = (
-            back_lamp_height_m - 0.5 * back_lamp.length_m,
-            back_lamp_height_m + 0.5 * back_lamp.length_m,
-        );
-        if lo < 0.0 || hi > room_height_m {
-            return Err(c.invalid(
-                rp().key("back_lamp_height_m"),
-                &format!(
-                    "back tubes ({} m long) between the floor and the ceiling at {room_height_m} m",
-                    back_lamp.length_m
-                ),
-                format!("{back_lamp_height_m} (the tubes span {lo:.3} to {hi:.3} m)"),
-            ));
-        }
-    }
+    let back_lamp_height_m = back_lamp_height(c, r, &back_lamp, room_height_m)?;
     let arm_mount_forward_m = {
         let v = c.finite(rp().key("arm_mount_forward_m"), r.arm_mount_forward_m)?;
         // the arm's base (TM5-700 flange Ø 0.19 m) stands on the chassis top
@@ -88,6 +71,36 @@ pub(crate) fn robot(
         )?,
         clearance_m: c.within(rp().key("clearance_m"), r.clearance_m, 0.0, true, 0.5)?,
     })
+}
+
+/// The back tubes' centre height, m: their whole length between the floor
+/// and the ceiling (when there are back tubes).
+fn back_lamp_height(
+    c: &Checker,
+    r: &crate::format::RobotFile,
+    back_lamp: &Lamp,
+    room_height_m: f64,
+) -> Result<f64, SceneError> {
+    let rp = || FieldPath::default().key("robot");
+    let back_lamp_height_m =
+        c.positive_upto(rp().key("back_lamp_height_m"), r.back_lamp_height_m, 20.0)?;
+    if r.back_lamp_count > 0 {
+        let (lo, hi) = (
+            back_lamp_height_m - 0.5 * back_lamp.length_m,
+            back_lamp_height_m + 0.5 * back_lamp.length_m,
+        );
+        if lo < 0.0 || hi > room_height_m {
+            return Err(c.invalid(
+                rp().key("back_lamp_height_m"),
+                &format!(
+                    "back tubes ({} m long) between the floor and the ceiling at {room_height_m} m",
+                    back_lamp.length_m
+                ),
+                format!("{back_lamp_height_m} (the tubes span {lo:.3} to {hi:.3} m)"),
+            ));
+        }
+    }
+    Ok(back_lamp_height_m)
 }
 
 /// Largest dose target or threshold, mJ/cm² (200× the paper's 25).

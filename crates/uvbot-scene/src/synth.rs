@@ -327,7 +327,6 @@ pub fn room_mesh(
     file: &SceneFile,
     settings: &MeshedSettings,
 ) -> Result<(String, SceneFile), String> {
-    use uvbot_core::{Isometry3, Vector3};
     let poly = &file.room.floor_polygon_m;
     let height = file.room.height_m.ok_or("the scene has no height")?;
     let n = poly.len();
@@ -339,6 +338,32 @@ pub fn room_mesh(
     if !(ccw || (0..n).all(|i| turn(i) < 0.0)) {
         return Err("room_mesh meshes convex floors only".into());
     }
+    let mut groups = shell_groups(poly, height, ccw, settings.edge_m);
+    let rules = object_groups(file, settings, &mut groups)?;
+    let text = grouped_obj_text(&groups, settings);
+    let mut scene = file.clone();
+    scene.objects.clear();
+    scene.room.floor_polygon_m.clear();
+    scene.room.height_m = None;
+    scene.room.mesh = Some(crate::format::RoomMeshFile {
+        file: "room.obj".into(),
+        scale: 1.0,
+        shell: vec!["floor".into(), "wall-*".into(), "ceiling".into()],
+        split: None,
+        parts: rules,
+    });
+    Ok((text, scene))
+}
+
+/// Named triangle groups of a mesh.
+type Groups = Vec<(String, Vec<[Point3; 3]>)>;
+
+/// The shell of a convex floor `poly` (counter-clockwise when `ccw`) of
+/// `height`: floor and ceiling as one fan, every triangle cut alike, and
+/// one wall per edge, each facing the room, cut to `edge_m`.
+fn shell_groups(poly: &[[f64; 2]], height: f64, ccw: bool, edge_m: f64) -> Groups {
+    use uvbot_core::{Isometry3, Vector3};
+    let n = poly.len();
     let p = |i: usize, z: f64| Point3::new(poly[i][0], poly[i][1], z);
     let mut groups: Vec<(String, Vec<[Point3; 3]>)> = Vec::new();
     // floor and ceiling: one fan, every triangle cut alike, facing the room
@@ -350,7 +375,7 @@ pub fn room_mesh(
             ]
         })
         .fold(0.0f64, f64::max);
-    let k = ((longest / settings.edge_m).ceil() as usize).max(1);
+    let k = ((longest / edge_m).ceil() as usize).max(1);
     for (name, z, up) in [("floor", 0.0, true), ("ceiling", height, false)] {
         let mut tris = Vec::new();
         for i in 1..n - 1 {
@@ -366,7 +391,7 @@ pub fn room_mesh(
         let j = (i + 1) % n;
         let len = (p(j, 0.0) - p(i, 0.0)).norm();
         let size = [len, 1.0, height];
-        let cells = box_grid(size, settings.edge_m);
+        let cells = box_grid(size, edge_m);
         // the box's −y face stood up along the wall, facing into the room
         let dir = (p(j, 0.0) - p(i, 0.0)) / len;
         let yaw = dir.y.atan2(dir.x) + if ccw { 0.0 } else { std::f64::consts::PI };
@@ -386,8 +411,17 @@ pub fn room_mesh(
         let face = face.into_iter().map(|t| [t[0], t[2], t[1]]).collect();
         groups.push((format!("wall-{}", i + 1), face));
     }
-    let mut scene = file.clone();
-    scene.objects.clear();
+    groups
+}
+
+/// Each object of `file` as a scanned-like mesh group (appended to
+/// `groups`), and the part rule that gives it back its id, class and tier.
+fn object_groups(
+    file: &SceneFile,
+    settings: &MeshedSettings,
+    groups: &mut Groups,
+) -> Result<Vec<crate::format::PartRuleFile>, String> {
+    use uvbot_core::{Isometry3, Vector3};
     let mut rules = Vec::new();
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5eed);
     for o in &file.objects {
@@ -409,11 +443,17 @@ pub fn room_mesh(
             target: o.target,
         });
     }
+    Ok(rules)
+}
+
+/// The groups as OBJ text, welded, each vertex moved by up to `noise_m`
+/// (seeded; never below the floor).
+fn grouped_obj_text(groups: &Groups, settings: &MeshedSettings) -> String {
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
     let mut text =
         String::from("# a scanned-like room mesh made by uvbot_scene::synth::room_mesh\n");
     let mut base = 0;
-    for (name, tris) in &groups {
+    for (name, tris) in groups {
         let (vertices, faces) = weld(tris);
         let _ = writeln!(text, "o {name}");
         for v in &vertices {
@@ -443,14 +483,5 @@ pub fn room_mesh(
         }
         base += vertices.len();
     }
-    scene.room.floor_polygon_m.clear();
-    scene.room.height_m = None;
-    scene.room.mesh = Some(crate::format::RoomMeshFile {
-        file: "room.obj".into(),
-        scale: 1.0,
-        shell: vec!["floor".into(), "wall-*".into(), "ceiling".into()],
-        split: None,
-        parts: rules,
-    });
-    Ok((text, scene))
+    text
 }
