@@ -70,12 +70,12 @@ fn print_table(missions: &[Mission]) {
             m.robot.name(),
             c.hcr_percent(),
             c.ocr_percent(),
-            format_duration(m.execution_time_s),
-            format_duration(m.uv_time_s),
+            format_duration(m.execution_time_s()),
+            format_duration(m.uv_time_s()),
             format_duration(m.time.arm_sweeping_s),
             format_duration(m.time.lamps_alone_s),
-            format_duration(m.drive_time_s),
-            format_duration(m.arm_transit_s),
+            format_duration(m.drive_time_s()),
+            format_duration(m.arm_transit_s()),
             m.stops.len(),
             100.0 * c.hotspot_area_share,
             100.0 * c.area_share,
@@ -124,7 +124,7 @@ fn print_versus(missions: &[Mission]) {
         missions
             .iter()
             .find(|m| m.robot == k)
-            .map(|m| m.execution_time_s)
+            .map(|m| m.execution_time_s())
     };
     if let (Some(h), Some(f)) = (et(RobotKind::ArmbotH), et(RobotKind::ArmbotF)) {
         if f > 0.0 {

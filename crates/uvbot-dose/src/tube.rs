@@ -174,36 +174,45 @@ mod tests {
         t.uvc_flux_w / t.length_m / (4.0 * std::f64::consts::PI * r2) * cos.max(0.0)
     }
 
+    /// One Simpson panel: its ends, the integrand at its ends and middle,
+    /// and its Simpson estimate.
+    #[derive(Clone, Copy)]
+    struct Panel {
+        a: f64,
+        b: f64,
+        fa: f64,
+        fm: f64,
+        fb: f64,
+        whole: f64,
+    }
+
+    impl Panel {
+        fn new(f: &dyn Fn(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64) -> Panel {
+            let fm = f(0.5 * (a + b));
+            Panel {
+                a,
+                b,
+                fa,
+                fm,
+                fb,
+                whole: (b - a) / 6.0 * (fa + 4.0 * fm + fb),
+            }
+        }
+    }
+
     /// Adaptive Simpson quadrature with Richardson correction.
     fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
-        #[allow(clippy::too_many_arguments)]
-        fn rec(
-            f: &dyn Fn(f64) -> f64,
-            a: f64,
-            b: f64,
-            fa: f64,
-            fm: f64,
-            fb: f64,
-            whole: f64,
-            tol: f64,
-            depth: u32,
-        ) -> f64 {
-            let m = 0.5 * (a + b);
-            let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
-            let (flm, frm) = (f(lm), f(rm));
-            let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
-            let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
-            let delta = left + right - whole;
+        fn rec(f: &dyn Fn(f64) -> f64, p: Panel, tol: f64, depth: u32) -> f64 {
+            let m = 0.5 * (p.a + p.b);
+            let left = Panel::new(f, p.a, m, p.fa, p.fm);
+            let right = Panel::new(f, m, p.b, p.fm, p.fb);
+            let delta = left.whole + right.whole - p.whole;
             if depth == 0 || delta.abs() <= 15.0 * tol {
-                return left + right + delta / 15.0;
+                return left.whole + right.whole + delta / 15.0;
             }
-            rec(f, a, m, fa, flm, fm, left, 0.5 * tol, depth - 1)
-                + rec(f, m, b, fm, frm, fb, right, 0.5 * tol, depth - 1)
+            rec(f, left, 0.5 * tol, depth - 1) + rec(f, right, 0.5 * tol, depth - 1)
         }
-        let m = 0.5 * (a + b);
-        let (fa, fm, fb) = (f(a), f(m), f(b));
-        let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-        rec(f, a, b, fa, fm, fb, whole, tol, 40)
+        rec(f, Panel::new(f, a, b, f(a), f(b)), tol, 40)
     }
 
     fn random_unit(rng: &mut ChaCha8Rng) -> UnitVector3 {

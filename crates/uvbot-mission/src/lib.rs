@@ -35,6 +35,7 @@ mod error;
 mod execute;
 mod interlock;
 mod outcome;
+mod record;
 mod room;
 pub mod survey;
 mod tower;
@@ -57,6 +58,7 @@ pub use outcome::{
     CardNote, CardWhy, Coverage, DoseCloud, Energy, LampGroup, LegSummary, Mission, MissionStatus,
     ObjectVerdict, TimeBreakdown,
 };
+pub use record::MissionRecord;
 pub use room::{Access, Room, Rooms};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};
 pub use truth::{AreaAtTruth, TruthOutcome, AREA_SAMPLE, MARGIN_DRAWS, MAX_MARGIN};

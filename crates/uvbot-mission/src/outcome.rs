@@ -96,8 +96,9 @@ impl ObjectVerdict {
     }
 }
 
-/// One robot's mission.
-#[derive(Debug, Clone, Serialize)]
+/// One robot's mission (written to `compare.json` as a
+/// [`crate::record::MissionRecord`]).
+#[derive(Debug, Clone)]
 pub struct Mission {
     /// Which robot.
     pub robot: RobotKind,
@@ -114,14 +115,6 @@ pub struct Mission {
     pub missed_stops: usize,
     /// The legs, start → stops → start.
     pub legs: Vec<LegSummary>,
-    /// Lamps on, s.
-    pub uv_time_s: f64,
-    /// Driving, s.
-    pub drive_time_s: f64,
-    /// Arm moves between segments, s.
-    pub arm_transit_s: f64,
-    /// ET, s.
-    pub execution_time_s: f64,
     /// Where ET goes: arm sweeping, lamps alone, driving, arm transit,
     /// interlock pauses.
     pub time: TimeBreakdown,
@@ -161,8 +154,26 @@ pub struct Mission {
     pub safety: Option<Safety>,
     /// The surface points and the dose each got (as planned, at the stops
     /// reached), for the dose cloud; not in the JSON.
-    #[serde(skip)]
     pub dose_cloud: Option<DoseCloud>,
+}
+
+impl Mission {
+    /// Lamps on, s.
+    pub fn uv_time_s(&self) -> f64 {
+        self.time.uv_s()
+    }
+    /// Driving, s.
+    pub fn drive_time_s(&self) -> f64 {
+        self.time.driving_s
+    }
+    /// Arm moves between segments, s.
+    pub fn arm_transit_s(&self) -> f64 {
+        self.time.arm_transit_s
+    }
+    /// ET, s.
+    pub fn execution_time_s(&self) -> f64 {
+        self.time.execution_time_s()
+    }
 }
 
 /// How a mission's UV times were set.

@@ -134,16 +134,16 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     assert_eq!(ex.missed_stops, m.missed_stops);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
     assert!(
-        close(ex.execution_time_s, m.execution_time_s),
+        close(ex.execution_time_s, m.execution_time_s()),
         "{} against {}",
         ex.execution_time_s,
-        m.execution_time_s
+        m.execution_time_s()
     );
-    assert!(close(ex.time.driving_s, m.drive_time_s));
-    assert!(close(ex.time.arm_transit_s, m.arm_transit_s));
+    assert!(close(ex.time.driving_s, m.drive_time_s()));
+    assert!(close(ex.time.arm_transit_s, m.arm_transit_s()));
     assert!(close(
         ex.time.arm_sweeping_s + ex.time.lamps_alone_s,
-        m.uv_time_s
+        m.uv_time_s()
     ));
     let (a, b) = (ex.truth.as_ref().unwrap(), m.truth.as_ref().unwrap());
     assert_eq!(a.card_dose_j_per_m2.len(), b.card_dose_j_per_m2.len());

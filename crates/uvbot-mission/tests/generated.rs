@@ -173,7 +173,7 @@ fn armbot_h_on_rooms_nobody_tuned() {
         let c = &m.coverage;
         eprintln!(
             "room {seed}: HCR {:.1} % OCR {:.1} %, hotspot area {:.1} %, ET {:.0} s, {} of {} legs, {} of {} points unreachable, LP {}",
-            c.hcr_percent(), c.ocr_percent(), 100.0 * c.hotspot_area_share, m.execution_time_s,
+            c.hcr_percent(), c.ocr_percent(), 100.0 * c.hotspot_area_share, m.execution_time_s(),
             m.legs_reached(), m.legs.len(), m.unreachable_points, m.points, m.status.name()
         );
         for n in &m.card_notes {

@@ -30,7 +30,7 @@ fn check(room_name: &str, expect: &[Expect], min_saving_pct: f64) {
             c.hcr_percent(),
             c.ocr_percent(),
             100.0 * c.hotspot_area_share,
-            m.execution_time_s
+            m.execution_time_s()
         );
         assert!(
             (c.hcr_percent() - e.hcr_pct).abs() < 0.05,
@@ -49,13 +49,13 @@ fn check(room_name: &str, expect: &[Expect], min_saving_pct: f64) {
             100.0 * c.hotspot_area_share
         );
         assert!(
-            (m.execution_time_s / e.et_s - 1.0).abs() <= 0.04,
+            (m.execution_time_s() / e.et_s - 1.0).abs() <= 0.04,
             "{room_name} {:?} ET {} s, expected {} s ± 4 %",
             e.robot,
-            m.execution_time_s,
+            m.execution_time_s(),
             e.et_s
         );
-        et.insert(format!("{:?}", e.robot), m.execution_time_s);
+        et.insert(format!("{:?}", e.robot), m.execution_time_s());
     }
     let saving = 100.0 * (1.0 - et["ArmbotH"] / et["ArmbotF"]);
     assert!(

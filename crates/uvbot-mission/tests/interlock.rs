@@ -84,7 +84,9 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
     );
     // the pause is in ET; the dose is the plan's (made up)
     assert!(
-        (m.execution_time_s - (m.uv_time_s + m.drive_time_s + m.arm_transit_s + s.paused_s)).abs()
+        (m.execution_time_s()
+            - (m.uv_time_s() + m.drive_time_s() + m.arm_transit_s() + s.paused_s))
+            .abs()
             < 1e-6
     );
     // the cards at the true poses are those of the same mission with

@@ -98,10 +98,12 @@ fn three_robots_on_the_clinic_room() {
         let parts =
             tb.arm_sweeping_s + tb.lamps_alone_s + tb.driving_s + tb.arm_transit_s + tb.paused_s;
         assert!(
-            (parts - m.execution_time_s).abs() < 1e-6 * m.execution_time_s,
+            (parts - m.execution_time_s()).abs() < 1e-6 * m.execution_time_s(),
             "{robot:?}"
         );
-        assert!((tb.arm_sweeping_s + tb.lamps_alone_s - m.uv_time_s).abs() < 1e-6 * m.uv_time_s);
+        assert!(
+            (tb.arm_sweeping_s + tb.lamps_alone_s - m.uv_time_s()).abs() < 1e-6 * m.uv_time_s()
+        );
         let cloud = m.dose_cloud.as_ref().unwrap();
         let absorbed: f64 = cloud
             .points

@@ -1,8 +1,9 @@
 //! Driving one leg: A* for the global path, then a Dynamic Window Approach
 //! controller (Fox, Burgard & Thrun 1997) that follows it under the
 //! chassis' speed and acceleration limits, simulated at a fixed control
-//! rate on the true robot state (a differential drive moving on exact
-//! arcs). Every control step the real rectangular footprint is checked
+//! rate on the pose it is given (a differential drive moving on exact
+//! arcs; on a mission that pose is the robot's belief, which the simulator
+//! makes the true robot follow). Every control step the real rectangular footprint is checked
 //! against the map; a sampled trajectory that would meet an obstacle within
 //! the horizon is never chosen. Driving time is the simulated time.
 
@@ -15,7 +16,7 @@ use uvbot_core::Pose2;
 
 mod park;
 mod turning;
-use park::{face_the_path, park, park_directly, PRE_GOAL_TOLERANCE_M};
+use park::{face_the_path, next_waypoint, park, park_directly, parking_command, Step};
 pub use turning::{backout_index, line_exit};
 
 /// Limits and tuning of the controller; every field has a documented default.
@@ -302,7 +303,8 @@ impl Drive {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
             self.wp = next_waypoint(pose, &route.waypoints, self.wp, s);
-            parking_command(pose, &route.waypoints, self.wp, v, w, dt, s, collides)
+            let step = Step { dt, s, collides };
+            parking_command(pose, &route.waypoints, self.wp, v, w, &step)
         } else {
             let pts = &route.pts;
             self.progress_idx = progress_along(pts, self.progress_idx, pose);
@@ -413,51 +415,6 @@ fn progress_along(pts: &[[f64; 2]], from: usize, pose: &Pose2) -> usize {
         }
     }
     best.0
-}
-
-/// Position tolerance at parking waypoint `k`: a pre-goal is met closely
-/// (the goal beyond it may allow no turn, so the last stretch must start
-/// on its heading line), the goal within the goal tolerance.
-fn waypoint_tolerance_m(waypoints: &[Pose2], k: usize, s: &DwaSettings) -> f64 {
-    if k + 1 < waypoints.len() {
-        PRE_GOAL_TOLERANCE_M
-    } else {
-        s.goal_tolerance_m
-    }
-}
-
-/// The waypoint parking heads for: the next one once `wp` is met.
-fn next_waypoint(pose: &Pose2, waypoints: &[Pose2], wp: usize, s: &DwaSettings) -> usize {
-    let met = pose.distance(&waypoints[wp]) <= waypoint_tolerance_m(waypoints, wp, s)
-        && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad;
-    if wp + 1 < waypoints.len() && met {
-        wp + 1
-    } else {
-        wp
-    }
-}
-
-/// Parking's command onto waypoint `wp`; where there is no room for the
-/// manoeuvre, the window's toward it (or braking).
-#[allow(clippy::too_many_arguments)]
-fn parking_command(
-    pose: &Pose2,
-    waypoints: &[Pose2],
-    wp: usize,
-    v: f64,
-    w: f64,
-    dt: f64,
-    s: &DwaSettings,
-    collides: &dyn Fn(&Pose2) -> bool,
-) -> (f64, f64) {
-    let tol = waypoint_tolerance_m(waypoints, wp, s);
-    let cmd = park(pose, &waypoints[wp], tol, v, w, dt, s);
-    if stops_safely(pose, cmd, dt, s, collides) {
-        return cmd;
-    }
-    let t = &waypoints[wp];
-    window_command(pose, v, w, [t.x_m, t.y_m], dt, s, collides)
-        .unwrap_or_else(|| brake(v, w, dt, s))
 }
 
 /// Progress toward the current phase's target (the exit, the path's end,

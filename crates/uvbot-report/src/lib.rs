@@ -333,7 +333,7 @@ fn timeline(missions: &[Mission]) -> Result<String, ReportError> {
     let e = err("timeline");
     let end = missions
         .iter()
-        .map(|m| m.execution_time_s / 60.0)
+        .map(|m| m.execution_time_s() / 60.0)
         .fold(1.0f64, f64::max);
     let mut svg = String::new();
     {
@@ -371,8 +371,8 @@ fn timeline(missions: &[Mission]) -> Result<String, ReportError> {
                     t += u / 60.0;
                 }
             }
-            if m.arm_transit_s > 0.0 {
-                bars.push((t, t + m.arm_transit_s / 60.0, TRANSIT));
+            if m.arm_transit_s() > 0.0 {
+                bars.push((t, t + m.arm_transit_s() / 60.0, TRANSIT));
             }
             chart
                 .draw_series(
@@ -462,12 +462,12 @@ fn coverage_table(html: &mut String, missions: &[Mission]) {
             c.cards,
             100.0 * c.hotspot_area_share,
             100.0 * c.area_share,
-            format_duration(m.execution_time_s),
-            format_duration(m.uv_time_s),
+            format_duration(m.execution_time_s()),
+            format_duration(m.uv_time_s()),
             format_duration(m.time.arm_sweeping_s),
             format_duration(m.time.lamps_alone_s),
-            format_duration(m.drive_time_s),
-            format_duration(m.arm_transit_s),
+            format_duration(m.drive_time_s()),
+            format_duration(m.arm_transit_s()),
         );
     }
 }

@@ -173,10 +173,10 @@ fn robot_line(html: &mut String, m: &Mission, hcr: f64, ocr: f64) {
         c.cards_ok,
         c.cards,
         100.0 * c.hotspot_area_share,
-        format_duration(m.execution_time_s),
-        format_duration(m.uv_time_s),
-        format_duration(m.drive_time_s),
-        format_duration(m.arm_transit_s),
+        format_duration(m.execution_time_s()),
+        format_duration(m.uv_time_s()),
+        format_duration(m.drive_time_s()),
+        format_duration(m.arm_transit_s()),
     );
 }
 

@@ -204,7 +204,7 @@ fn report_is_self_contained_with_labelled_plots() {
         assert_eq!(cells.len(), header.len(), "{}", m.robot.name());
         assert_eq!(
             cells[col("ET")],
-            uvbot_core::format_duration(m.execution_time_s)
+            uvbot_core::format_duration(m.execution_time_s())
         );
         assert!(cells[col("HCR")].starts_with(&format!("{:.1} %", m.coverage.hcr_percent())));
         assert!(cells[col("OCR")].starts_with(&format!("{:.1} %", m.coverage.ocr_percent())));

@@ -314,17 +314,16 @@ pub fn survey_views(
             m: f.depth_m,
         };
         let laser = placement::scan_points(&mut lidar, view.truth, view.believed);
+        let at = placement::Frame {
+            depth: &depth,
+            camera: &cam,
+            pose: &pose,
+            laser: &laser,
+            stride: s.stride_px,
+        };
         for (d, truth_object) in &found {
             if let Some(i) = truth_object {
-                errors.borrow_mut().add(
-                    &scene.objects[*i],
-                    d,
-                    &depth,
-                    &cam,
-                    &pose,
-                    &laser,
-                    s.stride_px,
-                );
+                errors.borrow_mut().add(&scene.objects[*i], d, &at);
             }
         }
         Ok(FrameInput {

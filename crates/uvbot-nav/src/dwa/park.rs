@@ -2,7 +2,7 @@
 //! to its heading) within the acceleration limits, alone or after the
 //! dynamic window has brought the robot near.
 
-use super::{brake, step, stops_safely, DwaSettings};
+use super::{brake, step, stops_safely, window_command, DwaSettings};
 use crate::wrap_angle;
 use uvbot_core::Pose2;
 
@@ -156,4 +156,60 @@ pub(super) fn park(
         }
     };
     limited(v, w, tv, tw, dt, s)
+}
+
+/// Position tolerance at parking waypoint `k`: a pre-goal is met closely
+/// (the goal beyond it may allow no turn, so the last stretch must start
+/// on its heading line), the goal within the goal tolerance.
+fn waypoint_tolerance_m(waypoints: &[Pose2], k: usize, s: &DwaSettings) -> f64 {
+    if k + 1 < waypoints.len() {
+        PRE_GOAL_TOLERANCE_M
+    } else {
+        s.goal_tolerance_m
+    }
+}
+
+/// The waypoint parking heads for: the next one once `wp` is met.
+pub(super) fn next_waypoint(
+    pose: &Pose2,
+    waypoints: &[Pose2],
+    wp: usize,
+    s: &DwaSettings,
+) -> usize {
+    let met = pose.distance(&waypoints[wp]) <= waypoint_tolerance_m(waypoints, wp, s)
+        && wrap_angle(waypoints[wp].yaw_rad - pose.yaw_rad).abs() <= s.goal_tolerance_rad;
+    if wp + 1 < waypoints.len() && met {
+        wp + 1
+    } else {
+        wp
+    }
+}
+
+/// What every command of a control step is chosen under: its length,
+/// the settings, and the footprint test.
+pub(super) struct Step<'a> {
+    pub(super) dt: f64,
+    pub(super) s: &'a DwaSettings,
+    pub(super) collides: &'a dyn Fn(&Pose2) -> bool,
+}
+
+/// Parking's command onto waypoint `wp` from the twist `(v, w)`; where
+/// there is no room for the manoeuvre, the window's toward it (or braking).
+pub(super) fn parking_command(
+    pose: &Pose2,
+    waypoints: &[Pose2],
+    wp: usize,
+    v: f64,
+    w: f64,
+    step: &Step,
+) -> (f64, f64) {
+    let (dt, s, collides) = (step.dt, step.s, step.collides);
+    let tol = waypoint_tolerance_m(waypoints, wp, s);
+    let cmd = park(pose, &waypoints[wp], tol, v, w, dt, s);
+    if stops_safely(pose, cmd, dt, s, collides) {
+        return cmd;
+    }
+    let t = &waypoints[wp];
+    window_command(pose, v, w, [t.x_m, t.y_m], dt, s, collides)
+        .unwrap_or_else(|| brake(v, w, dt, s))
 }

@@ -110,25 +110,34 @@ pub struct PlacementCheck {
     lidar_errors: Vec<f64>,
 }
 
+/// One frame as placement sees it: its depth (every `stride`-th pixel),
+/// the camera and its believed pose, the LiDAR's points at that moment.
+pub struct Frame<'a> {
+    /// The depth image.
+    pub depth: &'a DepthImage,
+    /// The camera model.
+    pub camera: &'a Camera,
+    /// Camera to world, as believed.
+    pub pose: &'a Isometry3<f64>,
+    /// The LiDAR's points in the world, as believed.
+    pub laser: &'a [Point3<f64>],
+    /// The pixel stride rendered.
+    pub stride: u32,
+}
+
 impl PlacementCheck {
-    /// Places one true detection of `obj` both ways and keeps the errors.
-    #[allow(clippy::too_many_arguments)]
-    pub fn add(
-        &mut self,
-        obj: &uvbot_scene::Object,
-        det: &Detection,
-        depth: &DepthImage,
-        cam: &Camera,
-        pose: &Isometry3<f64>,
-        laser: &[Point3<f64>],
-        stride: u32,
-    ) {
+    /// Places one true detection of `obj` in `frame` both ways and keeps
+    /// the errors.
+    pub fn add(&mut self, obj: &uvbot_scene::Object, det: &Detection, frame: &Frame) {
         self.detections += 1;
-        if let Some(p) = uvbot_perception::instances::place(det, depth, cam, pose, stride) {
+        let (cam, pose) = (frame.camera, frame.pose);
+        if let Some(p) =
+            uvbot_perception::instances::place(det, frame.depth, cam, pose, frame.stride)
+        {
             self.depth_errors
                 .push(footprint_distance(obj, &p.position_m));
         }
-        if let Some((p, _)) = by_lidar(det, laser, cam, pose) {
+        if let Some((p, _)) = by_lidar(det, frame.laser, cam, pose) {
             self.lidar_errors.push(footprint_distance(obj, &p));
         }
     }
