@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use uvbot_core::{dose_mj_per_cm2, format_duration};
-use uvbot_mission::survey::{believed_room, driven_survey, SurveyDriven};
+use uvbot_mission::survey::{believed_room, driven_survey, lidar_room, SurveyDriven};
 use uvbot_mission::{execute, Execution, MissionSettings, Room, Rooms};
 use uvbot_perception::perceive::PerceiveSettings;
 use uvbot_plan::{card_doses, plan_where, Plan, PlanSettings, Progress};
@@ -90,7 +90,13 @@ pub fn run(
     let s = &settings.plan;
     let survey_settings = SurveySettings::default();
     let room = Room::new(truth)?;
-    let (views, driven) = driven_survey(truth, &room, &survey_settings, settings, progress);
+    // the survey drives on what the robot has before it: its LiDAR map
+    let lidar_room = lidar_room(truth, settings, &room)?;
+    let survey_rooms = Rooms {
+        nav: &lidar_room,
+        world: &room,
+    };
+    let (views, driven) = driven_survey(truth, survey_rooms, &survey_settings, settings, progress);
     progress.stage("surveying in simulation, frames", views.len() as u64);
     let t0 = std::time::Instant::now();
     let sv = survey_views(

@@ -107,17 +107,18 @@ pub struct Tour {
 }
 
 /// Drives through `places` in the true room (e.g. a survey's), the same way
-/// a mission drives its stops: ordered by the tour solver, on the estimate
-/// with localization on.
+/// a mission drives its stops: ordered by the tour solver, driven on
+/// `rooms.nav` (on the estimate with localization on) while the true robot
+/// moves in `rooms.world`.
 pub fn drive_through(
     truth: &Scene,
-    room: &Room,
+    rooms: Rooms,
     places: &[Pose2],
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> Tour {
-    let mut true_robot = SimulatedRobot::on_mission(truth, room, settings);
-    let driven = drive_tour(room, places, settings, true_robot.as_mut(), progress);
+    let mut true_robot = SimulatedRobot::on_mission(truth, rooms.world, settings);
+    let driven = drive_tour(rooms.nav, places, settings, true_robot.as_mut(), progress);
     let mut arrivals: Vec<Option<Arrival>> = driven
         .parked
         .iter()

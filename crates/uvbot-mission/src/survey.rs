@@ -4,7 +4,7 @@
 //! of each place reached (where it was truly taken, where the robot
 //! believed it was); and the room the robot believes after the survey.
 
-use uvbot_sim::survey::{survey_places, SurveySettings, View};
+use uvbot_sim::survey::{SurveySettings, View};
 
 use super::*;
 
@@ -57,20 +57,22 @@ fn turn_time_s(angle: f64, w: f64, a: f64) -> f64 {
     }
 }
 
-/// The survey's lattice places (`survey_places`), visited by the robot's tour in the true room;
-/// at each place reached it turns on the spot through the headings, one frame at each. The
-/// views: where each frame was truly taken, and where the robot believed it was.
+/// The survey's lattice places on the map the robot has ([`lattice_places`] on `rooms.nav`),
+/// visited by the robot's tour in the true room (`rooms.world`); at each place reached it turns
+/// on the spot through the headings, one frame at each. The views: where each frame was truly
+/// taken, and where the robot believed it was.
 pub fn driven_survey(
     truth: &Scene,
-    room: &Room,
+    rooms: Rooms,
     ss: &SurveySettings,
     settings: &MissionSettings,
     progress: &dyn Progress,
 ) -> (Vec<View>, SurveyDriven) {
     let h = ss.headings.max(1);
+    let room = rooms.nav;
     // the robot turns on the spot at each place: a lattice place where it
     // cannot is moved to the nearest spot within 0.3 m where it can
-    let lattice = survey_places(truth, ss);
+    let lattice = lattice_places(room, ss);
     let nudges = spin_nudges();
     let places: Vec<uvbot_core::Pose2> = lattice
         .chunks(h)
@@ -84,7 +86,7 @@ pub fn driven_survey(
         })
         .collect();
     let no_spot = lattice.len() / h - places.len();
-    let tour = super::drive_through(truth, room, &places, settings, progress);
+    let tour = super::drive_through(truth, rooms, &places, settings, progress);
     let step = std::f64::consts::TAU / h as f64;
     let mut views = Vec::new();
     for &k in &tour.order {
@@ -138,11 +140,94 @@ pub fn driven_survey(
     (views, d)
 }
 
+/// The survey's places on the map the robot has: a square lattice of
+/// `spacing_m` over the extent of the map's obstacles, kept where the cell
+/// is traversable, connected to the dock and `clearance_m` from every
+/// obstacle of the map; each at every heading.
+pub fn lattice_places(room: &Room, ss: &SurveySettings) -> Vec<Pose2> {
+    let map = &room.map;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for j in 0..map.height {
+        for i in 0..map.width {
+            if map.get(i, j) == uvbot_map::Occupancy::Occupied {
+                let c = map.center(i, j);
+                for a in 0..2 {
+                    lo[a] = lo[a].min(c[a]);
+                    hi[a] = hi[a].max(c[a]);
+                }
+            }
+        }
+    }
+    let mut places = Vec::new();
+    if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+        return places;
+    }
+    let (nx, ny) = (
+        ((hi[0] - lo[0]) / ss.spacing_m) as usize,
+        ((hi[1] - lo[1]) / ss.spacing_m) as usize,
+    );
+    let h = ss.headings.max(1);
+    for i in 0..=nx {
+        for j in 0..=ny {
+            let (x, y) = (
+                lo[0] + (i as f64 + 0.5) * ss.spacing_m,
+                lo[1] + (j as f64 + 0.5) * ss.spacing_m,
+            );
+            let Some((ci, cj)) = map.cell_of(x, y) else {
+                continue;
+            };
+            if !room.connected[cj * map.width + ci] || room.field.at(ci, cj) < ss.clearance_m {
+                continue;
+            }
+            for k in 0..h {
+                places.push(Pose2::new(
+                    x,
+                    y,
+                    k as f64 * std::f64::consts::TAU / h as f64,
+                ));
+            }
+        }
+    }
+    places
+}
+
+/// The LiDAR map the robot localizes on, as a mapping run with known poses
+/// gives it (the simulator's: the true room's cross-section at the
+/// scanner's height).
+fn lidar_map(truth: &Scene, settings: &MissionSettings) -> GridMap {
+    let onboard = settings.localization.unwrap_or_default();
+    let section = uvbot_sim::Section::of(truth, onboard.lidar.mount_height_m);
+    uvbot_sim::lidar_map(&section, onboard.map_resolution_m)
+}
+
+/// `map` with the chassis' footprint at the dock `world.start` cleared
+/// (the robot stands there), as the room it drives on.
+fn docked(scene: &Scene, mut map: GridMap, world: &Room) -> Result<Room, MissionError> {
+    let dock = world.start;
+    world
+        .footprint
+        .clear_under(&mut map, dock.x_m, dock.y_m, dock.yaw_rad);
+    Room::with_map_at(scene, map, dock)
+}
+
+/// The room the robot has before its survey: the LiDAR map it localizes
+/// on, on the planning grid (2.5 cm), its dock where it truly starts.
+/// Below the scan plane's 25 cm the map sees legs and walls, not table tops.
+pub fn lidar_room(
+    truth: &Scene,
+    settings: &MissionSettings,
+    world: &Room,
+) -> Result<Room, MissionError> {
+    let lidar = lidar_map(truth, settings);
+    let fine = uvbot_map::RasterSettings::for_scene(truth).resolution_m;
+    let (lo, hi) = lidar.extent_m();
+    docked(truth, lidar.resampled(fine, lo, hi), world)
+}
+
 /// The room the robot believes after its survey: the LiDAR map it
 /// localizes on with the obstacles of the floor map perception made laid
-/// over it, and its dock where it truly
-/// started (it starts every run there, the survey's too), the floor under
-/// it free. The truth gives the LiDAR map as a mapping run would have.
+/// over it, and its dock where it truly started (it starts every run
+/// there, the survey's too), the floor under it free.
 pub fn believed_room(
     truth: &Scene,
     perceived: &Scene,
@@ -150,10 +235,7 @@ pub fn believed_room(
     settings: &MissionSettings,
     world: &Room,
 ) -> Result<Room, MissionError> {
-    let onboard = settings.localization.unwrap_or_default();
-    let section = uvbot_sim::Section::of(truth, onboard.lidar.mount_height_m);
-    let lidar = uvbot_sim::lidar_map(&section, onboard.map_resolution_m);
-
+    let lidar = lidar_map(truth, settings);
     // a layered map, as a navigation stack's costmap: the LiDAR map it
     // localizes on, on the planning grid of a given room (2.5 cm), with the
     // obstacles perception found laid over it; where the camera did not
@@ -162,10 +244,51 @@ pub fn believed_room(
     let ((a0, a1), (b0, b1)) = (lidar.extent_m(), floor.extent_m());
     let lo = [a0[0].min(b0[0]), a0[1].min(b0[1])];
     let hi = [a1[0].max(b1[0]), a1[1].max(b1[1])];
-    let mut map = lidar.resampled(fine, lo, hi).with_obstacles_of(floor);
-    let dock = world.start;
-    world
-        .footprint
-        .clear_under(&mut map, dock.x_m, dock.y_m, dock.yaw_rad);
-    Room::with_map_at(perceived, map, dock)
+    let map = lidar.resampled(fine, lo, hi).with_obstacles_of(floor);
+    docked(perceived, map, world)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn survey_places_keep_their_clearance_on_the_robots_own_map() {
+        let ss = SurveySettings::default();
+        for name in uvbot_scene::BUILTIN_NAMES {
+            let scene = uvbot_scene::builtin(name).unwrap().unwrap();
+            let world = Room::new(&scene).unwrap();
+            let room = lidar_room(&scene, &MissionSettings::default(), &world).unwrap();
+            let places = lattice_places(&room, &ss);
+            assert!(
+                !places.is_empty() && places.len().is_multiple_of(ss.headings),
+                "{name}"
+            );
+            let map = &room.map;
+            let occupied: Vec<[f64; 2]> = (0..map.height)
+                .flat_map(|j| (0..map.width).map(move |i| (i, j)))
+                .filter(|&(i, j)| map.get(i, j) == uvbot_map::Occupancy::Occupied)
+                .map(|(i, j)| map.center(i, j))
+                .collect();
+            for place in places.chunks(ss.headings) {
+                let q = place[0];
+                // brute force over every obstacle cell of the robot's map
+                let nearest = occupied
+                    .iter()
+                    .map(|c| (c[0] - q.x_m).hypot(c[1] - q.y_m))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    nearest >= ss.clearance_m - map.resolution_m,
+                    "{name}: place ({:.2}, {:.2}) is {nearest:.3} m from an obstacle",
+                    q.x_m,
+                    q.y_m
+                );
+                for (k, p) in place.iter().enumerate() {
+                    let want = k as f64 * std::f64::consts::TAU / ss.headings as f64;
+                    assert!(p.distance(&q) == 0.0 && (p.yaw_rad - want).abs() < 1e-12);
+                }
+            }
+        }
+    }
 }
