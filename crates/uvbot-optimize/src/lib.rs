@@ -115,7 +115,7 @@ pub enum Strategy {
 /// The sparse factorisation of clarabel's KKT systems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum KktSolver {
-    /// QDLDL (default): measured 1.6× faster than faer on dose LPs here.
+    /// QDLDL (default: the faster on dose LPs, BENCHMARKS.md).
     Qdldl,
     /// faer's supernodal LDLᵀ.
     Faer,

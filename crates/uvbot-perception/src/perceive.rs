@@ -329,9 +329,8 @@ fn instance_cloud(
 }
 
 /// Floor-map cells are occupied by occupied voxels from this high above the floor, m: over the
-/// floor's own depth noise (σ = 5 mm·(z/m)² puts floor voxels 5–10 cm up at 3–4 m; counted from
-/// 5 cm, a third of the clinic's free cells read occupied, from 10 cm a ninth, at 93 % of its
-/// occupied cells found either way).
+/// floor's own depth noise (σ = 5 mm·(z/m)² puts floor voxels 5–10 cm up at 3–4 m; how many
+/// free cells read occupied from 5 and from 10 cm: BENCHMARKS.md).
 pub const MAP_FLOOR_CLEARANCE_M: f64 = 0.10;
 
 /// The floor map at 5 cm from the octree's leaves between [`MAP_FLOOR_CLEARANCE_M`] and 1.8 m

@@ -32,9 +32,8 @@ pub struct ReplaySettings {
     /// the scans are up to 1.5 m and 0.9 rad apart (0.2 would mean a 26°
     /// heading σ per metre, and the filter diverges on both logs), and the
     /// odometry has known figures (≈ 1 cm and 0.6° per metre): 0.005 gives
-    /// σ 7 cm and 4° per metre. Kept when the odometry's noise grows: on both
-    /// logs a wider motion model loses more (×3 noise: ATE 0.10 / 0.28 m
-    /// at 0.005, lost at 0.045).
+    /// σ 7 cm and 4° per metre. Kept when the odometry's noise grows: a
+    /// wider motion model loses more on both logs (BENCHMARKS.md).
     pub amcl: AmclSettings,
     /// Odometry, gyro and EKF ([`DeadReckoningSettings`]' defaults: the
     /// EKF's `q_v` and `q_omega` 5, as the reconstructed legs change speed at
