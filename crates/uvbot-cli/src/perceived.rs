@@ -66,7 +66,7 @@ fn score(
         uv_time_s: ex.time.arm_sweeping_s + ex.time.lamps_alone_s,
         legs: [ex.legs_reached(), ex.legs.len()],
         drive_time_s: ex.time.driving_s,
-        execution_time_s: ex.execution_time_s,
+        execution_time_s: ex.execution_time_s(),
         hcr_true_pose: ex
             .truth
             .as_ref()

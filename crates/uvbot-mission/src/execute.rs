@@ -22,8 +22,6 @@ pub struct Execution {
     pub dwell_s: Vec<f64>,
     /// Where ET goes.
     pub time: TimeBreakdown,
-    /// ET, s.
-    pub execution_time_s: f64,
     /// The true room's cards at the planned poses (stops reached only).
     pub cards: CardCoverage,
     /// With localization simulated: the cards and area at the true poses.
@@ -31,6 +29,11 @@ pub struct Execution {
 }
 
 impl Execution {
+    /// ET, s.
+    pub fn execution_time_s(&self) -> f64 {
+        self.time.execution_time_s()
+    }
+
     /// Legs that ended at their goal.
     pub fn legs_reached(&self) -> usize {
         self.legs
@@ -73,7 +76,6 @@ pub fn execute(
         missed_stops: c.driven.missed.iter().filter(|m| **m).count(),
         legs: c.driven.legs,
         dwell_s: c.dwell,
-        execution_time_s: time.execution_time_s(),
         time,
         cards: card_coverage(truth, &card_dose),
         truth: outcome,

@@ -57,13 +57,22 @@ pub struct Coverage {
 }
 
 impl Coverage {
+    /// The cards' part, as the scorer counts it.
+    pub fn card_coverage(&self) -> uvbot_sim::CardCoverage {
+        uvbot_sim::CardCoverage {
+            hotspot_cards_ok: self.hotspot_cards_ok,
+            hotspot_cards: self.hotspot_cards,
+            cards_ok: self.cards_ok,
+            cards: self.cards,
+        }
+    }
     /// HCR, %.
     pub fn hcr_percent(&self) -> f64 {
-        100.0 * self.hotspot_cards_ok as f64 / self.hotspot_cards.max(1) as f64
+        self.card_coverage().hcr_percent()
     }
     /// OCR, %.
     pub fn ocr_percent(&self) -> f64 {
-        100.0 * self.cards_ok as f64 / self.cards.max(1) as f64
+        self.card_coverage().ocr_percent()
     }
 }
 

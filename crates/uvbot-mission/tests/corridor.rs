@@ -134,9 +134,9 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     assert_eq!(ex.missed_stops, m.missed_stops);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
     assert!(
-        close(ex.execution_time_s, m.execution_time_s()),
+        close(ex.execution_time_s(), m.execution_time_s()),
         "{} against {}",
-        ex.execution_time_s,
+        ex.execution_time_s(),
         m.execution_time_s()
     );
     assert!(close(ex.time.driving_s, m.drive_time_s()));
