@@ -54,8 +54,7 @@ impl SimulatedRobot {
         dt_s: f64,
         world: &Room,
     ) -> Self {
-        let section = uvbot_sim::Section::of(scene, s.lidar.mount_height_m);
-        let map = uvbot_sim::lidar_map(&section, s.map_resolution_m);
+        let map = onboard_map(scene, s);
         let floor = Floor {
             map: world.map.clone(),
             field: world.field.clone(),
@@ -127,6 +126,14 @@ impl SimulatedRobot {
             amcl_updates: self.onboard.updates(),
         }
     }
+}
+
+/// The LiDAR map a robot with `s` localizes on in `scene`, as a mapping
+/// run with known poses gives it (the simulator's: the room's
+/// cross-section at the scanner's height).
+pub(super) fn onboard_map(scene: &Scene, s: &OnboardSettings) -> GridMap {
+    let section = uvbot_sim::Section::of(scene, s.lidar.mount_height_m);
+    uvbot_sim::lidar_map(&section, s.map_resolution_m)
 }
 
 /// Tracking gains of [`track`] (after Kanayama et al. 1990): `k_x` 1/s,

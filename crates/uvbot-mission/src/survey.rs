@@ -191,15 +191,6 @@ pub fn lattice_places(room: &Room, ss: &SurveySettings) -> Vec<Pose2> {
     places
 }
 
-/// The LiDAR map the robot localizes on, as a mapping run with known poses
-/// gives it (the simulator's: the true room's cross-section at the
-/// scanner's height).
-fn lidar_map(truth: &Scene, settings: &MissionSettings) -> GridMap {
-    let onboard = settings.localization.unwrap_or_default();
-    let section = uvbot_sim::Section::of(truth, onboard.lidar.mount_height_m);
-    uvbot_sim::lidar_map(&section, onboard.map_resolution_m)
-}
-
 /// `map` with the chassis' footprint at the dock `world.start` cleared
 /// (the robot stands there), as the room it drives on.
 fn docked(scene: &Scene, mut map: GridMap, world: &Room) -> Result<Room, MissionError> {
@@ -218,7 +209,7 @@ pub fn lidar_room(
     settings: &MissionSettings,
     world: &Room,
 ) -> Result<Room, MissionError> {
-    let lidar = lidar_map(truth, settings);
+    let lidar = super::belief::onboard_map(truth, &settings.localization.unwrap_or_default());
     let fine = uvbot_map::RasterSettings::for_scene(truth).resolution_m;
     let (lo, hi) = lidar.extent_m();
     docked(truth, lidar.resampled(fine, lo, hi), world)
@@ -235,7 +226,7 @@ pub fn believed_room(
     settings: &MissionSettings,
     world: &Room,
 ) -> Result<Room, MissionError> {
-    let lidar = lidar_map(truth, settings);
+    let lidar = super::belief::onboard_map(truth, &settings.localization.unwrap_or_default());
     // a layered map, as a navigation stack's costmap: the LiDAR map it
     // localizes on, on the planning grid of a given room (2.5 cm), with the
     // obstacles perception found laid over it; where the camera did not
