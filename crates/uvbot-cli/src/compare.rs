@@ -17,13 +17,7 @@ pub fn run(
     out: &Path,
     progress: &dyn Progress,
 ) -> Result<Vec<Mission>> {
-    let room = match map {
-        None => Room::new(scene)?,
-        Some(yaml) => Room::with_map(scene, uvbot_map::ros::read(yaml)?)
-            .with_context(|| format!("driving on the map {}", yaml.display()))?,
-    };
-    uvbot_map::ros::write(&room.map, out, "map")?;
-    let missions = mission::run_all(scene, &room, settings, progress)?;
+    let (room, missions) = simulate(scene, map, settings, out, progress)?;
     println!(
         "== {} — start ({:.2}, {:.2}) ==",
         scene.name, room.start.x_m, room.start.y_m
@@ -35,8 +29,27 @@ pub fn run(
     print_notes(&missions);
     print_truth(&missions);
     print_safety(&missions);
-    write_files(scene, &missions, out)?;
     Ok(missions)
+}
+
+/// Runs the three robots and writes the map, the dose clouds and
+/// `compare.json` into `out`; prints nothing.
+pub fn simulate(
+    scene: &uvbot_scene::Scene,
+    map: Option<&Path>,
+    settings: &MissionSettings,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<(Room, Vec<Mission>)> {
+    let room = match map {
+        None => Room::new(scene)?,
+        Some(yaml) => Room::with_map(scene, uvbot_map::ros::read(yaml)?)
+            .with_context(|| format!("driving on the map {}", yaml.display()))?,
+    };
+    uvbot_map::ros::write(&room.map, out, "map")?;
+    let missions = mission::run_all(scene, &room, settings, progress)?;
+    write_files(scene, &missions, out)?;
+    Ok((room, missions))
 }
 
 /// The paper's table: HCR, OCR, ET and its parts, stops, areas, legs.

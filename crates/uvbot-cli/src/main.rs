@@ -9,6 +9,7 @@ mod perceive;
 mod perceived;
 mod plan_out;
 mod progress;
+mod suite;
 
 use std::path::{Path, PathBuf};
 
@@ -78,6 +79,14 @@ enum Command {
         #[command(flatten)]
         loc: LocOpts,
     },
+    /// Run `compare` on rooms of the generated suite (six kinds of hospital
+    /// room laid out as such rooms are: single and two-bed wards, ICU bays,
+    /// isolation rooms, exam rooms, wards with an en-suite corner): one
+    /// folder per room, and OUTPUT/suite.csv (one row per room and robot:
+    /// room,kind,robot,hcr,ocr,hot_area,all_area,et_s,contacts,legs_reached,
+    /// legs,unreachable_hot_area_m2; cards and area at the true poses, in %)
+    /// with OUTPUT/summary.html.
+    Suite(suite::SuiteArgs),
     /// Run `plan` and `compare` on both built-in rooms, into OUTPUT/<room>/.
     Demo {
         /// Output folder.
@@ -368,6 +377,7 @@ fn main() -> std::process::ExitCode {
         Command::Localize(args) => localize::run(&args),
         Command::Detect(args) => detect::run(&args),
         Command::Perceive(args) => perceive::run(&args),
+        Command::Suite(args) => suite::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

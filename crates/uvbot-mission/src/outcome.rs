@@ -387,4 +387,18 @@ impl Mission {
             .filter(|l| l.status == LegStatus::Reached)
             .count()
     }
+
+    /// Hotspot surface no stop of its plan can bring to target, m² (of
+    /// the sampled points; 0 for a robot without a dose cloud).
+    pub fn unreachable_hotspot_area_m2(&self) -> f64 {
+        self.dose_cloud.as_ref().map_or(0.0, |c| {
+            c.points
+                .points
+                .iter()
+                .zip(&c.unreachable)
+                .filter(|(p, u)| p.hotspot && **u)
+                .map(|(p, _)| p.area_m2)
+                .sum()
+        })
+    }
 }

@@ -27,6 +27,7 @@ pub mod room_mesh;
 mod scene;
 mod settings;
 mod sight;
+pub mod suite;
 pub mod synth;
 pub mod winding;
 
