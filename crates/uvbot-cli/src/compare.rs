@@ -288,6 +288,16 @@ fn print_truth(missions: &[Mission]) {
             l.contacts,
         );
     }
+    for m in missions {
+        let Some(t) = &m.truth else { continue };
+        if !t.localization.touched.is_empty() {
+            println!(
+                "{:<10} the true chassis touched: {}",
+                m.robot.name(),
+                t.localization.touched.join(", ")
+            );
+        }
+    }
 }
 
 /// The interlock's timeline per robot and person: entered, detected, lamps

@@ -8,7 +8,7 @@
 //! localization error.
 
 use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
-use uvbot_sim::{Floor, SensorSpecs, TrueRobot};
+use uvbot_sim::{SensorSpecs, TrueRobot};
 
 use super::*;
 
@@ -41,31 +41,18 @@ impl SimulatedRobot {
                 &l,
                 settings.localization_seed,
                 dt,
-                world,
             )
         })
     }
 
-    fn new(
-        scene: &Scene,
-        start: TruePose,
-        s: &OnboardSettings,
-        seed: u64,
-        dt_s: f64,
-        world: &Room,
-    ) -> Self {
+    fn new(scene: &Scene, start: TruePose, s: &OnboardSettings, seed: u64, dt_s: f64) -> Self {
         let map = onboard_map(scene, s);
-        let floor = Floor {
-            map: world.map.clone(),
-            field: world.field.clone(),
-            footprint: world.footprint,
-        };
         let specs = SensorSpecs {
             lidar: s.lidar,
             odometry: s.dead_reckoning.odometry_spec(),
             gyro: s.dead_reckoning.gyro,
         };
-        let mut body = TrueRobot::new(scene, floor, start, &specs, seed);
+        let mut body = TrueRobot::new(scene, start, &specs, seed);
         // the robot knows its dock: it starts believing it is there
         let dock = start.as_perfect_estimate();
         let first_scan = body.scan();
@@ -123,6 +110,7 @@ impl SimulatedRobot {
             control_steps: e.judged,
             lost_steps: self.lost_steps,
             contacts: e.contacts,
+            touched: e.touched,
             amcl_updates: self.onboard.updates(),
         }
     }
@@ -163,7 +151,7 @@ pub(super) fn track(est: Pose2, b0: Pose2, b1: Pose2, dt_s: f64) -> Pose2 {
 }
 
 /// Localization along a mission.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct LocalizationStats {
     /// Position error of the estimate, mean over control steps, m.
     pub error_mean_m: f64,
@@ -177,9 +165,11 @@ pub struct LocalizationStats {
     pub control_steps: usize,
     /// Steps at which AMCL called itself lost.
     pub lost_steps: usize,
-    /// Steps at which the true footprint overlapped an obstacle of the map
-    /// (the robot believed it clear).
+    /// Control steps at which the true chassis met furniture or a wall
+    /// (the robot believed it clear), measured against the objects themselves.
     pub contacts: usize,
+    /// What it met (object ids, `wall`), each once, in the order first met.
+    pub touched: Vec<String>,
     /// AMCL updates.
     pub amcl_updates: usize,
 }

@@ -380,6 +380,7 @@ mod tests {
             control_steps: 0,
             lost_steps: 0,
             contacts: 0,
+            touched: Vec::new(),
             amcl_updates: 0,
         };
         let ev = Evaluation {

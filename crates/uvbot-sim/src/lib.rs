@@ -19,6 +19,7 @@
 //! Units: m, rad, s.
 #![warn(missing_docs)]
 
+pub mod body;
 pub mod camera;
 pub mod lidar;
 pub mod mapping;
@@ -31,12 +32,13 @@ pub mod score;
 pub mod section;
 pub mod survey;
 
+pub use body::{Body, Touch};
 pub use lidar::{legs, Lidar};
 pub use mapping::lidar_map;
 pub use motion::MotionSensors;
 pub use odometry::{Gyro, Odometry};
 pub use people::{present_at, ParkedScanner, Present};
 pub use replay::{replay, Replay, ReplayRow, ReplaySettings};
-pub use robot::{Floor, SensorSpecs, TrackingErrors, TrueRobot};
+pub use robot::{SensorSpecs, TrackingErrors, TrueRobot};
 pub use score::{area_shares, card_coverage, cards_below, AreaShares, CardCoverage};
 pub use section::Section;

@@ -1,26 +1,16 @@
 //! The true robot: where it is, the sensors riding on it, and the true
-//! room's floor it may touch. The robot's stack commands a motion; the
-//! true robot makes it, counts a contact where its true footprint
-//! overlaps furniture, and gives back what its encoders, gyro and LiDAR
-//! read. How far the stack's estimate is from the truth is scored here
+//! room it may touch. The robot's stack commands a motion; the true robot
+//! makes it, counts a contact where its true chassis meets furniture or a
+//! wall ([`Body`]: the objects themselves, not a raster), and gives back
+//! what its encoders, gyro and LiDAR read. How far the stack's estimate is from the truth is scored here
 //! too, since only here is the truth known.
 
 use uvbot_core::{EstimatedPose, Pose2, TruePose};
-use uvbot_map::{DistanceField, Footprint, GridMap};
 use uvbot_scene::Scene;
 use uvbot_sense::{GyroSpec, LidarSpec, MotionReading, OdometrySpec, Scan};
 
+use crate::body::{Body, Touch};
 use crate::{Lidar, MotionSensors};
-
-/// The true room's floor as the true chassis meets it.
-pub struct Floor {
-    /// The room's occupancy at the truth.
-    pub map: GridMap,
-    /// Its distance field.
-    pub field: DistanceField,
-    /// The true chassis.
-    pub footprint: Footprint,
-}
 
 /// The figures of the sensors the robot carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,28 +28,24 @@ pub struct TrueRobot {
     pose: TruePose,
     lidar: Lidar,
     motion: MotionSensors,
-    floor: Floor,
+    body: Body,
     contacts: usize,
+    touched: Vec<Touch>,
     errors_m: Vec<f64>,
     heading_errors_rad: Vec<f64>,
 }
 
 impl TrueRobot {
-    /// The robot at `start` in `scene` (what its LiDAR sees) on `floor`
-    /// (what its chassis touches), its sensors' noise drawn from `seed`.
-    pub fn new(
-        scene: &Scene,
-        floor: Floor,
-        start: TruePose,
-        specs: &SensorSpecs,
-        seed: u64,
-    ) -> TrueRobot {
+    /// The robot at `start` in `scene` (what its LiDAR sees and its
+    /// chassis touches), its sensors' noise drawn from `seed`.
+    pub fn new(scene: &Scene, start: TruePose, specs: &SensorSpecs, seed: u64) -> TrueRobot {
         TrueRobot {
             pose: start,
             lidar: Lidar::new(scene, specs.lidar, seed ^ 0x11da),
             motion: MotionSensors::new(specs.odometry, specs.gyro, start.pose(), seed),
-            floor,
+            body: Body::new(scene),
             contacts: 0,
+            touched: Vec::new(),
             errors_m: Vec::new(),
             heading_errors_rad: Vec::new(),
         }
@@ -72,18 +58,18 @@ impl TrueRobot {
 
     /// The robot drives `motion` (in its own frame, one control step of
     /// `dt_s`): the wheels and the gyro read it; a contact is counted where
-    /// the true footprint ends on an obstacle.
+    /// the true chassis ends on furniture or a wall.
     pub fn drive(&mut self, motion: &Pose2, dt_s: f64) -> Vec<MotionReading> {
         let now = self.pose.pose();
         let next = now.compose(motion);
         let readings = self.motion.leg(now, next, dt_s);
         self.pose = TruePose::new(next);
-        let f = &self.floor;
-        self.contacts +=
-            usize::from(
-                f.footprint
-                    .collides(&f.map, &f.field, next.x_m, next.y_m, next.yaw_rad),
-            );
+        if let Some(t) = self.body.touches(next) {
+            self.contacts += 1;
+            if !self.touched.contains(&t) {
+                self.touched.push(t);
+            }
+        }
         readings
     }
 
@@ -118,12 +104,17 @@ impl TrueRobot {
             heading_error_p95_rad: q(&self.heading_errors_rad, 0.95),
             judged: self.errors_m.len(),
             contacts: self.contacts,
+            touched: self
+                .touched
+                .iter()
+                .map(|t| self.body.name(*t).to_string())
+                .collect(),
         }
     }
 }
 
 /// How far the estimate was from the truth, over the poses judged.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrackingErrors {
     /// Position error, mean, m.
     pub error_mean_m: f64,
@@ -135,6 +126,8 @@ pub struct TrackingErrors {
     pub heading_error_p95_rad: f64,
     /// Poses judged.
     pub judged: usize,
-    /// Control steps at which the true footprint overlapped an obstacle.
+    /// Control steps at which the true chassis met furniture or a wall.
     pub contacts: usize,
+    /// What it met (object ids, `wall`), each once, in the order first met.
+    pub touched: Vec<String>,
 }
