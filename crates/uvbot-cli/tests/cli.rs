@@ -350,3 +350,89 @@ fn compare_with_perceive_surveys_reconstructs_plans_and_scores_on_the_truth() {
     assert!(report.contains("id=\"perception\""));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Each line of a CSV file.
+fn csv_lines(path: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn a_suite_split_in_shards_gathers_into_one_table() {
+    let dir = tempdir("suite");
+    let d = dir.to_str().unwrap();
+    let common = [
+        "suite",
+        "--rooms",
+        "3",
+        "--seed",
+        "4",
+        "--kinds",
+        "exam-room,isolation-room",
+    ];
+    let args = |shard: &'static str| {
+        let mut a = common.to_vec();
+        a.extend([
+            "--points-per-m2",
+            "10",
+            "--no-localization",
+            "--shard",
+            shard,
+            "-o",
+            d,
+        ]);
+        a
+    };
+    let (code, out, err) = uvbot(&args("2/2"));
+    assert_eq!(code, 0, "{err}");
+    // shard 2 of 2 is room 1 alone, an isolation room (kinds in turn)
+    assert!(out.contains("room-001-isolation-room"), "{out}");
+    assert!(!out.contains("room-000"), "{out}");
+    let (code, out, err) = uvbot(&args("1/2"));
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("room-000-exam-room") && out.contains("room-002-exam-room"),
+        "{out}"
+    );
+    let table = csv_lines(&dir.join("suite.csv"));
+    assert_eq!(
+        table[0],
+        "room,kind,robot,hcr,ocr,hot_area,all_area,et_s,contacts,legs_reached,legs,unreachable_hot_area_m2"
+    );
+    // three rooms × three robots, in room order, whichever shard ran last
+    assert_eq!(table.len(), 1 + 9, "{table:?}");
+    let rooms: Vec<&str> = table[1..]
+        .iter()
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(rooms[0], "room-000-exam-room");
+    assert_eq!(rooms[8], "room-002-exam-room");
+    for line in &table[1..] {
+        let f: Vec<&str> = line.split(',').collect();
+        let pct: f64 = f[3].parse().unwrap();
+        assert!((0.0..=100.0).contains(&pct), "{line}");
+        let (reached, legs): (usize, usize) = (f[9].parse().unwrap(), f[10].parse().unwrap());
+        assert!(reached <= legs && legs > 0, "{line}");
+    }
+    // the room's scene was written and is a scene compare takes as it is
+    assert!(dir.join("rooms/room-001-isolation-room.toml").is_file());
+    assert!(dir.join("room-001-isolation-room/report.html").is_file());
+    assert!(std::fs::read_to_string(dir.join("summary.html"))
+        .unwrap()
+        .contains("isolation-room"));
+    // gathering again gives the same table
+    let (code, _, err) = uvbot(&["suite", "--gather", "-o", d]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(csv_lines(&dir.join("suite.csv")), table);
+    for bad in ["0/2", "3/2", "2", "a/b"] {
+        let (code, _, err) = uvbot(&["suite", "--shard", bad, "-o", d]);
+        assert_eq!(code, 1, "{bad}: {err}");
+        assert!(err.contains("K/N"), "{err}");
+    }
+    let (code, _, err) = uvbot(&["suite", "--kinds", "ward", "-o", d]);
+    assert_eq!(code, 1);
+    assert!(err.contains("single-ward, two-bed-ward"), "{err}");
+}
