@@ -22,6 +22,7 @@ pub fn run(
         "== {} — start ({:.2}, {:.2}) ==",
         scene.name, room.start.x_m, room.start.y_m
     );
+    crate::plan_out::print_clipped(scene);
     print_table(&missions);
     print_light(&missions);
     print_access(scene, &room)?;

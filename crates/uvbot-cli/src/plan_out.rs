@@ -50,6 +50,7 @@ pub(crate) fn print_summary(
 ) {
     println!("== {} ({}) ==", s.scene, scene.source);
     print_room_mesh(scene);
+    print_clipped(scene);
     print_work(plan, s);
     print_verdict(plan, s);
     print_objects(s);
@@ -59,6 +60,13 @@ pub(crate) fn print_summary(
         "wrote          {}/{{plan.json, points.csv, points.ply, cards.csv}}",
         out.display()
     );
+}
+
+/// The scanned objects cut to the room (below the floor, through a wall).
+pub(crate) fn print_clipped(scene: &uvbot_scene::Scene) {
+    for c in &scene.clipped {
+        println!("clipped        {c}");
+    }
 }
 
 /// What was derived from a room given as one mesh.

@@ -123,6 +123,51 @@ pub(crate) fn floor(c: &Checker, path: FieldPath, poly: &[[f64; 2]]) -> Result<(
     Ok(())
 }
 
+/// A mesh object (a scan's) cut to the room where it reaches more than
+/// [`ROOM_TOLERANCE_M`] out of it ([`crate::clip`]; the cut pushed on
+/// `clipped`), refused where more than half its surface lies outside; any
+/// other object must lie inside ([`inside_room`]): its numbers were typed.
+pub(crate) fn fit_to_room(
+    c: &Checker,
+    path: FieldPath,
+    obj: Object,
+    floor: &[[f64; 2]],
+    height_m: f64,
+    clipped: &mut Vec<crate::clip::Clipping>,
+) -> Result<Object, SceneError> {
+    if !matches!(obj.shape, Shape::Mesh { .. }) {
+        inside_room(c, path, &obj, floor, height_m)?;
+        return Ok(obj);
+    }
+    let Some((triangles, mut cut)) =
+        crate::clip::clip_to_room(&obj.triangles, floor, height_m, ROOM_TOLERANCE_M)
+    else {
+        return Ok(obj);
+    };
+    cut.object = obj.id.clone();
+    if cut.share > crate::clip::MAX_SHARE_OUTSIDE || triangles.is_empty() {
+        return Err(c.invalid(
+            path.key("geometry"),
+            "a mesh object mostly inside the room (what lies outside, up to half its surface, is clipped)",
+            format!(
+                "{:.0} % of `{}`'s surface outside the walls, floor and ceiling",
+                100.0 * cut.share,
+                obj.id
+            ),
+        ));
+    }
+    clipped.push(cut);
+    Ok(Object::new(
+        obj.id,
+        obj.class,
+        obj.hotspot,
+        obj.target,
+        obj.world_from_object,
+        obj.shape,
+        triangles,
+    ))
+}
+
 /// Checks that an object lies inside the room: every vertex of its surface
 /// on the floor polygon (within [`ROOM_TOLERANCE_M`] of it) and between the
 /// floor and the ceiling.

@@ -15,6 +15,7 @@
 
 mod capsule;
 pub mod checks;
+pub mod clip;
 pub mod cloud;
 pub mod format;
 pub mod locate;

@@ -407,6 +407,9 @@ pub struct Scene {
     pub people: Vec<crate::people::Person>,
     /// What was derived from a room mesh (`[room.mesh]`), if one was given.
     pub room_mesh: Option<crate::room_mesh::RoomMeshReport>,
+    /// Mesh objects cut to the room ([`crate::clip`]): what a scan put
+    /// below the floor or through a wall.
+    pub clipped: Vec<crate::clip::Clipping>,
     pub(crate) bvh: Option<TriMesh>,
 }
 

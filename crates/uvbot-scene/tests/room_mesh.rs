@@ -326,3 +326,108 @@ fn an_obj_is_split_by_its_materials_when_asked() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The ward scanned with some of its objects through the floor and the
+/// walls, as a real scan gives them; `moves`: (object id, new position).
+fn scanned_ward(name: &str, moves: &[(&str, [f64; 3])]) -> Result<uvbot_scene::Scene, SceneError> {
+    let mut file: SceneFile =
+        toml::from_str(uvbot_scene::builtin_source("patient-ward").unwrap()).unwrap();
+    for (id, p) in moves {
+        file.objects
+            .iter_mut()
+            .find(|o| o.id == *id)
+            .unwrap()
+            .position_m = *p;
+        file.cards.retain(|c| c.object != *id);
+    }
+    let settings = MeshedSettings {
+        edge_m: 0.08,
+        noise_m: 0.002,
+        seed: 3,
+        ..Default::default()
+    };
+    let (obj, scene_file) = room_mesh(&file, &settings).unwrap();
+    let dir = temp(name);
+    std::fs::write(dir.join("room.obj"), obj).unwrap();
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, toml::to_string(&scene_file).unwrap()).unwrap();
+    load_scene(&path)
+}
+
+#[test]
+fn a_scan_through_the_floor_and_walls_is_clipped_to_the_room_and_said_so() {
+    // the wardrobe 4.4 cm and the curtain 17 cm through their walls (x = 0,
+    // x = 3.5): a real hospital scan's figures
+    let scene = scanned_ward(
+        "clipped",
+        &[
+            ("wardrobe", [0.256, 1.4, 0.0]),
+            ("curtain", [3.42, 3.3, 0.3]),
+        ],
+    )
+    .unwrap();
+    let cut: Vec<&str> = scene.clipped.iter().map(|c| c.object.as_str()).collect();
+    assert_eq!(cut, ["wardrobe", "curtain"], "{:?}", scene.clipped);
+    for (c, depth) in scene.clipped.iter().zip([0.044, 0.17]) {
+        let reach = c.below_floor_m.max(c.through_walls_m);
+        assert!((reach - depth).abs() < 0.006, "{c}");
+        assert!(c.share > 0.0 && c.share < 0.5, "{c}");
+        let o = &scene.objects[scene.object_index(&c.object).unwrap()];
+        // what is left lies in the room, and with the cut makes the whole
+        for v in o.triangles.iter().flatten() {
+            assert!(
+                v.z >= -1e-9 && v.x >= -1e-9 && v.x <= 3.5 + 1e-9,
+                "{} at {v:?}",
+                c.object
+            );
+        }
+        let s = c.to_string();
+        assert!(
+            s.contains("clipped to the room") && s.contains(&c.object),
+            "{s}"
+        );
+    }
+    // the curtain's 17 cm of 50 through the wall: its cut is that share of
+    // its four sides' and top's area, within the scan's noise
+    let curtain = &scene.clipped[1];
+    let (w, d, h) = (0.5, 0.08, 1.6);
+    let total = 2.0 * (w * d + w * h + d * h);
+    let outside = 0.17 / w * (2.0 * w * d + 2.0 * w * h) + d * h;
+    assert!(
+        (curtain.area_m2 - outside).abs() < 0.03 * total,
+        "{curtain}: want {outside:.4} m²"
+    );
+    // an object mostly through the wall is refused, not clipped
+    let e = scanned_ward("refused", &[("sink", [3.7, 1.6, 0.0])]).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("mostly inside the room") && msg.contains("sink"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_scanned_bed_below_the_floor_loses_its_sunk_part_only() {
+    // a bed mesh 1.4 cm below the floor (a real scan's figure): its bottom
+    // face and the lowest 1.4 cm of its sides cut away, nothing else
+    let dir = temp("sunk");
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let bed = uvbot_scene::synth::obj_text(&box_grid([1.0, 2.1, 0.6], 0.1), 0.0, &mut rng);
+    std::fs::write(dir.join("bed.obj"), bed).unwrap();
+    let text = "name = \"sunk\"\n[room]\nfloor_polygon_m = [[0, 0], [4, 0], [4, 5], [0, 5]]\nheight_m = 2.6\n\
+        [[objects]]\nid = \"bed\"\nclass = \"bed\"\nposition_m = [2, 2.5, -0.014]\n\
+        geometry = { type = \"mesh\", file = \"bed.obj\" }\n";
+    std::fs::write(dir.join("scene.toml"), text).unwrap();
+    let scene = load_scene(&dir.join("scene.toml")).unwrap();
+    assert_eq!(scene.clipped.len(), 1);
+    let c = &scene.clipped[0];
+    assert!(
+        (c.below_floor_m - 0.014).abs() < 1e-9 && c.through_walls_m == 0.0,
+        "{c}"
+    );
+    // the bottom 1.0 × 2.1 and a 1.4 cm band of the sides, 2 × (1.0 + 2.1)
+    let want = 1.0 * 2.1 + 0.014 * 2.0 * (1.0 + 2.1);
+    assert!((c.area_m2 - want).abs() < 1e-6, "{c}: want {want}");
+    let lo = scene.objects[0].bounds().0;
+    assert!(lo.z.abs() < 1e-12, "{lo:?}");
+}
