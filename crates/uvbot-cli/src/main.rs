@@ -8,6 +8,7 @@ mod localize;
 mod perceive;
 mod perceived;
 mod plan_out;
+mod prepare;
 mod progress;
 mod suite;
 
@@ -188,6 +189,12 @@ struct PlanOpts {
     /// Soft targets on the other surfaces, as --hotspot-price.
     #[arg(long, value_name = "MIN_PER_M2")]
     other_price: Option<f64>,
+    /// Plan the room as prepared: make the moves of the room-preparation
+    /// list first (movable furniture that blocks the arm's access to hotspot
+    /// surface, moved to the nearest free spot where the arm then reaches
+    /// more; the list is printed either way).
+    #[arg(long)]
+    prepare: bool,
     /// No progress bars.
     #[arg(long, short)]
     quiet: bool,
@@ -282,6 +289,12 @@ fn make_plan(
 fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     let scene = load(scene_name, opts)?;
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
+    let arm_only = uvbot_mission::MissionSettings {
+        plan: settings(opts)?,
+        armbot_h: Policy::armbot_h(lamp_stops(opts), spots(opts)),
+        ..Default::default()
+    };
+    let scene = prepare::run(scene, &arm_only, opts.prepare, out)?;
     let (plan, settings) = make_plan(&scene, opts)?;
     let summary = output::summarize(&scene, &plan, settings.dose.relative_drop);
     output::write_plan(&scene, &plan, &summary, out)
@@ -314,6 +327,7 @@ fn run_compare(
     let settings = mission_settings(opts, loc)?;
     let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
+    let scene = prepare::run(scene, &settings, opts.prepare, out)?;
     let missions = compare::run(&scene, map, &settings, out, &bars)?;
     // with --perceive: the room surveyed, perceived and planned on too
     let perception = if perceive {

@@ -11,6 +11,9 @@ pub enum MissionError {
     /// The room could not be rasterized.
     #[error(transparent)]
     Map(#[from] uvbot_map::MapError),
+    /// The room could not be prepared as listed (a piece that cannot be moved).
+    #[error("preparing the room: {0}")]
+    Prepare(String),
     /// An arm robot's mission was asked of a robot without an arm.
     #[error("{} has no arm: it does not plan", .0.name())]
     NotAnArmRobot(RobotKind),

@@ -35,6 +35,7 @@ mod error;
 mod execute;
 mod interlock;
 mod outcome;
+pub mod prepare;
 mod record;
 mod room;
 pub mod survey;
@@ -58,6 +59,7 @@ pub use outcome::{
     CardNote, CardWhy, Coverage, DoseCloud, Energy, LampGroup, LegSummary, Mission, MissionStatus,
     ObjectVerdict, TimeBreakdown,
 };
+pub use prepare::{Move, Preparation};
 pub use record::MissionRecord;
 pub use room::{Access, Room, Rooms};
 pub use tower::{tower_tubes, MAX_TOWER_STOPS};

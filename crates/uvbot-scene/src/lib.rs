@@ -20,6 +20,7 @@ pub mod cloud;
 pub mod format;
 pub mod locate;
 pub mod mesh;
+mod moved;
 mod parse;
 pub mod people;
 pub mod ply_out;

@@ -10,8 +10,8 @@ use crate::format::{CardFile, GeometryFile, LampFile, ObjectFile, RoomFile, Scen
 use crate::locate::{line_of, locate, FieldPath};
 use crate::mesh::load_mesh;
 use crate::scene::{
-    box_triangles, build_bvh, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp,
-    Object, Scene, Shape, CYLINDER_SIDES,
+    box_triangles, cylinder_triangles, point_in_polygon, triangle_area, Card, Lamp, Object, Scene,
+    Shape, CYLINDER_SIDES,
 };
 use crate::settings::{bounded_work, robot, standards};
 use crate::SceneError;
@@ -490,26 +490,11 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     )?;
     bounded_work(&c, &objects, &robot, points_per_m2)?;
 
-    // The ray-cast mesh: every object plus the walls (the floor and ceiling
-    // are not needed: no ray between two points in the room leaves it vertically).
-    let mut tris: Vec<[Point3; 3]> = objects
-        .iter()
-        .flat_map(|o| o.triangles.iter().copied())
-        .collect();
-    for i in 0..floor.len() {
-        let [x0, y0] = floor[i];
-        let [x1, y1] = floor[(i + 1) % floor.len()];
-        let a = Point3::new(x0, y0, 0.0);
-        let b = Point3::new(x1, y1, 0.0);
-        let cc = Point3::new(x1, y1, height_m);
-        let dd = Point3::new(x0, y0, height_m);
-        tris.push([a, b, cc]);
-        tris.push([a, cc, dd]);
-    }
-    let bvh = build_bvh(&tris).map_err(|message| SceneError::Io {
-        file: file.to_string(),
-        message,
-    })?;
+    let bvh =
+        crate::scene::ray_mesh(&objects, &floor, height_m).map_err(|message| SceneError::Io {
+            file: file.to_string(),
+            message,
+        })?;
 
     Ok(Scene {
         name: raw.name,

@@ -379,6 +379,7 @@ pub struct Standards {
 }
 
 /// A validated scene, ready for sampling, planning and ray casts.
+#[derive(Clone)]
 pub struct Scene {
     /// Name.
     pub name: String,
@@ -477,6 +478,30 @@ pub fn point_in_polygon(poly: &[[f64; 2]], x: f64, y: f64) -> bool {
         }
     }
     inside
+}
+
+/// The ray-cast mesh: every object plus the walls (the floor and ceiling
+/// are not needed: no ray between two points in the room leaves it vertically).
+pub(crate) fn ray_mesh(
+    objects: &[Object],
+    floor: &[[f64; 2]],
+    height_m: f64,
+) -> Result<Option<TriMesh>, String> {
+    let mut tris: Vec<[Point3; 3]> = objects
+        .iter()
+        .flat_map(|o| o.triangles.iter().copied())
+        .collect();
+    for i in 0..floor.len() {
+        let [x0, y0] = floor[i];
+        let [x1, y1] = floor[(i + 1) % floor.len()];
+        let a = Point3::new(x0, y0, 0.0);
+        let b = Point3::new(x1, y1, 0.0);
+        let cc = Point3::new(x1, y1, height_m);
+        let dd = Point3::new(x0, y0, height_m);
+        tris.push([a, b, cc]);
+        tris.push([a, cc, dd]);
+    }
+    build_bvh(&tris)
 }
 
 pub(crate) fn build_bvh(tris: &[[Point3; 3]]) -> Result<Option<TriMesh>, String> {
