@@ -219,15 +219,15 @@ fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> 
     Ok(())
 }
 
-/// `report.html`, once every part of the run is in (`perception`: the
-/// section of `--perceive`).
+/// `report.html`, once every part of the run is in (`sections`: those of
+/// `--perceive` and the room preparation).
 pub fn write_report(
     scene: &uvbot_scene::Scene,
     missions: &[Mission],
-    perception: Option<&uvbot_report::perception::PerceptionFigures>,
+    sections: &uvbot_report::Sections,
     out: &Path,
 ) -> Result<()> {
-    let html = uvbot_report::render(scene, missions, perception)?;
+    let html = uvbot_report::render(scene, missions, sections)?;
     let path = out.join("report.html");
     uvbot_core::write_atomic(&path, html.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;

@@ -294,7 +294,7 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
         armbot_h: Policy::armbot_h(lamp_stops(opts), spots(opts)),
         ..Default::default()
     };
-    let scene = prepare::run(scene, &arm_only, opts.prepare, out)?;
+    let (scene, _) = prepare::run(scene, &arm_only, opts.prepare, out)?;
     let (plan, settings) = make_plan(&scene, opts)?;
     let summary = output::summarize(&scene, &plan, settings.dose.relative_drop);
     output::write_plan(&scene, &plan, &summary, out)
@@ -327,7 +327,7 @@ fn run_compare(
     let settings = mission_settings(opts, loc)?;
     let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
-    let scene = prepare::run(scene, &settings, opts.prepare, out)?;
+    let (scene, preparation) = prepare::run(scene, &settings, opts.prepare, out)?;
     let missions = compare::run(&scene, map, &settings, out, &bars)?;
     // with --perceive: the room surveyed, perceived and planned on too
     let perception = if perceive {
@@ -335,7 +335,12 @@ fn run_compare(
     } else {
         None
     };
-    compare::write_report(&scene, &missions, perception.as_ref(), out)
+    let sections = uvbot_report::Sections {
+        perception: perception.as_ref(),
+        preparation: Some(&preparation),
+        prepared: opts.prepare,
+    };
+    compare::write_report(&scene, &missions, &sections, out)
 }
 
 /// A mission's settings from the plan and localization options.

@@ -9,8 +9,13 @@ use uvbot_mission::{prepare, MissionSettings};
 use uvbot_scene::Scene;
 
 /// Finds the list, prints and writes it; with `apply`, the scene as
-/// prepared.
-pub fn run(scene: Scene, settings: &MissionSettings, apply: bool, out: &Path) -> Result<Scene> {
+/// prepared. The list comes back for the report.
+pub fn run(
+    scene: Scene,
+    settings: &MissionSettings,
+    apply: bool,
+    out: &Path,
+) -> Result<(Scene, prepare::Preparation)> {
     let prep = prepare::suggest(&scene, settings)?;
     let path = out.join("preparation.json");
     let text = serde_json::to_string_pretty(&prep)?;
@@ -23,7 +28,7 @@ pub fn run(scene: Scene, settings: &MissionSettings, apply: bool, out: &Path) ->
                 prep.blocked_m2
             );
         }
-        return Ok(scene);
+        return Ok((scene, prep));
     }
     println!(
         "room preparation ({}): the arm cannot reach {:.2} m² of hotspot surface as the room is, {:.2} m² once prepared",
@@ -35,7 +40,8 @@ pub fn run(scene: Scene, settings: &MissionSettings, apply: bool, out: &Path) ->
         println!("  {m}");
     }
     if !apply {
-        return Ok(scene);
+        return Ok((scene, prep));
     }
-    prep.apply(&scene).map_err(anyhow::Error::msg)
+    let prepared = prep.apply(&scene).map_err(anyhow::Error::msg)?;
+    Ok((prepared, prep))
 }

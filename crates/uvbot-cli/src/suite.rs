@@ -126,9 +126,18 @@ fn run_room(
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let scene = load(&file.to_string_lossy(), &a.opts)?;
     let bars = crate::Bars::new(a.opts.quiet);
-    let rows = match crate::compare::simulate(&scene, None, settings, &out, &bars) {
-        Ok((_, missions)) => {
-            crate::compare::write_report(&scene, &missions, None, &out)?;
+    let prepared = crate::prepare::run(scene, settings, a.opts.prepare, &out);
+    let rows = match prepared.and_then(|(scene, prep)| {
+        let (_, missions) = crate::compare::simulate(&scene, None, settings, &out, &bars)?;
+        Ok((scene, prep, missions))
+    }) {
+        Ok((scene, prep, missions)) => {
+            let sections = uvbot_report::Sections {
+                perception: None,
+                preparation: Some(&prep),
+                prepared: a.opts.prepare,
+            };
+            crate::compare::write_report(&scene, &missions, &sections, &out)?;
             missions
                 .iter()
                 .map(|m| row(&layout.name, kind, m))

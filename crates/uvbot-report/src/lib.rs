@@ -394,11 +394,60 @@ fn timeline(missions: &[Mission]) -> Result<String, ReportError> {
     Ok(format!("{svg}\n{}", legend(&items)))
 }
 
+/// The optional sections of a page.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Sections<'a> {
+    /// `compare --perceive`'s section, last.
+    pub perception: Option<&'a perception::PerceptionFigures>,
+    /// The room-preparation list, after the verdict.
+    pub preparation: Option<&'a uvbot_mission::Preparation>,
+    /// Whether its moves were made (`--prepare`).
+    pub prepared: bool,
+}
+
+/// The room-preparation section: what to move, where, and what it unlocks.
+fn preparation_section(p: &uvbot_mission::Preparation, made: bool) -> String {
+    let mut h = String::from("<section id=\"preparation\"><h2>Room preparation</h2>\n");
+    if p.moves.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p>No move of movable furniture (chairs, over-bed tables, carts, bins, IV poles) lets the arm reach more of the {:.2} m² of hotspot surface it cannot reach.</p></section>",
+            p.blocked_m2
+        );
+        return h;
+    }
+    let _ = writeln!(
+        h,
+        "<p>{} The arm cannot reach {:.2} m² of hotspot surface as the room is; {:.2} m² once these moves are made.</p>",
+        if made {
+            "These moves were made before planning (<code>--prepare</code>)."
+        } else {
+            "Before the round, move: (plan with <code>--prepare</code> to plan the room so.)"
+        },
+        p.blocked_m2,
+        p.blocked_prepared_m2
+    );
+    h.push_str("<table><tr><th>piece</th><th>move</th><th>hotspot surface then reached</th><th>cards</th></tr>\n");
+    for m in &p.moves {
+        let d = m.shift_m[0].hypot(m.shift_m[1]);
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"words\">{}</td><td class=\"words\">{d:.1} m {}</td><td>{:.2} m²</td><td class=\"words\">{}</td></tr>",
+            escape(&m.piece),
+            escape(&m.direction),
+            m.unlocks_hotspot_m2,
+            escape(&m.cards.join(", "))
+        );
+    }
+    h.push_str("</table></section>\n");
+    h
+}
+
 /// The whole page; with `perception`, its section last (`compare --perceive`).
 pub fn render(
     scene: &Scene,
     missions: &[Mission],
-    perception: Option<&perception::PerceptionFigures>,
+    sections: &Sections,
 ) -> Result<String, ReportError> {
     let mut html = String::new();
     let title = format!("uvbot — {}", escape(&scene.name));
@@ -410,6 +459,9 @@ pub fn render(
          section{{margin:2em 0}}.legend span{{margin-right:1.2em;white-space:nowrap}}.legend svg{{vertical-align:middle}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
     );
     html.push_str(&truth::verdict_section(scene, missions));
+    if let Some(p) = sections.preparation {
+        html.push_str(&preparation_section(p, sections.prepared));
+    }
     coverage_table(&mut html, missions);
     light_table(&mut html, scene, missions);
     tour_table(&mut html, missions);
@@ -435,7 +487,7 @@ pub fn render(
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
     html.push_str(&timeline(missions)?);
     html.push_str("\n</section>\n");
-    if let Some(f) = perception {
+    if let Some(f) = sections.perception {
         html.push_str(&perception::section(f));
     }
     html.push_str("</body>\n</html>\n");

@@ -15,7 +15,7 @@ fn report_is_self_contained_with_labelled_plots() {
         .iter()
         .map(|&r| run(&scene, &room, r, &settings, &()).unwrap())
         .collect();
-    let html = uvbot_report::render(&scene, &missions, None).unwrap();
+    let html = uvbot_report::render(&scene, &missions, &uvbot_report::Sections::default()).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.trim_end().ends_with("</html>"));
     // nothing fetched from elsewhere
@@ -263,5 +263,35 @@ fn report_is_self_contained_with_labelled_plots() {
     assert!(rows > 0);
     assert_eq!(unswept.matches("<tr><td>").count(), rows);
     // deterministic
-    assert_eq!(html, uvbot_report::render(&scene, &missions, None).unwrap());
+    assert_eq!(
+        html,
+        uvbot_report::render(&scene, &missions, &uvbot_report::Sections::default()).unwrap()
+    );
+    // the room-preparation list, after the verdict, each move a row
+    assert!(!html.contains("id=\"preparation\""));
+    let prep = uvbot_mission::Preparation {
+        moves: vec![uvbot_mission::Move {
+            piece: "bin".into(),
+            parts: vec!["bin".into()],
+            shift_m: [0.6, 0.8],
+            direction: "toward the door".into(),
+            unlocks_hotspot_m2: 0.42,
+            cards: vec!["7".into(), "9".into()],
+        }],
+        blocked_m2: 1.5,
+        blocked_prepared_m2: 1.08,
+    };
+    let sections = uvbot_report::Sections {
+        preparation: Some(&prep),
+        ..Default::default()
+    };
+    let with = uvbot_report::render(&scene, &missions, &sections).unwrap();
+    let at = with.find("id=\"preparation\"").unwrap();
+    assert!(at > with.find("<h2>").unwrap());
+    let section = &with[at..at + with[at..].find("</section>").unwrap()];
+    assert!(section.contains("<td class=\"words\">bin</td><td class=\"words\">1.0 m toward the door</td><td>0.42 m²</td><td class=\"words\">7, 9</td>"), "{section}");
+    assert!(
+        section.contains("1.50 m²") && section.contains("1.08 m²"),
+        "{section}"
+    );
 }
