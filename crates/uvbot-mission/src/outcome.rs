@@ -398,7 +398,8 @@ impl Mission {
                 .zip(&c.unreachable)
                 .filter(|(p, u)| p.hotspot && **u)
                 .map(|(p, _)| p.area_m2)
-                .sum()
+                .sum::<f64>()
+                + 0.0 // an empty sum is -0.0
         })
     }
 }

@@ -1,0 +1,96 @@
+//! The room suite in CI: rooms of `uvbot_scene::suite` nobody arranged for
+//! the planner (one of each of three kinds, at 40 points/m² to stay
+//! quick), the three robots driven on localization and scored at the true
+//! poses. What is asserted holds on the 20-room suite at 400 points/m²
+//! (BENCHMARKS.md) and can fail: a dock in every room, Armbot-H's LP
+//! optimal, Armbot-H at least 40 % faster than Armbot-F, no worse than the
+//! Towerbot on hotspot cards, its unreachable hotspot area the sum of its
+//! unreachable points' areas, every contact with an object of the room.
+//! The figures the goals are about (HCR = OCR = 100 %, hot area ≥ 90 %,
+//! zero contacts, every leg reached) are printed, not yet asserted: the
+//! suite's rooms do not meet them (BENCHMARKS.md says by how much).
+#![allow(clippy::unwrap_used)]
+
+use uvbot_mission::{run_all, MissionSettings, MissionStatus, RobotKind, Room};
+use uvbot_scene::suite::{room, Kind};
+
+#[test]
+fn the_robots_on_rooms_nobody_arranged() {
+    let settings = MissionSettings::default();
+    // rooms 2, 3, 4 of seed 1: an ICU bay, an isolation room, an exam room
+    for i in [2, 3, 4] {
+        let layout = room(1, i, &Kind::ALL);
+        let scene = layout.scene(40.0).unwrap();
+        let room = Room::new(&scene).unwrap_or_else(|e| panic!("{}: no dock: {e}", layout.name));
+        let missions = run_all(&scene, &room, &settings, &()).unwrap();
+        let of = |k: RobotKind| missions.iter().find(|m| m.robot == k).unwrap();
+        let (h, f, t) = (
+            of(RobotKind::ArmbotH),
+            of(RobotKind::ArmbotF),
+            of(RobotKind::Towerbot),
+        );
+        for m in &missions {
+            let truth = m.truth.as_ref().unwrap();
+            eprintln!(
+                "{} {:<9} HCR {:5.1} % OCR {:5.1} % hot area {:5.1} % ET {:6.0} s contacts {:4} ({}) legs {}/{} unreachable hot {:.2} m²",
+                layout.name,
+                m.robot.name(),
+                truth.coverage.hcr_percent(),
+                truth.coverage.ocr_percent(),
+                100.0 * truth.area.hotspot_share_true,
+                m.execution_time_s(),
+                truth.localization.contacts,
+                truth.localization.touched.join(" "),
+                m.legs_reached(),
+                m.legs.len(),
+                m.unreachable_hotspot_area_m2()
+            );
+            for id in &truth.localization.touched {
+                assert!(
+                    id == "wall" || scene.object_index(id).is_some(),
+                    "{}: touched {id}",
+                    layout.name
+                );
+            }
+            assert!(truth.localization.touched.is_empty() == (truth.localization.contacts == 0));
+        }
+        assert_eq!(
+            h.status,
+            MissionStatus::Planned(uvbot_optimize::DwellStatus::Optimal),
+            "{}",
+            layout.name
+        );
+        let ratio = h.execution_time_s() / f.execution_time_s();
+        assert!(
+            ratio <= 0.6,
+            "{}: Armbot-H's ET is {:.0} % of Armbot-F's",
+            layout.name,
+            100.0 * ratio
+        );
+        let hcr = |m: &uvbot_mission::Mission| m.truth.as_ref().unwrap().coverage.hcr_percent();
+        assert!(
+            hcr(h) >= hcr(t),
+            "{}: Armbot-H {} % < Towerbot {} %",
+            layout.name,
+            hcr(h),
+            hcr(t)
+        );
+        // the unreachable area, from the dose cloud's own points
+        let cloud = h.dose_cloud.as_ref().unwrap();
+        let (n, area) = cloud
+            .points
+            .points
+            .iter()
+            .zip(&cloud.unreachable)
+            .filter(|(p, u)| **u && p.hotspot)
+            .fold((0, 0.0), |(n, a), (p, _)| (n + 1, a + p.area_m2));
+        assert!((h.unreachable_hotspot_area_m2() - area).abs() < 1e-12);
+        assert!(n <= h.unreachable_points);
+        assert_eq!(
+            h.legs.last().unwrap().to,
+            0,
+            "{}: the tour ends at the dock",
+            layout.name
+        );
+    }
+}
