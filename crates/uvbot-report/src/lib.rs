@@ -17,7 +17,9 @@
 #![warn(missing_docs)]
 
 pub mod perception;
+mod preparation;
 mod surfaces;
+mod timeline;
 mod topview;
 mod truth;
 
@@ -328,72 +330,6 @@ const DRIVE: RGBColor = RGBColor(0, 114, 178);
 const LAMPS: RGBColor = RGBColor(230, 159, 0);
 const TRANSIT: RGBColor = RGBColor(0, 158, 115);
 
-/// Timeline: per robot, driving legs and lamps-on time at the stops.
-fn timeline(missions: &[Mission]) -> Result<String, ReportError> {
-    let e = err("timeline");
-    let end = missions
-        .iter()
-        .map(|m| m.execution_time_s() / 60.0)
-        .fold(1.0f64, f64::max);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 80 + 50 * missions.len() as u32))
-            .into_drawing_area();
-        root.fill(&WHITE).map_err(&e)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption("Mission timeline", ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..end * 1.02, -0.5..missions.len() as f64 - 0.5)
-            .map_err(&e)?;
-        let names: Vec<String> = missions
-            .iter()
-            .map(|m| m.robot.name().to_string())
-            .collect();
-        chart
-            .configure_mesh()
-            .x_desc("time (min)")
-            .y_labels(missions.len())
-            .y_label_formatter(&|y| index_label(&names, *y))
-            .disable_y_mesh()
-            .draw()
-            .map_err(&e)?;
-        for (r, m) in missions.iter().enumerate() {
-            let y = r as f64;
-            let mut t = 0.0;
-            let mut bars = Vec::new();
-            for (k, leg) in m.legs.iter().enumerate() {
-                bars.push((t, t + leg.time_s / 60.0, DRIVE));
-                t += leg.time_s / 60.0;
-                if let Some(u) = m.stop_uv_s.get(k) {
-                    bars.push((t, t + u / 60.0, LAMPS));
-                    t += u / 60.0;
-                }
-            }
-            if m.arm_transit_s() > 0.0 {
-                bars.push((t, t + m.arm_transit_s() / 60.0, TRANSIT));
-            }
-            chart
-                .draw_series(
-                    bars.into_iter()
-                        .map(|(a, b, c)| Rectangle::new([(a, y - 0.3), (b, y + 0.3)], c.filled())),
-                )
-                .map_err(&e)?;
-        }
-        root.present().map_err(&e)?;
-    }
-    let items = vec![
-        (Swatch::Box(hex(DRIVE)), "driving".to_string()),
-        (Swatch::Box(hex(LAMPS)), "lamps on at a stop".to_string()),
-        (
-            Swatch::Box(hex(TRANSIT)),
-            "arm transit (total, at the end)".to_string(),
-        ),
-    ];
-    Ok(format!("{svg}\n{}", legend(&items)))
-}
-
 /// The optional sections of a page.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Sections<'a> {
@@ -403,44 +339,6 @@ pub struct Sections<'a> {
     pub preparation: Option<&'a uvbot_mission::Preparation>,
     /// Whether its moves were made (`--prepare`).
     pub prepared: bool,
-}
-
-/// The room-preparation section: what to move, where, and what it unlocks.
-fn preparation_section(p: &uvbot_mission::Preparation, made: bool) -> String {
-    let mut h = String::from("<section id=\"preparation\"><h2>Room preparation</h2>\n");
-    if p.moves.is_empty() {
-        let _ = writeln!(
-            h,
-            "<p>No move of movable furniture (chairs, over-bed tables, carts, bins, IV poles) lets the arm reach more of the {:.2} m² of hotspot surface it cannot reach.</p></section>",
-            p.blocked_m2
-        );
-        return h;
-    }
-    let _ = writeln!(
-        h,
-        "<p>{} The arm cannot reach {:.2} m² of hotspot surface as the room is; {:.2} m² once these moves are made.</p>",
-        if made {
-            "These moves were made before planning (<code>--prepare</code>)."
-        } else {
-            "Before the round, move: (plan with <code>--prepare</code> to plan the room so.)"
-        },
-        p.blocked_m2,
-        p.blocked_prepared_m2
-    );
-    h.push_str("<table><tr><th>piece</th><th>move</th><th>hotspot surface then reached</th><th>cards</th></tr>\n");
-    for m in &p.moves {
-        let d = m.shift_m[0].hypot(m.shift_m[1]);
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"words\">{}</td><td class=\"words\">{d:.1} m {}</td><td>{:.2} m²</td><td class=\"words\">{}</td></tr>",
-            escape(&m.piece),
-            escape(&m.direction),
-            m.unlocks_hotspot_m2,
-            escape(&m.cards.join(", "))
-        );
-    }
-    h.push_str("</table></section>\n");
-    h
 }
 
 /// The whole page; with `perception`, its section last (`compare --perceive`).
@@ -460,7 +358,7 @@ pub fn render(
     );
     html.push_str(&truth::verdict_section(scene, missions));
     if let Some(p) = sections.preparation {
-        html.push_str(&preparation_section(p, sections.prepared));
+        html.push_str(&preparation::section(p, sections.prepared));
     }
     coverage_table(&mut html, missions);
     light_table(&mut html, scene, missions);
@@ -485,7 +383,7 @@ pub fn render(
     html.push_str("</section>\n<section id=\"objects\"><h2>Per-object time</h2>\n");
     html.push_str(&object_bars(missions)?);
     html.push_str("\n</section>\n<section id=\"timeline\"><h2>Timeline</h2>\n");
-    html.push_str(&timeline(missions)?);
+    html.push_str(&timeline::timeline(missions)?);
     html.push_str("\n</section>\n");
     if let Some(f) = sections.perception {
         html.push_str(&perception::section(f));

@@ -94,23 +94,73 @@ fn entrance(l: &mut Layout, rng: &mut ChaCha8Rng, wall: Wall, t_range: (f64, f64
 /// the head `head_y`): a bedside cabinet at one side of the head, an IV
 /// pole (with a pump in `icu`) at the other, an over-bed table and a chair
 /// where staff leave them: in the aisles beside the bed or at its foot.
+/// The side of the cabinet comes back.
 fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu: bool) -> f64 {
     let bed = furniture::bed(l, rng, n, cx, head_y);
-    let mut side = if rng.random::<bool>() { 1.0 } else { -1.0 };
-    let edge = |s: f64| if s > 0.0 { bed.x1 } else { bed.x0 };
-    // each piece on its side of the bed, else on the other (a bed against a wall)
-    let mut tries = 0;
-    let mut either = move |s: f64| {
-        tries += 1;
-        if tries % 60 < 30 {
+    let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+    let b = Bay {
+        n,
+        bed,
+        cx,
+        head_y,
+        icu,
+    };
+    let mut sides = Sides { tries: 0 };
+    let side = head_pieces(l, rng, &b, side, &mut sides);
+    aisle_pieces(l, rng, &b, side, &mut sides);
+    side
+}
+
+/// A bed and what its bay's pieces are placed around.
+struct Bay {
+    n: usize,
+    bed: Rect,
+    cx: f64,
+    head_y: f64,
+    icu: bool,
+}
+
+impl Bay {
+    /// The bed's long edge on `side` (±1: +x, −x), its x.
+    fn edge(&self, side: f64) -> f64 {
+        if side > 0.0 {
+            self.bed.x1
+        } else {
+            self.bed.x0
+        }
+    }
+}
+
+/// Each piece on its side of the bed for 30 tries, then on the other (a
+/// bed against a wall), counting every try of the bay.
+struct Sides {
+    tries: usize,
+}
+
+impl Sides {
+    fn either(&mut self, s: f64) -> f64 {
+        self.tries += 1;
+        if self.tries % 60 < 30 {
             s
         } else {
             -s
         }
-    };
+    }
+}
+
+/// The bedside cabinet at the head on `side` (or the other), the IV pole
+/// opposite; the cabinet's side.
+fn head_pieces(
+    l: &mut Layout,
+    rng: &mut ChaCha8Rng,
+    b: &Bay,
+    mut side: f64,
+    sides: &mut Sides,
+) -> f64 {
+    let (n, head_y) = (b.n, b.head_y);
     if let Some(s) = place(l, rng, "bedside cabinet", 0.02, |r, _| {
-        let side = either(side);
-        let x = edge(side) + side * (r.random_range(0.03..0.3) + 0.225);
+        let side = sides.either(side);
+        let x = b.edge(side) + side * (r.random_range(0.03..0.3) + 0.225);
         let y = head_y - r.random_range(0.0..0.15) - 0.225;
         Some(Spot {
             rect: Rect::centred(x, y, 0.45, 0.45),
@@ -118,7 +168,7 @@ fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu
         })
     }) {
         let h = rng.random_range(0.7..0.85);
-        side = (s.rect.centre()[0] - cx).signum();
+        side = (s.rect.centre()[0] - b.cx).signum();
         furniture::cabinet(
             l,
             &format!("bedside-cabinet-{n}"),
@@ -129,8 +179,8 @@ fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu
         );
     }
     if let Some(s) = place(l, rng, "IV pole", 0.0, |r, _| {
-        let side = -either(-side);
-        let x = edge(-side) - side * r.random_range(0.3..0.55);
+        let side = -sides.either(-side);
+        let x = b.edge(-side) - side * r.random_range(0.3..0.55);
         let y = head_y - r.random_range(0.3..1.2);
         Some(Spot {
             rect: Rect::centred(x, y, 0.56, 0.56),
@@ -138,21 +188,28 @@ fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu
         })
     }) {
         let [x, y] = s.rect.centre();
-        furniture::iv_pole(l, rng, &format!("iv-pole-{n}"), x, y, s.front, icu);
+        furniture::iv_pole(l, rng, &format!("iv-pole-{n}"), x, y, s.front, b.icu);
     }
+    side
+}
+
+/// The over-bed table in an aisle or at the foot, the chair in an aisle
+/// (in an ICU, the other one) or a corner.
+fn aisle_pieces(l: &mut Layout, rng: &mut ChaCha8Rng, b: &Bay, side: f64, sides: &mut Sides) {
+    let (n, bed, icu) = (b.n, b.bed, b.icu);
     let table_side = if rng.random::<bool>() { side } else { -side };
     let at_foot = rng.random_bool(0.3);
     if let Some(s) = place(l, rng, "over-bed table", 0.03, |r, _| {
         Some(if at_foot {
             let y = bed.y0 - r.random_range(0.05..0.4) - 0.225;
-            let x = cx + r.random_range(-0.3..0.3);
+            let x = b.cx + r.random_range(-0.3..0.3);
             Spot {
                 rect: Rect::centred(x, y, 0.75, 0.45),
                 front: [0.0, -1.0],
             }
         } else {
-            let table_side = either(table_side);
-            let x = edge(table_side) + table_side * (r.random_range(0.05..0.4) + 0.225);
+            let table_side = sides.either(table_side);
+            let x = b.edge(table_side) + table_side * (r.random_range(0.05..0.4) + 0.225);
             let y = r.random_range(bed.y0 + 0.4..bed.y1 - 0.5);
             Spot {
                 rect: Rect::centred(x, y, 0.45, 0.75),
@@ -171,7 +228,7 @@ fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu
     };
     if let Some(s) = place(l, rng, "chair", 0.03, |r, l| {
         if r.random_bool(if icu { 0.85 } else { 0.6 }) {
-            let x = edge(chair_side) + chair_side * (r.random_range(0.05..0.5) + 0.25);
+            let x = b.edge(chair_side) + chair_side * (r.random_range(0.05..0.5) + 0.25);
             let y = r.random_range(bed.y0 + 0.2..bed.y1 - 0.6);
             Some(Spot {
                 rect: Rect::centred(x, y, 0.5, 0.5),
@@ -183,7 +240,6 @@ fn bay(l: &mut Layout, rng: &mut ChaCha8Rng, n: usize, cx: f64, head_y: f64, icu
     }) {
         furniture::chair(l, rng, &format!("chair-{n}"), s);
     }
-    side
 }
 
 /// The sink (a counter 0.85 m high, its card on the top and front), a tall
