@@ -100,7 +100,7 @@ impl Room {
         NavGrid {
             map: &self.map,
             field: &self.field,
-            robot_radius_m: self.footprint.inscribed_radius_m() + PASSAGE_MARGIN_M,
+            robot_radius_m: self.footprint.inscribed_radius_m(),
             penalty_weight: 2.0,
             penalty_distance_m: 0.6,
         }
@@ -288,14 +288,6 @@ fn dock(
     let yaw = (centroid[1] - c[1]).atan2(centroid[0] - c[0]);
     Ok(Pose2::new(c[0], c[1], yaw))
 }
-
-/// What routes keep beyond the chassis' half width on each side, m: a gap
-/// the chassis is driven through (and beyond which its stops lie) is at
-/// least its width and twice this, on top of the raster's own 2–3 cm. The
-/// localization error's p95 is 5–9 cm; with no margin, the robot drove
-/// into a pocket past a 0.69 m gap and stayed there (a suite room's 23
-/// stops missed, 7 351 contact steps); with this, it stays out.
-pub const PASSAGE_MARGIN_M: f64 = 0.04;
 
 /// Traversable cells connected to the start's (8-connected flood fill).
 fn connected_cells(grid: &NavGrid, start: &Pose2) -> Vec<bool> {
