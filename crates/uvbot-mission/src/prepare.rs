@@ -104,8 +104,12 @@ pub struct Preparation {
 impl Preparation {
     /// The scene with every move made.
     pub fn apply(&self, scene: &Scene) -> Result<Scene, String> {
-        let shifts: Vec<(usize, [f64; 2])> = self
-            .moves
+        scene.moved(&self.shifts(scene))
+    }
+
+    /// Each moved object of `scene` with its shift.
+    fn shifts(&self, scene: &Scene) -> Vec<(usize, [f64; 2])> {
+        self.moves
             .iter()
             .flat_map(|m| {
                 m.parts
@@ -113,8 +117,7 @@ impl Preparation {
                     .filter_map(|id| scene.object_index(id))
                     .map(move |k| (k, m.shift_m))
             })
-            .collect();
-        scene.moved(&shifts)
+            .collect()
     }
 }
 
@@ -163,12 +166,12 @@ impl<'a> Access<'a> {
     }
 
     /// Area out of the arm's reach per object of `objects` (the others 0),
-    /// m²; the points of objects in `shifted` moved by its shift.
+    /// m²; the points of the objects in `shifts` moved by their shift.
     fn out_of_reach(
         &self,
         scene: &Scene,
         objects: &[usize],
-        shifted: (&[usize], [f64; 2]),
+        shifts: &[(usize, [f64; 2])],
     ) -> Result<Vec<f64>, MissionError> {
         let room = Room::new(scene)?;
         let sweeps =
@@ -186,11 +189,10 @@ impl<'a> Access<'a> {
                     ]
                 })
                 .collect();
-            let d = if shifted.0.contains(&k) {
-                shifted.1
-            } else {
-                [0.0, 0.0]
-            };
+            let d = shifts
+                .iter()
+                .find(|(j, _)| *j == k)
+                .map_or([0.0, 0.0], |(_, d)| *d);
             let shift = uvbot_core::Vector3::new(d[0], d[1], 0.0);
             out[k] = self.points[k]
                 .iter()
@@ -358,7 +360,7 @@ fn direction(scene: &Scene, ks: &[usize], s: [f64; 2]) -> String {
 pub fn suggest(scene: &Scene, settings: &MissionSettings) -> Result<Preparation, MissionError> {
     let access = Access::new(scene, settings)?;
     let targets = access.targets(scene);
-    let before = access.out_of_reach(scene, &targets, (&[], [0.0, 0.0]))?;
+    let before = access.out_of_reach(scene, &targets, &[])?;
     let start = Room::new(scene)?.start;
     let short: Vec<[f64; 4]> = targets
         .iter()
@@ -384,35 +386,9 @@ pub fn suggest(scene: &Scene, settings: &MissionSettings) -> Result<Preparation,
     };
     if !prep.moves.is_empty() {
         let prepared = prep.apply(scene).map_err(MissionError::Prepare)?;
-        let moved: Vec<usize> = prep
-            .moves
-            .iter()
-            .flat_map(|m| m.parts.iter().filter_map(|id| scene.object_index(id)))
-            .collect();
         // each piece's own points moved with it
-        let mut after = 0.0;
-        for m in &prep.moves {
-            let ks: Vec<usize> = m
-                .parts
-                .iter()
-                .filter_map(|id| scene.object_index(id))
-                .collect();
-            let own: Vec<usize> = targets.iter().copied().filter(|k| ks.contains(k)).collect();
-            after += access
-                .out_of_reach(&prepared, &own, (&ks, m.shift_m))?
-                .iter()
-                .sum::<f64>();
-        }
-        let rest: Vec<usize> = targets
-            .iter()
-            .copied()
-            .filter(|k| !moved.contains(k))
-            .collect();
-        after += access
-            .out_of_reach(&prepared, &rest, (&[], [0.0, 0.0]))?
-            .iter()
-            .sum::<f64>();
-        prep.blocked_prepared_m2 = after;
+        let after = access.out_of_reach(&prepared, &targets, &prep.shifts(scene))?;
+        prep.blocked_prepared_m2 = after.iter().sum();
     }
     Ok(prep)
 }
@@ -445,7 +421,7 @@ fn best_move(
             .collect();
         let shifts: Vec<(usize, [f64; 2])> = ks.iter().map(|&k| (k, s)).collect();
         let moved = scene.moved(&shifts).map_err(MissionError::Prepare)?;
-        let Ok(after) = access.out_of_reach(&moved, &near, (ks, s)) else {
+        let Ok(after) = access.out_of_reach(&moved, &near, &shifts) else {
             continue; // the move left no dock: not a move to make
         };
         let gain: f64 = near.iter().map(|&k| before[k] - after[k]).sum();

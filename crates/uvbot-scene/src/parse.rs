@@ -447,18 +447,14 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     let mut objects: Vec<Object> = Vec::with_capacity(raw.objects.len());
     let mut room_mesh = None;
     let mut clipped = Vec::new();
+    let fit = |path, obj, clipped: &mut Vec<_>| {
+        crate::checks::fit_to_room(&c, path, obj, &floor, height_m, clipped)
+    };
     if let (Some(m), Some(mut d)) = (&raw.room.mesh, derived) {
         let parts = std::mem::take(&mut d.parts);
         for obj in crate::room_mesh::objects(&c, m, parts, &raw.risk.hotspot_classes)? {
             let path = root().key("room").key("mesh").key("file");
-            objects.push(crate::checks::fit_to_room(
-                &c,
-                path,
-                obj,
-                &floor,
-                height_m,
-                &mut clipped,
-            )?);
+            objects.push(fit(path, obj, &mut clipped)?);
         }
         d.report.height_m = height_m;
         if !raw.room.floor_polygon_m.is_empty() {
@@ -469,14 +465,7 @@ fn build(raw: SceneFile, source: &str, file: &str, base_dir: &Path) -> Result<Sc
     for (i, o) in raw.objects.iter().enumerate() {
         let obj = object(&c, i, o, &objects, &raw.risk.hotspot_classes, base_dir)?;
         let path = root().key("objects").index(i);
-        objects.push(crate::checks::fit_to_room(
-            &c,
-            path,
-            obj,
-            &floor,
-            height_m,
-            &mut clipped,
-        )?);
+        objects.push(fit(path, obj, &mut clipped)?);
     }
     let cards = cards(&c, &raw.cards, &objects)?;
     let people = crate::people::people(&c, &raw.people, &floor)?;

@@ -318,7 +318,7 @@ fn summary_html(rows: &[Row]) -> String {
         }
     }
     h.push_str("</table><h2>Per room</h2><table><tr>");
-    for c in super::table::HEADER.split(',') {
+    for c in HEADER.split(',') {
         let _ = write!(h, "<th>{c}</th>");
     }
     h.push_str("</tr>");
