@@ -34,6 +34,7 @@ mod drive;
 mod error;
 mod execute;
 mod interlock;
+pub mod oracle;
 mod outcome;
 pub mod prepare;
 mod record;

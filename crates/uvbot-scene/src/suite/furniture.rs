@@ -207,8 +207,9 @@ pub fn chair(l: &mut Layout, rng: &mut ChaCha8Rng, id: &str, s: Spot) {
 }
 
 /// An IV pole at `(x, y)` on a five-star base (0.28 m radius, 5 cm high),
-/// with an infusion pump clamped on it when `pump`; cards on the pole at
-/// hand height (facing `front`) and on the pump's face.
+/// with an infusion pump clamped on it above hand height when `pump`;
+/// cards on the pole at hand height (1.1 m, facing `front`, below the
+/// pump) and on the pump's face.
 pub fn iv_pole(
     l: &mut Layout,
     rng: &mut ChaCha8Rng,
@@ -234,11 +235,11 @@ pub fn iv_pole(
     );
     l.card(
         &pid,
-        [x + front[0] * 0.015, y + front[1] * 0.015, 1.3],
+        [x + front[0] * 0.015, y + front[1] * 0.015, 1.1],
         [front[0], front[1], 0.0],
     );
     if pump {
-        let z = rng.random_range(1.0..1.3);
+        let z = rng.random_range(1.25..1.45);
         let (px, py) = (x + front[0] * 0.1, y + front[1] * 0.1);
         let pid = format!("{id}.pump");
         let e = if front[0].abs() > 0.5 {
