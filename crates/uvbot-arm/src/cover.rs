@@ -3,6 +3,9 @@
 //! for what that leaves — at the fallback aims ([`crate::sweep::aims`]):
 //! from the stops already chosen, then from new ones.
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
 use rayon::prelude::*;
 use uvbot_core::{Isometry3, Point3};
 use uvbot_scene::Scene;
@@ -17,7 +20,7 @@ use crate::{stops, Arm, ArmPlan, FollowFailure, Segment, Stop, Unswept, UnsweptR
 pub const MIN_FALLBACK_STOP_SEGMENTS: usize = 4;
 
 /// The greedy cover's state over one object's slots.
-struct Cover<'a> {
+pub(crate) struct Cover<'a> {
     scene: &'a Scene,
     arm: &'a Arm,
     object: usize,
@@ -37,9 +40,15 @@ const FALLBACK_TRIES: u8 = 2;
 /// Aims tried for one segment from one stop, in order (each failed one is a full IK).
 const AIMS_PER_TRY: usize = 3;
 
-/// One object's stops (chosen greedily from `candidates` by the segments
-/// they carry) and segments, and what is left unswept, by why.
-pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[Pose2], oi: usize) -> ArmPlan {
+/// One object's stops chosen greedily from `candidates` by the segments
+/// they carry (the paper's aim, then the fallbacks); [`Cover::finish`]
+/// gives its plan.
+pub(crate) fn plan_object<'a>(
+    scene: &'a Scene,
+    arm: &'a Arm,
+    candidates: &[Pose2],
+    oi: usize,
+) -> Cover<'a> {
     let aims = if arm.fallback_aims {
         sweep::aims(scene.robot.standoff_m)
     } else {
@@ -66,19 +75,49 @@ pub(crate) fn plan_object(scene: &Scene, arm: &Arm, candidates: &[Pose2], oi: us
     let chosen: Vec<Pose2> = c.plan.stops.iter().map(|s| s.pose).collect();
     c.greedy(&chosen, true, 1..all.end, 1);
     c.greedy(candidates, false, 1..all.end, MIN_FALLBACK_STOP_SEGMENTS);
-    // each stop's segments together, in the order they were carried
-    let mut plan = c.plan;
-    plan.segments.sort_by_key(|s| s.stop);
-    plan.unswept = unswept(arm, oi, &c.slots, &c.covered, &c.arm_collided);
-    plan
+    c
+}
+
+impl<'a> Cover<'a> {
+    /// The object's plan: each stop's segments together, in the order they
+    /// were carried, and what is left unswept.
+    pub(crate) fn finish(self) -> ArmPlan {
+        let mut plan = self.plan;
+        plan.segments.sort_by_key(|s| s.stop);
+        plan.unswept = unswept(
+            self.arm,
+            self.object,
+            &self.slots,
+            &self.covered,
+            &self.arm_collided,
+        );
+        plan
+    }
 }
 
 impl Cover<'_> {
     /// For each pose, the slots not yet covered it reaches (both ends by the
     /// reachability map) with a mask of the aims in `aims` by which it does.
-    fn reach(&self, poses: &[Pose2], aims: &std::ops::Range<usize>) -> Vec<Vec<(u32, u32)>> {
+    fn reach(&self, poses: &[Pose2], aims: &std::ops::Range<usize>) -> Vec<Vec<(u32, u64)>> {
         let robot = &self.scene.robot;
         let reach = self.arm.horizontal_reach_m();
+        // each open slot's ends at these aims in one circle (centre, radius):
+        // a pose beyond reach of the circle reaches none of them
+        let circles: Vec<Option<([f64; 2], f64)>> = self
+            .slots
+            .iter()
+            .enumerate()
+            .map(|(k, slot)| {
+                let ends: Vec<[f64; 2]> = (!self.covered[k])
+                    .then(|| slot.ends[aims.clone()].iter().flatten())
+                    .into_iter()
+                    .flatten()
+                    .flat_map(|(a, b)| [a, b])
+                    .map(|h| [h.translation.x, h.translation.y])
+                    .collect();
+                bounding_circle(&ends)
+            })
+            .collect();
         poses
             .par_iter()
             .map(|c| {
@@ -93,9 +132,12 @@ impl Cover<'_> {
                 self.slots
                     .iter()
                     .enumerate()
-                    .filter(|(k, _)| !self.covered[*k])
+                    .filter(|(k, _)| {
+                        circles[*k]
+                            .is_some_and(|(o, r)| (o[0] - c.x_m).hypot(o[1] - c.y_m) < reach + r)
+                    })
                     .filter_map(|(k, slot)| {
-                        let mask = aims.clone().fold(0u32, |m, a| match &slot.ends[a] {
+                        let mask = aims.clone().fold(0u64, |m, a| match &slot.ends[a] {
                             Some((s, e)) if reaches(s) && reaches(e) => m | 1 << a,
                             _ => m,
                         });
@@ -119,17 +161,32 @@ impl Cover<'_> {
         min_segments: usize,
     ) {
         let mut cover = self.reach(poses, &aims);
-        loop {
-            let open = |k: u32| {
-                !self.covered[k as usize]
-                    && (aims.start == 0 || self.failed[k as usize] < FALLBACK_TRIES)
-            };
-            let best = cover
-                .iter()
-                .enumerate()
-                .map(|(ci, s)| (ci, s.iter().filter(|(k, _)| open(*k)).count()))
-                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)));
-            let Some((ci, gain)) = best else { break };
+        let open_in = |c: &Self, list: &[(u32, u64)]| {
+            list.iter()
+                .filter(|(k, _)| {
+                    !c.covered[*k as usize]
+                        && (aims.start == 0 || c.failed[*k as usize] < FALLBACK_TRIES)
+                })
+                .count()
+        };
+        // lazy greedy: a pose's gain only falls as slots are covered or
+        // given up, so the top of the heap is re-counted and taken only when
+        // its count still stands (the same choice, ties to the lowest index,
+        // as counting every pose each round)
+        let mut heap: BinaryHeap<(usize, Reverse<usize>)> = cover
+            .iter()
+            .enumerate()
+            .map(|(ci, list)| (open_in(self, list), Reverse(ci)))
+            .filter(|(g, _)| *g > 0)
+            .collect();
+        while let Some((gain, Reverse(ci))) = heap.pop() {
+            let now = open_in(self, &cover[ci]);
+            if now < gain {
+                if now > 0 {
+                    heap.push((now, Reverse(ci)));
+                }
+                continue;
+            }
             if gain < min_segments.max(1) {
                 break;
             }
@@ -153,7 +210,7 @@ impl Cover<'_> {
         &mut self,
         pose: Pose2,
         existing: Option<usize>,
-        list: &[(u32, u32)],
+        list: &[(u32, u64)],
         fallback: bool,
         min_segments: usize,
     ) {
@@ -218,6 +275,21 @@ impl Cover<'_> {
         }
         self.plan.segments.extend(done.into_iter().map(|(_, s)| s));
     }
+}
+
+/// A circle holding every point (the box's centre and half diagonal), or
+/// `None` for no point.
+fn bounding_circle(points: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
+    let first = points.first()?;
+    let (mut lo, mut hi) = (*first, *first);
+    for p in points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let o = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    Some((o, 0.5 * (hi[0] - lo[0]).hypot(hi[1] - lo[1])))
 }
 
 /// What no aim from any stop carries, by why (judged at the paper's aim).

@@ -242,10 +242,11 @@ pub fn plan_sweeps_where(
     let candidates = lattice_stops(scene, STOP_GRID_M, STOP_HEADINGS, admissible);
     // each object's stops and segments are planned on their own: in
     // parallel, then joined in the order given (stops renumbered)
-    let parts: Vec<ArmPlan> = objects
+    let covers: Vec<cover::Cover> = objects
         .par_iter()
         .map(|&oi| cover::plan_object(scene, arm, &candidates, oi))
         .collect();
+    let parts: Vec<ArmPlan> = covers.into_iter().map(cover::Cover::finish).collect();
     let mut plan = ArmPlan::default();
     for part in parts {
         let first = plan.stops.len();

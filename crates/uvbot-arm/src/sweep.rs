@@ -192,23 +192,37 @@ pub const FALLBACK_STANDOFFS_M: [f64; 4] = [0.20, 0.40, 0.15, 0.45];
 /// robot's standoff and at the shorter fallback, rad.
 pub const FALLBACK_LEANS_RAD: [f64; 2] = [std::f64::consts::FRAC_PI_6, std::f64::consts::FRAC_PI_4];
 
-/// The aims a sweep tries, best first: the robot's own standoff straight over
-/// the surface (the paper's), then [`FALLBACK_STANDOFFS_M`] straight, then
-/// [`FALLBACK_LEANS_RAD`] each way at the robot's standoff and at 20 cm.
+/// The aims a sweep tries, best first (at most 64, one bit each in a mask):
+/// the robot's own standoff straight over the surface (the paper's), then
+/// [`FALLBACK_STANDOFFS_M`] straight, then [`FALLBACK_LEANS_RAD`] each way
+/// at the robot's standoff and at 20 cm; then, for faces those leave (a
+/// rail's top beside a cabinet, a face in a narrow aisle, seen only from
+/// beside and above it), 45° leans toward the four diagonals of `u`, `v`
+/// at the robot's standoff and at 40 cm, the leans each way at 40 cm, and
+/// 60° each way at the robot's standoff.
 pub fn aims(standoff_m: f64) -> Vec<Aim> {
+    let axial = [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
+    let lean = |d: f64, rad: f64, (su, sv): (f64, f64)| Aim {
+        standoff_m: d,
+        lean_u_rad: su * rad,
+        lean_v_rad: sv * rad,
+    };
     let mut out = vec![Aim::straight(standoff_m)];
     out.extend(FALLBACK_STANDOFFS_M.map(Aim::straight));
     for d in [standoff_m, FALLBACK_STANDOFFS_M[0]] {
-        for lean in FALLBACK_LEANS_RAD {
-            for (su, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-                out.push(Aim {
-                    standoff_m: d,
-                    lean_u_rad: su * lean,
-                    lean_v_rad: sv * lean,
-                });
-            }
+        for rad in FALLBACK_LEANS_RAD {
+            out.extend(axial.map(|s| lean(d, rad, s)));
         }
     }
+    // a diagonal lean of θ off the normal: tan θ split evenly on u and v
+    let diag = (std::f64::consts::FRAC_PI_4.tan() / 2f64.sqrt()).atan();
+    for d in [standoff_m, FALLBACK_STANDOFFS_M[1]] {
+        out.extend([(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].map(|s| lean(d, diag, s)));
+    }
+    for rad in FALLBACK_LEANS_RAD {
+        out.extend(axial.map(|s| lean(FALLBACK_STANDOFFS_M[1], rad, s)));
+    }
+    out.extend(axial.map(|s| lean(standoff_m, std::f64::consts::FRAC_PI_3, s)));
     out
 }
 

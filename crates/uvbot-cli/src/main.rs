@@ -170,7 +170,7 @@ struct PlanOpts {
     #[arg(long)]
     no_lamp_stops: bool,
     /// Sweep only at the paper's aim (the robot's standoff, straight over
-    /// the surface): no fallback standoffs (15-45 cm) or leans (30°, 45°)
+    /// the surface): no fallback standoffs (15-45 cm) or leans (30°-60°)
     /// where it is blocked or out of reach.
     #[arg(long)]
     paper_aim_only: bool,
@@ -328,7 +328,7 @@ fn run_compare(
     let bars = Bars::new(opts.quiet);
     uvbot_core::check_output_dir(out).map_err(anyhow::Error::msg)?;
     let (scene, preparation) = prepare::run(scene, &settings, opts.prepare, out)?;
-    let missions = compare::run(&scene, map, &settings, out, &bars)?;
+    let missions = compare::run(&scene, map, &settings, Some(&preparation), out, &bars)?;
     // with --perceive: the room surveyed, perceived and planned on too
     let perception = if perceive {
         Some(perceived::run(&scene, &settings, out, &bars)?)

@@ -105,7 +105,7 @@ fn print_work(plan: &uvbot_plan::Plan, s: &output::Summary) {
     );
     print_exposure(s);
     println!(
-        "arm            {} segments from {} stops ({} at a fallback aim: 15-45 cm, or leaning 30-45°): reach map, then IK along each segment, {:.2} s",
+        "arm            {} segments from {} stops ({} at a fallback aim: 15-45 cm, or leaning 30-60°): reach map, then IK along each segment, {:.2} s",
         s.segments,
         s.stops - s.lamp_only_stops,
         s.fallback_segments,

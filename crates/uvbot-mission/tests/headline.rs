@@ -82,14 +82,16 @@ fn clinic_room_headline_figures() {
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
                 // 83.0 % before the fallback aims (issue 11), 87.9 % before
-                // the closed-form IK
-                hot_area_pct: 87.4,
+                // the closed-form IK, 87.4 % before the diagonal, 40 cm and
+                // 60° leans (issue 27)
+                hot_area_pct: 88.9,
                 // 23 225 s before issue 14's exact turning and capsules;
                 // 25 045 s before the fallback aims: its one speed per
                 // object and aim slows for the hardest points they reach;
                 // 30 355 s before the closed-form IK (every branch found,
-                // the reach map with them)
-                et_s: 32569.0,
+                // the reach map with them), 32 569 s before the diagonal,
+                // 40 cm and 60° leans
+                et_s: 31588.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -97,13 +99,15 @@ fn clinic_room_headline_figures() {
                 ocr_pct: 100.0,
                 // 79.2 % before the fallback aims (issue 11), 82.9 % before
                 // the closed-form IK, 82.7 % before the hotspot points only
-                // back lamps reach were taken on at a price
-                hot_area_pct: 83.1,
+                // back lamps reach were taken on at a price, 83.1 % before
+                // the diagonal, 40 cm and 60° leans
+                hot_area_pct: 85.4,
                 // 13 145 s before the other objects' stops were offered
                 // (issue 11), 12 005 s before the fallback aims, 11 927 s
                 // before the closed-form IK, 11 180 s before the priced
-                // hotspot points (the sink's low front face)
-                et_s: 11967.0,
+                // hotspot points (the sink's low front face), 11 967 s
+                // before the diagonal, 40 cm and 60° leans
+                et_s: 11857.0,
             },
         ],
         // 47.5 % before the other objects' stops were offered, 52.1 % after,
@@ -130,8 +134,9 @@ fn patient_ward_headline_figures() {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
-                // 91.2 % before the fallback aims (issue 11)
-                hot_area_pct: 93.8,
+                // 91.2 % before the fallback aims (issue 11), 93.8 % before
+                // the diagonal, 40 cm and 60° leans
+                hot_area_pct: 94.4,
                 // issue 14: 37 581 s → 41 075 s when turning on the spot
                 // was judged exactly (stops beside the door and in the
                 // bed's corridor moved out), → 28 939 s when the links
@@ -139,8 +144,9 @@ fn patient_ward_headline_figures() {
                 // from more stops, whose back lamps stand closer); issue
                 // 11: 28 313 s with lamp-only stops, 23 989 s with the
                 // fallback aims (more surface reached, at one speed per aim),
-                // 24 697 s with the closed-form IK
-                et_s: 24697.0,
+                // 24 697 s with the closed-form IK, 22 684 s with the
+                // diagonal, 40 cm and 60° leans (issue 27)
+                et_s: 22684.0,
             },
             Expect {
                 robot: RobotKind::ArmbotH,
@@ -149,15 +155,18 @@ fn patient_ward_headline_figures() {
                 // 81.7 % before the other objects' stops were offered: the
                 // bed's stops reach the rails
                 // → 92.5 % with the fallback aims, 93.3 % with the
-                // closed-form IK
-                hot_area_pct: 93.3,
+                // closed-form IK, 91.8 % with the diagonal, 40 cm and 60°
+                // leans: 11 more points reached and 11 % less time, the
+                // plan nearer its 22 mJ/cm² (less slack above 25)
+                hot_area_pct: 91.8,
                 // 22 191 s before lamp-only stops (issue 11), 16 505 s
                 // before the other objects' stops were offered, 13 672 s
                 // before the fallback aims, 10 098 s before the closed-form
                 // IK (its other branches move the greedy's stops: seeds
                 // 1-5 of the ward give 2 h 58 to 3 h 39, the clinic 3 h 06
-                // to 3 h 51)
-                et_s: 11330.0,
+                // to 3 h 51), 11 330 s before the diagonal, 40 cm and 60°
+                // leans
+                et_s: 10088.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach

@@ -440,7 +440,7 @@ fn write_plan_json(
                     facing,
                     tube_axis: axis,
                     standoff_m: s.aim.standoff_m,
-                    lean_rad: s.aim.lean_u_rad.abs().max(s.aim.lean_v_rad.abs()),
+                    lean_rad: s.aim.lean_u_rad.tan().hypot(s.aim.lean_v_rad.tan()).atan(),
                     dwell_s: sol.dwell_s[c],
                     min_dwell_s: plan.lower_bound_s[c],
                     speed_m_per_s: segment_speed_m_per_s(plan, c).unwrap_or(0.0),
