@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use uvbot_core::format_duration;
-use uvbot_mission::{self as mission, Mission, MissionSettings, RobotKind, Room};
+use uvbot_mission::{self as mission, Mission, MissionSettings, Preparation, RobotKind, Room};
 use uvbot_nav::dwa::LegStatus;
 use uvbot_plan::Progress;
 
@@ -14,10 +14,11 @@ pub fn run(
     scene: &uvbot_scene::Scene,
     map: Option<&Path>,
     settings: &MissionSettings,
+    preparation: Option<&Preparation>,
     out: &Path,
     progress: &dyn Progress,
 ) -> Result<Vec<Mission>> {
-    let (room, missions) = simulate(scene, map, settings, out, progress)?;
+    let (room, missions) = simulate(scene, map, settings, preparation, out, progress)?;
     println!(
         "== {} — start ({:.2}, {:.2}) ==",
         scene.name, room.start.x_m, room.start.y_m
@@ -34,11 +35,13 @@ pub fn run(
 }
 
 /// Runs the three robots and writes the map, the dose clouds and
-/// `compare.json` into `out`; prints nothing.
+/// `compare.json` (with the room's `preparation` list, when found) into
+/// `out`; prints nothing.
 pub fn simulate(
     scene: &uvbot_scene::Scene,
     map: Option<&Path>,
     settings: &MissionSettings,
+    preparation: Option<&Preparation>,
     out: &Path,
     progress: &dyn Progress,
 ) -> Result<(Room, Vec<Mission>)> {
@@ -49,7 +52,7 @@ pub fn simulate(
     };
     uvbot_map::ros::write(&room.map, out, "map")?;
     let missions = mission::run_all(scene, &room, settings, progress)?;
-    write_files(scene, &missions, out)?;
+    write_files(scene, &missions, preparation, out)?;
     Ok((room, missions))
 }
 
@@ -192,8 +195,23 @@ fn print_notes(missions: &[Mission]) {
     }
 }
 
+/// A mission as `compare.json` writes it: its record and the room's
+/// preparation list (the same in each robot's, so that the file stays one
+/// list of missions).
+#[derive(serde::Serialize)]
+struct Written<'a> {
+    #[serde(flatten)]
+    mission: &'a Mission,
+    room_preparation: Option<&'a Preparation>,
+}
+
 /// Each robot's dose cloud and `compare.json`.
-fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> Result<()> {
+fn write_files(
+    scene: &uvbot_scene::Scene,
+    missions: &[Mission],
+    preparation: Option<&Preparation>,
+    out: &Path,
+) -> Result<()> {
     for m in missions {
         if let Some(c) = &m.dose_cloud {
             let name = m.robot.name().to_lowercase();
@@ -213,7 +231,14 @@ fn write_files(scene: &uvbot_scene::Scene, missions: &[Mission], out: &Path) -> 
         }
     }
     let path = out.join("compare.json");
-    let text = serde_json::to_string_pretty(missions)?;
+    let written: Vec<Written> = missions
+        .iter()
+        .map(|mission| Written {
+            mission,
+            room_preparation: preparation,
+        })
+        .collect();
+    let text = serde_json::to_string_pretty(&written)?;
     uvbot_core::write_atomic(&path, text.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(())

@@ -10,11 +10,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use uvbot_core::format_duration;
-use uvbot_mission::Mission;
+use uvbot_mission::{Mission, RobotKind};
 use uvbot_scene::suite::{self, Kind};
 
 use crate::{load, mission_settings, LocOpts, PlanOpts};
 
+mod access;
 mod table;
 
 pub use table::Row;
@@ -97,8 +98,9 @@ pub fn run(a: &SuiteArgs) -> Result<()> {
         }
     }
     let rows = table::gather(&a.output)?;
-    table::write(&rows, &a.output)?;
-    table::print_kinds(&rows);
+    let access = access::gather(&a.output)?;
+    table::write(&rows, &access, &a.output)?;
+    table::print_kinds(&rows, &access);
     println!(
         "wrote {}/{{suite.csv, summary.html}} ({} rows)",
         a.output.display(),
@@ -128,7 +130,12 @@ fn run_room(
     let bars = crate::Bars::new(a.opts.quiet);
     let prepared = crate::prepare::run(scene, settings, a.opts.prepare, &out);
     let rows = match prepared.and_then(|(scene, prep)| {
-        let (_, missions) = crate::compare::simulate(&scene, None, settings, &out, &bars)?;
+        let (room, missions) =
+            crate::compare::simulate(&scene, None, settings, Some(&prep), &out, &bars)?;
+        if let Some(h) = missions.iter().find(|m| m.robot == RobotKind::ArmbotH) {
+            let figures = access::measure(&scene, &room, h, &layout.name, kind.name())?;
+            access::write_room(&figures, &out)?;
+        }
         Ok((scene, prep, missions))
     }) {
         Ok((scene, prep, missions)) => {

@@ -423,6 +423,22 @@ fn a_suite_split_in_shards_gathers_into_one_table() {
     assert!(std::fs::read_to_string(dir.join("summary.html"))
         .unwrap()
         .contains("isolation-room"));
+    // the head-pose oracle's figures beside each room's rows, and
+    // compare.json carrying the room-preparation list
+    let access = csv_lines(&dir.join("room-001-isolation-room/access.csv"));
+    assert_eq!(
+        access[0],
+        "room,kind,hot_surface_m2,short_cards,explained_cards,hot_area_seen,hot_area_short_seen"
+    );
+    let f: Vec<&str> = access[1].split(',').collect();
+    assert_eq!(f[..2], ["room-001-isolation-room", "isolation-room"]);
+    let (short, explained): (usize, usize) = (f[3].parse().unwrap(), f[4].parse().unwrap());
+    assert!(explained <= short, "{access:?}");
+    let (seen, short_seen): (f64, f64) = (f[5].parse().unwrap(), f[6].parse().unwrap());
+    assert!(f[2].parse::<f64>().unwrap() > 0.5 && (0.0..=100.0).contains(&seen));
+    assert!((0.0..=seen).contains(&short_seen), "{access:?}");
+    let json = std::fs::read_to_string(dir.join("room-001-isolation-room/compare.json")).unwrap();
+    assert_eq!(json.matches("\"room_preparation\"").count(), 3);
     // gathering again gives the same table
     let (code, _, err) = uvbot(&["suite", "--gather", "-o", d]);
     assert_eq!(code, 0, "{err}");

@@ -16,18 +16,22 @@
 //! - a head position counts when the segment to the point is clear, the
 //!   head's body fits there, and from some connected chassis pose the
 //!   closed-form IK holds the head there facing the point, within the
-//!   joint limits, links and head clear of the room and the chassis
-//!   (`uvbot_arm::Arm::is_clear`, the robot's own collision model).
+//!   joint limits, away from singularities (the manipulability floor that
+//!   defines the arm's reach, `ReachSettings::min_manipulability`), links
+//!   and head clear of the room and the chassis (`uvbot_arm::Arm::is_clear`,
+//!   the robot's own collision model).
 //!
-//! It is deliberately generous (every IK branch, no manipulability floor,
-//! grazing incidence up to 75°, the chassis at zero margin), so that
-//! "unseen" is a sound explanation; "seen" is a witness to check.
+//! It is deliberately generous (every IK branch, the reach map only as a
+//! coarse filter, grazing incidence up to 75°, the chassis as close to
+//! things as the margin given), so that "unseen" is a sound explanation;
+//! "seen" is a witness to check.
 
 use rayon::prelude::*;
 use uvbot_arm::Arm;
 use uvbot_core::{LineOfSight, Point3, Pose2, UnitVector3, Vector3};
 use uvbot_scene::Scene;
 use uvbot_sim::Body;
+use uvbot_surface::SurfacePoint;
 
 use crate::{MissionError, Room};
 
@@ -113,6 +117,24 @@ impl<'a> HeadPoseOracle<'a> {
     /// Chassis poses connected to the dock.
     pub fn poses(&self) -> usize {
         self.connected.iter().map(|b| b.count_ones() as usize).sum()
+    }
+
+    /// Every `stride`-th hotspot point of `points` (their indices, in
+    /// order) and whether some head pose sees it.
+    pub fn seen_hotspots(&self, points: &[SurfacePoint], stride: usize) -> Vec<(usize, bool)> {
+        let hot: Vec<usize> = (0..points.len())
+            .filter(|&k| points[k].hotspot)
+            .step_by(stride.max(1))
+            .collect();
+        hot.par_iter()
+            .map(|&k| {
+                (
+                    k,
+                    self.sees(&points[k].position_m, &points[k].normal)
+                        .is_some(),
+                )
+            })
+            .collect()
     }
 
     /// A head pose seeing `p` (normal `n`), or `None`: none does. Tried
@@ -219,10 +241,12 @@ impl<'a> HeadPoseOracle<'a> {
         if target.position_m.xy().norm() > self.reach_m || self.arm.map.lookup(&target).0 < floor {
             return None;
         }
+        let thr = self.arm.map.settings.min_manipulability;
         let solutions = self.arm.chain.ik_facing_all(&target).ok()?;
-        solutions
-            .into_iter()
-            .find(|q| self.arm.is_clear(self.scene, &world_from_base, base, q))
+        solutions.into_iter().find(|q| {
+            self.arm.chain.manipulability(q).is_ok_and(|m| m >= thr)
+                && self.arm.is_clear(self.scene, &world_from_base, base, q)
+        })
     }
 }
 

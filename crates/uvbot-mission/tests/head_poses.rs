@@ -73,6 +73,7 @@ fn check(scene: &Scene, p: &Point3, n: &UnitVector3, w: &Witness) {
     assert!(n.angle(&(at - p)) <= w.tilt_rad + 1e-6);
     assert!(w.tilt_rad <= 75f64.to_radians() + 1e-9);
     assert!(arm.chain.within_limits(&w.q));
+    assert!(arm.chain.manipulability(&w.q).unwrap() >= arm.map.settings.min_manipulability);
     assert!(arm.is_clear(scene, &world_from_base, &w.base, &w.q));
     assert!(uvbot_sim::Body::new(scene).touches(w.base).is_none());
     assert!(scene.is_clear(&(p + n.into_inner() * 1e-4), &at));

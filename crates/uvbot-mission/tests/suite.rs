@@ -5,18 +5,22 @@
 //! (BENCHMARKS.md) and can fail: a dock in every room, Armbot-H's LP
 //! optimal, Armbot-H at least 40 % faster than Armbot-F, no worse than the
 //! Towerbot on hotspot cards, its unreachable hotspot area the sum of its
-//! unreachable points' areas, every contact with an object of the room.
+//! unreachable points' areas, every contact with an object of the room,
+//! and every card it leaves short explained by the head-pose oracle (no
+//! head pose sees it) but for the few it names.
 //! The figures the goals are about (HCR = OCR = 100 %, hot area ≥ 90 %,
 //! zero contacts, every leg reached) are printed, not yet asserted: the
 //! suite's rooms do not meet them (BENCHMARKS.md says by how much).
 #![allow(clippy::unwrap_used)]
 
+use uvbot_mission::oracle::HeadPoseOracle;
 use uvbot_mission::{run_all, MissionSettings, MissionStatus, RobotKind, Room};
 use uvbot_scene::suite::{room, Kind};
 
 #[test]
 fn the_robots_on_rooms_nobody_arranged() {
     let settings = MissionSettings::default();
+    let mut seen_short = 0;
     // rooms 2, 3, 4 of seed 1: an ICU bay, an isolation room, an exam room
     for i in [2, 3, 4] {
         let layout = room(1, i, &Kind::ALL);
@@ -86,6 +90,7 @@ fn the_robots_on_rooms_nobody_arranged() {
             .fold((0, 0.0), |(n, a), (p, _)| (n + 1, a + p.area_m2));
         assert!((h.unreachable_hotspot_area_m2() - area).abs() < 1e-12);
         assert!(n <= h.unreachable_points);
+        seen_short += short_but_seen(&scene, &room, h, &layout.name);
         assert_eq!(
             h.legs.last().unwrap().to,
             0,
@@ -93,4 +98,53 @@ fn the_robots_on_rooms_nobody_arranged() {
             layout.name
         );
     }
+    assert!(
+        seen_short <= SHORT_BUT_SEEN_AT_MOST,
+        "{seen_short} cards are short though a head pose sees them (at most {SHORT_BUT_SEEN_AT_MOST})"
+    );
+}
+
+/// Cards Armbot-H leaves below their threshold at the true poses though a
+/// head pose sees them, at most: today five (BENCHMARKS.md). In room 2,
+/// card 7 on the top of a bed rail and card 11 on the bedside cabinet's
+/// top beside it, seen only leaning in from the chair-blocked aisle's far
+/// end, and card 16 on the over-bed table, planned at 25 and read a hair
+/// below at the true poses; in rooms 3 and 4 a chair back's card, at 40
+/// points/m² 8 cm from the nearest sampled point. Lower it as the planner
+/// reaches them.
+const SHORT_BUT_SEEN_AT_MOST: usize = 5;
+
+/// The cards Armbot-H leaves below their threshold at the true poses that
+/// a head pose sees: the brute-force oracle (not the planner's stops) finds
+/// a collision-free head pose within the arm's reach, the chassis parked
+/// with the clearance stops keep, that sees the card's face. Every other
+/// short card is explained: no head pose sees it.
+fn short_but_seen(
+    scene: &uvbot_scene::Scene,
+    room: &Room,
+    h: &uvbot_mission::Mission,
+    name: &str,
+) -> usize {
+    let oracle = HeadPoseOracle::new(scene, room, uvbot_arm::CHASSIS_MARGIN_M).unwrap();
+    let dose = &h.truth.as_ref().unwrap().card_dose_j_per_m2;
+    let mut seen_short = 0;
+    for (k, card) in scene.cards.iter().enumerate() {
+        if dose[k] >= scene.card_threshold_j_per_m2(k) {
+            continue;
+        }
+        let seen = oracle.sees(&card.reading_point_m, &card.normal);
+        let note = h.card_notes.iter().find(|n| n.card == card.id);
+        eprintln!(
+            "{name}: card {} on {} at {:.1} mJ/cm² (planned: {:?}): {}",
+            card.id,
+            scene.objects[card.object].id,
+            dose[k] / 10.0,
+            note.map(|n| &n.why),
+            seen.map_or("no head pose sees it".into(), |w| format!(
+                "seen from {w:?}"
+            ))
+        );
+        seen_short += usize::from(seen.is_some());
+    }
+    seen_short
 }

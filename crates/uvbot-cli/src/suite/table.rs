@@ -7,6 +7,8 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use uvbot_core::format_duration;
 
+use super::access::Access;
+
 /// The columns of `suite.csv`, in order.
 pub const HEADER: &str = "room,kind,robot,hcr,ocr,hot_area,all_area,et_s,contacts,legs_reached,legs,unreachable_hot_area_m2";
 
@@ -174,12 +176,12 @@ pub fn gather(dir: &Path) -> Result<Vec<Row>> {
 }
 
 /// Writes `suite.csv` and `summary.html`.
-pub fn write(rows: &[Row], dir: &Path) -> Result<()> {
+pub fn write(rows: &[Row], access: &[Access], dir: &Path) -> Result<()> {
     let path = dir.join("suite.csv");
     uvbot_core::write_atomic(&path, csv_text(rows).as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     let path = dir.join("summary.html");
-    uvbot_core::write_atomic(&path, summary_html(rows).as_bytes())
+    uvbot_core::write_atomic(&path, summary_html(rows, access).as_bytes())
         .with_context(|| format!("writing {}", path.display()))
 }
 
@@ -231,6 +233,49 @@ fn figures<'a>(rows: impl Iterator<Item = &'a Row> + Clone, robot: &str) -> Kind
     }
 }
 
+/// One kind's (or the whole suite's) head-pose oracle figures, against
+/// Armbot-H's rows.
+struct AccessFigures {
+    /// Rooms where every card Armbot-H leaves short is one no head pose
+    /// sees (HCR = OCR = 100 % counts).
+    explained: usize,
+    /// Rooms with the oracle's figures.
+    rooms: usize,
+    /// Median share of the hotspot surface some head pose sees, %.
+    seen_median: f64,
+    /// Median share of it left short of 25 mJ/cm² that a head pose sees, %.
+    short_seen_median: f64,
+    /// Median of Armbot-H's ET per m² of hotspot surface, min/m².
+    et_per_m2_median_min: f64,
+}
+
+fn access_figures(rows: &[Row], access: &[Access], kind: &str) -> AccessFigures {
+    let of: Vec<&Access> = access
+        .iter()
+        .filter(|a| kind == "all" || a.kind == kind)
+        .collect();
+    let et_per_m2 = of
+        .iter()
+        .filter_map(|a| {
+            let h = rows
+                .iter()
+                .find(|r| r.room == a.room && r.robot == "Armbot-H")?;
+            let et_s = h.et_s?;
+            (a.hot_surface_m2 > 0.0).then(|| et_s / 60.0 / a.hot_surface_m2)
+        })
+        .collect();
+    AccessFigures {
+        explained: of
+            .iter()
+            .filter(|a| a.explained_cards == a.short_cards)
+            .count(),
+        rooms: of.len(),
+        seen_median: median(of.iter().map(|a| a.hot_area_seen).collect()),
+        short_seen_median: median(of.iter().map(|a| a.hot_area_short_seen).collect()),
+        et_per_m2_median_min: median(et_per_m2),
+    }
+}
+
 fn kinds(rows: &[Row]) -> Vec<String> {
     let mut k: Vec<String> = Vec::new();
     for r in rows {
@@ -242,9 +287,9 @@ fn kinds(rows: &[Row]) -> Vec<String> {
 }
 
 /// Armbot-H's figures per kind, on stdout.
-pub fn print_kinds(rows: &[Row]) {
+pub fn print_kinds(rows: &[Row], access: &[Access]) {
     println!(
-        "{:<16} {:>5} {:>12} {:>10} {:>10} {:>9} {:>12} {:>10} {:>10}",
+        "{:<16} {:>5} {:>12} {:>10} {:>10} {:>9} {:>12} {:>10} {:>10} {:>10} {:>9} {:>11} {:>11}",
         "kind (Armbot-H)",
         "rooms",
         "HCR=OCR=100",
@@ -253,7 +298,11 @@ pub fn print_kinds(rows: &[Row]) {
         "contacts",
         "legs missed",
         "ET median",
-        "no mission"
+        "no mission",
+        "explained",
+        "seen med",
+        "short seen",
+        "ET/hot m²"
     );
     let mut all = kinds(rows);
     all.push("all".to_string());
@@ -262,8 +311,9 @@ pub fn print_kinds(rows: &[Row]) {
             rows.iter().filter(|r| kind == "all" || r.kind == kind),
             "Armbot-H",
         );
+        let a = access_figures(rows, access, &kind);
         println!(
-            "{:<16} {:>5} {:>12} {:>9.1}% {:>9.1}% {:>9} {:>12} {:>10} {:>10}",
+            "{:<16} {:>5} {:>12} {:>9.1}% {:>9.1}% {:>9} {:>12} {:>10} {:>10} {:>10} {:>8.1}% {:>10.1}% {:>6.1} min",
             kind,
             f.rooms,
             f.full,
@@ -276,7 +326,11 @@ pub fn print_kinds(rows: &[Row]) {
             } else {
                 "—".into()
             },
-            f.failed
+            f.failed,
+            format!("{}/{}", a.explained, a.rooms),
+            a.seen_median,
+            a.short_seen_median,
+            a.et_per_m2_median_min
         );
     }
 }
@@ -287,8 +341,9 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// The summary page: per kind and robot, then per room.
-fn summary_html(rows: &[Row]) -> String {
+/// The summary page: per kind and robot, what the head-pose oracle says
+/// per kind, then per room.
+fn summary_html(rows: &[Row], access: &[Access]) -> String {
     let mut h = String::from(
         "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>uvbot room suite</title>\
          <style>body{font-family:sans-serif;margin:2em;max-width:80em}table{border-collapse:collapse;margin:1em 0}\
@@ -316,6 +371,29 @@ fn summary_html(rows: &[Row]) -> String {
                 if f.et_median_s.is_finite() { format_duration(f.et_median_s) } else { "—".into() }, f.failed
             );
         }
+    }
+    h.push_str(
+        "</table><h2>Access (Armbot-H)</h2><p>The head-pose oracle: a brute-force search over chassis poses \
+         connected to the dock and head poses the arm holds clear of everything (not the planner's stops). A short \
+         card (at the true poses) is <em>explained</em> when no head pose sees its face. <em>Seen</em>: the share of \
+         the hotspot surface some head pose sees (the back lamps also dose low faces no head pose sees); <em>short \
+         though seen</em>: the share the plan leaves below 25 mJ/cm² though a head pose sees it, what a better plan \
+         could still dose (both on every 4th hotspot point).</p><table><tr><th>kind</th>\
+         <th>rooms with every short card explained</th><th>hotspot area seen, median</th>\
+         <th>short though seen, median</th><th>ET per m² of hotspot surface, median</th></tr>",
+    );
+    for kind in &all {
+        let a = access_figures(rows, access, kind);
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{} of {}</td><td>{:.1} %</td><td>{:.1} %</td><td>{:.1} min</td></tr>",
+            esc(kind),
+            a.explained,
+            a.rooms,
+            a.seen_median,
+            a.short_seen_median,
+            a.et_per_m2_median_min
+        );
     }
     h.push_str("</table><h2>Per room</h2><table><tr>");
     for c in HEADER.split(',') {
@@ -383,5 +461,26 @@ mod tests {
             (3, 2, 5, 1, 3)
         );
         assert_eq!((f.hot_median, f.hot_worst), (90.0, 70.0));
+        // the oracle's figures joined to Armbot-H's rows by room
+        let acc = |room: &str, short: usize, explained: usize, seen: f64| Access {
+            room: room.into(),
+            kind: "icu-bay".into(),
+            hot_surface_m2: 2.0,
+            short_cards: short,
+            explained_cards: explained,
+            hot_area_seen: seen,
+            hot_area_short_seen: 1.0,
+        };
+        let access = [
+            acc("a", 0, 0, 80.0),
+            acc("b", 2, 1, 60.0),
+            acc("c", 1, 1, 70.0),
+        ];
+        let a = access_figures(&rows, &access, "icu-bay");
+        assert_eq!((a.explained, a.rooms), (2, 3));
+        assert_eq!(a.seen_median, 70.0);
+        // 60 s over 2 m² of hotspot surface in every room
+        assert!((a.et_per_m2_median_min - 0.5).abs() < 1e-12);
+        assert_eq!(access_figures(&rows, &access, "exam-room").rooms, 0);
     }
 }
