@@ -144,26 +144,10 @@ pub fn write_room(a: &Access, dir: &Path) -> Result<()> {
 /// Every room folder's figures under `dir` (folders without any, e.g. of
 /// a room with no mission, left out), rooms in name order.
 pub fn gather(dir: &Path) -> Result<Vec<Access>> {
-    let mut files: Vec<_> = std::fs::read_dir(dir)
-        .with_context(|| format!("reading {}", dir.display()))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.path().join("access.csv"))
-        .filter(|p| p.is_file())
-        .collect();
-    files.sort();
-    let mut out = Vec::new();
-    for f in files {
-        let text =
-            std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
-        let mut lines = text.lines();
-        if lines.next() != Some(HEADER) {
-            bail!("{}:1: expected the header `{HEADER}`", f.display());
-        }
-        for (k, line) in lines.enumerate() {
-            out.push(Access::parse(line, &f, k + 2)?);
-        }
-    }
-    Ok(out)
+    super::table::room_lines(dir, "access.csv", HEADER)?
+        .iter()
+        .map(|(file, n, line)| Access::parse(line, file, *n))
+        .collect()
 }
 
 #[cfg(test)]

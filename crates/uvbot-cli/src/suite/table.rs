@@ -153,26 +153,40 @@ pub fn write_room(rows: &[Row], dir: &Path) -> Result<()> {
 
 /// Every room folder's rows under `dir`, rooms in name order.
 pub fn gather(dir: &Path) -> Result<Vec<Row>> {
+    room_lines(dir, "suite.csv", HEADER)?
+        .iter()
+        .map(|(file, n, line)| Row::parse(line, file, *n))
+        .collect()
+}
+
+/// The lines (file, line number, text) of the CSV file `name` in each
+/// room folder under `dir` that has one, rooms in name order, each file's
+/// header checked to be `header`.
+pub(super) fn room_lines(
+    dir: &Path,
+    name: &str,
+    header: &str,
+) -> Result<Vec<(std::path::PathBuf, usize, String)>> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .with_context(|| format!("reading {}", dir.display()))?
         .filter_map(|e| e.ok())
-        .map(|e| e.path().join("suite.csv"))
+        .map(|e| e.path().join(name))
         .filter(|p| p.is_file())
         .collect();
     files.sort();
-    let mut rows = Vec::new();
+    let mut out = Vec::new();
     for f in files {
         let text =
             std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
         let mut lines = text.lines();
-        if lines.next() != Some(HEADER) {
-            bail!("{}:1: expected the header `{HEADER}`", f.display());
+        if lines.next() != Some(header) {
+            bail!("{}:1: expected the header `{header}`", f.display());
         }
         for (k, line) in lines.enumerate() {
-            rows.push(Row::parse(line, &f, k + 2)?);
+            out.push((f.clone(), k + 2, line.to_string()));
         }
     }
-    Ok(rows)
+    Ok(out)
 }
 
 /// Writes `suite.csv` and `summary.html`.
