@@ -114,11 +114,6 @@ impl<'a> HeadPoseOracle<'a> {
         })
     }
 
-    /// Chassis poses connected to the dock.
-    pub fn poses(&self) -> usize {
-        self.connected.iter().map(|b| b.count_ones() as usize).sum()
-    }
-
     /// Every `stride`-th hotspot point of `points` (their indices, in
     /// order) and whether some head pose sees it.
     pub fn seen_hotspots(&self, points: &[SurfacePoint], stride: usize) -> Vec<(usize, bool)> {

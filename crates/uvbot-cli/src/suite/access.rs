@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use uvbot_mission::oracle::HeadPoseOracle;
 use uvbot_mission::{Mission, Room};
 use uvbot_scene::Scene;
@@ -104,16 +104,8 @@ impl Access {
     }
 
     fn parse(line: &str, file: &Path, n: usize) -> Result<Access> {
-        let v: Vec<&str> = line.split(',').collect();
+        let v = super::table::fields(line, HEADER, file, n)?;
         let cols: Vec<&str> = HEADER.split(',').collect();
-        if v.len() != cols.len() {
-            bail!(
-                "{}:{n}: expected {} comma-separated fields ({HEADER}), got {}",
-                file.display(),
-                cols.len(),
-                v.len()
-            );
-        }
         let bad = |k: usize| {
             format!(
                 "{}:{n}: field `{}`: bad value `{}`",

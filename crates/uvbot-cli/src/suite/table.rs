@@ -82,16 +82,8 @@ impl Row {
     }
 
     fn parse(line: &str, file: &Path, n: usize) -> Result<Row> {
-        let v: Vec<&str> = line.split(',').collect();
+        let v = fields(line, HEADER, file, n)?;
         let cols: Vec<&str> = HEADER.split(',').collect();
-        if v.len() != cols.len() {
-            bail!(
-                "{}:{n}: expected {} comma-separated fields ({HEADER}), got {}",
-                file.display(),
-                cols.len(),
-                v.len()
-            );
-        }
         let num = |k: usize| -> Result<Option<f64>> {
             if v[k].is_empty() {
                 return Ok(None);
@@ -149,6 +141,26 @@ pub fn write_room(rows: &[Row], dir: &Path) -> Result<()> {
     let path = dir.join("suite.csv");
     uvbot_core::write_atomic(&path, csv_text(rows).as_bytes())
         .with_context(|| format!("writing {}", path.display()))
+}
+
+/// The comma-separated fields of line `n` of `file`, as many as `header`
+/// has (else an error naming the file, the line and the header).
+pub(super) fn fields<'l>(
+    line: &'l str,
+    header: &str,
+    file: &Path,
+    n: usize,
+) -> Result<Vec<&'l str>> {
+    let v: Vec<&str> = line.split(',').collect();
+    let want = header.split(',').count();
+    if v.len() != want {
+        bail!(
+            "{}:{n}: expected {want} comma-separated fields ({header}), got {}",
+            file.display(),
+            v.len()
+        );
+    }
+    Ok(v)
 }
 
 /// Every room folder's rows under `dir`, rooms in name order.
