@@ -18,6 +18,14 @@ impl Footprint {
         0.5 * self.length_m.min(self.width_m)
     }
 
+    /// The footprint grown by `margin_m` on every side.
+    pub fn grown(&self, margin_m: f64) -> Footprint {
+        Footprint {
+            length_m: self.length_m + 2.0 * margin_m,
+            width_m: self.width_m + 2.0 * margin_m,
+        }
+    }
+
     /// Radius of the smallest circle around, m.
     pub fn circumscribed_radius_m(&self) -> f64 {
         0.5 * self.length_m.hypot(self.width_m)
@@ -31,7 +39,21 @@ impl Footprint {
     /// cells in the notches between the sampled corners: 2.6 cm deep at 64
     /// headings, 10 cm at 16.)
     pub fn turnable(&self, map: &GridMap, field: &DistanceField, x: f64, y: f64) -> bool {
-        let r = self.circumscribed_radius_m();
+        self.turnable_keeping(map, field, x, y, 0.0)
+    }
+
+    /// As [`Footprint::turnable`], the swept disc grown by `clearance_m`:
+    /// turning on the spot keeps that much room around the chassis (what a
+    /// localization error of that size still leaves clear).
+    pub fn turnable_keeping(
+        &self,
+        map: &GridMap,
+        field: &DistanceField,
+        x: f64,
+        y: f64,
+        clearance_m: f64,
+    ) -> bool {
+        let r = self.circumscribed_radius_m() + clearance_m.max(0.0);
         self.cells_near(map, field, [x, y], r, [r, r])
             .is_some_and(|mut cells| {
                 !cells.any(|[dx, dy]| {

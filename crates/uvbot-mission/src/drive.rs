@@ -78,10 +78,7 @@ fn tour_costs(room: &Room, grid: &NavGrid, nodes: &[Pose2]) -> Vec<Vec<f64>> {
 /// on the spot, and returns them in driving order (backing out along the
 /// way it came: collision-free, the same time).
 fn back_out(room: &Room, history: &mut Vec<Pose2>) -> Vec<Pose2> {
-    let turnable = |p: &Pose2| {
-        room.footprint
-            .turnable(&room.map, &room.field, p.x_m, p.y_m)
-    };
+    let turnable = |p: &Pose2| room.turnable(p);
     let i = uvbot_nav::dwa::backout_index(history, &turnable);
     let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
     history.truncate(i + 1);

@@ -15,6 +15,11 @@ pub struct Room {
     pub start: Pose2,
     /// Traversable cells connected to the start.
     pub connected: Vec<bool>,
+    /// Room the chassis keeps turning on the spot, m: which stops are
+    /// admissible, where it backs out to and where it docks. Set it to the
+    /// controller's [`uvbot_nav::dwa::DwaSettings::clearance_m`] (its
+    /// default's, 0, unless changed).
+    pub turn_clearance_m: f64,
 }
 
 /// The two rooms of a run: the one the robot drives on (its belief: a
@@ -90,6 +95,7 @@ impl Room {
             footprint,
             start,
             connected: Vec::new(),
+            turn_clearance_m: DwaSettings::default().clearance_m,
         };
         room.connected = connected_cells(&room.grid(), &room.start);
         Ok(room)
@@ -116,10 +122,7 @@ impl Room {
             self.footprint
                 .collides(&self.map, &self.field, p.x_m, p.y_m, p.yaw_rad)
         };
-        let turnable = |p: &Pose2| {
-            self.footprint
-                .turnable(&self.map, &self.field, p.x_m, p.y_m)
-        };
+        let turnable = |p: &Pose2| self.turnable(p);
         let p = *pose;
         !collides(&p)
             && uvbot_nav::dwa::line_exit(&p, &collides, &turnable)
@@ -129,7 +132,14 @@ impl Room {
     /// Whether the chassis can stand at `(x, y)` and turn on the spot through
     /// every heading, at a spot connected to the start (a survey's place).
     pub fn spin_spot(&self, x_m: f64, y_m: f64) -> bool {
-        self.footprint.turnable(&self.map, &self.field, x_m, y_m) && self.near_connected(x_m, y_m)
+        self.turnable(&Pose2::new(x_m, y_m, 0.0)) && self.near_connected(x_m, y_m)
+    }
+
+    /// Whether the chassis can turn on the spot at `p`, keeping
+    /// [`Room::turn_clearance_m`].
+    pub fn turnable(&self, p: &Pose2) -> bool {
+        self.footprint
+            .turnable_keeping(&self.map, &self.field, p.x_m, p.y_m, self.turn_clearance_m)
     }
 
     /// Whether a traversable cell connected to the start lies within the
@@ -255,20 +265,26 @@ fn dock(
         [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)]
     });
     let mut best: Option<([f64; 2], f64)> = None;
-    for j in 0..map.height {
-        for i in 0..map.width {
-            let c = map.center(i, j);
-            if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
-                || !footprint.turnable(map, field, c[0], c[1])
-            {
-                continue;
-            }
-            let score = match door {
-                Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
-                None => -field.at(i, j),
-            };
-            if best.is_none_or(|(_, b)| score < b) {
-                best = Some((c, score));
+    // turning there keeping the controller's clearance; else where it can turn at all
+    for clearance in [DwaSettings::default().clearance_m, 0.0] {
+        if best.is_some() {
+            break;
+        }
+        for j in 0..map.height {
+            for i in 0..map.width {
+                let c = map.center(i, j);
+                if field.at(i, j) < footprint.circumscribed_radius_m() - 0.1
+                    || !footprint.turnable_keeping(map, field, c[0], c[1], clearance)
+                {
+                    continue;
+                }
+                let score = match door {
+                    Some(d) => (c[0] - d[0]).hypot(c[1] - d[1]),
+                    None => -field.at(i, j),
+                };
+                if best.is_none_or(|(_, b)| score < b) {
+                    best = Some((c, score));
+                }
             }
         }
     }

@@ -48,6 +48,15 @@ pub struct DwaSettings {
     pub goal_tolerance_rad: f64,
     /// A leg that makes less than 2 cm progress in this time is stuck, s. Default 15.
     pub stuck_after_s: f64,
+    /// Room kept beyond the chassis for the localization error to use when
+    /// turning on the spot, m: the robot turns through every heading only
+    /// where the swept disc keeps it (a tight stop is approached and left
+    /// straight along its heading from such a spot), and a direct
+    /// turn–straight–turn move between nearby stops turns only where the
+    /// chassis grown by it is clear. Default 0 (the exact tests): 5 cm
+    /// takes most contacts of the true chassis away but costs the
+    /// built-in rooms reach (BENCHMARKS.md).
+    pub clearance_m: f64,
 }
 
 impl Default for DwaSettings {
@@ -66,6 +75,7 @@ impl Default for DwaSettings {
             goal_tolerance_m: 0.05,
             goal_tolerance_rad: 5f64.to_radians(),
             stuck_after_s: 15.0,
+            clearance_m: 0.0,
         }
     }
 }
@@ -135,7 +145,15 @@ pub fn drive(
     s: &DwaSettings,
 ) -> Leg {
     let collides = |p: &Pose2| footprint.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad);
-    let turnable = |p: &Pose2| footprint.turnable(grid.map, grid.field, p.x_m, p.y_m);
+    let turnable =
+        |p: &Pose2| footprint.turnable_keeping(grid.map, grid.field, p.x_m, p.y_m, s.clearance_m);
+    let roomy = footprint.grown(s.clearance_m);
+    let crowded = |p: &Pose2| roomy.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad);
+    let tests = PoseTests {
+        collides: &collides,
+        crowded: &crowded,
+        turnable: &turnable,
+    };
     let mut leg = Leg {
         status: LegStatus::Reached,
         time_s: 0.0,
@@ -158,7 +176,7 @@ pub fn drive(
     // a goal a short straight move away (e.g. the next stop along the same
     // wall): turn, drive straight, turn, if every step of that is clear
     if start.distance(&goal) <= DIRECT_M {
-        if let Some(direct) = park_directly(start, goal, s, &collides) {
+        if let Some(direct) = park_directly(start, goal, s, &tests) {
             return direct_leg(leg, direct, start, goal, s);
         }
     }
@@ -168,7 +186,7 @@ pub fn drive(
     };
     leg.path_length_m = route.first.distance(&goal) + route.total;
     leg.path_m = route.pts.clone();
-    follow(leg, &route, (start, goal), s, (&collides, &turnable))
+    follow(leg, &route, (start, goal), s, &tests)
 }
 
 /// The leg of a direct move (turn, straight, turn), all of it parking.
@@ -188,6 +206,24 @@ fn direct_leg(mut leg: Leg, direct: Vec<Pose2>, start: Pose2, goal: Pose2, s: &D
 
 /// A test of a pose (whether the footprint there collides, or can turn).
 type PoseTest<'a> = &'a dyn Fn(&Pose2) -> bool;
+
+/// The controller's tests of a pose.
+struct PoseTests<'a> {
+    /// The exact footprint meets something.
+    collides: PoseTest<'a>,
+    /// The footprint grown by the clearance meets something (turning on
+    /// the spot is allowed only where it does not).
+    crowded: PoseTest<'a>,
+    /// The chassis can turn on the spot through every heading, keeping the clearance.
+    turnable: PoseTest<'a>,
+}
+
+/// Whether the step `(v, w)` ending at `next` turns the chassis on the
+/// spot where it does not keep the clearance (the localization error would
+/// swing its corners into what is near).
+fn turns_crowded(v: f64, w: f64, next: &Pose2, tests: &PoseTests) -> bool {
+    v.abs() < 1e-9 && w.abs() > 1e-9 && (tests.crowded)(next)
+}
 
 /// Where the controller is along a leg: the true pose and twist, the
 /// time, and the phase (leaving a tight start, following the path, or
@@ -210,8 +246,9 @@ fn follow(
     route: &Route,
     (start, goal): (Pose2, Pose2),
     s: &DwaSettings,
-    (collides, turnable): (PoseTest, PoseTest),
+    tests: &PoseTests,
 ) -> Leg {
+    let collides = tests.collides;
     let dt = 1.0 / s.control_rate_hz;
     // straight stretches (out of the start, into the goal) may be driven
     // backwards at the reverse limit
@@ -232,7 +269,7 @@ fn follow(
     // turn on the spot to face it first (the controller would back along
     // it, into places where it cannot turn round)
     if route.exit.is_none() {
-        if let Some(turned) = face_the_path(start, &route.pts, s, collides, turnable) {
+        if let Some(turned) = face_the_path(start, &route.pts, s, tests) {
             d.t = (turned.len() - 1) as f64 * dt;
             d.pose = turned[turned.len() - 1];
             leg.trajectory = turned;
@@ -261,7 +298,7 @@ fn follow(
         if d.parking && leg.parking_from.is_none() {
             leg.parking_from = Some(leg.trajectory.len() - 1);
         }
-        let (cv, cw) = d.command(route, dt, s, collides);
+        let (cv, cw) = d.command(route, dt, s, tests);
         // the one place the true state moves: checked on the real footprint
         let next = step(d.pose, cv, cw, dt);
         if collides(&next) {
@@ -293,9 +330,10 @@ impl Drive {
         route: &Route,
         dt: f64,
         s: &DwaSettings,
-        collides: &dyn Fn(&Pose2) -> bool,
+        tests: &PoseTests,
     ) -> (f64, f64) {
         let (pose, v, w) = (&self.pose, self.v, self.w);
+        let collides = tests.collides;
         if let Some(e) = self.leaving {
             // out of a tight start: straight along its heading line
             park(pose, &e, s.goal_tolerance_m, v, w, dt, s)

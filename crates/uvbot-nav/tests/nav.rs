@@ -293,9 +293,22 @@ fn chassis_grid<'a>(m: &'a GridMap, f: &'a DistanceField) -> NavGrid<'a> {
 
 #[test]
 fn controller_reaches_goals_in_random_rooms_without_collision() {
+    // today all 24 seeded legs arrive on the exact tests
+    assert_eq!(random_room_legs(&DwaSettings::default()), 24);
+    // keeping 5 cm when turning on the spot, fewer may
+    let keeping = DwaSettings {
+        clearance_m: 0.05,
+        ..DwaSettings::default()
+    };
+    assert!(random_room_legs(&keeping) >= 20);
+}
+
+/// Drives 24 legs between seeded free poses of seeded rooms: none collides,
+/// every one that arrives is within tolerance, backing out finds the
+/// turnable pose nearest the end; returns how many arrive.
+fn random_room_legs(s: &DwaSettings) -> usize {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let fp = CHASSIS;
-    let s = DwaSettings::default();
     let (mut reached, mut legs) = (0, 0);
     for _ in 0..6 {
         let m = random_room(&mut rng, 120, 100, 5);
@@ -313,7 +326,7 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
         };
         for _ in 0..4 {
             let (a, b) = (free_pose(&mut rng), free_pose(&mut rng));
-            let leg = drive(&grid, &fp, a, b, &s);
+            let leg = drive(&grid, &fp, a, b, s);
             legs += 1;
             for p in &leg.trajectory {
                 assert!(
@@ -323,7 +336,7 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
             }
             // backing out: to a turnable pose of the trajectory, the nearest
             // one to its end (within the margin), or to its start
-            let turnable = |p: &Pose2| fp.turnable(&m, &f, p.x_m, p.y_m);
+            let turnable = |p: &Pose2| fp.turnable_keeping(&m, &f, p.x_m, p.y_m, s.clearance_m);
             let i = uvbot_nav::dwa::backout_index(&leg.trajectory, &turnable);
             if i > 0 || turnable(&leg.trajectory[0]) {
                 assert!(turnable(&leg.trajectory[i]));
@@ -354,10 +367,9 @@ fn controller_reaches_goals_in_random_rooms_without_collision() {
         }
     }
     // random goals include spots wedged against furniture where a 60 × 80 cm
-    // chassis cannot turn; those end as a named `Stuck`, never in collision.
-    // Today all 24 seeded legs arrive.
+    // chassis cannot turn; those end as a named `Stuck`, never in collision
     assert_eq!(legs, 24);
-    assert!(reached >= 23, "{reached} of {legs} legs reached");
+    reached
 }
 
 #[test]
@@ -423,7 +435,7 @@ fn goals_just_too_tight_to_turn_on_are_reached_at_their_heading() {
         let f = DistanceField::new(&m);
         let grid = chassis_grid(&m, &f);
         let collides = |p: &Pose2| fp.collides(&m, &f, p.x_m, p.y_m, p.yaw_rad);
-        let turnable = |p: &Pose2| fp.turnable(&m, &f, p.x_m, p.y_m);
+        let turnable = |p: &Pose2| fp.turnable_keeping(&m, &f, p.x_m, p.y_m, s.clearance_m);
         let mut here = 0;
         for _ in 0..20_000 {
             if here == 5 {

@@ -2,7 +2,7 @@
 //! to its heading) within the acceleration limits, alone or after the
 //! dynamic window has brought the robot near.
 
-use super::{brake, step, stops_safely, window_command, DwaSettings};
+use super::{brake, step, stops_safely, turns_crowded, window_command, DwaSettings, PoseTests};
 use crate::wrap_angle;
 use uvbot_core::Pose2;
 
@@ -13,28 +13,29 @@ pub(super) fn face_the_path(
     start: Pose2,
     pts: &[[f64; 2]],
     s: &DwaSettings,
-    collides: &dyn Fn(&Pose2) -> bool,
-    turnable: &dyn Fn(&Pose2) -> bool,
+    tests: &PoseTests,
 ) -> Option<Vec<Pose2>> {
     let ahead = pts
         .iter()
         .find(|p| (p[0] - start.x_m).hypot(p[1] - start.y_m) >= 0.3)?;
     let yaw = (ahead[1] - start.y_m).atan2(ahead[0] - start.x_m);
-    if wrap_angle(yaw - start.yaw_rad).abs() <= 100f64.to_radians() || !turnable(&start) {
+    if wrap_angle(yaw - start.yaw_rad).abs() <= 100f64.to_radians() || !(tests.turnable)(&start) {
         return None;
     }
-    park_directly(start, Pose2::new(start.x_m, start.y_m, yaw), s, collides)
+    park_directly(start, Pose2::new(start.x_m, start.y_m, yaw), s, tests)
 }
 
 /// The parking manoeuvre alone from `start` to `goal`, simulated on the
-/// true state; `None` if any step (or braking from it) would collide or it
-/// does not arrive within tolerance in time.
+/// true state; `None` if any step (or braking from it) would collide, a
+/// turn on the spot would not keep the clearance, or it does not arrive
+/// within tolerance in time.
 pub(super) fn park_directly(
     start: Pose2,
     goal: Pose2,
     s: &DwaSettings,
-    collides: &dyn Fn(&Pose2) -> bool,
+    tests: &PoseTests,
 ) -> Option<Vec<Pose2>> {
+    let collides = tests.collides;
     let dt = 1.0 / s.control_rate_hz;
     let limit = 20.0 + 4.0 * start.distance(&goal) / s.max_reverse_m_per_s.min(s.max_speed_m_per_s);
     let (mut pose, mut v, mut w, mut t) = (start, 0.0f64, 0.0f64, 0.0);
@@ -55,7 +56,7 @@ pub(super) fn park_directly(
             return None;
         }
         let next = step(pose, cmd.0, cmd.1, dt);
-        if collides(&next) {
+        if collides(&next) || turns_crowded(cmd.0, cmd.1, &next, tests) {
             return None;
         }
         (pose, v, w) = (next, cmd.0, cmd.1);
