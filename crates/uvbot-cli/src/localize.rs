@@ -59,6 +59,12 @@ pub fn run(a: &LocalizeArgs) -> Result<()> {
             format!("mapped from the log at {} m", ms.resolution_m),
         ),
     };
+    if a.global && map.free_cells() == 0 {
+        anyhow::bail!(
+            "the map ({source}) has no free cell; global localization spreads its particles \
+             over the free cells (a map whose free space is known, or tracking from the log's first pose without --global)"
+        );
+    }
     let yaml = uvbot_map::ros::write(&map, &a.output, "map")?;
     let mut settings = ReplaySettings {
         global: a.global,

@@ -175,6 +175,22 @@ fn localize_prints_its_figures_and_writes_the_trajectory_and_map() {
     let (code, _, err) = localize(&[bad.to_str().unwrap(), "-o", dir.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("bad.log:2: field 4 is `zz`"), "{err}");
+    // scans that see nothing beyond zero range map no free cell: global
+    // localization has nowhere to put its particles, and says so
+    let blind = dir.join("blind.log");
+    std::fs::write(
+        &blind,
+        "FLASER 2 0 0 0 0 0 0 0 0 1 h 1\nFLASER 2 0 0 0 0 0 0 0 0 2 h 2\n",
+    )
+    .unwrap();
+    let (code, _, err) = localize(&[
+        blind.to_str().unwrap(),
+        "--global",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("has no free cell"), "{err}");
     // the other log's map: refused
     let csail = concat!(
         env!("CARGO_MANIFEST_DIR"),

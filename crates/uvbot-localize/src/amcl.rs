@@ -295,9 +295,20 @@ impl Amcl {
         a
     }
 
+    /// A pose drawn uniformly over the free cells (over the whole map when
+    /// it has none: nothing is known free, so anywhere is as likely).
     fn random_pose(&mut self) -> Pose2 {
         let r = self.map.resolution_m;
-        let c = self.free[self.rng.random_range(0..self.free.len().max(1))];
+        let c = if self.free.is_empty() {
+            let (w, h) = (self.map.width as f64, self.map.height as f64);
+            let o = self.map.origin_m;
+            [
+                o[0] + (self.rng.random::<f64>() * w).floor() * r + 0.5 * r,
+                o[1] + (self.rng.random::<f64>() * h).floor() * r + 0.5 * r,
+            ]
+        } else {
+            self.free[self.rng.random_range(0..self.free.len())]
+        };
         Pose2::new(
             c[0] + (self.rng.random::<f64>() - 0.5) * r,
             c[1] + (self.rng.random::<f64>() - 0.5) * r,

@@ -247,6 +247,17 @@ fn parse_flaser(f: &[&str]) -> Result<(LogScan, f64), String> {
         number(f, k, what)?;
     }
     let stamp = number(f, n + 7, "ipc timestamp (s)")?;
+    // no more than the count, n ranges, the laser pose (3), the odometry pose (3), the
+    // ipc timestamp, the ipc host, the logger timestamp
+    if f.len() > n + 10 {
+        return Err(format!(
+            "holds {} field(s) after FLASER; a beam count of {n} needs {} (the count, {n} ranges, \
+             laser x y θ, odometry x y θ, ipc timestamp, ipc host, logger timestamp)",
+            f.len(),
+            n + 10
+        ));
+    }
+    number(f, n + 9, "logger timestamp (s)")?;
     if pose[0].abs() > 1e5 || pose[1].abs() > 1e5 {
         return Err(format!(
             "the laser pose ({}, {}) is more than 100 km from the origin; expected metres",

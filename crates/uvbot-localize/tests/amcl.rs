@@ -344,3 +344,35 @@ fn amcl_tracks_and_localizes_globally_on_simulated_scans() {
     // the spread above 0.5 m (nav2's recovery is off by default)
     assert!(last < 0.3 && rmse < 0.3, "{rmse} {last} {status:?}");
 }
+
+#[test]
+fn a_map_with_no_free_cell_spreads_particles_over_the_map_without_panicking() {
+    // all occupied, all unknown: nothing is known free
+    for fill in [
+        uvbot_map::Occupancy::Occupied,
+        uvbot_map::Occupancy::Unknown,
+    ] {
+        let map = GridMap::new(0.05, [-1.0, 2.0], 40, 20, fill);
+        let s = AmclSettings {
+            recovery_alpha_slow: 0.001,
+            recovery_alpha_fast: 0.1,
+            ..AmclSettings::default()
+        };
+        let mut amcl = Amcl::global(s, &map, 0.35, 3);
+        let ranges = vec![1.5; 271];
+        let mut updates = 0;
+        for k in 0..20 {
+            // back and forth 0.3 m: the filter updates each time, the
+            // particles end where they started, give or take the noise
+            let odom = Pose2::new(0.3 * (k % 2) as f64, 2.5, 0.0);
+            updates += usize::from(amcl.update(odom, -2.35, 0.0174, &ranges));
+        }
+        assert!(updates >= 10, "{updates} updates");
+        // the particles were drawn over the map's extent
+        let (p, _, _) = amcl.estimate();
+        assert!(
+            p.x_m > -1.5 && p.x_m < 1.5 && p.y_m > 1.5 && p.y_m < 3.5,
+            "{p:?}"
+        );
+    }
+}

@@ -107,6 +107,24 @@ fn every_malformed_line_is_named_with_what_was_expected() {
             "PARAM robot_frontlaser_offset abc h 0\n".into(),
             "robot_frontlaser_offset",
         ),
+        // one range more than the count says: the pose would be read one
+        // field off
+        (
+            "FLASER 2 1.0 1.0 1.0 0 0 0 0 0 0 1 h 1\n".into(),
+            "holds 13 field(s) after FLASER; a beam count of 2 needs 12",
+        ),
+        // 180 ranges under a count of 2
+        (
+            format!(
+                "FLASER 2 {} 0 0 0 0 0 0 1 h 1\n",
+                vec!["1.0"; 180].join(" ")
+            ),
+            "a beam count of 2 needs 12",
+        ),
+        (
+            "FLASER 3 1.0 1.0 1.0 0 0 0 0 0 0 1 h\n".into(),
+            "logger timestamp",
+        ),
     ];
     for (bad, want) in cases {
         let text = format!("# header\n{good}{bad}{good}");
