@@ -151,6 +151,39 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
     })
 }
 
+/// Reads a whole input file that must be a regular file of at most
+/// `max_bytes`: a FIFO, a device (`/dev/zero`) or a folder is refused before
+/// anything is read (a FIFO would block, a device never end), and so is a
+/// file larger than the cap (checked on its size, then on what is read, in
+/// case it grows). The error's message says which and is meant to follow
+/// the path.
+pub fn read_regular_file(path: &std::path::Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(invalid(
+            "is not a regular file (a folder, FIFO or device); expected a file".into(),
+        ));
+    }
+    let too_big = |n: u64| {
+        invalid(format!(
+            "is {n} bytes; expected at most {max_bytes} bytes for this kind of file"
+        ))
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)?
+        .take(max_bytes + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
 /// Makes sure files can be written into `dir` (creating it), before any
 /// work is done: the error says which folder and why.
 pub fn check_output_dir(dir: &std::path::Path) -> Result<(), String> {

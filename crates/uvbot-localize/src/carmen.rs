@@ -110,6 +110,10 @@ pub enum LogError {
 pub const MAX_BEAMS: usize = 10_000;
 /// Largest file accepted once decompressed, bytes.
 pub const MAX_BYTES: u64 = 2 << 30;
+/// Most scans a log may hold: the bytes' cap bounds what is read, this one
+/// the work of replaying it (a day of scans at 2 Hz; a 9 MB gzip of short
+/// lines can inflate to over a million).
+pub const MAX_SCANS: usize = 200_000;
 
 /// Reads a log, gzip-compressed (by its magic bytes) or plain.
 pub fn read_log(path: &Path) -> Result<CarmenLog, LogError> {
@@ -118,7 +122,7 @@ pub fn read_log(path: &Path) -> Result<CarmenLog, LogError> {
         file: file.clone(),
         error,
     };
-    let raw = std::fs::read(path).map_err(io)?;
+    let raw = uvbot_core::read_regular_file(path, MAX_BYTES).map_err(io)?;
     let mut bytes = Vec::new();
     if raw.starts_with(&[0x1f, 0x8b]) {
         flate2::read::MultiGzDecoder::new(raw.as_slice())
@@ -152,6 +156,15 @@ pub fn parse_log(file: &str, bytes: &[u8]) -> Result<CarmenLog, LogError> {
         match fields.next() {
             Some("FLASER") => {
                 let f: Vec<&str> = fields.collect();
+                if scans.len() == MAX_SCANS {
+                    return Err(err(
+                        line,
+                        format!(
+                            "is FLASER line {}; a log may hold at most {MAX_SCANS} (split it)",
+                            MAX_SCANS + 1
+                        ),
+                    ));
+                }
                 let (scan, stamp) = parse_flaser(&f).map_err(|m| err(line, m))?;
                 scans.push(LogScan { line, ..scan });
                 stamps.push(stamp);

@@ -315,3 +315,37 @@ fn a_map_of_another_place_is_refused() {
     let a = mapping::check_map(&aces, &own, "aces.yaml", 30.0).unwrap();
     assert!(a.explained > 0.9 && a.poses_on_free > 0.99, "{a:?}");
 }
+
+#[test]
+fn a_device_or_folder_given_as_a_log_is_refused_before_reading() {
+    // /dev/zero would be read to the 2 GiB cap before it failed
+    for p in ["/dev/zero", "/tmp"] {
+        let path = std::path::Path::new(p);
+        if !path.exists() {
+            continue;
+        }
+        let e = read_log(path).unwrap_err().to_string();
+        assert!(e.contains(p) && e.contains("not a regular file"), "{e}");
+    }
+}
+
+#[test]
+fn a_log_of_more_scans_than_the_cap_is_refused_at_the_first_one_over() {
+    let line = "FLASER 2 1 1 0 0 0 0 0 0 1 h 1\n";
+    let n = uvbot_localize::carmen::MAX_SCANS;
+    let text = line.repeat(n + 1);
+    let e = parse_log("many.log", text.as_bytes()).unwrap_err();
+    assert!(
+        matches!(e, LogError::Line { line, .. } if line == n + 1),
+        "{e}"
+    );
+    assert!(e.to_string().contains("at most 200000"), "{e}");
+    // the cap itself is accepted
+    assert_eq!(
+        parse_log("cap.log", line.repeat(n).as_bytes())
+            .unwrap()
+            .scans
+            .len(),
+        n
+    );
+}

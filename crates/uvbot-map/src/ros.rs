@@ -72,10 +72,12 @@ pub fn read(yaml_path: &Path) -> Result<GridMap, MapError> {
 
 /// The YAML file's text and its keys.
 fn parse_yaml(yaml_path: &Path) -> Result<(String, MapYaml), MapError> {
-    let bytes = std::fs::read(yaml_path).map_err(|error| MapError::Io {
-        file: yaml_path.display().to_string(),
-        error,
-    })?;
+    // a map's YAML is a dozen lines
+    let bytes =
+        uvbot_core::read_regular_file(yaml_path, 1 << 20).map_err(|error| MapError::Io {
+            file: yaml_path.display().to_string(),
+            error,
+        })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let good = e.utf8_error().valid_up_to();
         let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;

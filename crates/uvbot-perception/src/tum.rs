@@ -76,13 +76,23 @@ fn parse_err(path: &Path, line: usize, reason: impl Into<String>) -> PerceptionE
 
 /// The non-comment lines of a TUM list, with their 1-based numbers, split into words.
 fn rows(path: &Path) -> Result<Vec<(usize, Vec<String>)>, PerceptionError> {
-    let text = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
+    let text = read_text(path, 64 << 20)?;
     Ok(text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
         .map(|(i, l)| (i + 1, l.split_whitespace().map(str::to_string).collect()))
         .collect())
+}
+
+/// A regular file of at most `max_bytes` as UTF-8 text.
+fn read_text(path: &Path, max_bytes: u64) -> Result<String, PerceptionError> {
+    let bytes = uvbot_core::read_regular_file(path, max_bytes).map_err(|e| io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        parse_err(path, line, format!("byte {good} is not UTF-8 text"))
+    })
 }
 
 fn number(path: &Path, line: usize, field: &str, w: &str) -> Result<f64, PerceptionError> {
@@ -94,7 +104,7 @@ fn number(path: &Path, line: usize, field: &str, w: &str) -> Result<f64, Percept
 
 /// Reads `camera.yaml`.
 pub fn read_camera(path: &Path) -> Result<Camera, PerceptionError> {
-    let text = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
+    let text = read_text(path, 1 << 20)?;
     #[derive(serde::Deserialize)]
     struct File {
         width: u32,
@@ -113,16 +123,37 @@ pub fn read_camera(path: &Path) -> Result<Camera, PerceptionError> {
             format!("{e} (expected width, height, fx, fy, cx, cy, depth_scale)"),
         )
     })?;
+    // the line a key is on, for the errors
+    let line_of = |key: &str| {
+        text.lines()
+            .position(|l| l.trim_start().starts_with(&format!("{key}:")))
+            .map_or(1, |k| k + 1)
+    };
+    if f.width == 0 || f.height == 0 {
+        let key = if f.width == 0 { "width" } else { "height" };
+        return Err(parse_err(
+            path,
+            line_of(key),
+            "width and height must be positive",
+        ));
+    }
     let positive = [("fx", f.fx), ("fy", f.fy), ("depth_scale", f.depth_scale)];
     if let Some((name, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
         return Err(parse_err(
             path,
-            1,
+            line_of(name),
             format!("{name} is {v}; expected a positive number"),
         ));
     }
-    if f.width == 0 || f.height == 0 {
-        return Err(parse_err(path, 1, "width and height must be positive"));
+    // the principal point lies on the image
+    for (name, v, size) in [("cx", f.cx, f.width), ("cy", f.cy, f.height)] {
+        if !(v.is_finite() && (0.0..=size as f64).contains(&v)) {
+            return Err(parse_err(
+                path,
+                line_of(name),
+                format!("{name} is {v}; expected a pixel coordinate from 0 to {size} (the principal point lies on the image)"),
+            ));
+        }
     }
     Ok(Camera {
         width: f.width,

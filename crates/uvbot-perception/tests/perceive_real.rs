@@ -159,5 +159,34 @@ fn broken_folders_are_clear_errors() {
     .unwrap();
     let e = read_sequence(&dir).unwrap_err().to_string();
     assert!(e.contains("camera.yaml") && e.contains("fy"), "{e}");
+    // a principal point that is no number, or off the image: its line named
+    for (cx, cy, want) in [
+        (".nan", "239.5", "camera.yaml:4: cx is NaN"),
+        ("319.5", ".inf", "camera.yaml:5: cy is inf"),
+        ("-3", "239.5", "camera.yaml:4: cx is -3"),
+        ("319.5", "481", "camera.yaml:5: cy is 481"),
+    ] {
+        std::fs::write(
+            dir.join("camera.yaml"),
+            format!("width: 640\nheight: 480\nfx: 525\ncx: {cx}\ncy: {cy}\nfy: 525\ndepth_scale: 5000\n"),
+        )
+        .unwrap();
+        let e = read_sequence(&dir).unwrap_err().to_string();
+        assert!(e.contains(want) && e.contains("principal point"), "{e}");
+    }
+    // a FIFO as camera.yaml: refused at once, not read (with no writer it
+    // would block for ever)
+    std::fs::remove_file(dir.join("camera.yaml")).unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(dir.join("camera.yaml"))
+        .status()
+        .is_ok_and(|s| s.success());
+    if made {
+        let e = read_sequence(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("camera.yaml") && e.contains("not a regular file"),
+            "{e}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

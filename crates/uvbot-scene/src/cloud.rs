@@ -143,7 +143,8 @@ fn key(p: &Point3, e: f64) -> [i64; 3] {
 /// A cloud read from a PLY: `x y z nx ny nz area` per vertex (any numeric types).
 pub fn load_cloud(path: &Path) -> Result<Vec<(Point3, Vector3, f64)>, String> {
     use ply_rs_bw::parser::Parser;
-    let bytes = std::fs::read(path).map_err(|e| crate::io_message(&e))?;
+    let bytes = uvbot_core::read_regular_file(path, crate::mesh::MAX_MESH_BYTES)
+        .map_err(|e| crate::io_message(&e))?;
     let parser = Parser::<ply_rs_bw::ply::DefaultElement>::new();
     let ply = parser
         .read_ply(&mut std::io::Cursor::new(bytes))

@@ -25,6 +25,10 @@ pub struct RawMesh {
 /// Most triangles one mesh file may hold.
 pub const MAX_TRIANGLES: usize = 5_000_000;
 
+/// Largest mesh or cloud file read, bytes (an OBJ of the most triangles
+/// takes about 600 MB).
+pub const MAX_MESH_BYTES: u64 = 1 << 30;
+
 /// Loads a mesh, choosing the reader by extension. The error is a sentence
 /// saying what is wrong with the file.
 pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
@@ -36,7 +40,8 @@ pub fn load_mesh(path: &Path) -> Result<RawMesh, String> {
     if path.is_dir() {
         return Err("is a folder; expected a mesh file".into());
     }
-    let bytes = std::fs::read(path).map_err(|e| crate::io_message(&e))?;
+    let bytes =
+        uvbot_core::read_regular_file(path, MAX_MESH_BYTES).map_err(|e| crate::io_message(&e))?;
     load_mesh_bytes(&bytes, &ext)
 }
 

@@ -144,7 +144,9 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     if path.is_dir() {
         return Err(io("is a folder; expected a scene file (.toml)".into()));
     }
-    let bytes = std::fs::read(path).map_err(|e| io(crate::io_message(&e)))?;
+    // a scene file is text of a few hundred kB at most; 64 MiB bounds a mistake
+    let bytes =
+        uvbot_core::read_regular_file(path, 64 << 20).map_err(|e| io(crate::io_message(&e)))?;
     let base = path.parent().unwrap_or(Path::new("."));
     parse_scene_bytes(&bytes, &path.display().to_string(), base)
 }

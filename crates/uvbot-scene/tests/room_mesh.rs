@@ -431,3 +431,14 @@ fn a_scanned_bed_below_the_floor_loses_its_sunk_part_only() {
     let lo = scene.objects[0].bounds().0;
     assert!(lo.z.abs() < 1e-12, "{lo:?}");
 }
+
+#[test]
+fn a_device_given_as_a_mesh_or_cloud_is_refused_before_reading() {
+    let zero = std::path::Path::new("/dev/zero");
+    if zero.exists() {
+        let e = uvbot_scene::mesh::load_mesh(zero).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+        let e = uvbot_scene::cloud::load_cloud(zero).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+}
