@@ -139,7 +139,8 @@ impl Progress for Bars {
 /// by default, `warn` with `-q`, `debug` with `--verbose`;
 /// `RUST_LOG=trace|debug|info|warn|error|off` overrides them.
 pub(crate) fn init_logging(verbose: bool) {
-    let quiet = std::env::args().any(|a| a == "-q" || a == "--quiet");
+    // args_os: an argument that is not UTF-8 (a path) must not panic here
+    let quiet = std::env::args_os().any(|a| a == "-q" || a == "--quiet");
     let default = if verbose {
         "debug"
     } else if quiet {

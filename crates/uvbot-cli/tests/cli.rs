@@ -175,6 +175,23 @@ fn localize_prints_its_figures_and_writes_the_trajectory_and_map() {
     let (code, _, err) = localize(&[bad.to_str().unwrap(), "-o", dir.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("bad.log:2: field 4 is `zz`"), "{err}");
+    // an output folder whose name is not UTF-8 (a Linux path may be any
+    // bytes): written, no panic
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let odd = dir.join(std::ffi::OsStr::from_bytes(b"out-\xff"));
+        let out = Command::new(env!("CARGO_BIN_EXE_uvbot"))
+            .arg("localize")
+            .arg(log)
+            .arg("-o")
+            .arg(&odd)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{err}");
+        assert!(odd.join("trajectory.csv").exists());
+    }
     // scans that see nothing beyond zero range map no free cell: global
     // localization has nowhere to put its particles, and says so
     let blind = dir.join("blind.log");
