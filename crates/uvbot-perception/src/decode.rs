@@ -90,6 +90,30 @@ pub fn yolox(out: &[f32], classes: usize, size: usize, min_score: f64) -> Vec<Ca
         .collect()
 }
 
+/// Whether the decoded candidates are what a detector gives: finite box
+/// corners and scores from 0 to 1. A model whose head lacks its sigmoid
+/// (scores of 5) or gives NaN boxes is not one this decoding understands;
+/// the error says which anchor and what it held.
+pub fn check_candidates(cands: &[Candidate]) -> Result<(), String> {
+    for (k, c) in cands.iter().enumerate() {
+        if !c.box_xyxy.iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "candidate {k} of its output has box corners {:?}; expected finite pixels \
+                 (is this a YOLOv8 or YOLOX detector?)",
+                c.box_xyxy
+            ));
+        }
+        if !(0.0..=1.0 + 1e-6).contains(&c.score) {
+            return Err(format!(
+                "candidate {k} of its output has score {}; expected a probability from 0 to 1 \
+                 (does the model's head end in a sigmoid?)",
+                c.score
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Intersection over union of two corner boxes (0 when either has no area).
 pub fn iou(a: [f64; 4], b: [f64; 4]) -> f64 {
     let iw = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
@@ -211,5 +235,35 @@ mod tests {
         );
         assert!((c[0].score - 0.72).abs() < 1e-6);
         assert_eq!(c[0].class, 1);
+    }
+
+    #[test]
+    fn candidates_with_nan_boxes_or_scores_above_one_are_refused() {
+        let good = Candidate {
+            box_xyxy: [1.0, 2.0, 30.0, 40.0],
+            score: 0.9,
+            class: 3,
+        };
+        assert!(check_candidates(&[good, good]).is_ok());
+        let nan = Candidate {
+            box_xyxy: [f64::NAN, 2.0, 30.0, 40.0],
+            ..good
+        };
+        let e = check_candidates(&[good, nan]).unwrap_err();
+        assert!(e.contains("candidate 1") && e.contains("finite"), "{e}");
+        let five = Candidate { score: 5.0, ..good };
+        let e = check_candidates(&[five]).unwrap_err();
+        assert!(e.contains("score 5") && e.contains("sigmoid"), "{e}");
+        // decoded from a YOLOv8 head without its sigmoid: refused
+        let (classes, anchors) = (2, 3);
+        let mut raw = vec![0f32; (4 + classes) * anchors];
+        for a in 0..anchors {
+            raw[a] = 50.0;
+            raw[anchors + a] = 50.0;
+            raw[2 * anchors + a] = 10.0;
+            raw[3 * anchors + a] = 10.0;
+            raw[4 * anchors + a] = 5.0;
+        }
+        assert!(check_candidates(&yolov8(&raw, classes, anchors, 0.25)).is_err());
     }
 }

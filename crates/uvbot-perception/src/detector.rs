@@ -168,6 +168,7 @@ impl Detector {
         let (input, placement) = self.preprocess(img);
         let raw = self.infer(input)?;
         let cands = self.decode(&raw, settings.min_score);
+        decode::check_candidates(&cands).map_err(|m| model_error(&self.path, m))?;
         let iou = settings.max_iou.unwrap_or(self.family.default_iou());
         let kept = decode::nms(cands, iou, settings.max_detections);
         Ok(kept
