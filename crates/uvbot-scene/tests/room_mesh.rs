@@ -442,3 +442,54 @@ fn a_device_given_as_a_mesh_or_cloud_is_refused_before_reading() {
         assert!(e.contains("not a regular file"), "{e}");
     }
 }
+
+/// The reference: the table of which pattern prefixes match which name
+/// prefixes (dynamic programming, no backtracking).
+fn matches_by_table(p: &[char], n: &[char]) -> bool {
+    let mut t = vec![vec![false; n.len() + 1]; p.len() + 1];
+    t[0][0] = true;
+    for i in 1..=p.len() {
+        for j in 0..=n.len() {
+            t[i][j] = match p[i - 1] {
+                '*' => t[i - 1][j] || (j > 0 && t[i][j - 1]),
+                c => j > 0 && t[i - 1][j - 1] && (c == '?' || c.eq_ignore_ascii_case(&n[j - 1])),
+            };
+        }
+    }
+    t[p.len()][n.len()]
+}
+
+#[test]
+fn name_patterns_match_as_the_table_says_and_never_backtrack_exponentially() {
+    use rand::{Rng, SeedableRng};
+    use uvbot_scene::room_mesh::name_matches;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let (pat, nam) = (['a', 'b', 'é', '*', '?'], ['a', 'B', 'b', 'é']);
+    let (mut yes, mut cases) = (0, 0);
+    for _ in 0..20_000 {
+        let p: String = (0..rng.random_range(0..8))
+            .map(|_| pat[rng.random_range(0..pat.len())])
+            .collect();
+        let n: String = (0..rng.random_range(0..10))
+            .map(|_| nam[rng.random_range(0..nam.len())])
+            .collect();
+        let want = matches_by_table(
+            &p.chars().collect::<Vec<_>>(),
+            &n.chars().collect::<Vec<_>>(),
+        );
+        assert_eq!(name_matches(&p, &n), want, "`{p}` on `{n}`");
+        yes += usize::from(want);
+        cases += 1;
+    }
+    assert!(
+        yes > cases / 10 && yes < cases * 9 / 10,
+        "{yes} of {cases} match"
+    );
+    // a pattern that made the recursive matcher try every split of a
+    // 50-character name (2⁵⁰ ways): answered at once
+    let name = "a".repeat(50);
+    assert!(!name_matches("*a*a*a*a*a*a*a*a*a*a*a*a*b", &name));
+    assert!(name_matches("*a*a*a*a*a*a*a*a*a*a*a*a*", &name));
+    // `?` is one character, not one byte
+    assert!(name_matches("b?d", "béd"));
+}
