@@ -300,6 +300,12 @@ fn run_plan(scene_name: &str, out: &Path, opts: &PlanOpts) -> Result<()> {
     output::write_plan(&scene, &plan, &summary, out)
         .with_context(|| format!("writing the plan into {}", out.display()))?;
     plan_out::print_summary(&scene, &plan, &summary, out);
+    if plan.columns.is_empty() && scene.objects.is_empty() {
+        anyhow::bail!(
+            "nothing planned for scene `{}`: it has no objects to disinfect (for a room mesh: every part was taken as the room's shell; see its shell patterns)",
+            scene.name
+        );
+    }
     if plan.columns.is_empty() {
         anyhow::bail!(
             "nothing planned for scene `{}`: the arm can sweep no segment of any object from a stop the base reaches (the reasons per object are above)",

@@ -14,7 +14,9 @@
 //! - the floor must be at z = 0 (within [`FLOOR_BAND_M`]): the mesh is in
 //!   room coordinates and is not moved.
 //!
-//! If no part matches a shell pattern, the shell is the part whose bounds
+//! Parts split by connected components are named after the file (`scan-1`,
+//! `scan-2`, …) and are never matched by name. If no part matches a shell
+//! pattern, the shell is the part whose bounds
 //! cover at least 90 % of the whole mesh's extent in x and in y (the
 //! largest such), as a scan's room component does.
 
@@ -134,7 +136,10 @@ pub(crate) fn derive(
     let named_runs = split_rule(c, m, &mesh, &full)?;
     let (mut parts, split_by, degenerate) = split_parts(&mesh, scale, &stem, named_runs);
     let n_parts = parts.len();
-    let (shell_idx, chosen) = choose_shell(&parts, &m.shell).map_err(&fail)?;
+    // components are named after the file (`room-1`, `room-2`, …): a
+    // pattern such as `room*` says nothing about them
+    let named = split_by != "connected components";
+    let (shell_idx, chosen) = choose_shell(&parts, &m.shell, named).map_err(&fail)?;
     let shell: Vec<[Point3; 3]> = shell_idx
         .iter()
         .flat_map(|&k| parts[k].triangles.iter().copied())
@@ -264,11 +269,16 @@ fn split_parts(
     (parts, split_by, degenerate)
 }
 
-/// The shell's parts: those whose names match a `shell` pattern, else the
-/// one spanning the room ([`shell_by_extent`]); with how they were chosen.
-fn choose_shell(parts: &[Part], shell: &[String]) -> Result<(Vec<usize>, &'static str), String> {
+/// The shell's parts: those whose names (when the file named them) match
+/// a `shell` pattern, else the one spanning the room ([`shell_by_extent`]);
+/// with how they were chosen.
+fn choose_shell(
+    parts: &[Part],
+    shell: &[String],
+    named: bool,
+) -> Result<(Vec<usize>, &'static str), String> {
     let by_name: Vec<usize> = (0..parts.len())
-        .filter(|&k| shell.iter().any(|pat| name_matches(pat, &parts[k].name)))
+        .filter(|&k| named && shell.iter().any(|pat| name_matches(pat, &parts[k].name)))
         .collect();
     if !by_name.is_empty() {
         return Ok((by_name, "by name"));

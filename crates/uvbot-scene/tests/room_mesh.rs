@@ -124,6 +124,21 @@ fn a_mesh_without_groups_is_split_into_components_and_classed_by_region() {
     assert_eq!(report.split_by, "connected components");
     assert_eq!(report.shell_chosen, "by extent");
     assert_eq!(report.shell_parts, ["scan-1"]);
+    // the same file named `room.obj`: its components `room-1`, `room-2`, …
+    // are named after the file, not matched by the default `room*`
+    std::fs::write(dir.join("room.obj"), ungrouped_room()).unwrap();
+    std::fs::write(
+        dir.join("room.toml"),
+        "name = \"room\"\n[room.mesh]\nfile = \"room.obj\"\n",
+    )
+    .unwrap();
+    let r = load_scene(&dir.join("room.toml")).unwrap();
+    let rr = r.room_mesh.as_ref().unwrap();
+    assert_eq!(
+        (rr.shell_chosen.as_str(), rr.shell_parts.as_slice()),
+        ("by extent", ["room-1".to_string()].as_slice())
+    );
+    assert!(!r.objects.is_empty());
     assert_eq!(s.floor_polygon_m.len(), 4, "{:?}", s.floor_polygon_m);
     assert!((report.floor_area_m2 - 20.0).abs() < 1e-9);
     // OBJ coordinates are read as f32
