@@ -326,6 +326,37 @@ fn print_truth(missions: &[Mission]) {
     }
 }
 
+/// A run in which anyone took more UV than the exposure limit failed its
+/// safety check, whatever else it did: an error naming each robot and
+/// person (after every file and the report are written).
+pub fn check_exposure(missions: &[Mission]) -> Result<()> {
+    let over: Vec<String> = missions
+        .iter()
+        .filter_map(|m| m.safety.as_ref().map(|s| (m.robot, s)))
+        .flat_map(|(robot, s)| {
+            s.people
+                .iter()
+                .filter(|p| p.exposure_mj_per_cm2 > p.limit_mj_per_cm2)
+                .map(move |p| {
+                    format!(
+                        "{} exposed {} to {:.1} mJ/cm² (limit {:.0} per 8 h)",
+                        robot.name(),
+                        p.person,
+                        p.exposure_mj_per_cm2,
+                        p.limit_mj_per_cm2
+                    )
+                })
+        })
+        .collect();
+    if over.is_empty() {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "the UV exposure limit was exceeded: {}; the run fails its safety check (its files and report are written)",
+        over.join("; ")
+    )
+}
+
 /// The interlock's timeline per robot and person: entered, detected, lamps
 /// off, resumed, exposure against the 6 mJ/cm² limit.
 fn print_safety(missions: &[Mission]) {

@@ -346,7 +346,8 @@ fn run_compare(
         preparation: Some(&preparation),
         prepared: opts.prepare,
     };
-    compare::write_report(&scene, &missions, &sections, out)
+    compare::write_report(&scene, &missions, &sections, out)?;
+    compare::check_exposure(&missions)
 }
 
 /// A mission's settings from the plan and localization options.
