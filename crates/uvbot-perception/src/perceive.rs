@@ -231,6 +231,23 @@ pub fn perceive_frames(
             s.stride_px,
             f64::INFINITY,
         );
+        // a camera outside the tree's cube (±2¹⁵ voxels: ±655 m at 2 cm)
+        // would insert nothing, silently
+        if octree.key_of(origin).is_none() {
+            return Err(PerceptionError::Image {
+                path: f.image.clone().into(),
+                reason: format!(
+                    "the camera of frame {} at t = {:.3} s stands at ({:.1}, {:.1}, {:.1}) m, outside the octree's \
+                     ±{:.0} m; expected poses in metres in the room's frame",
+                    k + 1,
+                    f.t,
+                    origin[0],
+                    origin[1],
+                    origin[2],
+                    32768.0 * s.resolution_m
+                ),
+            });
+        }
         let t0 = std::time::Instant::now();
         octree.insert_scan_discrete(&pts, origin, Some(s.max_range_m));
         insert_s += t0.elapsed().as_secs_f64();

@@ -190,3 +190,48 @@ fn broken_folders_are_clear_errors() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_camera_outside_the_octree_is_an_error_not_an_empty_tree() {
+    use uvbot_perception::perceive::{perceive_frames, FrameInput, PerceiveSettings};
+    let camera = uvbot_perception::tum::Camera {
+        width: 8,
+        height: 6,
+        fx: 5.0,
+        fy: 5.0,
+        cx: 4.0,
+        cy: 3.0,
+        depth_scale: 5000.0,
+    };
+    let frame = |x: f64| {
+        Ok(FrameInput {
+            t: 1.5,
+            image: "rgb/far.png".into(),
+            depth: uvbot_perception::tum::DepthImage {
+                width: 8,
+                height: 6,
+                m: vec![1.0; 48],
+            },
+            world_from_camera: nalgebra::Isometry3::translation(x, 0.0, 1.0),
+            detections: Vec::new(),
+        })
+    };
+    let s = PerceiveSettings::default();
+    let risk = RiskTable::default();
+    // in the room: a tree with what the depth saw
+    let near = perceive_frames([frame(2.0)].into_iter(), 1, &camera, &risk, &s, &|_, _| {});
+    let Ok(near) = near else {
+        panic!("a camera in the room failed");
+    };
+    assert!(!near.octree.occupied_leaves().is_empty());
+    // a million metres off (a pose in millimetres, say)
+    let Err(e) = perceive_frames([frame(1e6)].into_iter(), 1, &camera, &risk, &s, &|_, _| {})
+    else {
+        panic!("a camera 10⁶ m away perceived");
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("rgb/far.png") && e.contains("outside the octree") && e.contains("frame 1"),
+        "{e}"
+    );
+}
