@@ -81,6 +81,30 @@ impl Default for AmclSettings {
     }
 }
 
+impl AmclSettings {
+    /// What uvbot runs AMCL with, on real logs and on its simulated robot
+    /// alike: nav2's defaults but for the motion model's `alpha1`…`alpha4`,
+    /// 0.002 each, and the beam model's `z_hit` 0.8, `z_rand` 0.2,
+    /// `sigma_hit` 0.1 m. The α state the odometry's error: nav2's 0.2
+    /// describe a worn base between updates 0.25 m apart; the logs' scans are
+    /// up to 1.5 m and 0.9 rad apart (0.2 would mean a 26° heading σ per
+    /// metre, and the filter diverges), and the odometry has known figures
+    /// (≈ 1 cm and 0.6° per metre). Chosen on three of the six real logs of
+    /// `data/lidar/` (aces, csail, freiburg-101: the worst ATE over seeds 1–3
+    /// on a grid of `z_hit` 0.8–0.95, 60 or 120 beams, `sigma_hit` 0.1 or
+    /// 0.2, α 0.002 or 0.005) and checked on the other three, never tuned on
+    /// (BENCHMARKS.md).
+    pub fn tuned() -> Self {
+        AmclSettings {
+            alpha: [0.002; 4],
+            z_hit: 0.8,
+            z_rand: 0.2,
+            sigma_hit: 0.1,
+            ..AmclSettings::default()
+        }
+    }
+}
+
 /// The standard normal quantile at probability `p` (Acklam's rational
 /// approximation, relative error below 1.2e-9).
 pub fn normal_quantile(p: f64) -> f64 {

@@ -17,8 +17,7 @@ pub struct OnboardSettings {
     pub lidar: LidarSpec,
     /// Odometry, gyro and EKF.
     pub dead_reckoning: DeadReckoningSettings,
-    /// AMCL: nav2's defaults but α 0.005 (as for the real logs; the odometry's
-    /// figures are known).
+    /// AMCL: [`AmclSettings::tuned`], as on the real logs.
     pub amcl: AmclSettings,
     /// Spread of the initial pose `[σ_x, σ_y, σ_θ]` (the robot leaves its
     /// dock by the door, known to a few centimetres). Default 0.05 m, 0.05 m, 2°.
@@ -32,10 +31,7 @@ impl Default for OnboardSettings {
         OnboardSettings {
             lidar: LidarSpec::default(),
             dead_reckoning: DeadReckoningSettings::default(),
-            amcl: AmclSettings {
-                alpha: [0.005; 4],
-                ..AmclSettings::default()
-            },
+            amcl: AmclSettings::tuned(),
             initial_sigma: [0.05, 0.05, 2f64.to_radians()],
             map_resolution_m: 0.05,
         }

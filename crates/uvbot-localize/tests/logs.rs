@@ -270,6 +270,28 @@ fn amcl_tracks_both_real_logs_within_ten_centimetres() {
     }
 }
 
+/// One parameter set (the replay's defaults) tracks every real log within
+/// 10 cm RMSE, seeds 1 and 2: it was chosen on aces, csail and
+/// freiburg-101; edmonton, fhw and orebro were held out (with the former
+/// settings, tuned on aces and csail alone, fhw read 0.111 m and orebro
+/// 0.338 m).
+#[test]
+fn one_parameter_set_tracks_all_six_real_logs_within_ten_centimetres() {
+    for name in ["aces", "csail", "freiburg-101", "edmonton", "fhw", "orebro"] {
+        let file = format!("{name}-corrected.log.gz");
+        let log = read_log(&shared(&file)).unwrap();
+        let map = mapping::build_map(&log, &MappingSettings::default()).unwrap();
+        for seed in [1, 2] {
+            let s = ReplaySettings {
+                seed,
+                ..ReplaySettings::default()
+            };
+            let (rmse, _) = replay::replay(&log, &map, &s).ate_m(0);
+            assert!(rmse <= 0.10, "{name} seed {seed}: ATE RMSE {rmse:.3} m");
+        }
+    }
+}
+
 #[test]
 fn amcl_localizes_both_real_logs_globally() {
     for name in ["aces-corrected.log.gz", "csail-corrected.log.gz"] {

@@ -26,14 +26,7 @@ use crate::MotionSensors;
 /// How a log is replayed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplaySettings {
-    /// AMCL's parameters: nav2's defaults but for the motion model's
-    /// `alpha1`…`alpha4`, 0.005 each. They state the odometry's error, and
-    /// nav2's 0.2 describe a worn base between updates 0.25 m apart; here
-    /// the scans are up to 1.5 m and 0.9 rad apart (0.2 would mean a 26°
-    /// heading σ per metre, and the filter diverges on both logs), and the
-    /// odometry has known figures (≈ 1 cm and 0.6° per metre): 0.005 gives
-    /// σ 7 cm and 4° per metre. Kept when the odometry's noise grows: a
-    /// wider motion model loses more on both logs (BENCHMARKS.md).
+    /// AMCL's parameters: [`AmclSettings::tuned`].
     pub amcl: AmclSettings,
     /// Odometry, gyro and EKF ([`DeadReckoningSettings`]' defaults: the
     /// EKF's `q_v` and `q_omega` 5, as the reconstructed legs change speed at
@@ -53,10 +46,7 @@ pub struct ReplaySettings {
 impl Default for ReplaySettings {
     fn default() -> Self {
         ReplaySettings {
-            amcl: AmclSettings {
-                alpha: [0.005; 4],
-                ..AmclSettings::default()
-            },
+            amcl: AmclSettings::tuned(),
             dead_reckoning: DeadReckoningSettings::default(),
             global: false,
             initial_sigma: [0.5, 0.5, 15f64.to_radians()],
