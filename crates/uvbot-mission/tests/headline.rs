@@ -1,12 +1,16 @@
-//! The headline figures of the README and the notes, asserted on both
-//! built-in rooms at the default density with the margins they have today,
-//! so that a regression in the mission results fails here: HCR, OCR, the
-//! share of hotspot surface at 25 mJ/cm², ET, and Armbot-H's saving.
+//! Regression pins: the headline figures of the README and the notes on
+//! both built-in rooms at the default density, as measured, so that a change
+//! in the mission results fails here and is looked at. They are not
+//! independent checks (the oracles in `oracle.rs`, `head_poses.rs` and the
+//! crates' tests are): each value is what the code gave when it was last
+//! moved, and the comment beside it says when it moved and why. HCR, OCR,
+//! the share of hotspot surface at 25 mJ/cm², ET, and Armbot-H's saving.
 #![allow(clippy::unwrap_used)]
 
 use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
-struct Expect {
+/// One robot's pinned figures.
+struct Pin {
     robot: RobotKind,
     hcr_pct: f64,
     ocr_pct: f64,
@@ -16,12 +20,12 @@ struct Expect {
     et_s: f64,
 }
 
-fn check(room_name: &str, expect: &[Expect], min_saving_pct: f64) {
+fn check(room_name: &str, pins: &[Pin], min_saving_pct: f64) {
     let scene = uvbot_scene::builtin(room_name).unwrap().unwrap();
     let room = Room::new(&scene).unwrap();
     let settings = MissionSettings::default();
     let mut et = std::collections::HashMap::new();
-    for e in expect {
+    for e in pins {
         let m = run(&scene, &room, e.robot, &settings, &()).unwrap();
         let c = &m.coverage;
         eprintln!(
@@ -65,19 +69,19 @@ fn check(room_name: &str, expect: &[Expect], min_saving_pct: f64) {
 }
 
 #[test]
-fn clinic_room_headline_figures() {
+fn clinic_room_regression_pins() {
     check(
         "clinic-room",
         &[
             // 5 of 8 hotspot cards, 11 of 14 cards: the fixed tower's shadows
-            Expect {
+            Pin {
                 robot: RobotKind::Towerbot,
                 hcr_pct: 62.5,
                 ocr_pct: 78.6,
                 hot_area_pct: 37.5,
                 et_s: 1829.0,
             },
-            Expect {
+            Pin {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
@@ -93,7 +97,7 @@ fn clinic_room_headline_figures() {
                 // 40 cm and 60° leans
                 et_s: 31588.0,
             },
-            Expect {
+            Pin {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
@@ -118,19 +122,19 @@ fn clinic_room_headline_figures() {
 }
 
 #[test]
-fn patient_ward_headline_figures() {
+fn patient_ward_regression_pins() {
     check(
         "patient-ward",
         &[
             // 4 of 11 hotspot cards, 13 of 20 cards
-            Expect {
+            Pin {
                 robot: RobotKind::Towerbot,
                 hcr_pct: 36.4,
                 ocr_pct: 65.0,
                 hot_area_pct: 39.2,
                 et_s: 2746.0,
             },
-            Expect {
+            Pin {
                 robot: RobotKind::ArmbotF,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,
@@ -148,7 +152,7 @@ fn patient_ward_headline_figures() {
                 // diagonal, 40 cm and 60° leans (issue 27)
                 et_s: 22684.0,
             },
-            Expect {
+            Pin {
                 robot: RobotKind::ArmbotH,
                 hcr_pct: 100.0,
                 ocr_pct: 100.0,

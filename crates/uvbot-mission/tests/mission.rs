@@ -5,7 +5,7 @@
 //! as a box or a cylinder, and against the walls); the tour visits every
 //! stop once; the believed state carries over; the true robot, driven on
 //! its estimate, stays within centimetres; the same seed gives the same
-//! mission. The figures are asserted in `headline.rs`.
+//! mission. The figures are pinned in `headline.rs`.
 
 mod common;
 
