@@ -266,7 +266,9 @@ fn dock(
     });
     let mut best: Option<([f64; 2], f64)> = None;
     // turning there keeping the controller's clearance; else where it can turn at all
-    for clearance in [DwaSettings::default().clearance_m, 0.0] {
+    let keep = DwaSettings::default().clearance_m;
+    let clearances: &[f64] = if keep > 0.0 { &[keep, 0.0] } else { &[0.0] };
+    for &clearance in clearances {
         if best.is_some() {
             break;
         }

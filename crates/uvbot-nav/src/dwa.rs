@@ -148,7 +148,10 @@ pub fn drive(
     let turnable =
         |p: &Pose2| footprint.turnable_keeping(grid.map, grid.field, p.x_m, p.y_m, s.clearance_m);
     let roomy = footprint.grown(s.clearance_m);
-    let crowded = |p: &Pose2| roomy.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad);
+    // with no clearance, the exact test (already made) says it all
+    let crowded = |p: &Pose2| {
+        s.clearance_m > 0.0 && roomy.collides(grid.map, grid.field, p.x_m, p.y_m, p.yaw_rad)
+    };
     let tests = PoseTests {
         collides: &collides,
         crowded: &crowded,
@@ -248,7 +251,6 @@ fn follow(
     s: &DwaSettings,
     tests: &PoseTests,
 ) -> Leg {
-    let collides = tests.collides;
     let dt = 1.0 / s.control_rate_hz;
     // straight stretches (out of the start, into the goal) may be driven
     // backwards at the reverse limit
@@ -301,7 +303,7 @@ fn follow(
         let (cv, cw) = d.command(route, dt, s, tests);
         // the one place the true state moves: checked on the real footprint
         let next = step(d.pose, cv, cw, dt);
-        if collides(&next) {
+        if (tests.collides)(&next) {
             leg.status = LegStatus::Stuck;
             break;
         }

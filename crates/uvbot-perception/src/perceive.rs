@@ -190,6 +190,32 @@ pub struct FrameInput {
     pub detections: Vec<Detection>,
 }
 
+/// A camera outside the tree's cube (±2¹⁵ voxels: ±655 m at 2 cm) would
+/// insert nothing, silently: an error naming frame `k` (0-based) instead.
+fn check_camera_in_tree(
+    octree: &Octree,
+    origin: [f32; 3],
+    f: &FrameInput,
+    k: usize,
+) -> Result<(), PerceptionError> {
+    if octree.key_of(origin).is_some() {
+        return Ok(());
+    }
+    Err(PerceptionError::Image {
+        path: f.image.clone().into(),
+        reason: format!(
+            "the camera of frame {} at t = {:.3} s stands at ({:.1}, {:.1}, {:.1}) m, outside the octree's \
+             ±{:.0} m; expected poses in metres in the room's frame",
+            k + 1,
+            f.t,
+            origin[0],
+            origin[1],
+            origin[2],
+            32768.0 * octree.resolution_m()
+        ),
+    })
+}
+
 /// Perception from frames however they were made (a recorded sequence, a simulated camera):
 /// detections placed and merged, depth into the octree, clouds, maps. `total` frames are
 /// expected (for `progress`).
@@ -231,23 +257,7 @@ pub fn perceive_frames(
             s.stride_px,
             f64::INFINITY,
         );
-        // a camera outside the tree's cube (±2¹⁵ voxels: ±655 m at 2 cm)
-        // would insert nothing, silently
-        if octree.key_of(origin).is_none() {
-            return Err(PerceptionError::Image {
-                path: f.image.clone().into(),
-                reason: format!(
-                    "the camera of frame {} at t = {:.3} s stands at ({:.1}, {:.1}, {:.1}) m, outside the octree's \
-                     ±{:.0} m; expected poses in metres in the room's frame",
-                    k + 1,
-                    f.t,
-                    origin[0],
-                    origin[1],
-                    origin[2],
-                    32768.0 * s.resolution_m
-                ),
-            });
-        }
+        check_camera_in_tree(&octree, origin, &f, k)?;
         let t0 = std::time::Instant::now();
         octree.insert_scan_discrete(&pts, origin, Some(s.max_range_m));
         insert_s += t0.elapsed().as_secs_f64();

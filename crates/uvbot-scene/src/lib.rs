@@ -21,6 +21,7 @@ pub mod format;
 pub mod locate;
 pub mod mesh;
 mod moved;
+mod names;
 mod parse;
 pub mod people;
 pub mod ply_out;
