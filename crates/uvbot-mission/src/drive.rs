@@ -75,11 +75,14 @@ fn tour_costs(room: &Room, grid: &NavGrid, nodes: &[Pose2]) -> Vec<Vec<f64>> {
 }
 
 /// Pops the poses driven back to the last one where the chassis can turn
-/// on the spot, and returns them in driving order (backing out along the
-/// way it came: collision-free, the same time).
+/// on the spot keeping the room's clearance (at all, if none can), and
+/// returns them in driving order (backing out along the way it came:
+/// collision-free, the same time).
 fn back_out(room: &Room, history: &mut Vec<Pose2>) -> Vec<Pose2> {
-    let turnable = |p: &Pose2| room.turnable(p);
-    let i = uvbot_nav::dwa::backout_index(history, &turnable);
+    let mut i = uvbot_nav::dwa::backout_index(history, &|p: &Pose2| room.turnable(p));
+    if i == 0 && !history.first().is_some_and(|p| room.turnable(p)) {
+        i = uvbot_nav::dwa::backout_index(history, &|p: &Pose2| room.turnable_at_all(p));
+    }
     let back: Vec<Pose2> = history[i..].iter().rev().copied().collect();
     history.truncate(i + 1);
     back

@@ -15,11 +15,9 @@ pub struct Room {
     pub start: Pose2,
     /// Traversable cells connected to the start.
     pub connected: Vec<bool>,
-    /// Room the chassis keeps turning on the spot, m: which stops are
-    /// admissible, where it backs out to and where it docks. Set it to the
-    /// controller's [`uvbot_nav::dwa::DwaSettings::clearance_m`] (its
-    /// default's, 0, unless changed).
-    pub turn_clearance_m: f64,
+    /// Room kept beyond the chassis for its localization error, m
+    /// ([`Room::clearance_m`]).
+    clearance_m: f64,
 }
 
 /// The two rooms of a run: the one the robot drives on (its belief: a
@@ -95,7 +93,7 @@ impl Room {
             footprint,
             start,
             connected: Vec::new(),
-            turn_clearance_m: DwaSettings::default().clearance_m,
+            clearance_m: DwaSettings::default().clearance_m,
         };
         room.connected = connected_cells(&room.grid(), &room.start);
         Ok(room)
@@ -106,17 +104,40 @@ impl Room {
         NavGrid {
             map: &self.map,
             field: &self.field,
-            robot_radius_m: self.footprint.inscribed_radius_m(),
+            robot_radius_m: self.footprint.inscribed_radius_m() + self.clearance_m,
             penalty_weight: 2.0,
             penalty_distance_m: 0.6,
         }
     }
 
+    /// Room kept beyond the chassis for its localization error, m (default
+    /// the controller's, [`DwaSettings::clearance_m`]: 5 cm, the error's p95
+    /// on the suite's rooms is 3–5 cm). A passage narrower than the chassis'
+    /// width and twice this is closed: the planning grid's cells lie this
+    /// far beyond the chassis' inscribed radius from anything. A stop is
+    /// admissible where the chassis turns on the spot keeping it, or is
+    /// reached straight from such a spot; backing out and docking turn
+    /// where they keep it, and where the chassis turns at all only when no
+    /// such spot serves.
+    pub fn clearance_m(&self) -> f64 {
+        self.clearance_m
+    }
+
+    /// The room with another [`Room::clearance_m`] (set it with the
+    /// controller's [`DwaSettings::clearance_m`]): the cells connected to the
+    /// start found again.
+    pub fn with_clearance(mut self, clearance_m: f64) -> Room {
+        self.clearance_m = clearance_m.max(0.0);
+        self.connected = connected_cells(&self.grid(), &self.start);
+        self
+    }
+
     /// Whether the base can stand at `pose` and drive there from the start:
     /// the real footprint is free, the pose can be turned on or reached
     /// straight along its heading from a spot that can
-    /// ([`uvbot_nav::dwa::line_exit`]), and a traversable cell connected to
-    /// the start lies within reach of the controller.
+    /// ([`uvbot_nav::dwa::line_exit`]), keeping [`Room::clearance_m`], and
+    /// a traversable cell connected to the start lies within reach of the
+    /// controller.
     pub fn admissible(&self, pose: &Pose2) -> bool {
         let collides = |p: &Pose2| {
             self.footprint
@@ -130,16 +151,23 @@ impl Room {
     }
 
     /// Whether the chassis can stand at `(x, y)` and turn on the spot through
-    /// every heading, at a spot connected to the start (a survey's place).
+    /// every heading keeping the clearance, at a spot connected to the start
+    /// (a survey's place).
     pub fn spin_spot(&self, x_m: f64, y_m: f64) -> bool {
         self.turnable(&Pose2::new(x_m, y_m, 0.0)) && self.near_connected(x_m, y_m)
     }
 
     /// Whether the chassis can turn on the spot at `p`, keeping
-    /// [`Room::turn_clearance_m`].
+    /// [`Room::clearance_m`].
     pub fn turnable(&self, p: &Pose2) -> bool {
         self.footprint
-            .turnable_keeping(&self.map, &self.field, p.x_m, p.y_m, self.turn_clearance_m)
+            .turnable_keeping(&self.map, &self.field, p.x_m, p.y_m, self.clearance_m)
+    }
+
+    /// Whether the chassis can turn on the spot at `p` at all (the exact test).
+    pub fn turnable_at_all(&self, p: &Pose2) -> bool {
+        self.footprint
+            .turnable(&self.map, &self.field, p.x_m, p.y_m)
     }
 
     /// Whether a traversable cell connected to the start lies within the

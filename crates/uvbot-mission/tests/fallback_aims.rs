@@ -54,8 +54,12 @@ fn fallback_aims_reach_hotspot_surface_the_papers_aim_leaves() {
     // measured: 121 → 48, none new
     assert!(b.len() * 2 <= a.len(), "{} against {}", b.len(), a.len());
     // every point taken on meets its target, on the plan's own matrix
+    // (but those left short at their price, which the plan lists)
     let dose = richer.matrix.mul(&richer.solution.dwell_s);
-    let out: BTreeSet<usize> = richer.solution.unreachable_rows.iter().copied().collect();
+    let out: BTreeSet<usize> = (richer.solution.unreachable_rows.iter())
+        .chain(&richer.solution.short_rows)
+        .copied()
+        .collect();
     for (i, d) in dose.iter().enumerate() {
         if !out.contains(&i) {
             assert!(

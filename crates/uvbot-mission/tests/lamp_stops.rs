@@ -154,9 +154,10 @@ fn offered_stops_are_kept_only_where_worth_it_and_swept_whole() {
     );
     assert!(newly * 100 <= a.len(), "{newly} hotspot points lost");
     // 121 → 60 before the fallback aims, which leave the hotspots' own
-    // stops 48 (the offered ones take 36); 49 → 38 with the closed-form IK
+    // stops 48 (the offered ones take 36); 49 → 38 with the closed-form IK;
+    // 64 → 52 with stops turned on keeping the localization clearance
     assert!(
-        b.len() * 5 <= a.len() * 4,
+        b.len() * 6 <= a.len() * 5,
         "{} against {}",
         b.len(),
         a.len()

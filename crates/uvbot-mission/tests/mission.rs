@@ -56,10 +56,12 @@ fn three_robots_on_the_clinic_room() {
                 assert!(dx.hypot(dy) <= 0.05, "{robot:?}: {} m off", dx.hypot(dy));
             }
         }
-        // consecutive control steps are close: no pose was skipped
+        // consecutive control steps are close: no pose was skipped (one
+        // step at full speed is the longest)
+        let longest = settings.dwa.max_speed_m_per_s / settings.dwa.control_rate_hz;
         for leg in &m.legs {
             for w in leg.trajectory.windows(2) {
-                assert!(w[1].distance(&w[0]) < 0.05, "{robot:?}: a jump");
+                assert!(w[1].distance(&w[0]) <= longest + 1e-9, "{robot:?}: a jump");
             }
         }
         eprintln!("{robot:?}: {poses} poses clear");

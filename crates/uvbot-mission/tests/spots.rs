@@ -36,13 +36,16 @@ fn spots_shorten_the_plan_on_the_same_points_and_stand_where_the_joints_put_the_
             "row {i}: {d}"
         );
     }
-    // shorter, by much (measured 22 % on this coarse ward: 6 880 -> 5 368 s)
+    // shorter (measured 22 % on this coarse ward, 6 880 -> 5 368 s, before
+    // stops were turned on keeping the localization clearance; 3.4 % with
+    // it, 9 128 -> 8 817 s: the left aisle's stops, where spots saved most,
+    // are gone)
     let (t_off, t_on) = (off.uv_time_s(), on.uv_time_s());
     eprintln!(
         "Armbot-H plan of the ward at 100 points/m²: {t_off:.0} s, {t_on:.0} s with {} spots",
         spots.len()
     );
-    assert!(t_on < 0.9 * t_off, "{t_on} vs {t_off}");
+    assert!(t_on < 0.98 * t_off, "{t_on} vs {t_off}");
     // each spot held still, at least Δt, after its stop's other segments,
     // where the chain's FK at its joints puts the head
     let chain = uvbot_arm::Arm::for_robot(&scene.robot).unwrap().chain;

@@ -5,12 +5,13 @@
 //! (BENCHMARKS.md) and can fail: a dock in every room, Armbot-H's LP
 //! optimal, Armbot-H at least 40 % faster than Armbot-F, no worse than the
 //! Towerbot on hotspot cards, its unreachable hotspot area the sum of its
-//! unreachable points' areas, every contact with an object of the room,
-//! and every card it leaves short explained by the head-pose oracle (no
-//! head pose sees it) but for the few it names.
-//! The figures the goals are about (HCR = OCR = 100 %, hot area ≥ 90 %,
-//! zero contacts, every leg reached) are printed, not yet asserted: the
-//! suite's rooms do not meet them (BENCHMARKS.md says by how much).
+//! unreachable points' areas, every robot's true chassis clear of every
+//! object and wall (zero contacts, judged against the objects themselves)
+//! and every leg reached, and every card Armbot-H leaves short explained
+//! by the head-pose oracle (no head pose sees it) but for the few it names.
+//! The other figures the goals are about (HCR = OCR = 100 %, hot area ≥
+//! 90 %) are printed, not yet asserted: the suite's rooms do not meet them
+//! (BENCHMARKS.md says by how much).
 #![allow(clippy::unwrap_used)]
 
 use uvbot_mission::oracle::HeadPoseOracle;
@@ -57,6 +58,21 @@ fn the_robots_on_rooms_nobody_arranged() {
                 );
             }
             assert!(truth.localization.touched.is_empty() == (truth.localization.contacts == 0));
+            assert_eq!(
+                truth.localization.contacts,
+                0,
+                "{} {}: the true chassis met {}",
+                layout.name,
+                m.robot.name(),
+                truth.localization.touched.join(", ")
+            );
+            assert_eq!(
+                m.legs_reached(),
+                m.legs.len(),
+                "{} {}: legs missed",
+                layout.name,
+                m.robot.name()
+            );
         }
         assert_eq!(
             h.status,

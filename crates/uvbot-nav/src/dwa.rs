@@ -53,9 +53,10 @@ pub struct DwaSettings {
     /// where the swept disc keeps it (a tight stop is approached and left
     /// straight along its heading from such a spot), and a direct
     /// turn–straight–turn move between nearby stops turns only where the
-    /// chassis grown by it is clear. Default 0 (the exact tests): 5 cm
-    /// takes most contacts of the true chassis away but costs the
-    /// built-in rooms reach (BENCHMARKS.md).
+    /// chassis grown by it is clear; a leg that cannot reach its goal so is
+    /// driven with the exact tests. Default 5 cm (the localization error's
+    /// p95 on the suite's rooms is 3–5 cm; BENCHMARKS.md); 0 drives on the
+    /// exact tests alone.
     pub clearance_m: f64,
 }
 
@@ -75,7 +76,7 @@ impl Default for DwaSettings {
             goal_tolerance_m: 0.05,
             goal_tolerance_rad: 5f64.to_radians(),
             stuck_after_s: 15.0,
-            clearance_m: 0.0,
+            clearance_m: 0.05,
         }
     }
 }
@@ -136,8 +137,34 @@ pub fn step(p: Pose2, v: f64, w: f64, dt: f64) -> Pose2 {
     }
 }
 
-/// Plans and drives one leg from `start` to `goal`.
+/// Plans and drives one leg from `start` to `goal`, keeping the
+/// clearance; where that leg does not reach its goal, the leg driven with
+/// the exact tests instead, if it does.
 pub fn drive(
+    grid: &NavGrid,
+    footprint: &Footprint,
+    start: Pose2,
+    goal: Pose2,
+    s: &DwaSettings,
+) -> Leg {
+    let kept = drive_keeping(grid, footprint, start, goal, s);
+    if kept.status == LegStatus::Reached || s.clearance_m <= 0.0 {
+        return kept;
+    }
+    let exact = DwaSettings {
+        clearance_m: 0.0,
+        ..*s
+    };
+    let leg = drive_keeping(grid, footprint, start, goal, &exact);
+    if leg.status == LegStatus::Reached {
+        leg
+    } else {
+        kept
+    }
+}
+
+/// [`drive`] keeping `s.clearance_m`, with no fallback.
+fn drive_keeping(
     grid: &NavGrid,
     footprint: &Footprint,
     start: Pose2,

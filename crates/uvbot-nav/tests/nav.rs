@@ -294,13 +294,14 @@ fn chassis_grid<'a>(m: &'a GridMap, f: &'a DistanceField) -> NavGrid<'a> {
 #[test]
 fn controller_reaches_goals_in_random_rooms_without_collision() {
     // today all 24 seeded legs arrive on the exact tests
-    assert_eq!(random_room_legs(&DwaSettings::default()), 24);
-    // keeping 5 cm when turning on the spot, fewer may
-    let keeping = DwaSettings {
-        clearance_m: 0.05,
+    let exact = DwaSettings {
+        clearance_m: 0.0,
         ..DwaSettings::default()
     };
-    assert!(random_room_legs(&keeping) >= 20);
+    assert_eq!(random_room_legs(&exact), 24);
+    // and keeping 5 cm when turning on the spot (the default), a leg that
+    // cannot so driven on the exact tests
+    assert_eq!(random_room_legs(&DwaSettings::default()), 24);
 }
 
 /// Drives 24 legs between seeded free poses of seeded rooms: none collides,

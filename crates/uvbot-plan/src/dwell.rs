@@ -275,6 +275,12 @@ fn drop_weak_stops(
         let fallback_only = fallback_only_stops(arm, lp.scene.robot.standoff_m);
         let droppable =
             |k: usize| arm.stops[k].object.is_none() || offered(arm, k) || fallback_only[k];
+        // rows the solution leaves below target (unreachable, or short at
+        // their price): no stop is kept for them alone
+        let unmet: Vec<usize> = (s.solution.unreachable_rows.iter())
+            .chain(&s.solution.short_rows)
+            .copied()
+            .collect();
         let weak =
             lamp_stops::weak_stops(&s.layout, arm.stops.len(), &s.solution.dwell_s, &droppable)
                 .and_then(|drop| {
@@ -284,7 +290,7 @@ fn drop_weak_stops(
                     };
                     lamp_stops::keep_sole_reach(
                         (&s.layout, &s.matrix, &stop_of),
-                        (target, hotspot, &s.solution.unreachable_rows),
+                        (target, hotspot, &unmet),
                         drop,
                     )
                 });

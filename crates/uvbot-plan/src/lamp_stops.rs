@@ -99,11 +99,11 @@ pub(crate) fn weak_stops(
 /// `stop_of` gives the stop of a column (a segment's is its arm's).
 pub(crate) fn keep_sole_reach(
     (layout, matrix, stop_of): (&Layout, &DoseMatrix, &dyn Fn(Column) -> usize),
-    (target_j_per_m2, hotspot, unreachable): (&[f64], &[bool], &[usize]),
+    (target_j_per_m2, hotspot, unmet): (&[f64], &[bool], &[usize]),
     mut drop: Vec<bool>,
 ) -> Option<Vec<bool>> {
     let mut reached = vec![true; matrix.rows];
-    for &i in unreachable {
+    for &i in unmet {
         reached[i] = false;
     }
     let lost: Vec<usize> = beyond_columns(matrix, layout, target_j_per_m2, &|c| drop[stop_of(c)])
