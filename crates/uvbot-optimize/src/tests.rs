@@ -62,6 +62,22 @@ fn brute_force_general(
     }
 }
 
+/// The rows no point of the feasible set meets, each found by the brute
+/// force on that row alone (with the bounds and the extra constraints): the
+/// rows a solve must call unreachable, found without its test `A_i·ub < D_i`.
+fn unreachable_by_brute_force(
+    a: &[Vec<f64>],
+    b: &[f64],
+    lb: &[f64],
+    ub: &[f64],
+    extra: &[(Vec<f64>, f64)],
+) -> Vec<usize> {
+    let cost = vec![1.0; lb.len()];
+    (0..a.len())
+        .filter(|&i| brute_force_general(&a[i..=i], &b[i..=i], lb, ub, extra, &cost).is_infinite())
+        .collect()
+}
+
 /// A small random instance: `m` rows over `n` columns, 30 % zeros and
 /// never an empty row; targets; lower bounds of 0 or 0.1 s.
 fn random_instance(
@@ -120,6 +136,9 @@ fn matches_brute_force_on_small_random_instances() {
             };
             let sol = solve(&problem, &settings).unwrap();
             assert_eq!(sol.status, DwellStatus::Optimal);
+            // no upper bounds: every row (none is empty) can be met
+            assert!(sol.unreachable_rows.is_empty(), "case {case}");
+            assert!(unreachable_by_brute_force(&dense, &b, &lb, &ub, &[]).is_empty());
             // the brute force over the rows the solve kept, and it must find a vertex
             let kept: Vec<usize> = (0..dense.len())
                 .filter(|i| !sol.unreachable_rows.contains(i))
@@ -366,6 +385,7 @@ fn couplings_and_costs_match_brute_force() {
     // the stop time
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut checked = 0;
+    let mut unreachable_seen = 0;
     for case in 0..200 {
         let parts = rng.random_range(1..=3);
         let n = parts + 1;
@@ -437,6 +457,11 @@ fn couplings_and_costs_match_brute_force() {
             if let Some(m) = cap {
                 extra.push((g.iter().map(|v| -v).collect(), -m));
             }
+            // the rows it calls unreachable are those no feasible point
+            // meets alone, by the brute force
+            let unmet = unreachable_by_brute_force(&dense, &b, &lb, &ub, &extra);
+            assert_eq!(sol.unreachable_rows, unmet, "case {case}");
+            unreachable_seen += unmet.len();
             // the brute force over the rows the solve kept (the rest is unreachable)
             let kept: Vec<usize> = (0..dense.len())
                 .filter(|i| !sol.unreachable_rows.contains(i))
@@ -463,6 +488,9 @@ fn couplings_and_costs_match_brute_force() {
         }
     }
     assert!(checked > 200, "{checked}");
+    // the draws leave some rows unreachable (targets to 20 against upper
+    // bounds from 5 s): the check above was not idle
+    assert!(unreachable_seen > 20, "{unreachable_seen} unreachable rows");
     // a coupling whose bounds do not cover its parts is refused
     let matrix = DoseMatrix::from_dense(&[vec![1.0, 1.0]]);
     let bad = [Coupling {
