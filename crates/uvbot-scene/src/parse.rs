@@ -410,7 +410,11 @@ fn cards(c: &Checker, raw: &[CardFile], objects: &[Object]) -> Result<Vec<Card>,
         }
         let pos = c.finite3(path.clone().key("position_m"), k.position_m)?;
         let n = c.finite3(path.clone().key("normal"), k.normal)?;
-        if n.norm() < 1e-6 {
+        // scaled by its largest component first: a normal of huge finite
+        // components (whose length overflows) keeps its direction
+        let scale = n.amax();
+        let n = if scale > 0.0 { n / scale } else { n };
+        if scale * n.norm() < 1e-6 {
             return Err(c.invalid(
                 path.key("normal"),
                 "a normal of length ≥ 1e-6 (it is normalised on load)",

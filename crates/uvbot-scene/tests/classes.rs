@@ -265,6 +265,18 @@ fn parser_messages_name_the_field_and_the_line() {
     let (msg, _, field) = refused(&with("normal = [0, 0, 1]", "normal = [1e-12, 0, 0]"));
     assert_eq!(field, "cards[0].normal");
     assert!(msg.contains("1e-12"), "{msg}");
+    // a normal of huge finite components is a direction, not a zero vector
+    let tall = parse_scene(
+        &with("normal = [0, 0, 1]", "normal = [0, 1e300, 1e300]"),
+        "room.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    let n = tall.cards[0].normal;
+    assert!(
+        (n.y - 0.5f64.sqrt()).abs() < 1e-12 && (n.z - 0.5f64.sqrt()).abs() < 1e-12,
+        "{n:?}"
+    );
     let mut bytes = good.as_bytes().to_vec();
     let at = good.find("table").unwrap();
     bytes[at] = 0xff;

@@ -3,8 +3,10 @@
 //! 1e-300, strings, arrays; fields removed, repeated, added; arrays
 //! lengthened; objects moved out of the room) and seeded random byte
 //! mutations of the scene and mesh files. Every case must end in a scene
-//! or in an error that names the file and the line or the field — never a
-//! panic, never a hang (each case is bounded by the validation's limits).
+//! that keeps the format's promises (objects and cards inside the room,
+//! finite values) or in an error that names the file and the line or the
+//! field — never a panic, never a hang (each case is bounded by the
+//! validation's limits).
 #![allow(clippy::unwrap_used)]
 
 use std::path::Path;
@@ -151,6 +153,71 @@ fn assert_named(e: &SceneError, file: &str, case: &str) {
     assert!(located, "{case}: the error names no line or field: {msg}");
 }
 
+/// How far outside the room an accepted scene may reach, m: the
+/// containment check's 1 cm (what lies further is clipped or refused).
+const OUTSIDE_M: f64 = 0.011;
+
+/// Whether `(x, y)` lies in the polygon or within `tol` of its boundary,
+/// written apart from the scene's own containment test (crossings for the
+/// inside, the distance to each edge for the margin).
+fn in_polygon(poly: &[[f64; 2]], x: f64, y: f64, tol: f64) -> bool {
+    let mut inside = false;
+    let mut near = false;
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) {
+            inside = !inside;
+        }
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let t = (((x - a[0]) * ex + (y - a[1]) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+        near |= (a[0] + t * ex - x).hypot(a[1] + t * ey - y) <= tol;
+    }
+    inside || near
+}
+
+/// What an accepted scene promises, checked on every one: a sampling
+/// density that is finite and positive; every object's vertices finite and
+/// inside the room (floor polygon and height, within [`OUTSIDE_M`]); every
+/// card on an object of the scene, its reading point inside the room, its
+/// normal of unit length.
+fn assert_sound(s: &uvbot_scene::Scene, case: &str) {
+    assert!(
+        s.points_per_m2.is_finite() && s.points_per_m2 > 0.0,
+        "{case}"
+    );
+    assert!(s.height_m.is_finite() && s.height_m > 0.0, "{case}");
+    let inside = |p: &uvbot_core::Point3| {
+        p.iter().all(|c| c.is_finite())
+            && p.z > -OUTSIDE_M
+            && p.z < s.height_m + OUTSIDE_M
+            && in_polygon(&s.floor_polygon_m, p.x, p.y, OUTSIDE_M)
+    };
+    for o in &s.objects {
+        for v in o.triangles.iter().flatten() {
+            assert!(
+                inside(v),
+                "{case}: {} has a vertex at {v:?}, outside the room",
+                o.id
+            );
+        }
+    }
+    for c in &s.cards {
+        assert!(c.object < s.objects.len(), "{case}: card {}", c.id);
+        assert!(
+            inside(&c.reading_point_m),
+            "{case}: card {} reads outside the room",
+            c.id
+        );
+        assert!(
+            (c.normal.norm() - 1.0).abs() < 1e-9,
+            "{case}: card {} normal {:?} at {:?}",
+            c.id,
+            c.normal,
+            c.position_m
+        );
+    }
+}
+
 #[test]
 fn structured_mutations_of_the_built_in_scenes_end_in_a_scene_or_a_named_error() {
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
@@ -161,12 +228,7 @@ fn structured_mutations_of_the_built_in_scenes_end_in_a_scene_or_a_named_error()
         match parse_scene(&src, "room.toml", Path::new(".")) {
             Ok(s) => {
                 ok += 1;
-                // what was accepted is sound: objects and cards inside the room
-                for o in &s.objects {
-                    for v in o.triangles.iter().flatten() {
-                        assert!(v.z > -0.011 && v.z < s.height_m + 0.011, "case {case}");
-                    }
-                }
+                assert_sound(&s, &format!("case {case}"));
             }
             Err(e) => {
                 refused += 1;
@@ -196,8 +258,9 @@ fn random_byte_mutations_of_the_built_in_scenes_never_panic() {
                 _ => bytes.insert(at, rng.random()),
             }
         }
-        if let Err(e) = parse_scene_bytes(&bytes, "room.toml", Path::new(".")) {
-            assert_named(&e, "room.toml", &format!("case {case}"));
+        match parse_scene_bytes(&bytes, "room.toml", Path::new(".")) {
+            Ok(s) => assert_sound(&s, &format!("bytes case {case}")),
+            Err(e) => assert_named(&e, "room.toml", &format!("case {case}")),
         }
     }
 }
