@@ -155,9 +155,38 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// What an accepted CSV gives: a row per data row of the input, in its
+    /// order, naming its line; every irradiance finite and ≥ 0; the µW/cm²
+    /// columns 100 times the W/m² ones.
+    fn check_accepted(input: &str, out: &str, case: usize) {
+        let data = input.lines().filter(|l| !l.trim().is_empty()).count() - 1;
+        let rows: Vec<Vec<f64>> = out
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|c| c.parse::<f64>().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), data, "case {case}");
+        for w in rows.windows(2) {
+            assert!(w[0][0] < w[1][0], "case {case}: lines out of order");
+        }
+        for r in &rows {
+            assert!(
+                r[1..].iter().all(|v| v.is_finite() && *v >= 0.0),
+                "case {case}: {r:?}"
+            );
+            for (w, uw) in [(r[1], r[3]), (r[2], r[4])] {
+                assert!(
+                    (uw - 100.0 * w).abs() <= 1e-6 + 1e-9 * uw.abs(),
+                    "case {case}: {r:?}"
+                );
+            }
+        }
+    }
+
     /// Seeded mutations of a good CSV (cells replaced by NaN, ∞, 1e308,
     /// text; cells and lines added or removed; bytes changed): every case
-    /// is a result or an error naming the file and the line.
+    /// is a result that keeps [`check_accepted`]'s promises or an error
+    /// naming the file and the line.
     #[test]
     fn mutated_csv_ends_in_a_result_or_a_named_error() {
         let good = "cx,cy,cz,ax,ay,az,length_m,uvc_flux_w,px,py,pz,nx,ny,nz\n0,0,0,1,0,0,0.136,0.9,0,0,-0.3,0,0,1\n0.1,0,0,0,1,0,0.4,4,1,1,1,-1,0,0\n";
@@ -195,7 +224,10 @@ mod tests {
                 text = String::from_utf8_lossy(&b).into_owned();
             }
             match compute(&text, "t.csv") {
-                Ok(_) => ok += 1,
+                Ok(out) => {
+                    ok += 1;
+                    check_accepted(&text, &out, case);
+                }
                 Err(e) => {
                     refused += 1;
                     let msg = e.to_string();

@@ -2,8 +2,10 @@
 //! The fuzz suite of the ROS map reader: seeded structured mutations of a
 //! good `map.yaml` (values replaced by NaN, ∞, 1e308, 1e-300, strings,
 //! lists; keys removed, repeated, added; the image named wrong) and random
-//! byte mutations of its PGM. Every case ends in a map or in an error that
-//! names the YAML or the image file — never a panic.
+//! byte mutations of its PGM. Every case ends in a map (a sound one: finite
+//! resolution and origin, its cells as its size says, and the good map's
+//! cells where nothing that sets them changed) or in an error that names
+//! the YAML or the image file — never a panic.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -78,7 +80,7 @@ fn mutated_map_files_end_in_a_map_or_a_named_error() {
     let pgm = std::fs::read(dir.join("map.pgm")).unwrap();
     assert!(ros::read(&yaml).is_ok());
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let (mut ok, mut refused) = (0, 0);
+    let (mut ok, mut refused, mut same) = (0, 0, 0);
     for case in 0..1500 {
         let (text, bytes) = if case % 2 == 0 {
             (mutate_yaml(&mut rng), pgm.clone())
@@ -101,10 +103,39 @@ fn mutated_map_files_end_in_a_map_or_a_named_error() {
         match ros::read(&yaml) {
             Ok(m) => {
                 ok += 1;
+                // what was accepted is a map: a finite positive resolution,
+                // a finite origin, as many cells as its size says, and the
+                // extent a finite box
                 assert!(
-                    m.resolution_m > 0.0 && m.width * m.height == m.cells.len(),
-                    "case {case}"
+                    m.resolution_m.is_finite()
+                        && m.resolution_m > 0.0
+                        && m.origin_m.iter().all(|c| c.is_finite())
+                        && m.width * m.height == m.cells.len()
+                        && m.width > 0
+                        && m.height > 0,
+                    "case {case}: {} m, origin {:?}, {} × {}",
+                    m.resolution_m,
+                    m.origin_m,
+                    m.width,
+                    m.height
                 );
+                let far = m.center(m.width - 1, m.height - 1);
+                assert!(far.iter().all(|c| c.is_finite()), "case {case}");
+                // the image untouched, the YAML's image, sign and
+                // thresholds as they were (each once, no mode): the cells
+                // are the good map's
+                let kept = |l: &str| text.lines().filter(|t| *t == l).count() == 1;
+                let sets_cells = ["image", "negate", "occupied_thresh", "free_thresh", "mode"];
+                let others = text
+                    .lines()
+                    .filter(|t| sets_cells.iter().any(|k| t.trim_start().starts_with(k)));
+                if case % 2 == 0
+                    && [YAML[0], YAML[3], YAML[4], YAML[5]].iter().all(|l| kept(l))
+                    && others.count() == 4
+                {
+                    assert_eq!(m.cells, good.cells, "case {case}");
+                    same += 1;
+                }
             }
             Err(e) => {
                 refused += 1;
@@ -120,4 +151,5 @@ fn mutated_map_files_end_in_a_map_or_a_named_error() {
     }
     std::fs::remove_dir_all(&dir).ok();
     assert!(ok > 50 && refused > 500, "{ok} accepted, {refused} refused");
+    assert!(same > 10, "{same} maps checked cell by cell");
 }
