@@ -152,7 +152,8 @@ fn card_doses(scene: &uvbot_scene::Scene, plan: &Value) -> Vec<f64> {
                 dose += mean * seg["dwell_s"].as_f64().unwrap();
             }
             // the back: vertical tubes spread across the chassis' rear edge,
-            // 3 cm in from it, 5 cm in from its sides, burning the whole stop
+            // in from it and from its sides as the robot's data says,
+            // burning the whole stop
             for stop in plan["stops"].as_array().unwrap() {
                 let (x, y, yaw) = (
                     stop["x_m"].as_f64().unwrap(),
@@ -160,8 +161,8 @@ fn card_doses(scene: &uvbot_scene::Scene, plan: &Value) -> Vec<f64> {
                     stop["yaw_rad"].as_f64().unwrap(),
                 );
                 let count = r.back_lamp_count;
-                let half_w = 0.5 * r.chassis_size_m.y - 0.05;
-                let bx = -0.5 * r.chassis_size_m.x + 0.03;
+                let half_w = 0.5 * r.chassis_size_m.y - r.back_lamp_side_inset_m;
+                let bx = -0.5 * r.chassis_size_m.x + r.back_lamp_rear_inset_m;
                 for k in 0..count {
                     let by = if count == 1 {
                         0.0
@@ -195,6 +196,12 @@ fn card_doses_recomputed_from_the_plan_files_agree() {
     for name in uvbot_scene::BUILTIN_NAMES {
         let mut scene = uvbot_scene::builtin(name).unwrap().unwrap();
         scene.points_per_m2 = 40.0;
+        if *name == "clinic-room" {
+            // back tubes placed otherwise than by default (both read the
+            // robot's data, nothing else)
+            scene.robot.back_lamp_rear_inset_m = 0.2;
+            scene.robot.back_lamp_side_inset_m = 0.2;
+        }
         let room = uvbot_mission::Room::new(&scene).unwrap();
         let settings = PlanSettings::default();
         let p = plan_where(&scene, &settings, &|q| room.admissible(q), &()).unwrap();

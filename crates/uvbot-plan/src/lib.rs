@@ -244,12 +244,14 @@ fn lamp(l: uvbot_scene::Lamp) -> LampSpec {
     }
 }
 
-/// The back tubes in the chassis frame: vertical, spread across the rear edge.
+/// The back tubes in the chassis frame: vertical, spread evenly across the
+/// rear edge, as the robot's data places them (`back_lamp_rear_inset_m`,
+/// `back_lamp_side_inset_m`, `back_lamp_height_m`).
 pub fn back_tubes(robot: &Robot) -> Vec<uvbot_dose::Tube> {
     let lamp = lamp(robot.back_lamp);
     let n = robot.back_lamp_count;
-    let x = -0.5 * robot.chassis_size_m.x + 0.03;
-    let half_w = 0.5 * robot.chassis_size_m.y - 0.05;
+    let x = -0.5 * robot.chassis_size_m.x + robot.back_lamp_rear_inset_m;
+    let half_w = 0.5 * robot.chassis_size_m.y - robot.back_lamp_side_inset_m;
     (0..n)
         .map(|k| {
             let y = if n == 1 {

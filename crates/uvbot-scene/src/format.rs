@@ -235,7 +235,8 @@ pub struct RobotFile {
     pub head_spacing_m: f64,
     /// Back tube type. Default: Philips 15 W, 4.0 W UV-C over 0.437 m.
     pub back_lamp: LampFile,
-    /// Number of back tubes (vertical, at the chassis' rear corners). Default 2.
+    /// Number of back tubes (vertical, across the chassis' rear edge: see the
+    /// insets below). Default 2.
     pub back_lamp_count: usize,
     /// Head standoff from the surface, m. Default 0.30 (paper III.B).
     pub standoff_m: f64,
@@ -250,6 +251,13 @@ pub struct RobotFile {
     pub arm_mount_forward_m: f64,
     /// Height of the back tubes' centres above the floor, m. Default 0.35.
     pub back_lamp_height_m: f64,
+    /// How far the back tubes' axes stand in from the chassis' rear edge, m.
+    /// Default 0.03.
+    pub back_lamp_rear_inset_m: f64,
+    /// How far the outermost back tubes stand in from the chassis' sides, m
+    /// (the tubes are spread evenly between; one tube stands on the centre
+    /// line). Default 0.05.
+    pub back_lamp_side_inset_m: f64,
     /// Row spacing of the sweep, m. Default 0.15.
     pub row_spacing_m: f64,
     /// Length of one path segment, m. Default 0.10.
@@ -276,6 +284,8 @@ impl Default for RobotFile {
             chassis_size_m: [0.8, 0.6, 0.9],
             arm_mount_forward_m: 0.25,
             back_lamp_height_m: 0.35,
+            back_lamp_rear_inset_m: 0.03,
+            back_lamp_side_inset_m: 0.05,
             row_spacing_m: 0.15,
             segment_length_m: 0.10,
             clearance_m: 0.05,

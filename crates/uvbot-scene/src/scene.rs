@@ -351,6 +351,10 @@ pub struct Robot {
     pub arm_mount_forward_m: f64,
     /// Back tube centre height, m.
     pub back_lamp_height_m: f64,
+    /// The back tubes' axes in from the chassis' rear edge, m.
+    pub back_lamp_rear_inset_m: f64,
+    /// The outermost back tubes in from the chassis' sides, m.
+    pub back_lamp_side_inset_m: f64,
     /// Sweep row spacing, m.
     pub row_spacing_m: f64,
     /// Path segment length, m.

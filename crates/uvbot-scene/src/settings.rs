@@ -61,6 +61,20 @@ pub(crate) fn robot(
         chassis_size_m,
         arm_mount_forward_m,
         back_lamp_height_m,
+        back_lamp_rear_inset_m: c.within(
+            rp().key("back_lamp_rear_inset_m"),
+            r.back_lamp_rear_inset_m,
+            0.0,
+            true,
+            0.5 * chassis_size_m.x,
+        )?,
+        back_lamp_side_inset_m: c.within(
+            rp().key("back_lamp_side_inset_m"),
+            r.back_lamp_side_inset_m,
+            0.0,
+            true,
+            0.5 * chassis_size_m.y,
+        )?,
         row_spacing_m: c.within(rp().key("row_spacing_m"), r.row_spacing_m, 0.01, true, 1.0)?,
         segment_length_m: c.within(
             rp().key("segment_length_m"),

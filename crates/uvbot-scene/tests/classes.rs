@@ -115,6 +115,11 @@ fn geometry_outside_the_room_is_refused() {
     assert_eq!(field, "room.height_m", "{msg}");
     let (msg, _, field) = refused(&format!("{good}[robot]\nback_lamp_height_m = 2.4\n"));
     assert_eq!(field, "robot.back_lamp_height_m", "{msg}");
+    // the back tubes stand on the chassis: insets up to half its length and width
+    let (msg, _, field) = refused(&format!("{good}[robot]\nback_lamp_rear_inset_m = 0.45\n"));
+    assert_eq!(field, "robot.back_lamp_rear_inset_m", "{msg}");
+    let (msg, _, field) = refused(&format!("{good}[robot]\nback_lamp_side_inset_m = -0.01\n"));
+    assert_eq!(field, "robot.back_lamp_side_inset_m", "{msg}");
     // a bow tie
     let (msg, _, field) = refused(&with(
         "[[0, 0], [4, 0], [4, 4], [0, 4]]",
