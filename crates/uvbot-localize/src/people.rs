@@ -75,12 +75,16 @@ pub struct PersonDetector {
     field: Vec<f32>,
     /// The live tracks.
     pub tracks: Vec<Track>,
-    /// Beam directions of the last sensor pose and scan geometry.
-    dirs: Option<(BeamKey, Vec<[f64; 2]>)>,
+    /// Beam directions of the last sensor poses and scan geometries (one
+    /// per scanner the robot watches with).
+    dirs: Vec<(BeamKey, Vec<[f64; 2]>)>,
 }
 
 /// A sensor pose and scan geometry: `(pose, angle_min, step, beams)`.
 type BeamKey = (Pose2, f64, f64, usize);
+
+/// Scanners whose beam directions are kept.
+const MAX_SCANNERS: usize = 4;
 
 impl PersonDetector {
     /// A detector on the robot's LiDAR map.
@@ -94,7 +98,7 @@ impl PersonDetector {
                 .collect(),
             map: map.clone(),
             tracks: Vec::new(),
-            dirs: None,
+            dirs: Vec::new(),
         }
     }
 
@@ -107,16 +111,25 @@ impl PersonDetector {
             scan.angle_step_rad,
             scan.ranges_m.len(),
         );
-        if self.dirs.as_ref().is_none_or(|(k, _)| *k != key) {
-            let d = (0..scan.ranges_m.len())
-                .map(|k| {
-                    let a = sensor.yaw_rad + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
-                    [a.cos(), a.sin()]
-                })
-                .collect();
-            self.dirs = Some((key, d));
-        }
-        let dirs = self.dirs.as_ref().map(|(_, d)| d.as_slice()).unwrap_or(&[]);
+        let slot = match self.dirs.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let d = (0..scan.ranges_m.len())
+                    .map(|k| {
+                        let a =
+                            sensor.yaw_rad + scan.angle_min_rad + k as f64 * scan.angle_step_rad;
+                        [a.cos(), a.sin()]
+                    })
+                    .collect();
+                // a few scanners' worth kept: the oldest makes way
+                if self.dirs.len() >= MAX_SCANNERS {
+                    self.dirs.remove(0);
+                }
+                self.dirs.push((key, d));
+                self.dirs.len() - 1
+            }
+        };
+        let dirs = self.dirs[slot].1.as_slice();
         let s = &self.settings;
         let m = &self.map;
         let inv = 1.0 / m.resolution_m;
@@ -163,7 +176,27 @@ impl PersonDetector {
     /// Feeds one scan; returns whether a person is in view (a confirmed
     /// track).
     pub fn update(&mut self, sensor: Pose2, scan: &Scan) -> bool {
-        let found = self.clusters(sensor, scan);
+        self.update_from(&[(sensor, scan)])
+    }
+
+    /// Feeds the scans of one instant, one per scanner (each with the pose
+    /// its sensor is believed at): their clusters together update the
+    /// tracks once. Returns whether a person is in view.
+    pub fn update_from(&mut self, views: &[(Pose2, &Scan)]) -> bool {
+        // a person two scanners both see is one cluster: the later
+        // scanner's within the gate of an earlier one's is the same
+        let mut found: Vec<[f64; 2]> = Vec::new();
+        for &(sensor, scan) in views {
+            let seen = found.len();
+            for c in self.clusters(sensor, scan) {
+                let known = found[..seen]
+                    .iter()
+                    .any(|f| (f[0] - c[0]).hypot(f[1] - c[1]) <= self.settings.gate_m);
+                if !known {
+                    found.push(c);
+                }
+            }
+        }
         let s = self.settings;
         let mut used = vec![false; found.len()];
         for t in &mut self.tracks {

@@ -52,6 +52,10 @@ pub struct InterlockSettings {
     pub tick_s: f64,
     /// The person detector.
     pub detector: DetectorSettings,
+    /// The scanner the interlock watches with beside the robot's front one
+    /// (the localization's): default [`LidarSpec::rear`], the blind sector
+    /// behind covered; `None` watches with the front one alone.
+    pub rear_lidar: Option<LidarSpec>,
     /// Skin point height, m. Default 1.1.
     pub skin_height_m: f64,
     /// The longest wait for the room to clear at one stop, s; past it the
@@ -69,6 +73,7 @@ impl Default for InterlockSettings {
             resume_after_s: 30.0,
             tick_s: 0.1,
             detector: DetectorSettings::default(),
+            rear_lidar: Some(LidarSpec::rear()),
             skin_height_m: 1.1,
             max_wait_s: 3600.0,
             exit_radius_m: 0.5,
@@ -258,8 +263,9 @@ impl StopClock<'_> {
 struct Watcher<'a> {
     scene: &'a Scene,
     s: &'a InterlockSettings,
-    /// The robot's scanner (the simulator's: it reads the true room).
-    lidar: Lidar,
+    /// The robot's scanners, front first (the simulator's: they read the
+    /// true room).
+    lidars: Vec<Lidar>,
     detector: PersonDetector,
     log: Watch,
 }
@@ -275,9 +281,13 @@ impl Watcher<'_> {
         if std::mem::take(&mut self.log.was_seen) {
             self.log.lost_inside = self.log.lost_far_from_exits(scene, s);
         }
-        // the robot knows where its scanner is only from its estimate
-        let sensor = self.lidar.spec.sensor_pose(at.estimate.pose());
-        let mut scanner = ParkedScanner::new(&mut self.lidar, at.truth);
+        // the robot knows where its scanners are only from its estimate
+        let sensors: Vec<Pose2> = (self.lidars.iter())
+            .map(|l| l.spec.sensor_pose(at.estimate.pose()))
+            .collect();
+        let mut scanners: Vec<ParkedScanner> = (self.lidars.iter_mut())
+            .map(|l| ParkedScanner::new(l, at.truth))
+            .collect();
         // a person presumed in the room keeps the lamps off from the start
         let off = self.log.lost_inside.then_some(t0);
         let mut clock = StopClock {
@@ -292,7 +302,10 @@ impl Watcher<'_> {
         };
         while clock.tau < lamps.uv_s {
             let present = present_at(scene, clock.t);
-            let seen = self.detector.update(sensor, &scanner.scan(&present));
+            let scans: Vec<_> = scanners.iter_mut().map(|s| s.scan(&present)).collect();
+            let views: Vec<(Pose2, &uvbot_sense::Scan)> =
+                sensors.iter().copied().zip(&scans).collect();
+            let seen = self.detector.update_from(&views);
             self.log.sighting(seen, &self.detector, scene, s);
             clock.note(seen, &present, &mut self.log);
             if !clock.tick(seen, &present, &mut self.log) {
@@ -442,7 +455,11 @@ pub(super) fn run_interlock(
     let mut w = Watcher {
         scene,
         s,
-        lidar: Lidar::new(scene, spec, seed ^ 0x5afe),
+        lidars: std::iter::once(spec)
+            .chain(s.rear_lidar)
+            .enumerate()
+            .map(|(k, l)| Lidar::new(scene, l, seed ^ 0x5afe ^ ((k as u64) << 32)))
+            .collect(),
         detector: PersonDetector::new(map, s.detector),
         log: Watch::new(scene),
     };

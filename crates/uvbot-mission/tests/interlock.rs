@@ -1,37 +1,49 @@
-//! The UV interlock on a mission: a nurse walks into the clinic at 2 600 s,
-//! stands a minute and leaves. Armbot-H finds her in its own scans, turns
+//! The UV interlock on a mission: a nurse walks into the clinic at 600 s,
+//! stands a minute and leaves. Armbot-H finds her in its own scans (front
+//! and rear: at 600 s it stands with its back to the door), turns
 //! every lamp off at that tick and keeps them off while she is in the
 //! room (a person lost from view is presumed there until seen leaving: the
 //! unit tests of `interlock`); they resume 30 s after she has gone, the dose is made up (the cards at the true poses
 //! are those of the mission with nobody walking in); her exposure stays
-//! far under the limit; the same seed gives the same account.
+//! far under the limit; the same seed gives the same account. The
+//! Towerbot, whose front scanner's blind sector held her before the rear
+//! one, sees her too and keeps her under the limit.
 #![allow(clippy::unwrap_used)]
 
 use std::path::Path;
 
 use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
+/// When the nurse walks in, s.
+const ENTERS_S: f64 = 600.0;
+
 fn clinic_with_nurse() -> uvbot_scene::Scene {
-    clinic(true)
+    clinic(Some(ENTERS_S))
 }
 
-fn clinic(nurse: bool) -> uvbot_scene::Scene {
+/// The clinic at 40 points/m², with the nurse walking in at `enters_s`:
+/// 3 s to (1.0, 1.9), a minute there, 3 s out.
+fn clinic(enters_s: Option<f64>) -> uvbot_scene::Scene {
     let mut src = uvbot_scene::builtin_source("clinic-room")
         .unwrap()
         .to_string();
-    if nurse {
-        src.push_str(
+    if let Some(t) = enters_s {
+        src.push_str(&format!(
             r#"
 [[people]]
 id = "nurse"
 path = [
-  { t_s = 2600, position_m = [1.0, 0.3] },
-  { t_s = 2603, position_m = [1.0, 1.9] },
-  { t_s = 2663, position_m = [1.0, 1.9] },
-  { t_s = 2666, position_m = [1.0, 0.3] },
+  {{ t_s = {}, position_m = [1.0, 0.3] }},
+  {{ t_s = {}, position_m = [1.0, 1.9] }},
+  {{ t_s = {}, position_m = [1.0, 1.9] }},
+  {{ t_s = {}, position_m = [1.0, 0.3] }},
 ]
 "#,
-        );
+            t,
+            t + 3.0,
+            t + 63.0,
+            t + 66.0
+        ));
     }
     let mut s = uvbot_scene::parse_scene(&src, "clinic-nurse.toml", Path::new(".")).unwrap();
     s.points_per_m2 = 40.0;
@@ -50,15 +62,13 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
         .expect("people in the scene: the interlock reports");
     assert_eq!(s.people.len(), 1);
     let p = &s.people[0];
-    assert_eq!((p.entered_s, p.left_s), (2600.0, 2666.0));
-    // seen at once: the robot stands at (1.8, 2.9) facing -x then, the door
-    // well inside its LiDAR's 270°. (She came in at 600 s before the
-    // clinic's priced hotspot points (issue 11): the new plan stands the
-    // robot there with its back to the door, so it saw her only at 602.9 s
-    // and never saw her leave, and the lamps, rightly, stayed off)
+    assert_eq!((p.entered_s, p.left_s), (ENTERS_S, ENTERS_S + 66.0));
+    // seen at once, within 0.5 s: the robot stands with its back to the
+    // door then (before the rear scanner it saw her only at 602.9 s, from
+    // its front one, and never saw her leave)
     let detected = p.detected_s.expect("seen");
     assert!(
-        (2600.0..=2601.0).contains(&detected),
+        (ENTERS_S..=ENTERS_S + 0.5).contains(&detected),
         "detected at {detected} s"
     );
     assert_eq!(
@@ -69,7 +79,8 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
     let tick = settings.interlock.tick_s;
     let resumed = p.resumed_s.expect("resumed");
     assert!(
-        resumed >= 2666.0 + settings.interlock.resume_after_s - tick && resumed <= 2666.0 + 32.0,
+        resumed >= ENTERS_S + 66.0 + settings.interlock.resume_after_s - tick
+            && resumed <= ENTERS_S + 66.0 + 32.0,
         "resumed at {resumed} s"
     );
     assert!(
@@ -91,7 +102,7 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
     );
     // the cards at the true poses are those of the same mission with
     // nobody walking in
-    let empty = clinic(false);
+    let empty = clinic(None);
     let alone = run(
         &empty,
         &Room::new(&empty).unwrap(),
@@ -109,6 +120,12 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
         serde_json::to_string(&m.safety).unwrap(),
         serde_json::to_string(&again.safety).unwrap()
     );
+    // the Towerbot sees her, and she stays under the limit
+    let tower = run(&scene, &room, RobotKind::Towerbot, &settings, &()).unwrap();
+    let p = &tower.safety.as_ref().unwrap().people[0];
+    let seen = p.detected_s.expect("the Towerbot sees her");
+    assert!((ENTERS_S..=ENTERS_S + 0.5).contains(&seen), "{p:?}");
+    assert!(p.exposure_mj_per_cm2 < p.limit_mj_per_cm2, "{p:?}");
     // without localization nothing is watched (belief is truth, no sensors)
     let off = MissionSettings {
         localization: None,

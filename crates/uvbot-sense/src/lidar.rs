@@ -36,6 +36,9 @@ pub struct LidarSpec {
     /// Mounting: height of the scan plane above the floor, m. Default 0.25
     /// (below the 0.35 m back tubes' centres, above door sills).
     pub mount_height_m: f64,
+    /// Mounting: which way the scanner faces, from the chassis' heading,
+    /// rad. Default 0 (forwards); [`LidarSpec::rear`] faces backwards.
+    pub mount_yaw_rad: f64,
 }
 
 impl Default for LidarSpec {
@@ -53,6 +56,7 @@ impl Default for LidarSpec {
             p_random_reading: 0.001,
             mount_forward_m: 0.35,
             mount_height_m: 0.25,
+            mount_yaw_rad: 0.0,
         }
     }
 }
@@ -64,11 +68,29 @@ impl LidarSpec {
     }
 
     /// The scanner's pose for a chassis at `chassis` (`mount_forward_m`
-    /// ahead of its centre, facing the same way).
+    /// ahead of its centre, turned by `mount_yaw_rad`).
     pub fn sensor_pose(&self, chassis: Pose2) -> Pose2 {
         let (s, c) = chassis.yaw_rad.sin_cos();
         let f = self.mount_forward_m;
-        Pose2::new(chassis.x_m + c * f, chassis.y_m + s * f, chassis.yaw_rad)
+        Pose2::new(
+            chassis.x_m + c * f,
+            chassis.y_m + s * f,
+            chassis.yaw_rad + self.mount_yaw_rad,
+        )
+    }
+
+    /// The second scanner of the same kind at the chassis' rear, 5 cm in
+    /// from its edge, facing backwards: with the front one's 270° it sees
+    /// all round the robot (its 90° blind sector behind, a doorway a person
+    /// walks in by whatever the robot faces). The interlock watches with
+    /// both; localization uses the front one alone.
+    pub fn rear() -> LidarSpec {
+        let front = LidarSpec::default();
+        LidarSpec {
+            mount_forward_m: -front.mount_forward_m,
+            mount_yaw_rad: std::f64::consts::PI,
+            ..front
+        }
     }
 }
 

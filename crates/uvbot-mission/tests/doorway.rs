@@ -1,0 +1,101 @@
+//! Whoever walks in is seen, whatever the robot faces (issue 28, items 1
+//! and 2): at every stop of Armbot-H's and the Towerbot's missions in the
+//! built-in rooms, a person stepping through the doorway is confirmed by
+//! the interlock's scanners (the front one and the rear one,
+//! `InterlockSettings::rear_lidar`) within 0.5 s, wherever the door lies
+//! from the robot. The front scanner alone leaves stops where the doorway
+//! is in its blind sector behind (counted, so the check is not idle): the
+//! rear one is what closes them. Each stop's scans are the simulator's,
+//! read against the robot's own LiDAR map, as on a mission.
+#![allow(clippy::unwrap_used)]
+
+use uvbot_core::{Pose2, TruePose};
+use uvbot_localize::{OnboardSettings, PersonDetector};
+use uvbot_mission::{run, InterlockSettings, MissionSettings, RobotKind, Room};
+use uvbot_sense::{LidarSpec, Scan};
+use uvbot_sim::{lidar_map, section::Section, Lidar, ParkedScanner, Present};
+
+/// Within this many ticks (0.1 s each) a person in the doorway is confirmed.
+const WITHIN_TICKS: usize = 5;
+
+/// Where a person stands having just stepped through the scene's door:
+/// 0.4 m in from the door's middle, towards the room's centre; facing in.
+fn in_the_doorway(scene: &uvbot_scene::Scene) -> ([f64; 2], f64) {
+    let door = scene.objects.iter().find(|o| o.class == "door").unwrap();
+    let (lo, hi) = door.bounds();
+    let d = [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)];
+    let n = scene.floor_polygon_m.len() as f64;
+    let c = scene
+        .floor_polygon_m
+        .iter()
+        .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
+    let heading = (c[1] - d[1]).atan2(c[0] - d[0]);
+    (
+        [d[0] + 0.4 * heading.cos(), d[1] + 0.4 * heading.sin()],
+        heading,
+    )
+}
+
+/// Ticks until the detector, fed the scans of `specs` from a robot parked
+/// at `stop`, confirms the person at `person`; `None` within 20 ticks.
+fn ticks_to_confirm(
+    scene: &uvbot_scene::Scene,
+    detector: &mut PersonDetector,
+    specs: &[LidarSpec],
+    stop: Pose2,
+    person: ([f64; 2], f64),
+) -> Option<usize> {
+    detector.tracks.clear();
+    let mut lidars: Vec<Lidar> = (specs.iter().enumerate())
+        .map(|(k, s)| Lidar::new(scene, *s, 11 + k as u64))
+        .collect();
+    let sensors: Vec<Pose2> = lidars.iter().map(|l| l.spec.sensor_pose(stop)).collect();
+    let mut scanners: Vec<ParkedScanner> = (lidars.iter_mut())
+        .map(|l| ParkedScanner::new(l, TruePose::new(stop)))
+        .collect();
+    let present = [Present {
+        index: 0,
+        position_m: person.0,
+        heading_rad: person.1,
+    }];
+    (1..=20).find(|_| {
+        let scans: Vec<Scan> = scanners.iter_mut().map(|s| s.scan(&present)).collect();
+        let views: Vec<(Pose2, &Scan)> = sensors.iter().copied().zip(&scans).collect();
+        detector.update_from(&views)
+    })
+}
+
+#[test]
+fn a_person_in_the_doorway_is_seen_from_every_stop() {
+    let interlock = InterlockSettings::default();
+    let front = OnboardSettings::default().lidar;
+    let rear = interlock.rear_lidar.expect("a rear scanner by default");
+    let (mut stops, mut blind_in_front) = (0, 0);
+    for name in uvbot_scene::BUILTIN_NAMES {
+        let mut scene = uvbot_scene::builtin(name).unwrap().unwrap();
+        scene.points_per_m2 = 40.0;
+        let room = Room::new(&scene).unwrap();
+        let section = Section::of(&scene, front.mount_height_m);
+        let map = lidar_map(&section, OnboardSettings::default().map_resolution_m);
+        let mut detector = PersonDetector::new(&map, interlock.detector);
+        let person = in_the_doorway(&scene);
+        let settings = MissionSettings::default();
+        for robot in [RobotKind::ArmbotH, RobotKind::Towerbot] {
+            let m = run(&scene, &room, robot, &settings, &()).unwrap();
+            for &stop in &m.stops {
+                stops += 1;
+                let both = ticks_to_confirm(&scene, &mut detector, &[front, rear], stop, person);
+                assert!(
+                    both.is_some_and(|t| t <= WITHIN_TICKS),
+                    "{name} {}: a person in the doorway at {:?} unseen from {stop:?} ({both:?} ticks)",
+                    robot.name(),
+                    person.0
+                );
+                let alone = ticks_to_confirm(&scene, &mut detector, &[front], stop, person);
+                blind_in_front += usize::from(alone.is_none_or(|t| t > WITHIN_TICKS));
+            }
+        }
+    }
+    eprintln!("{stops} stops; the front scanner alone misses the doorway from {blind_in_front}");
+    assert!(blind_in_front > 0, "the rear scanner made no difference");
+}
