@@ -393,7 +393,12 @@ fn print_safety(missions: &[Mission]) {
             s.hcr_without_makeup_percent,
             s.ocr_without_makeup_percent,
             if s.stops_given_up > 0 {
-                format!("; {} stop(s) given up (the room never cleared)", s.stops_given_up)
+                format!(
+                    "; {} stop(s) given up (the room never cleared): the round ended there, {} later stop(s) not lit ({} not spent)",
+                    s.stops_given_up,
+                    s.stops_skipped,
+                    format_duration(s.skipped_s)
+                )
             } else {
                 String::new()
             }

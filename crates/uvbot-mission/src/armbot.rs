@@ -206,6 +206,7 @@ impl Carried {
             driving_s: self.driven.drive_s,
             arm_transit_s: self.transit_at.iter().sum(),
             paused_s: safety.map_or(0.0, |s| s.paused_s),
+            skipped_s: safety.map_or(0.0, |s| s.skipped_s),
         }
     }
 }

@@ -59,7 +59,10 @@ pub struct InterlockSettings {
     /// Skin point height, m. Default 1.1.
     pub skin_height_m: f64,
     /// The longest wait for the room to clear at one stop, s; past it the
-    /// stop's remaining dose is given up (and reported). Default 3600.
+    /// stop's remaining dose is given up (and reported), and the round
+    /// ends there: someone who stays is not waited for again at every
+    /// later stop (their dose is reported lost; ET counts the time spent).
+    /// Default 3600.
     pub max_wait_s: f64,
     /// A person lost from view nearer than this to an exit has left; one
     /// lost farther in is presumed still in the room, m. Default 0.5 (about
@@ -120,8 +123,15 @@ pub struct Safety {
     pub false_alarms: usize,
     /// Stops whose room never cleared within `max_wait_s`: the rest of
     /// their dose was given up (the `truth` card figures assume it
-    /// delivered; the figures without make-up below do not).
+    /// delivered; the figures without make-up below do not). The first
+    /// one ends the round.
     pub stops_given_up: usize,
+    /// Stops after the round ended (someone stayed past a stop's longest
+    /// wait): no lamp lit, the arm at rest, the tour driven back to the
+    /// dock; their dose is lost (in the figures without make-up).
+    pub stops_skipped: usize,
+    /// Their lamps-on and arm-transit time, which ET does not count, s.
+    pub skipped_s: f64,
     /// HCR / OCR had the interrupted stops not been made up (their
     /// remaining dwell dropped), %.
     pub hcr_without_makeup_percent: f64,
@@ -465,6 +475,7 @@ pub(super) fn run_interlock(
     };
     let mut share = vec![1.0; tl.dwell.len()];
     let (mut t, mut paused) = (0.0, 0.0);
+    let (mut skipped, mut skipped_s) = (0, 0.0);
     for leg in tl.legs {
         t += leg.time_s;
         let Some(k) = leg.to.checked_sub(1) else {
@@ -473,6 +484,17 @@ pub(super) fn run_interlock(
         let (Some(at), Some(l)) = (tl.parked[k].as_ref(), tl.lamps.get(k)) else {
             continue;
         };
+        if w.log.gave_up > 0 {
+            // the round has ended: someone stayed past a stop's longest
+            // wait, so no lamp is lit again and the arm rests; the robot
+            // drives its tour back to the dock
+            for (c, _) in l.delivered(0.0) {
+                share[c] = 0.0;
+            }
+            skipped += 1;
+            skipped_s += l.uv_s + l.after_s;
+            continue;
+        }
         let (took, first_pause) = w.watch_stop(l, at, t);
         paused += (took - l.uv_s).max(0.0);
         if let Some(tau) = first_pause {
@@ -514,6 +536,8 @@ pub(super) fn run_interlock(
         paused_s: paused,
         false_alarms: log.false_alarms,
         stops_given_up: log.gave_up,
+        stops_skipped: skipped,
+        skipped_s,
         hcr_without_makeup_percent: without.hcr_percent(),
         ocr_without_makeup_percent: without.ocr_percent(),
     })

@@ -225,6 +225,9 @@ pub struct TimeBreakdown {
     pub arm_transit_s: f64,
     /// Lamps off for people in the room (the interlock).
     pub paused_s: f64,
+    /// The plan's lamps-on and arm-transit time never spent: the stops
+    /// after the interlock ended the round (someone stayed). Subtracted.
+    pub skipped_s: f64,
 }
 
 impl TimeBreakdown {
@@ -234,9 +237,9 @@ impl TimeBreakdown {
     }
 
     /// Execution time ET: lamps on, driving, arm transit and the
-    /// interlock's pauses, s.
+    /// interlock's pauses, less what a round ended early never spent, s.
     pub fn execution_time_s(&self) -> f64 {
-        self.uv_s() + self.driving_s + self.arm_transit_s + self.paused_s
+        self.uv_s() + self.driving_s + self.arm_transit_s + self.paused_s - self.skipped_s
     }
 }
 

@@ -110,6 +110,7 @@ pub(super) fn run_tower(
         driving_s: drive_s,
         arm_transit_s: 0.0,
         paused_s: paused,
+        skipped_s: safety.as_ref().map_or(0.0, |s| s.skipped_s),
     };
     Ok(Mission {
         energy: Energy {

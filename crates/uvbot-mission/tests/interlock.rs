@@ -134,3 +134,55 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
     let m = run(&scene, &room, RobotKind::Towerbot, &off, &()).unwrap();
     assert!(m.safety.is_none() && m.truth.is_none());
 }
+
+#[test]
+fn a_person_who_stays_ends_the_round_after_one_wait() {
+    // she walks in at 600 s and sits down for the rest of the day
+    let mut src = uvbot_scene::builtin_source("clinic-room")
+        .unwrap()
+        .to_string();
+    src.push_str(
+        r#"
+[[people]]
+id = "visitor"
+path = [
+  { t_s = 600, position_m = [1.0, 0.3] },
+  { t_s = 603, position_m = [1.0, 1.9] },
+  { t_s = 1000000, position_m = [1.0, 1.9] },
+]
+"#,
+    );
+    let mut scene = uvbot_scene::parse_scene(&src, "clinic-visitor.toml", Path::new(".")).unwrap();
+    scene.points_per_m2 = 40.0;
+    let room = Room::new(&scene).unwrap();
+    let settings = MissionSettings::default();
+    let m = run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
+    let s = m.safety.as_ref().unwrap();
+    let p = &s.people[0];
+    // seen at once, under the limit: the lamps never came back on
+    assert!((600.0..=600.5).contains(&p.detected_s.unwrap()), "{p:?}");
+    assert!(p.resumed_s.is_none(), "{p:?}");
+    assert!(p.exposure_mj_per_cm2 < p.limit_mj_per_cm2, "{p:?}");
+    // one stop waited its longest and was given up; every later one was
+    // left unlit, its time not counted
+    assert_eq!(s.stops_given_up, 1, "{s:?}");
+    let stop_of_entry = s.pauses[0][0];
+    assert!(s.stops_skipped > 0 && s.skipped_s > 0.0, "{s:?}");
+    let t = &m.time;
+    assert!(
+        (m.execution_time_s()
+            - (t.uv_s() + t.driving_s + t.arm_transit_s + t.paused_s - t.skipped_s))
+            .abs()
+            < 1e-6
+    );
+    // ET: the lamps-on time before she came, the hour's wait, the driving;
+    // not an hour at every stop
+    let wait = settings.interlock.max_wait_s;
+    assert!(
+        m.execution_time_s() <= stop_of_entry + wait + t.driving_s + t.arm_transit_s + 60.0,
+        "ET {} s: entry at {stop_of_entry} s, {s:?}",
+        m.execution_time_s()
+    );
+    // and what was lost is said: the cards without the make-up fall short
+    assert!(s.hcr_without_makeup_percent < 100.0 || s.ocr_without_makeup_percent < 100.0);
+}

@@ -91,13 +91,21 @@ pub(crate) fn safety_section(missions: &[Mission]) -> String {
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td colspan=\"8\" style=\"text-align:left\">lamps off {} time(s), {} added to ET; {} false \
-             alarm(s); had the interrupted stops not been made up: HCR {:.1} %, OCR {:.1} %</td></tr>",
+             alarm(s); had the interrupted stops not been made up: HCR {:.1} %, OCR {:.1} %{}</td></tr>",
             m.robot.name(),
             s.pauses.len(),
             format_duration(s.paused_s),
             s.false_alarms,
             s.hcr_without_makeup_percent,
             s.ocr_without_makeup_percent,
+            if s.stops_given_up > 0 {
+                format!(
+                    "; the room never cleared at a stop: the round ended there, {} later stop(s) not lit",
+                    s.stops_skipped
+                )
+            } else {
+                String::new()
+            },
         );
     }
     html.push_str("</table></section>\n");
