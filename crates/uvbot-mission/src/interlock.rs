@@ -505,7 +505,26 @@ pub(super) fn run_interlock(
         t += took + l.after_s;
     }
     let log = w.log;
-    let people = scene
+    let people = person_accounts(scene, &log);
+    let cut: Vec<f64> = tl.dwell.iter().zip(&share).map(|(d, f)| d * f).collect();
+    let cards = uvbot_plan::card_doses(scene, tl.true_emitters, &cut, dose)?;
+    let without = uvbot_sim::card_coverage(scene, &cards);
+    Ok(Safety {
+        people,
+        pauses: log.pauses,
+        paused_s: paused,
+        false_alarms: log.false_alarms,
+        stops_given_up: log.gave_up,
+        stops_skipped: skipped,
+        skipped_s,
+        hcr_without_makeup_percent: without.hcr_percent(),
+        ocr_without_makeup_percent: without.ocr_percent(),
+    })
+}
+
+/// Each person's encounter with the robot, from the watch's log.
+fn person_accounts(scene: &Scene, log: &Watch) -> Vec<PersonSafety> {
+    scene
         .people
         .iter()
         .zip(&log.people)
@@ -526,21 +545,7 @@ pub(super) fn run_interlock(
                 limit_mj_per_cm2: uvbot_core::dose_mj_per_cm2(EXPOSURE_LIMIT_J_PER_M2),
             }
         })
-        .collect();
-    let cut: Vec<f64> = tl.dwell.iter().zip(&share).map(|(d, f)| d * f).collect();
-    let cards = uvbot_plan::card_doses(scene, tl.true_emitters, &cut, dose)?;
-    let without = uvbot_sim::card_coverage(scene, &cards);
-    Ok(Safety {
-        people,
-        pauses: log.pauses,
-        paused_s: paused,
-        false_alarms: log.false_alarms,
-        stops_given_up: log.gave_up,
-        stops_skipped: skipped,
-        skipped_s,
-        hcr_without_makeup_percent: without.hcr_percent(),
-        ocr_without_makeup_percent: without.ocr_percent(),
-    })
+        .collect()
 }
 
 /// What burns at each stop of an arm robot: the stop column's back lamps
