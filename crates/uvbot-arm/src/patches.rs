@@ -144,6 +144,8 @@ impl Region {
 /// enough and turned into the rectangle that bounds its samples in its own
 /// plane, rows along its longer axis.
 pub fn surface_patches(samples: &[SurfaceSample], settings: &PatchSettings) -> Vec<Patch> {
+    let thinned = thin(samples, settings.neighbour_m / THIN_CELLS_PER_NEIGHBOUR);
+    let samples = thinned.as_slice();
     if samples.is_empty() {
         return Vec::new();
     }
@@ -196,6 +198,78 @@ pub fn surface_patches(samples: &[SurfaceSample], settings: &PatchSettings) -> V
         }
     }
     patches
+}
+
+/// Samples are thinned to one per cell of `neighbour_m` / this (and per
+/// normal bucket) before regions grow: a region's growth visits each
+/// sample's neighbours, so a surface sampled far finer than its patches
+/// need (a 10⁶-triangle scan gives one sample per triangle) would cost
+/// samples × neighbours. At the defaults: 1 cm cells, at most ~80
+/// neighbours a sample.
+const THIN_CELLS_PER_NEIGHBOUR: f64 = 5.0;
+
+/// `samples` merged per cell of `cell_m` and normal bucket (each normal
+/// component rounded to the nearest half, buckets about 30° wide): one
+/// sample at the members' area-weighted mean position and normal, with
+/// their summed area, in the order of each cell's first member
+/// (deterministic; the area is kept). Samples coarser than the cells pass
+/// through one by one.
+fn thin(samples: &[SurfaceSample], cell_m: f64) -> Vec<SurfaceSample> {
+    let mut index: std::collections::HashMap<[i64; 6], usize> = std::collections::HashMap::new();
+    let mut sums: Vec<Sums> = Vec::new();
+    for s in samples {
+        let c = s.position_m.coords / cell_m;
+        let n = s.normal * 2.0;
+        let key = [
+            c.x.floor() as i64,
+            c.y.floor() as i64,
+            c.z.floor() as i64,
+            n.x.round() as i64,
+            n.y.round() as i64,
+            n.z.round() as i64,
+        ];
+        let k = *index.entry(key).or_insert_with(|| {
+            sums.push(Sums::default());
+            sums.len() - 1
+        });
+        sums[k].add(s);
+    }
+    sums.into_iter().filter_map(|m| m.sample()).collect()
+}
+
+/// The running sums of one thinning cell: area-weighted, and plain for a
+/// cell whose samples carry no area.
+#[derive(Default)]
+struct Sums {
+    weighted: (Vector3, Vector3),
+    plain: (Vector3, Vector3),
+    area_m2: f64,
+    count: usize,
+}
+
+impl Sums {
+    fn add(&mut self, s: &SurfaceSample) {
+        self.weighted.0 += s.position_m.coords * s.area_m2;
+        self.weighted.1 += s.normal * s.area_m2;
+        self.plain.0 += s.position_m.coords;
+        self.plain.1 += s.normal;
+        self.area_m2 += s.area_m2;
+        self.count += 1;
+    }
+    /// The merged sample (none where the normals cancel out).
+    fn sample(self) -> Option<SurfaceSample> {
+        let (position, normal) = if self.area_m2 > 0.0 {
+            (self.weighted.0 / self.area_m2, self.weighted.1)
+        } else {
+            (self.plain.0 / self.count.max(1) as f64, self.plain.1)
+        };
+        let length = normal.norm();
+        (length > 0.0).then(|| SurfaceSample {
+            position_m: Point3::from(position),
+            normal: normal / length,
+            area_m2: self.area_m2,
+        })
+    }
 }
 
 /// The rectangle of a region in its plane: the principal axes of its

@@ -114,3 +114,21 @@ fn a_noisy_scanned_box_still_gives_its_six_faces() {
         matches(&patches, size, &pose, 0.012, 3.0);
     }
 }
+
+/// A scan far finer than the sweep needs (here 1.1·10⁶ triangles of
+/// 1.4 mm) still gives its six faces, and in bounded work: the samples are
+/// thinned to 1 cm cells before regions grow (a 1 002 252-triangle room-mesh
+/// part hung past 180 s growing over each sample's ~4 000 neighbours).
+#[test]
+fn a_box_of_a_million_triangles_gives_its_six_faces() {
+    let size = [0.6, 0.4, 0.3];
+    let pose = Isometry3::new(Vector3::new(1.0, 1.0, 0.0), Vector3::z() * 0.3);
+    let obj = object(box_grid(size, 0.0014), pose);
+    assert!(obj.triangles.len() > 1_000_000, "{}", obj.triangles.len());
+    let samples = mesh_samples(&obj.triangles, 0.02);
+    assert_eq!(samples.len(), obj.triangles.len());
+    let patches = surface_patches(&samples, &PatchSettings::default());
+    // the thinned cells at the faces' edges are partial, so the half-cell
+    // padding may overshoot by up to a cell (1 cm)
+    matches(&patches, size, &pose, 0.01, 0.01);
+}
