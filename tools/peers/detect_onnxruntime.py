@@ -4,7 +4,12 @@ preprocessing (OpenCV's resize, as both families' own code uses) and decoding wr
 independently in numpy. Prints one JSON line per image in `uvbot detect`'s format.
 
     pip install onnxruntime opencv-python-headless numpy
-    python3 tools/peers/detect_onnxruntime.py MODEL.onnx IMAGE... [--score 0.25]
+    python3 tools/peers/detect_onnxruntime.py MODEL.onnx IMAGE... [--score 0.25] [--anchors]
+
+With `--anchors`, each line also holds `anchors`: every anchor scoring above the threshold before
+suppression, as `[anchor index, class id, score, x0, y0, x1, y1]` in the network input's pixels
+(a check of the runtime itself, below the decoding's choices). The fixtures of
+`crates/uvbot-perception/tests/detect_peer.rs` are made this way (see its `data/onnxruntime/`).
 """
 import json
 import sys
@@ -33,7 +38,7 @@ def nms(boxes, scores, classes, thr):
     return kept[:300]
 
 
-def run(sess, path, score_thr):
+def run(sess, path, score_thr, anchors=False):
     img = cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
     h, w = img.shape[:2]
     inp = sess.get_inputs()[0]
@@ -73,8 +78,10 @@ def run(sess, path, score_thr):
         cls = out[:, 5:].argmax(1)
         sc = out[:, 4] * out[np.arange(len(out)), 5 + cls]
     keep = sc > score_thr
+    index = np.nonzero(keep)[0]
     xywh, sc, cls = xywh[keep], sc[keep], cls[keep]
     boxes = [[cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2] for cx, cy, bw, bh in xywh.tolist()]
+    raw = [[int(a), int(c), float(v)] + b for a, c, v, b in zip(index, cls, sc, boxes)]
     kept = nms(boxes, sc.tolist(), cls.tolist(), 0.7 if yolov8 else 0.45)
     dets = []
     for i in kept:
@@ -82,7 +89,10 @@ def run(sess, path, score_thr):
         b = [min(max((b[0] - left) / r, 0), w), min(max((b[1] - top) / r, 0), h),
              min(max((b[2] - left) / r, 0), w), min(max((b[3] - top) / r, 0), h)]
         dets.append({"class": COCO[cls[i]], "score": float(sc[i]), "box_xyxy_px": b})
-    return {"image": path, "detections": dets}
+    out = {"image": path, "detections": dets}
+    if anchors:
+        out["anchors"] = raw
+    return out
 
 
 def main():
@@ -92,9 +102,12 @@ def main():
         i = args.index("--score")
         score = float(args[i + 1])
         del args[i:i + 2]
+    anchors = "--anchors" in args
+    if anchors:
+        args.remove("--anchors")
     sess = ort.InferenceSession(args[0], providers=["CPUExecutionProvider"])
     for p in args[1:]:
-        print(json.dumps(run(sess, p, score)))
+        print(json.dumps(run(sess, p, score, anchors)))
 
 
 if __name__ == "__main__":

@@ -167,7 +167,19 @@ impl Detector {
     ) -> Result<Vec<Detection>, PerceptionError> {
         let (input, placement) = self.preprocess(img);
         let raw = self.infer(input)?;
-        let cands = self.decode(&raw, settings.min_score);
+        self.detections(&raw, &placement, settings, risk)
+    }
+
+    /// The detections in a raw output (of [`Detector::infer`] on an input placed as
+    /// `placement`): decoded, checked, suppressed, in the image's own pixels.
+    pub fn detections(
+        &self,
+        raw: &[f32],
+        placement: &Placement,
+        settings: &DetectSettings,
+        risk: &RiskTable,
+    ) -> Result<Vec<Detection>, PerceptionError> {
+        let cands = self.decode(raw, settings.min_score);
         decode::check_candidates(&cands).map_err(|m| model_error(&self.path, m))?;
         let iou = settings.max_iou.unwrap_or(self.family.default_iou());
         let kept = decode::nms(cands, iou, settings.max_detections);
