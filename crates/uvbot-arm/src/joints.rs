@@ -59,6 +59,11 @@ pub struct Arm {
     /// Whether sweeps try the fallback aims ([`crate::sweep::aims`]) where
     /// the paper's is blocked or out of reach (default true).
     pub fallback_aims: bool,
+    /// How far the base may truly stand from the pose it is planned at, m
+    /// (default 0): the links keep this much more clearance from the room,
+    /// so that they clear it at the true pose too. The chassis carries the
+    /// arm, so the links' clearance from the chassis does not grow.
+    pub pose_margin_m: f64,
 }
 
 /// Where reachability maps are cached: `$UVBOT_CACHE_DIR`, else
@@ -97,6 +102,7 @@ impl Arm {
             return Ok(Arm {
                 self_pairs: chain.self_collision_pairs(),
                 fallback_aims: true,
+                pose_margin_m: 0.0,
                 chain,
                 map: m.clone(),
             });
@@ -113,6 +119,7 @@ impl Arm {
         maps.push((key, map.clone()));
         Ok(Arm {
             fallback_aims: true,
+            pose_margin_m: 0.0,
             self_pairs: chain.self_collision_pairs(),
             chain,
             map,
@@ -355,7 +362,8 @@ impl Arm {
         let chassis_from_world = pose.to_isometry().inverse();
         caps.iter().enumerate().all(|(k, c)| {
             let (a, b) = (world_from_base * c.a, world_from_base * c.b);
-            scene.capsule_is_clear(&a, &b, c.radius_m + robot.clearance_m.min(0.02))
+            let inflated = c.radius_m + robot.clearance_m.min(0.02) + self.pose_margin_m;
+            scene.capsule_is_clear(&a, &b, inflated)
                 // the first capsule (joint 1's housing) stands on the chassis
                 && (k == 0
                     || !robot.chassis_meets_capsule(

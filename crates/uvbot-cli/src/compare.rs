@@ -271,7 +271,7 @@ fn print_truth(missions: &[Mission]) {
     }
     println!("-- at the true pose (the robot drove on its AMCL estimate) --");
     println!(
-        "{:<10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>15} {:>7}   {:>7} {:>7} {:>7} {:>12}",
+        "{:<10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>15} {:>7} {:>5}   {:>7} {:>7} {:>7} {:>12}",
         "robot",
         "err mean",
         "err p95",
@@ -280,6 +280,7 @@ fn print_truth(missions: &[Mission]) {
         "OCR",
         "hot area plan→",
         "contact",
+        "arm",
         "margin",
         "HCR",
         "OCR",
@@ -302,7 +303,7 @@ fn print_truth(missions: &[Mission]) {
             )
         };
         println!(
-            "{:<10} {:>7.1}cm {:>7.1}cm {:>7.1}cm {:>6.1}% {:>6.1}% {:>6.1}% → {:>5.1}% {:>7}   {margin}",
+            "{:<10} {:>7.1}cm {:>7.1}cm {:>7.1}cm {:>6.1}% {:>6.1}% {:>6.1}% → {:>5.1}% {:>7} {:>5}   {margin}",
             m.robot.name(),
             100.0 * l.error_mean_m,
             100.0 * l.error_p95_m,
@@ -312,6 +313,7 @@ fn print_truth(missions: &[Mission]) {
             100.0 * t.area.hotspot_share_planned,
             100.0 * t.area.hotspot_share_true,
             l.contacts,
+            t.arm.contacts,
         );
     }
     for m in missions {
@@ -321,6 +323,15 @@ fn print_truth(missions: &[Mission]) {
                 "{:<10} the true chassis touched: {}",
                 m.robot.name(),
                 t.localization.touched.join(", ")
+            );
+        }
+        if !t.arm.touched.is_empty() {
+            println!(
+                "{:<10} the true arm touched: {} ({} of {} arm configurations)",
+                m.robot.name(),
+                t.arm.touched.join(", "),
+                t.arm.contacts,
+                t.arm.checks
             );
         }
     }

@@ -274,14 +274,18 @@ fn spots(opts: &PlanOpts) -> Spots {
 }
 
 /// The plan `uvbot plan` makes and `uvbot export-lp` exports: only stops
-/// the base can drive to and park on, as in `compare`.
+/// the base can drive to and park on, the arm keeping the localization
+/// clearance, as in `compare`.
 fn make_plan(
     scene: &uvbot_scene::Scene,
     opts: &PlanOpts,
 ) -> Result<(uvbot_plan::Plan, PlanSettings)> {
-    let settings = settings(opts)?;
-    let bars = Bars::new(opts.quiet);
     let room = uvbot_mission::Room::new(scene)?;
+    let settings = PlanSettings {
+        arm_pose_margin_m: room.clearance_m(),
+        ..settings(opts)?
+    };
+    let bars = Bars::new(opts.quiet);
     let plan = uvbot_plan::plan_where(scene, &settings, &|p| room.admissible(p), &bars)?;
     Ok((plan, settings))
 }

@@ -74,9 +74,14 @@ fn score(
     })
 }
 
-/// A plan on `scene` with stops admissible on `room`'s map.
+/// A plan on `scene` with stops admissible on `room`'s map, the arm keeping
+/// the room's clearance (as a mission's).
 fn plan_on(scene: &Scene, room: &Room, s: &PlanSettings, progress: &dyn Progress) -> Result<Plan> {
-    Ok(plan_where(scene, s, &|p| room.admissible(p), progress)?)
+    let s = PlanSettings {
+        arm_pose_margin_m: room.clearance_m(),
+        ..s.clone()
+    };
+    Ok(plan_where(scene, &s, &|p| room.admissible(p), progress)?)
 }
 
 /// Runs the comparison and writes `OUT/perceived/` (perception's files and scene) and

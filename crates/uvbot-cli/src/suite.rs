@@ -167,7 +167,7 @@ fn row(room: &str, kind: Kind, m: &Mission) -> Row {
             &t.coverage,
             t.area.hotspot_share_true,
             t.area.share_true,
-            t.localization.contacts,
+            t.contacts(),
         ),
         None => (
             &m.coverage.card_coverage(),

@@ -29,7 +29,8 @@ pub(super) fn run_armbot(
         planned_dose: Some(&point_dose),
         dose: &plan_settings.dose,
     };
-    let (truth, safety) = match at_the_true_pose(scene, &plan, &c, &judged, settings)? {
+    let (truth, safety) = match at_the_true_pose(scene, &plan, &c, &kinematics, &judged, settings)?
+    {
         Some((truth, safety)) => (Some(truth), safety),
         None => (None, None),
     };
@@ -83,7 +84,7 @@ fn plan_for(
     shared: Option<&uvbot_plan::Assembly>,
     progress: &dyn Progress,
 ) -> Result<(uvbot_plan::Plan, PlanSettings), MissionError> {
-    let Some(plan_settings) = settings.plan_of(robot) else {
+    let Some(plan_settings) = settings.plan_in(robot, room) else {
         return Err(MissionError::NotAnArmRobot(robot));
     };
     let plan = match shared {
@@ -330,6 +331,7 @@ pub(super) fn at_the_true_pose(
     scene: &Scene,
     plan: &uvbot_plan::Plan,
     c: &Carried,
+    kinematics: &uvbot_arm::Arm,
     j: &Judged,
     settings: &MissionSettings,
 ) -> Result<Option<(TruthOutcome, Option<Safety>)>, MissionError> {
@@ -339,7 +341,7 @@ pub(super) fn at_the_true_pose(
     let (stops, driven, dwell) = (&c.stops, &c.driven, &c.dwell);
     let column_stop = column_stops(plan);
     let uv: f64 = c.at_stop.iter().sum();
-    let truth = truth::evaluate(
+    let mut truth = truth::evaluate(
         scene,
         &truth::Evaluation {
             emitters: &plan.emitters,
@@ -357,14 +359,15 @@ pub(super) fn at_the_true_pose(
         t.summary(),
         settings.localization_seed,
     )?;
-    if scene.people.is_empty() {
-        return Ok(Some((truth, None)));
-    }
     let actual: Vec<Option<Pose2>> = driven
         .parked
         .iter()
         .map(|p| p.map(|q| q.truth.pose()))
         .collect();
+    truth.arm = crate::arm_truth::arm_at_truth(scene, plan, kinematics, &actual);
+    if scene.people.is_empty() {
+        return Ok(Some((truth, None)));
+    }
     let true_emitters = truth::moved_emitters(&plan.emitters, &column_stop, stops, &actual);
     let lamps = interlock::arm_lamps(
         &plan.columns,

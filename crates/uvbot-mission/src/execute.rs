@@ -66,7 +66,8 @@ pub fn execute(
         planned_dose: None,
         dose: &settings.plan.dose,
     };
-    let (outcome, safety) = match at_the_true_pose(truth, plan, &c, &judged, settings)? {
+    let (outcome, safety) = match at_the_true_pose(truth, plan, &c, &kinematics, &judged, settings)?
+    {
         Some((o, s)) => (Some(o), s),
         None => (None, None),
     };

@@ -27,6 +27,7 @@ use uvbot_scene::Scene;
 
 use uvbot_plan::{ArmObjects, LampStops, PlanError, PlanSettings, Policy, Progress, Spots};
 
+mod arm_truth;
 mod armbot;
 mod belief;
 mod cards;
@@ -51,6 +52,7 @@ use outcome::{energy_needed_j, lamp_group};
 use room::inaccessible;
 use tower::run_tower;
 
+pub use arm_truth::ArmAtTruth;
 pub use belief::LocalizationStats;
 pub use drive::LEG_ATTEMPTS;
 pub use error::MissionError;
@@ -172,9 +174,12 @@ impl Default for MissionSettings {
 }
 
 impl MissionSettings {
-    /// The plan settings of an arm robot: [`MissionSettings::plan`] with
-    /// its policy; `None` for the Towerbot, which does not plan.
-    pub fn plan_of(&self, robot: RobotKind) -> Option<PlanSettings> {
+    /// The plan settings of an arm robot in `room`: [`MissionSettings::plan`]
+    /// with its policy, the arm keeping the room's clearance
+    /// ([`Room::clearance_m`]: the base stands where localization puts it,
+    /// within about that of the plan); `None` for the Towerbot, which does
+    /// not plan.
+    pub fn plan_in(&self, robot: RobotKind, room: &Room) -> Option<PlanSettings> {
         let policy = match robot {
             RobotKind::ArmbotH => self.armbot_h,
             RobotKind::ArmbotF => self.armbot_f,
@@ -182,6 +187,7 @@ impl MissionSettings {
         };
         Some(PlanSettings {
             policy,
+            arm_pose_margin_m: room.clearance_m(),
             ..self.plan.clone()
         })
     }
@@ -220,6 +226,7 @@ pub fn run_all(
             arm_objects: ArmObjects::All,
             ..settings.armbot_f
         },
+        arm_pose_margin_m: room.clearance_m(),
         ..settings.plan.clone()
     };
     let targets = uvbot_plan::arm_targets(scene, &all);
@@ -229,6 +236,7 @@ pub fn run_all(
     );
     let mut kinematics = uvbot_arm::Arm::for_robot(&scene.robot)?;
     kinematics.fallback_aims = !settings.plan.paper_aim_only;
+    kinematics.pose_margin_m = room.clearance_m();
     let sweeps =
         uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, &|p| room.admissible(p));
     progress.finish();

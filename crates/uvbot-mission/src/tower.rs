@@ -21,7 +21,8 @@ pub fn tower_tubes(t: &TowerSettings) -> Vec<Tube> {
 }
 
 /// The tower's stops: spread over the free floor by farthest-point sampling
-/// from the start, among poses where the chassis can turn.
+/// from the start, among poses where the chassis can turn keeping the
+/// room's clearance.
 fn tower_stops(scene: &Scene, room: &Room, t: &TowerSettings) -> Vec<Pose2> {
     let g = room.grid();
     let mut cand: Vec<[f64; 2]> = Vec::new();
@@ -36,6 +37,7 @@ fn tower_stops(scene: &Scene, room: &Room, t: &TowerSettings) -> Vec<Pose2> {
             if g.traversable(i, j)
                 && room.field.at(i, j)
                     >= room.footprint.circumscribed_radius_m() + 2.0 * room.map.resolution_m
+                && room.turnable(&Pose2::new(x, y, 0.0))
             {
                 cand.push(room.map.center(i, j));
             }

@@ -50,9 +50,18 @@ pub struct TruthOutcome {
     pub margin_cost_s: f64,
     /// The surface's area shares, planned and true.
     pub area: AreaAtTruth,
+    /// The arm's links at the true poses against the true room (none
+    /// checked for a robot without an arm).
+    pub arm: crate::ArmAtTruth,
 }
 
 impl TruthOutcome {
+    /// Control steps at which the true chassis, and arm configurations at
+    /// which the true arm, met the true room.
+    pub fn contacts(&self) -> usize {
+        self.localization.contacts + self.arm.contacts
+    }
+
     /// The worst true parking error over the stops reached, m.
     pub fn worst_stop_error_m(&self) -> f64 {
         self.stop_error_m.iter().fold(0.0, |a: f64, &b| a.max(b))
@@ -231,6 +240,7 @@ pub(super) fn evaluate(
         coverage_with_margin: uvbot_sim::card_coverage(scene, &with),
         margin_cost_s: margin * uv_s,
         area,
+        arm: crate::ArmAtTruth::default(),
     })
 }
 

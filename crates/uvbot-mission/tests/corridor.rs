@@ -118,7 +118,7 @@ fn a_plan_carried_out_by_execute_is_the_mission_of_that_plan() {
     let settings = MissionSettings::default();
     let m = mission::run(&scene, &room, RobotKind::ArmbotH, &settings, &()).unwrap();
     // as `run` plans for Armbot-H
-    let h = settings.plan_of(RobotKind::ArmbotH).unwrap();
+    let h = settings.plan_in(RobotKind::ArmbotH, &room).unwrap();
     let plan = uvbot_plan::plan_where(&scene, &h, &|p| room.admissible(p), &()).unwrap();
     let ex = mission::execute(
         &scene,

@@ -20,7 +20,33 @@ const WITHIN_TICKS: usize = 5;
 
 /// Where a person stands having just stepped through the scene's door:
 /// 0.4 m in from the door's middle, towards the room's centre; facing in.
-fn in_the_doorway(scene: &uvbot_scene::Scene) -> ([f64; 2], f64) {
+/// Where the robot parked at `stop` stands there, she stops short of it: the
+/// farthest point in, on that line, 0.15 m or more from the chassis (her legs
+/// and a little room); `None` if that is less than a step (0.25 m) in: the
+/// chassis fills the doorway (she is still in the door's own cells of the
+/// map, which the scanners cannot tell her from; see the note on issue 28).
+fn in_the_doorway(scene: &uvbot_scene::Scene, stop: Pose2) -> Option<([f64; 2], f64)> {
+    let (door, heading) = door_line(scene);
+    let [hx, hy] = [
+        0.5 * scene.robot.chassis_size_m.x,
+        0.5 * scene.robot.chassis_size_m.y,
+    ];
+    // the distance from a point to the chassis rectangle at `stop`
+    let gap = |p: [f64; 2]| {
+        let (s, c) = stop.yaw_rad.sin_cos();
+        let (dx, dy) = (p[0] - stop.x_m, p[1] - stop.y_m);
+        let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+        ((u.abs() - hx).max(0.0)).hypot((v.abs() - hy).max(0.0))
+    };
+    (0..=15)
+        .map(|k| 0.4 - 0.01 * k as f64)
+        .map(|d| [door[0] + d * heading.cos(), door[1] + d * heading.sin()])
+        .find(|p| gap(*p) >= 0.15)
+        .map(|p| (p, heading))
+}
+
+/// The door's middle and the heading from it to the room's centre.
+fn door_line(scene: &uvbot_scene::Scene) -> ([f64; 2], f64) {
     let door = scene.objects.iter().find(|o| o.class == "door").unwrap();
     let (lo, hi) = door.bounds();
     let d = [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)];
@@ -29,11 +55,7 @@ fn in_the_doorway(scene: &uvbot_scene::Scene) -> ([f64; 2], f64) {
         .floor_polygon_m
         .iter()
         .fold([0.0, 0.0], |a, v| [a[0] + v[0] / n, a[1] + v[1] / n]);
-    let heading = (c[1] - d[1]).atan2(c[0] - d[0]);
-    (
-        [d[0] + 0.4 * heading.cos(), d[1] + 0.4 * heading.sin()],
-        heading,
-    )
+    (d, (c[1] - d[1]).atan2(c[0] - d[0]))
 }
 
 /// Ticks until the detector, fed the scans of `specs` from a robot parked
@@ -70,7 +92,8 @@ fn a_person_in_the_doorway_is_seen_from_every_stop() {
     let interlock = InterlockSettings::default();
     let front = OnboardSettings::default().lidar;
     let rear = interlock.rear_lidar.expect("a rear scanner by default");
-    let (mut stops, mut blind_in_front) = (0, 0);
+    let (mut stops, mut blind_in_front, mut blocked, mut moved_up) = (0, 0, 0, 0);
+    let far_away = Pose2::new(-100.0, -100.0, 0.0);
     for name in uvbot_scene::BUILTIN_NAMES {
         let mut scene = uvbot_scene::builtin(name).unwrap().unwrap();
         scene.points_per_m2 = 40.0;
@@ -78,12 +101,17 @@ fn a_person_in_the_doorway_is_seen_from_every_stop() {
         let section = Section::of(&scene, front.mount_height_m);
         let map = lidar_map(&section, OnboardSettings::default().map_resolution_m);
         let mut detector = PersonDetector::new(&map, interlock.detector);
-        let person = in_the_doorway(&scene);
         let settings = MissionSettings::default();
         for robot in [RobotKind::ArmbotH, RobotKind::Towerbot] {
             let m = run(&scene, &room, robot, &settings, &()).unwrap();
             for &stop in &m.stops {
+                let Some(person) = in_the_doorway(&scene, stop) else {
+                    // nobody gets past the robot: nothing to see
+                    blocked += 1;
+                    continue;
+                };
                 stops += 1;
+                moved_up += usize::from(person.0 != in_the_doorway(&scene, far_away).unwrap().0);
                 let both = ticks_to_confirm(&scene, &mut detector, &[front, rear], stop, person);
                 assert!(
                     both.is_some_and(|t| t <= WITHIN_TICKS),
@@ -96,6 +124,9 @@ fn a_person_in_the_doorway_is_seen_from_every_stop() {
             }
         }
     }
-    eprintln!("{stops} stops; the front scanner alone misses the doorway from {blind_in_front}");
+    eprintln!(
+        "{stops} stops ({moved_up} where she stops short of the robot; {blocked} where the robot \
+         fills the doorway); the front scanner alone misses the doorway from {blind_in_front}"
+    );
     assert!(blind_in_front > 0, "the rear scanner made no difference");
 }

@@ -75,11 +75,13 @@ fn clinic_room_regression_pins() {
     check(
         "clinic-room",
         &[
-            // 5 of 8 hotspot cards, 11 of 14 cards: the fixed tower's shadows
+            // 5 of 8 hotspot cards, 13 of 14 cards: the fixed tower's shadows
+            // (11 of 14 before its stops kept the localization clearance:
+            // they moved off the walls)
             Pin {
                 robot: RobotKind::Towerbot,
                 hcr_pct: 62.5,
-                ocr_pct: 78.6,
+                ocr_pct: 92.9,
                 hot_area_pct: 39.0,
                 et_s: 1830.0,
             },
@@ -99,8 +101,9 @@ fn clinic_room_regression_pins() {
                 // 30 355 s before the closed-form IK (every branch found,
                 // the reach map with them), 32 569 s before the diagonal,
                 // 40 cm and 60° leans, 31 588 s before the localization
-                // clearance
-                et_s: 30980.0,
+                // clearance, 30 980 s before the arm kept it too (its links
+                // clear of the room at the true pose)
+                et_s: 30743.0,
             },
             Pin {
                 robot: RobotKind::ArmbotH,
@@ -117,8 +120,10 @@ fn clinic_room_regression_pins() {
                 // before the closed-form IK, 11 180 s before the priced
                 // hotspot points (the sink's low front face), 11 967 s
                 // before the diagonal, 40 cm and 60° leans, 11 857 s before
-                // the localization clearance
-                et_s: 12009.0,
+                // the localization clearance, 12 009 s before the arm kept
+                // it too (26 arm configurations met the cabinet and a wall
+                // at the true pose)
+                et_s: 12650.0,
             },
         ],
         // 47.5 % before the other objects' stops were offered, 52.1 % after,
@@ -138,7 +143,8 @@ fn patient_ward_regression_pins() {
                 robot: RobotKind::Towerbot,
                 hcr_pct: 36.4,
                 ocr_pct: 65.0,
-                hot_area_pct: 39.4,
+                // 39.4 % before its stops kept the localization clearance
+                hot_area_pct: 37.3,
                 et_s: 2754.0,
             },
             Pin {
@@ -162,8 +168,10 @@ fn patient_ward_regression_pins() {
                 // 24 697 s with the closed-form IK, 22 684 s with the
                 // diagonal, 40 cm and 60° leans (issue 27), 34 144 s with
                 // the localization clearance (the left aisle's face from
-                // afar)
-                et_s: 34144.0,
+                // afar), 39 525 s with the arm keeping it too (its links
+                // clear of the room at the true pose: 81 arm configurations
+                // met it before)
+                et_s: 39525.0,
             },
             Pin {
                 robot: RobotKind::ArmbotH,
@@ -184,8 +192,10 @@ fn patient_ward_regression_pins() {
                 // IK (its other branches move the greedy's stops: seeds
                 // 1-5 of the ward give 2 h 58 to 3 h 39, the clinic 3 h 06
                 // to 3 h 51), 11 330 s before the diagonal, 40 cm and 60°
-                // leans, 10 088 s before the localization clearance
-                et_s: 12793.0,
+                // leans, 10 088 s before the localization clearance, 12 793 s
+                // before the arm kept it too (174 arm configurations met
+                // the room at the true pose)
+                et_s: 12062.0,
             },
         ],
         // 41.5 % before issue 14's exact capsules made Armbot-F's arm reach

@@ -5,8 +5,9 @@
 //! (BENCHMARKS.md) and can fail: a dock in every room, Armbot-H's LP
 //! optimal, Armbot-H at least 40 % faster than Armbot-F, no worse than the
 //! Towerbot on hotspot cards, its unreachable hotspot area the sum of its
-//! unreachable points' areas, every robot's true chassis clear of every
-//! object and wall (zero contacts, judged against the objects themselves)
+//! unreachable points' areas, every robot's true chassis and arm clear of
+//! every object and wall (zero contacts, judged against the objects
+//! themselves; the arm's links at every checkpoint at the true stop poses)
 //! and every leg reached, and every card Armbot-H leaves short explained
 //! by the head-pose oracle (no head pose sees it) but for the few it names.
 //! The other figures the goals are about (HCR = OCR = 100 %, hot area ≥
@@ -37,7 +38,7 @@ fn the_robots_on_rooms_nobody_arranged() {
         for m in &missions {
             let truth = m.truth.as_ref().unwrap();
             eprintln!(
-                "{} {:<9} HCR {:5.1} % OCR {:5.1} % hot area {:5.1} % ET {:6.0} s contacts {:4} ({}) legs {}/{} unreachable hot {:.2} m²",
+                "{} {:<9} HCR {:5.1} % OCR {:5.1} % hot area {:5.1} % ET {:6.0} s contacts {:4} ({}) arm {} of {} legs {}/{} unreachable hot {:.2} m²",
                 layout.name,
                 m.robot.name(),
                 truth.coverage.hcr_percent(),
@@ -46,6 +47,8 @@ fn the_robots_on_rooms_nobody_arranged() {
                 m.execution_time_s(),
                 truth.localization.contacts,
                 truth.localization.touched.join(" "),
+                truth.arm.contacts,
+                truth.arm.checks,
                 m.legs_reached(),
                 m.legs.len(),
                 m.unreachable_hotspot_area_m2()
@@ -66,6 +69,22 @@ fn the_robots_on_rooms_nobody_arranged() {
                 m.robot.name(),
                 truth.localization.touched.join(", ")
             );
+            assert_eq!(
+                truth.arm.contacts,
+                0,
+                "{} {}: the true arm met {}",
+                layout.name,
+                m.robot.name(),
+                truth.arm.touched.join(", ")
+            );
+            if m.robot != RobotKind::Towerbot {
+                assert!(
+                    truth.arm.checks > 1000,
+                    "{}: {} arm checks",
+                    layout.name,
+                    truth.arm.checks
+                );
+            }
             assert_eq!(
                 m.legs_reached(),
                 m.legs.len(),

@@ -329,7 +329,8 @@ fn with_spots(
     for &i in &before {
         spot_target[i] = 0.0;
     }
-    let kinematics = uvbot_arm::Arm::for_robot(&lp.scene.robot)?;
+    let mut kinematics = uvbot_arm::Arm::for_robot(&lp.scene.robot)?;
+    kinematics.pose_margin_m = lp.settings.arm_pose_margin_m;
     let plan = spots::SpotPlan {
         scene: lp.scene,
         points,

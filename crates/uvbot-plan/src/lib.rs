@@ -145,6 +145,11 @@ pub struct PlanSettings {
     /// Sweep only at the paper's aim (30 cm, straight over the surface):
     /// no fallback standoffs or leans (default false).
     pub paper_aim_only: bool,
+    /// The arm's links keep this much more clearance from the room, for a
+    /// base that truly stands this far from its planned pose, m (default 0;
+    /// a mission driven on localization sets its clearance,
+    /// [`uvbot_arm::Arm::pose_margin_m`]).
+    pub arm_pose_margin_m: f64,
 }
 
 /// What a plan may spend to bring one m² of surface to its target, s of
@@ -354,6 +359,7 @@ pub fn assemble(
         None => {
             let mut kinematics = uvbot_arm::Arm::for_robot(robot)?;
             kinematics.fallback_aims = !settings.paper_aim_only;
+            kinematics.pose_margin_m = settings.arm_pose_margin_m;
             uvbot_arm::plan_sweeps_where(scene, &kinematics, &targets, admissible)
         }
     };

@@ -18,7 +18,7 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
         "<section id=\"truth\"><h2>At the true pose</h2>\n<p>Each robot drove on its own estimate (LiDAR, odometry, gyro, \
          EKF and AMCL, simulated from the true motion); the doses below are where its lamps truly were. The margin is \
          chosen from AMCL's own covariance at the stops, before the truth is looked at; contacts: control steps at which \
-         the true chassis overlapped furniture on the map.</p>\n<table>\n<tr><th>robot</th>\
+         the true chassis, and arm configurations at which the true arm, met the true room's furniture or walls.</p>\n<table>\n<tr><th>robot</th>\
          <th>error mean</th><th>error p95</th><th>worst stop</th><th>HCR true</th><th>OCR true</th><th>hot area ≥ 25, \
          plan → true</th><th>contacts</th><th>margin</th><th>HCR / OCR</th><th>ET cost</th></tr>\n",
     );
@@ -29,7 +29,7 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td>{:.1} cm</td><td>{:.1} cm</td><td>{:.1} cm</td><td>{:.1} %</td><td>{:.1} %</td>\
-             <td>{:.1} % → {:.1} %</td><td>{}</td><td>{:.1} %{}</td><td>{:.1} % / {:.1} %</td><td>+{}</td></tr>",
+             <td>{:.1} % → {:.1} %</td><td>{} chassis, {} arm</td><td>{:.1} %{}</td><td>{:.1} % / {:.1} %</td><td>+{}</td></tr>",
             m.robot.name(),
             100.0 * l.error_mean_m,
             100.0 * l.error_p95_m,
@@ -39,6 +39,7 @@ pub(crate) fn truth_section(missions: &[Mission]) -> String {
             100.0 * t.area.hotspot_share_planned,
             100.0 * t.area.hotspot_share_true,
             l.contacts,
+            t.arm.contacts,
             100.0 * t.margin,
             if t.margin_capped { " (capped)" } else { "" },
             t.coverage_with_margin.hcr_percent(),

@@ -1,13 +1,15 @@
-//! The true chassis against the true room: a contact is the chassis' box
+//! The true robot against the true room: a contact is the chassis' box
 //! (its length, width and height, standing on the floor at the true pose)
 //! meeting an object's own surface, lying inside an object's solid, or
 //! crossing a wall. Measured against the objects' triangles, not a raster
 //! of them: a 5 cm grid both invents contacts (a cell half covered is
 //! wholly occupied) and misses them (a 3 cm pole between cell centres).
+//! The arm's links, as capsules placed at the true pose, are met the same
+//! way ([`Body::capsule_touches`]), and meet the floor and ceiling too.
 
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query::{intersection_test, PointQuery};
-use parry3d_f64::shape::{Cuboid, TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{Capsule, Cuboid, Segment, TriMesh, TriMeshFlags};
 use uvbot_core::{Point3, Pose2};
 use uvbot_scene::Scene;
 
@@ -31,6 +33,10 @@ pub enum Touch {
     Object(usize),
     /// A wall (the chassis leaves the floor polygon).
     Wall,
+    /// The floor (an arm link reaching down to it).
+    Floor,
+    /// The ceiling.
+    Ceiling,
 }
 
 /// The true chassis and the true room's solids.
@@ -38,6 +44,7 @@ pub struct Body {
     solids: Vec<Solid>,
     ids: Vec<String>,
     floor: Vec<[f64; 2]>,
+    height_m: f64,
     half: [f64; 3],
 }
 
@@ -52,9 +59,6 @@ impl Body {
             .filter(|(_, o)| !o.triangles.is_empty())
             .filter_map(|(k, o)| {
                 let (lo, hi) = o.bounds();
-                if lo.z > c.z {
-                    return None; // above the chassis: it drives under
-                }
                 let vertices: Vec<Vector> = o
                     .triangles
                     .iter()
@@ -83,6 +87,7 @@ impl Body {
             solids,
             ids: scene.objects.iter().map(|o| o.id.clone()).collect(),
             floor: scene.floor_polygon_m.clone(),
+            height_m: scene.height_m,
             half: [c.x / 2.0, c.y / 2.0, c.z / 2.0],
         }
     }
@@ -92,6 +97,8 @@ impl Body {
         match t {
             Touch::Object(k) => &self.ids[k],
             Touch::Wall => "wall",
+            Touch::Floor => "floor",
+            Touch::Ceiling => "ceiling",
         }
     }
 
@@ -122,7 +129,9 @@ impl Body {
         self.solids
             .iter()
             .filter(|o| {
-                o.lo.x < pose.x_m + r
+                // what hangs above the chassis, it drives under
+                o.lo.z <= 2.0 * hz
+                    && o.lo.x < pose.x_m + r
                     && o.hi.x > pose.x_m - r
                     && o.lo.y < pose.y_m + r
                     && o.hi.y > pose.y_m - r
@@ -131,6 +140,53 @@ impl Body {
                 intersection_test(&iso, &cuboid, &Pose::IDENTITY, &o.mesh)
                     .is_ok_and(|i| i.intersecting)
                     || (o.closed && o.mesh.project_local_point(centre, true).is_inside)
+            })
+            .map(|o| Touch::Object(o.object))
+    }
+
+    /// What the capsule from `a` to `b` of `radius_m` (world frame: an arm
+    /// link, inflated) touches first (the floor, the ceiling, the walls,
+    /// then objects in scene order), or `None`. Walls are the floor
+    /// polygon's edges standing from floor to ceiling: the capsule's axis
+    /// must stay inside the polygon and `radius_m` from every edge.
+    pub fn capsule_touches(&self, a: Point3, b: Point3, radius_m: f64) -> Option<Touch> {
+        let r = radius_m;
+        if a.z.min(b.z) - r < 0.0 {
+            return Some(Touch::Floor);
+        }
+        if a.z.max(b.z) + r > self.height_m {
+            return Some(Touch::Ceiling);
+        }
+        let inside = |p: &Point3| uvbot_scene::point_in_polygon(&self.floor, p.x, p.y);
+        let flat = |x: f64, y: f64| Vector::new(x, y, 0.0);
+        let axis = Segment::new(flat(a.x, a.y), flat(b.x, b.y));
+        let near_wall = (0..self.floor.len()).any(|i| {
+            let (p, q) = (self.floor[i], self.floor[(i + 1) % self.floor.len()]);
+            let edge = Segment::new(flat(p[0], p[1]), flat(q[0], q[1]));
+            let (la, le) =
+                parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations(
+                    &Pose::IDENTITY,
+                    &axis,
+                    &edge,
+                );
+            (axis.point_at(&la) - edge.point_at(&le)).length() < r
+        });
+        if !inside(&a) || !inside(&b) || near_wall {
+            return Some(Touch::Wall);
+        }
+        let capsule = Capsule::new(Vector::new(a.x, a.y, a.z), Vector::new(b.x, b.y, b.z), r);
+        self.solids
+            .iter()
+            .filter(|o| {
+                (0..3).all(|k| a[k].min(b[k]) - r < o.hi[k] && a[k].max(b[k]) + r > o.lo[k])
+            })
+            .find(|o| {
+                intersection_test(&Pose::IDENTITY, &capsule, &Pose::IDENTITY, &o.mesh)
+                    .is_ok_and(|i| i.intersecting)
+                    || (o.closed
+                        && o.mesh
+                            .project_local_point(Vector::new(a.x, a.y, a.z), true)
+                            .is_inside)
             })
             .map(|o| Touch::Object(o.object))
     }
@@ -229,5 +285,87 @@ geometry = { type = "box", size_m = [0.3, 0.3, 0.1] }
             body.touches(Pose2::new(2.0, 2.0, 0.0)),
             Some(Touch::Object(0))
         );
+    }
+
+    /// The distance from a point to the axis-aligned box `c ± h`.
+    fn box_distance(p: Point3, c: [f64; 3], h: [f64; 3]) -> f64 {
+        (0..3)
+            .map(|k| ((p[k] - c[k]).abs() - h[k]).max(0.0).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Capsules against the room by closed forms: the floor and ceiling by
+    /// the ends' heights, the square room's walls by the ends' distance to
+    /// each side (inside a convex room the nearest point of a wall to a
+    /// segment is at an end), the cabinet by the box distance of 4 001
+    /// points along the axis. Poses within 1 mm of touching, and capsules
+    /// near the pole or the lamp, are left out.
+    #[test]
+    fn capsules_agree_with_closed_forms() {
+        use rand::{Rng, SeedableRng};
+        let s = scene();
+        let body = Body::new(&s);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut seen = std::collections::HashMap::new();
+        let mut n = 0;
+        while n < 3000 {
+            // half of them about the cabinet
+            let a = if n % 2 == 0 {
+                Point3::new(
+                    rng.random_range(1.5..2.5),
+                    rng.random_range(1.5..2.5),
+                    rng.random_range(0.1..1.2),
+                )
+            } else {
+                Point3::new(
+                    rng.random_range(0.0..4.0),
+                    rng.random_range(0.0..4.0),
+                    rng.random_range(0.0..2.5),
+                )
+            };
+            let d = uvbot_core::Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let b = a + d.normalize() * rng.random_range(0.1..0.6);
+            let r = rng.random_range(0.03..0.08);
+            let along: Vec<Point3> = (0..=4000)
+                .map(|i| a + (b - a) * (i as f64 / 4000.0))
+                .collect();
+            let far = |c: [f64; 3], h: [f64; 3]| {
+                along
+                    .iter()
+                    .map(|p| box_distance(*p, c, h))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            // the pole and the lamp: keep well away
+            if far([1.0, 3.0, 0.9], [0.015, 0.015, 0.9]) < r + 0.02
+                || far([3.0, 1.0, 1.55], [0.15, 0.15, 0.05]) < r + 0.02
+            {
+                continue;
+            }
+            let wall = [a, b]
+                .iter()
+                .flat_map(|p| [p.x, p.y, 4.0 - p.x, 4.0 - p.y])
+                .fold(f64::INFINITY, f64::min);
+            let cab = far([2.0, 2.0, 0.4], [0.2, 0.2, 0.4]);
+            let gaps = [a.z.min(b.z), 2.5 - a.z.max(b.z), wall, cab];
+            if gaps.iter().any(|g| (g - r).abs() < 1e-3) {
+                continue;
+            }
+            let want = [Touch::Floor, Touch::Ceiling, Touch::Wall, Touch::Object(0)]
+                .into_iter()
+                .zip(gaps)
+                .find(|(_, g)| *g < r)
+                .map(|(t, _)| t);
+            assert_eq!(body.capsule_touches(a, b, r), want, "{a} → {b}, r {r}");
+            *seen.entry(format!("{want:?}")).or_insert(0) += 1;
+            n += 1;
+        }
+        // every outcome came up often
+        assert_eq!(seen.len(), 5, "{seen:?}");
+        assert!(seen.values().all(|&k| k > 30), "{seen:?}");
     }
 }
