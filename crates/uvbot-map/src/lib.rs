@@ -137,10 +137,12 @@ impl GridMap {
         }
     }
 
-    /// The planning map of a scene: outside the floor polygon and under
-    /// every object that reaches below `block_below_m` (its triangles
-    /// projected onto the floor) is occupied, the rest free. One cell of
-    /// border around the floor's bounding box is occupied too.
+    /// The planning map of a scene: a cell is free only where its square lies
+    /// wholly on the floor (a wall's corner poking into a cell makes it
+    /// occupied, as a triangle's does), and occupied under every object that
+    /// reaches below `block_below_m` (its triangles projected onto the
+    /// floor). One cell of border around the floor's bounding box is
+    /// occupied too.
     pub fn from_scene(scene: &Scene, settings: &RasterSettings) -> Result<Self, MapError> {
         let r = settings.resolution_m;
         if !(r.is_finite() && r > 0.0 && r <= 1.0) {
@@ -180,8 +182,7 @@ impl GridMap {
         let mut map = GridMap::new(r, origin, width, height, Occupancy::Occupied);
         for j in 0..height {
             for i in 0..width {
-                let [x, y] = map.center(i, j);
-                if scene.floor_contains(x, y) {
+                if square_inside(&scene.floor_polygon_m, map.center(i, j), 0.5 * r) {
                     map.cells[j * width + i] = Occupancy::Free;
                 }
             }
@@ -301,4 +302,20 @@ fn distance_to_segment(a: [f64; 2], b: [f64; 2], x: f64, y: f64) -> f64 {
     };
     let (px, py) = (a[0] + s * dx - x, a[1] + s * dy - y);
     (px * px + py * py).sqrt()
+}
+
+/// Whether the square of half-edge `h` about `c` lies wholly inside the
+/// simple polygon `poly` (its boundary counts as inside): its corners are
+/// inside (tested 1 µm in from them, so a square against a wall is), and
+/// no vertex of the polygon lies within it (a corner of the room poking in
+/// between the square's corners).
+fn square_inside(poly: &[[f64; 2]], c: [f64; 2], h: f64) -> bool {
+    let e = h - 1e-6;
+    let corners = [[-e, -e], [e, -e], [e, e], [-e, e]];
+    corners
+        .iter()
+        .all(|d| point_in_polygon(poly, c[0] + d[0], c[1] + d[1]))
+        && !poly
+            .iter()
+            .any(|v| (v[0] - c[0]).abs() < e && (v[1] - c[1]).abs() < e)
 }

@@ -326,3 +326,102 @@ fn built_in_rooms_rasterize_soundly() {
         assert!(free > 1000, "{name}: {free} free cells");
     }
 }
+
+/// The area of `poly` inside the axis-aligned square `[x0, x1] × [y0, y1]`:
+/// the polygon clipped by the square's four sides (Sutherland–Hodgman,
+/// exact for a convex clip window whatever the polygon), by the shoelace.
+fn area_in_square(poly: &[[f64; 2]], x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    let mut pts = poly.to_vec();
+    let sides: [(usize, f64, bool); 4] =
+        [(0, x0, true), (0, x1, false), (1, y0, true), (1, y1, false)];
+    for (axis, at, keep_above) in sides {
+        let inside = |p: &[f64; 2]| {
+            if keep_above {
+                p[axis] >= at
+            } else {
+                p[axis] <= at
+            }
+        };
+        let mut out = Vec::new();
+        for k in 0..pts.len() {
+            let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+            if inside(&a) {
+                out.push(a);
+            }
+            if inside(&a) != inside(&b) {
+                let t = (at - a[axis]) / (b[axis] - a[axis]);
+                out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            }
+        }
+        pts = out;
+        if pts.is_empty() {
+            return 0.0;
+        }
+    }
+    0.5 * (0..pts.len())
+        .map(|k| {
+            let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        .abs()
+}
+
+/// A cell of the planning map is free exactly where its square lies wholly
+/// on the floor: on seeded star-shaped floors (5–12 corners at random
+/// angles and radii, so corners poke into cells anywhere), against the area
+/// of the floor clipped to each cell's square.
+#[test]
+fn floor_cells_are_free_only_where_their_square_is_on_the_floor() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (mut free, mut cut) = (0, 0);
+    for _ in 0..20 {
+        let n = rng.random_range(5..=12);
+        let mut angles: Vec<f64> = (0..n)
+            .map(|_| rng.random_range(0.0..std::f64::consts::TAU))
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        let poly: Vec<[f64; 2]> = angles
+            .iter()
+            .map(|a| {
+                let r = rng.random_range(1.5..3.0);
+                [3.0 + r * a.cos(), 3.0 + r * a.sin()]
+            })
+            .collect();
+        let corners: Vec<String> = poly
+            .iter()
+            .map(|p| format!("[{}, {}]", p[0], p[1]))
+            .collect();
+        let text = format!(
+            "name = \"star\"\n[room]\nfloor_polygon_m = [{}]\nheight_m = 2.5\n",
+            corners.join(", ")
+        );
+        let Ok(scene) = uvbot_scene::parse_scene(&text, "star.toml", std::path::Path::new("."))
+        else {
+            continue; // a self-touching draw
+        };
+        let m = GridMap::from_scene(&scene, &RasterSettings::for_scene(&scene)).unwrap();
+        let h = 0.5 * m.resolution_m;
+        let whole = m.resolution_m * m.resolution_m;
+        for j in 0..m.height {
+            for i in 0..m.width {
+                let [x, y] = m.center(i, j);
+                let a = area_in_square(&poly, x - h, x + h, y - h, y + h);
+                if a > whole * (1.0 - 1e-9) {
+                    assert!(m.is_free(i, j), "the cell at ({x}, {y}) lies on the floor");
+                    free += 1;
+                } else if a < whole * (1.0 - 1e-6) {
+                    assert!(
+                        !m.is_free(i, j),
+                        "the cell at ({x}, {y}) is {:.4} off the floor",
+                        1.0 - a / whole
+                    );
+                    cut += usize::from(a > 0.0 && scene.floor_contains(x, y));
+                }
+            }
+        }
+    }
+    // cells whose centre is on the floor but not all of them: the ones the
+    // old centre test called free
+    assert!(free > 50_000 && cut > 1_000, "{free} free, {cut} cut");
+}
