@@ -38,6 +38,9 @@ use uvbot_sim::{present_at, Lidar, ParkedScanner, Present};
 
 use super::drive::Parked;
 use super::*;
+use doors::{box_distance_m, door_tripped, exits};
+
+mod doors;
 
 /// ACGIH TLV / ICNIRP limit at 254 nm: 6 mJ/cm² per 8 h, in J/m².
 pub const EXPOSURE_LIMIT_J_PER_M2: f64 = 60.0;
@@ -68,6 +71,13 @@ pub struct InterlockSettings {
     /// lost farther in is presumed still in the room, m. Default 0.5 (about
     /// a stride: a person walking out is last seen in the doorway).
     pub exit_radius_m: f64,
+    /// A motion sensor at each of the room's doors (its `door` objects), as
+    /// UV rooms have: it trips while anyone stands within this distance of
+    /// the door's footprint, m. Default 0.6 (the threshold and the leaf's
+    /// swing). It is what sees a person opening the door while the robot
+    /// stands in the doorway: the scanners cannot tell her legs from the
+    /// door's cells of their map. `None`: no door sensor.
+    pub door_sensor_m: Option<f64>,
 }
 
 impl Default for InterlockSettings {
@@ -80,6 +90,7 @@ impl Default for InterlockSettings {
             skin_height_m: 1.1,
             max_wait_s: 3600.0,
             exit_radius_m: 0.5,
+            door_sensor_m: Some(0.6),
         }
     }
 }
@@ -93,6 +104,9 @@ pub struct PersonSafety {
     pub entered_s: f64,
     /// Walked out, s.
     pub left_s: f64,
+    /// The first tick at which the robot watched with them in the room (at
+    /// a stop: it does not watch while it drives, lamps off), s.
+    pub watched_from_s: Option<f64>,
     /// The robot's first confirmed detection while the person was in the
     /// room, s (`None`: never seen, e.g. only while it drove with lamps off).
     pub detected_s: Option<f64>,
@@ -203,6 +217,9 @@ impl StopClock<'_> {
     /// Notes what the detector said this tick: who was seen when, false
     /// alarms, since when the room has looked clear.
     fn note(&mut self, seen: bool, present: &[Present], log: &mut Watch) {
+        for p in present {
+            log.people[p.index].watched_from_s.get_or_insert(self.t);
+        }
         if seen {
             for p in present {
                 log.people[p.index].detected_s.get_or_insert(self.t);
@@ -289,7 +306,7 @@ impl Watcher<'_> {
         self.detector.tracks.clear();
         // someone in view as the robot left the last stop is lost from view here
         if std::mem::take(&mut self.log.was_seen) {
-            self.log.lost_inside = self.log.lost_far_from_exits(scene, s);
+            self.log.lost_inside = self.log.lost_in_the_room(scene, s);
         }
         // the robot knows where its scanners are only from its estimate
         let sensors: Vec<Pose2> = (self.lidars.iter())
@@ -315,8 +332,9 @@ impl Watcher<'_> {
             let scans: Vec<_> = scanners.iter_mut().map(|s| s.scan(&present)).collect();
             let views: Vec<(Pose2, &uvbot_sense::Scan)> =
                 sensors.iter().copied().zip(&scans).collect();
-            let seen = self.detector.update_from(&views);
-            self.log.sighting(seen, &self.detector, scene, s);
+            let door = door_tripped(scene, s, &present);
+            let seen = self.detector.update_from(&views) || door.is_some();
+            self.log.sighting(seen, &self.detector, door, scene, s);
             clock.note(seen, &present, &mut self.log);
             if !clock.tick(seen, &present, &mut self.log) {
                 break;
@@ -327,6 +345,7 @@ impl Watcher<'_> {
 }
 
 struct PersonLog {
+    watched_from_s: Option<f64>,
     detected_s: Option<f64>,
     lamps_off_s: Option<f64>,
     resumed_s: Option<f64>,
@@ -345,6 +364,10 @@ struct Watch {
     last_seen: Vec<[f64; 2]>,
     /// A person lost from view away from the exits: presumed in the room.
     lost_inside: bool,
+    /// The last sighting was a door sensor's with nobody known inside:
+    /// someone came in (the sensor cannot tell in from out), presumed in
+    /// the room until the scanners see them or the door trips again.
+    came_in: bool,
 }
 
 impl Watch {
@@ -355,6 +378,7 @@ impl Watch {
                 .people
                 .iter()
                 .map(|_| PersonLog {
+                    watched_from_s: None,
                     detected_s: None,
                     lamps_off_s: None,
                     resumed_s: None,
@@ -368,31 +392,48 @@ impl Watch {
             was_seen: false,
             last_seen: Vec::new(),
             lost_inside: false,
+            came_in: false,
         }
     }
 
     /// Notes whether a person is in view this tick: where the confirmed
-    /// tracks are while one is, whether the last one was lost far from the
-    /// exits when none is.
+    /// tracks are (and the door whose sensor tripped) while one is, whether
+    /// the last one was lost far from the exits when none is.
     fn sighting(
         &mut self,
         seen: bool,
         detector: &PersonDetector,
+        door: Option<[f64; 2]>,
         scene: &Scene,
         s: &InterlockSettings,
     ) {
         if seen {
-            self.last_seen = detector
+            let tracks: Vec<[f64; 2]> = detector
                 .tracks
                 .iter()
-                .filter(|k| k.hits >= detector.settings.confirm_scans)
+                .filter(|k| k.hits >= detector.settings.confirm_scans && k.misses == 0)
                 .map(|k| k.position_m)
                 .collect();
+            // the door alone, with nobody known inside: someone coming in
+            let known_inside = self.was_seen || self.lost_inside;
+            if !self.was_seen {
+                self.came_in = door.is_some() && tracks.is_empty() && !known_inside;
+            } else if !tracks.is_empty() {
+                self.came_in = false;
+            }
+            self.last_seen = tracks.into_iter().chain(door).collect();
             self.lost_inside = false;
         } else if std::mem::take(&mut self.was_seen) {
-            self.lost_inside = self.lost_far_from_exits(scene, s);
+            self.lost_inside = self.lost_in_the_room(scene, s);
         }
         self.was_seen = seen;
+    }
+
+    /// Whether someone lost from view now is presumed still in the room:
+    /// they came in through the door unseen by the scanners, or were last
+    /// seen away from the exits.
+    fn lost_in_the_room(&self, scene: &Scene, s: &InterlockSettings) -> bool {
+        self.came_in || self.lost_far_from_exits(scene, s)
     }
 
     /// Whether any person last seen was farther than the exit radius from
@@ -406,35 +447,6 @@ impl Watch {
                     .all(|(lo, hi)| box_distance_m(p, lo, hi) > s.exit_radius_m)
             })
     }
-}
-
-/// The room's exits as floor boxes `(min, max)`: its `door` objects'
-/// footprints, else the mission's start (beside the door).
-fn exits(scene: &Scene) -> Vec<([f64; 2], [f64; 2])> {
-    let doors: Vec<_> = scene
-        .objects
-        .iter()
-        .filter(|o| o.class == "door")
-        .map(|o| {
-            let (lo, hi) = o.bounds();
-            ([lo.x, lo.y], [hi.x, hi.y])
-        })
-        .collect();
-    if !doors.is_empty() {
-        return doors;
-    }
-    scene
-        .start_pose
-        .map(|p| ([p.x_m, p.y_m], [p.x_m, p.y_m]))
-        .into_iter()
-        .collect()
-}
-
-/// Distance from `p` to the box `[lo, hi]` on the floor, m.
-fn box_distance_m(p: &[f64; 2], lo: &[f64; 2], hi: &[f64; 2]) -> f64 {
-    let dx = (lo[0] - p[0]).max(p[0] - hi[0]).max(0.0);
-    let dy = (lo[1] - p[1]).max(p[1] - hi[1]).max(0.0);
-    dx.hypot(dy)
 }
 
 /// A mission as driven, for [`run_interlock`].
@@ -536,6 +548,7 @@ fn person_accounts(scene: &Scene, log: &Watch) -> Vec<PersonSafety> {
                 person: p.id.clone(),
                 entered_s,
                 left_s,
+                watched_from_s: l.watched_from_s,
                 detected_s: l.detected_s,
                 lamps_off_s: l.lamps_off_s,
                 resumed_s: l.resumed_s,

@@ -23,8 +23,10 @@ const WITHIN_TICKS: usize = 5;
 /// Where the robot parked at `stop` stands there, she stops short of it: the
 /// farthest point in, on that line, 0.15 m or more from the chassis (her legs
 /// and a little room); `None` if that is less than a step (0.25 m) in: the
-/// chassis fills the doorway (she is still in the door's own cells of the
-/// map, which the scanners cannot tell her from; see the note on issue 28).
+/// chassis fills the doorway, and she is still in the door's own cells of the
+/// map, which the scanners cannot tell her from. The door's motion sensor
+/// sees her there (`InterlockSettings::door_sensor_m`; `tests/interlock.rs`
+/// and the interlock's unit tests).
 fn in_the_doorway(scene: &uvbot_scene::Scene, stop: Pose2) -> Option<([f64; 2], f64)> {
     let (door, heading) = door_line(scene);
     let [hx, hy] = [

@@ -83,10 +83,9 @@ fn a_nurse_walking_in_turns_the_lamps_off_and_the_dose_is_made_up() {
             && resumed <= ENTERS_S + 66.0 + 32.0,
         "resumed at {resumed} s"
     );
-    assert!(
-        p.exposure_mj_per_cm2 > 0.0 && p.exposure_mj_per_cm2 < 0.1 * p.limit_mj_per_cm2,
-        "{p:?}"
-    );
+    // the door's sensor trips at her first step in: no UV reaches her
+    // (0.004–0.008 mJ/cm² with the scanners alone)
+    assert!(p.exposure_mj_per_cm2 < 0.1 * p.limit_mj_per_cm2, "{p:?}");
     assert_eq!(s.false_alarms, 0);
     assert_eq!(s.pauses.len(), 1);
     assert!(
@@ -185,4 +184,163 @@ path = [
     );
     // and what was lost is said: the cards without the make-up fall short
     assert!(s.hcr_without_makeup_percent < 100.0 || s.ocr_without_makeup_percent < 100.0);
+}
+
+/// Where a visitor stands in `scene`: on a line from its door's middle
+/// (towards the room's centre, or up to 75° off it), 0.8–3.0 m in, in free
+/// space and 0.2 m or more from the chassis at every one of `stops` (a
+/// person does not stand where the robot does); the nearest such point, and
+/// the line's point 0.1 m in.
+fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f64; 2], [f64; 2]) {
+    let door = scene.objects.iter().find(|o| o.class == "door").unwrap();
+    let (lo, hi) = door.bounds();
+    let d = [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y)];
+    let k = scene.floor_polygon_m.len() as f64;
+    let c =
+        (scene.floor_polygon_m.iter()).fold([0.0, 0.0], |a, v| [a[0] + v[0] / k, a[1] + v[1] / k]);
+    let inward = (c[1] - d[1]).atan2(c[0] - d[0]);
+    let [hx, hy] = [
+        0.5 * scene.robot.chassis_size_m.x,
+        0.5 * scene.robot.chassis_size_m.y,
+    ];
+    let gap = |p: [f64; 2], s: &uvbot_core::Pose2| {
+        let (sn, cs) = s.yaw_rad.sin_cos();
+        let (dx, dy) = (p[0] - s.x_m, p[1] - s.y_m);
+        let (u, v) = (cs * dx + sn * dy, -sn * dx + cs * dy);
+        (u.abs() - hx).max(0.0).hypot((v.abs() - hy).max(0.0))
+    };
+    let free = |p: [f64; 2]| {
+        [0.3, 1.0, 1.6]
+            .iter()
+            .all(|&z| scene.is_free(&uvbot_core::Point3::new(p[0], p[1], z)))
+    };
+    for step in 0..=22 {
+        let r = 0.8 + 0.1 * f64::from(step);
+        for off_deg in [
+            0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0, 75.0, -75.0,
+        ] {
+            let h = inward + f64::to_radians(off_deg);
+            let p = [d[0] + r * h.cos(), d[1] + r * h.sin()];
+            if free(p) && stops.iter().all(|s| gap(p, s) >= 0.2) {
+                return (p, [d[0] + 0.1 * h.cos(), d[1] + 0.1 * h.sin()]);
+            }
+        }
+    }
+    panic!(
+        "{}: nowhere to stand clear of the robot's stops",
+        scene.name
+    );
+}
+
+/// `name`'s source with `n` people walking in through its door at seeded
+/// times over `[from_s, to_s]`: each 3 s from the doorway to `stand`, 30 s
+/// there, 3 s out.
+fn with_entries(
+    name: &str,
+    spot: ([f64; 2], [f64; 2]),
+    n: usize,
+    from_s: f64,
+    to_s: f64,
+) -> uvbot_scene::Scene {
+    use rand::{Rng, SeedableRng};
+    let (stand, door_in) = spot;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut src = uvbot_scene::builtin_source(name).unwrap().to_string();
+    for i in 0..n {
+        let t: f64 = rng.random_range(from_s..to_s);
+        src.push_str(&format!(
+            "\n[[people]]\nid = \"visitor-{i}\"\npath = [\n  {{ t_s = {}, position_m = [{}, {}] }},\n  \
+             {{ t_s = {}, position_m = [{}, {}] }},\n  {{ t_s = {}, position_m = [{}, {}] }},\n  \
+             {{ t_s = {}, position_m = [{}, {}] }},\n]\n",
+            t, door_in[0], door_in[1], t + 3.0, stand[0], stand[1], t + 33.0, stand[0], stand[1],
+            t + 36.0, door_in[0], door_in[1]
+        ));
+    }
+    let mut s =
+        uvbot_scene::parse_scene(&src, &format!("{name}-visitors.toml"), Path::new(".")).unwrap();
+    s.points_per_m2 = 40.0;
+    s
+}
+
+/// The interlock judged over 50 seeded entries through the door spread over
+/// each robot's mission (issue 28, item 2), in both built-in rooms, for
+/// Armbot-H and the Towerbot: each visitor walks to a spot clear of the
+/// robot's stops, stands half a minute and leaves. Whoever is in the room
+/// while the robot watches (at a stop) is confirmed within 0.5 s of its
+/// first tick with them there, the lamps go off at that tick if they were
+/// on, nobody takes the limit (the worst per robot is printed), no stop is
+/// given up, and the dose is made up: the cards at the true poses are
+/// those of the mission with nobody walking in.
+#[test]
+fn fifty_entries_over_each_mission_are_seen_in_time_and_kept_under_the_limit() {
+    let settings = MissionSettings::default();
+    for name in uvbot_scene::BUILTIN_NAMES {
+        for robot in [RobotKind::ArmbotH, RobotKind::Towerbot] {
+            let mut empty = uvbot_scene::builtin(name).unwrap().unwrap();
+            empty.points_per_m2 = 40.0;
+            let alone = run(&empty, &Room::new(&empty).unwrap(), robot, &settings, &()).unwrap();
+            let span = alone.execution_time_s();
+            let spot = visitor_spot(&empty, &alone.stops);
+            let scene = with_entries(name, spot, 50, 0.02 * span, 0.9 * span);
+            let m = run(&scene, &Room::new(&scene).unwrap(), robot, &settings, &()).unwrap();
+            let s = m.safety.as_ref().unwrap();
+            assert_eq!(s.people.len(), 50);
+            let (mut watched, mut worst) = (0, 0.0f64);
+            for p in &s.people {
+                worst = worst.max(p.exposure_mj_per_cm2);
+                assert!(
+                    p.exposure_mj_per_cm2 < p.limit_mj_per_cm2,
+                    "{name} {}: {p:?}",
+                    robot.name()
+                );
+                let Some(from) = p.watched_from_s else {
+                    assert!(
+                        p.detected_s.is_none() && p.exposure_mj_per_cm2 == 0.0,
+                        "{p:?}"
+                    );
+                    continue;
+                };
+                watched += 1;
+                let seen = p
+                    .detected_s
+                    .unwrap_or_else(|| panic!("{name} {}: unseen {p:?}", robot.name()));
+                assert!(
+                    seen - from <= 0.5 + 1e-9,
+                    "{name} {}: seen {:.1} s late: {p:?}",
+                    robot.name(),
+                    seen - from
+                );
+                if let Some(off) = p.lamps_off_s {
+                    assert_eq!(off, seen, "{name} {}: lamps off late: {p:?}", robot.name());
+                }
+            }
+            eprintln!(
+                "{name} {}: {watched} of 50 entries while it watched (standing at {:.2?}); worst exposure \
+                 {worst:.4} mJ/cm²; {} pauses, +{:.0} s",
+                robot.name(),
+                spot.0,
+                s.pauses.len(),
+                s.paused_s
+            );
+            assert!(
+                watched >= 25,
+                "{name} {}: only {watched} entries at stops",
+                robot.name()
+            );
+            assert_eq!((s.stops_given_up, s.stops_skipped), (0, 0));
+            let (t, t_alone) = (m.truth.as_ref().unwrap(), alone.truth.as_ref().unwrap());
+            assert_eq!(
+                t.coverage.hcr_percent(),
+                t_alone.coverage.hcr_percent(),
+                "{name} {}",
+                robot.name()
+            );
+            assert_eq!(
+                t.coverage.ocr_percent(),
+                t_alone.coverage.ocr_percent(),
+                "{name} {}",
+                robot.name()
+            );
+        }
+    }
 }
