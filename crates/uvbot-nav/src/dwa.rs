@@ -355,12 +355,7 @@ fn follow(
 }
 
 impl Drive {
-    /// The twist for the next step, by phase: keeping the clearance where
-    /// some command of the phase does (its arc clear of everything for the
-    /// footprint grown by it: the localization error would otherwise swing
-    /// the chassis' corners into what is near), else clear for the exact
-    /// footprint, else braking. Out of a tight start the robot leaves
-    /// straight along its heading line, as it came in.
+    /// The twist for the next step, by phase.
     fn command(
         &mut self,
         route: &Route,
@@ -368,33 +363,12 @@ impl Drive {
         s: &DwaSettings,
         tests: &PoseTests,
     ) -> (f64, f64) {
-        let (pose, v, w) = (self.pose, self.v, self.w);
-        if let Some(e) = self.leaving {
-            return park(&pose, &e, s.goal_tolerance_m, v, w, dt, s);
-        }
-        let roomy = |p: &Pose2| (tests.collides)(p) || (tests.crowded)(p);
-        let keeping = if s.clearance_m > 0.0 {
-            self.command_avoiding(route, dt, s, &roomy)
-                .filter(|&(cv, cw)| !roomy(&step(pose, cv, cw, dt)))
-        } else {
-            None
-        };
-        keeping
-            .or_else(|| self.command_avoiding(route, dt, s, tests.collides))
-            .unwrap_or_else(|| brake(v, w, dt, s))
-    }
-
-    /// The twist for the next step along the path or parking, its arc clear
-    /// of what `collides` says; `None` where no sample is.
-    fn command_avoiding(
-        &mut self,
-        route: &Route,
-        dt: f64,
-        s: &DwaSettings,
-        collides: &dyn Fn(&Pose2) -> bool,
-    ) -> Option<(f64, f64)> {
         let (pose, v, w) = (&self.pose, self.v, self.w);
-        if self.parking {
+        let collides = tests.collides;
+        if let Some(e) = self.leaving {
+            // out of a tight start: straight along its heading line
+            park(pose, &e, s.goal_tolerance_m, v, w, dt, s)
+        } else if self.parking {
             // the last centimetres: turn to the waypoint, drive straight
             // onto it, then turn on the spot to its heading
             self.wp = next_waypoint(pose, &route.waypoints, self.wp, s);
@@ -410,6 +384,7 @@ impl Drive {
                 .min(pts.len() - 1);
             // none: every sample meets an obstacle within the horizon
             window_command(pose, v, w, pts[carrot_idx], dt, s, collides)
+                .unwrap_or_else(|| brake(v, w, dt, s))
         }
     }
 

@@ -195,8 +195,7 @@ pub(super) struct Step<'a> {
 }
 
 /// Parking's command onto waypoint `wp` from the twist `(v, w)`; where
-/// there is no room for the manoeuvre, the window's toward it (`None`:
-/// neither has room).
+/// there is no room for the manoeuvre, the window's toward it (or braking).
 pub(super) fn parking_command(
     pose: &Pose2,
     waypoints: &[Pose2],
@@ -204,13 +203,14 @@ pub(super) fn parking_command(
     v: f64,
     w: f64,
     step: &Step,
-) -> Option<(f64, f64)> {
+) -> (f64, f64) {
     let (dt, s, collides) = (step.dt, step.s, step.collides);
     let tol = waypoint_tolerance_m(waypoints, wp, s);
     let cmd = park(pose, &waypoints[wp], tol, v, w, dt, s);
     if stops_safely(pose, cmd, dt, s, collides) {
-        return Some(cmd);
+        return cmd;
     }
     let t = &waypoints[wp];
     window_command(pose, v, w, [t.x_m, t.y_m], dt, s, collides)
+        .unwrap_or_else(|| brake(v, w, dt, s))
 }
