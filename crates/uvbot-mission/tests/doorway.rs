@@ -10,6 +10,8 @@
 #![allow(clippy::unwrap_used)]
 
 use uvbot_core::{Pose2, TruePose};
+
+mod common;
 use uvbot_localize::{OnboardSettings, PersonDetector};
 use uvbot_mission::{run, InterlockSettings, MissionSettings, RobotKind, Room};
 use uvbot_sense::{LidarSpec, Scan};
@@ -29,21 +31,10 @@ const WITHIN_TICKS: usize = 5;
 /// and the interlock's unit tests).
 fn in_the_doorway(scene: &uvbot_scene::Scene, stop: Pose2) -> Option<([f64; 2], f64)> {
     let (door, heading) = door_line(scene);
-    let [hx, hy] = [
-        0.5 * scene.robot.chassis_size_m.x,
-        0.5 * scene.robot.chassis_size_m.y,
-    ];
-    // the distance from a point to the chassis rectangle at `stop`
-    let gap = |p: [f64; 2]| {
-        let (s, c) = stop.yaw_rad.sin_cos();
-        let (dx, dy) = (p[0] - stop.x_m, p[1] - stop.y_m);
-        let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
-        ((u.abs() - hx).max(0.0)).hypot((v.abs() - hy).max(0.0))
-    };
     (0..=15)
         .map(|k| 0.4 - 0.01 * k as f64)
         .map(|d| [door[0] + d * heading.cos(), door[1] + d * heading.sin()])
-        .find(|p| gap(*p) >= 0.15)
+        .find(|p| common::chassis_gap_m(scene, &stop, *p) >= 0.15)
         .map(|p| (p, heading))
 }
 

@@ -14,6 +14,8 @@ use std::path::Path;
 
 use uvbot_mission::{run, MissionSettings, RobotKind, Room};
 
+mod common;
+
 /// When the nurse walks in, s.
 const ENTERS_S: f64 = 600.0;
 
@@ -199,16 +201,6 @@ fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f6
     let c =
         (scene.floor_polygon_m.iter()).fold([0.0, 0.0], |a, v| [a[0] + v[0] / k, a[1] + v[1] / k]);
     let inward = (c[1] - d[1]).atan2(c[0] - d[0]);
-    let [hx, hy] = [
-        0.5 * scene.robot.chassis_size_m.x,
-        0.5 * scene.robot.chassis_size_m.y,
-    ];
-    let gap = |p: [f64; 2], s: &uvbot_core::Pose2| {
-        let (sn, cs) = s.yaw_rad.sin_cos();
-        let (dx, dy) = (p[0] - s.x_m, p[1] - s.y_m);
-        let (u, v) = (cs * dx + sn * dy, -sn * dx + cs * dy);
-        (u.abs() - hx).max(0.0).hypot((v.abs() - hy).max(0.0))
-    };
     let free = |p: [f64; 2]| {
         [0.3, 1.0, 1.6]
             .iter()
@@ -221,7 +213,11 @@ fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f6
         ] {
             let h = inward + f64::to_radians(off_deg);
             let p = [d[0] + r * h.cos(), d[1] + r * h.sin()];
-            if free(p) && stops.iter().all(|s| gap(p, s) >= 0.2) {
+            if free(p)
+                && stops
+                    .iter()
+                    .all(|s| common::chassis_gap_m(scene, s, p) >= 0.2)
+            {
                 return (p, [d[0] + 0.1 * h.cos(), d[1] + 0.1 * h.sin()]);
             }
         }

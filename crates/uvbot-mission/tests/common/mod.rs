@@ -12,6 +12,7 @@ use uvbot_scene::{point_in_polygon, Scene};
 pub type Solid = (String, Pose, Box<dyn Shape>);
 
 /// The room's objects as exact solids, with their poses.
+#[allow(dead_code)]
 pub fn solids(scene: &Scene) -> Vec<Solid> {
     scene
         .objects
@@ -111,4 +112,18 @@ pub fn point_clearance(solids: &[Solid], p: [f64; 3]) -> f64 {
                 .distance
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The distance on the floor from `p` to the chassis of `scene`'s robot
+/// standing at `at` (0 inside it), m.
+#[allow(dead_code)]
+pub fn chassis_gap_m(scene: &Scene, at: &Pose2, p: [f64; 2]) -> f64 {
+    let [hx, hy] = [
+        0.5 * scene.robot.chassis_size_m.x,
+        0.5 * scene.robot.chassis_size_m.y,
+    ];
+    let (s, c) = at.yaw_rad.sin_cos();
+    let (dx, dy) = (p[0] - at.x_m, p[1] - at.y_m);
+    let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+    (u.abs() - hx).max(0.0).hypot((v.abs() - hy).max(0.0))
 }
