@@ -485,3 +485,96 @@ fn a_suite_split_in_shards_gathers_into_one_table() {
     assert_eq!(code, 1);
     assert!(err.contains("single-ward, two-bed-ward"), "{err}");
 }
+
+/// A visitor seated behind the bed from before the round, in the slot
+/// between the bed and the wall that the wardrobe closes at the foot: the
+/// bed hides her legs from both scanners (0.2 m up), the door never trips,
+/// and the lamps burn in her view over the bed. The interlock cannot stop
+/// that (the round's own check of the room is the operator's); `compare`
+/// must then fail, not exit 0, with every file still written.
+const HIDDEN_VISITOR: &str = r#"name = "hidden-visitor"
+[room]
+floor_polygon_m = [[0, 0], [4, 0], [4, 4], [0, 4]]
+height_m = 2.6
+[sampling]
+points_per_m2 = 40
+[[objects]]
+id = "door"
+class = "door"
+position_m = [1.0, 0.02, 0]
+geometry = { type = "box", size_m = [0.9, 0.04, 2.0] }
+[[objects]]
+id = "bed"
+class = "bed"
+position_m = [3.0, 2.95, 0]
+geometry = { type = "box", size_m = [1.0, 2.1, 0.6] }
+[[objects]]
+id = "bed.rail-left"
+class = "bed_rail"
+position_m = [2.52, 3.2, 0.6]
+geometry = { type = "box", size_m = [0.04, 0.9, 0.35] }
+[[objects]]
+id = "wardrobe"
+class = "storage_cabinet"
+position_m = [3.75, 1.65, 0]
+geometry = { type = "box", size_m = [0.48, 0.5, 1.9] }
+[[cards]]
+id = "1"
+object = "bed.rail-left"
+position_m = [2.52, 3.2, 0.95]
+normal = [0, 0, 1]
+[[cards]]
+id = "2"
+object = "bed.rail-left"
+position_m = [2.5, 3.2, 0.78]
+normal = [-1, 0, 0]
+
+# a visitor seated behind the bed from before the round, in the slot
+# between the bed and the wall (closed at the foot by the wardrobe): the
+# bed hides her legs from both scanners at 0.2 m, the door never trips
+[[people]]
+id = "visitor"
+eye_height_m = 1.2
+path = [
+  { t_s = 0, position_m = [3.75, 3.0] },
+  { t_s = 100000, position_m = [3.75, 3.0] },
+]
+"#;
+
+#[test]
+fn an_exposure_over_the_limit_fails_compare_after_its_files_are_written() {
+    let dir = tempdir("hidden");
+    let scene = dir.join("hidden.toml");
+    std::fs::write(&scene, HIDDEN_VISITOR).unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = uvbot(&[
+        "compare",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("the UV exposure limit was exceeded"), "{err}");
+    for robot in ["Towerbot", "Armbot-F", "Armbot-H"] {
+        assert!(
+            err.contains(&format!("{robot} exposed visitor to")),
+            "{err}"
+        );
+    }
+    assert!(out.join("report.html").is_file());
+    // the figures in compare.json say the same: never detected, over 6
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let missions = json.as_array().unwrap();
+    assert_eq!(missions.len(), 3);
+    for m in missions {
+        let p = &m["safety"]["people"][0];
+        assert_eq!(p["person"], "visitor", "{p}");
+        assert!(p["detected_s"].is_null(), "{p}");
+        let (dose, limit) = (
+            p["exposure_mj_per_cm2"].as_f64().unwrap(),
+            p["limit_mj_per_cm2"].as_f64().unwrap(),
+        );
+        assert!(limit == 6.0 && dose > limit, "{p}");
+    }
+}

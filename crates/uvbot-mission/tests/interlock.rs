@@ -190,7 +190,7 @@ path = [
 
 /// Where a visitor stands in `scene`: on a line from its door's middle
 /// (towards the room's centre, or up to 75° off it), 0.8–3.0 m in, in free
-/// space and 0.2 m or more from the chassis at every one of `stops` (a
+/// space 0.25 m or more from the walls and 0.2 m or more from the chassis at every one of `stops` (a
 /// person does not stand where the robot does); the nearest such point, and
 /// the line's point 0.1 m in.
 fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f64; 2], [f64; 2]) {
@@ -201,10 +201,12 @@ fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f6
     let c =
         (scene.floor_polygon_m.iter()).fold([0.0, 0.0], |a, v| [a[0] + v[0] / k, a[1] + v[1] / k]);
     let inward = (c[1] - d[1]).atan2(c[0] - d[0]);
+    // free, and room for two legs between the walls
     let free = |p: [f64; 2]| {
-        [0.3, 1.0, 1.6]
-            .iter()
-            .all(|&z| scene.is_free(&uvbot_core::Point3::new(p[0], p[1], z)))
+        uvbot_scene::checks::distance_to_boundary(&scene.floor_polygon_m, p[0], p[1]) >= 0.25
+            && [0.3, 1.0, 1.6]
+                .iter()
+                .all(|&z| scene.is_free(&uvbot_core::Point3::new(p[0], p[1], z)))
     };
     for step in 0..=22 {
         let r = 0.8 + 0.1 * f64::from(step);
@@ -228,11 +230,12 @@ fn visitor_spot(scene: &uvbot_scene::Scene, stops: &[uvbot_core::Pose2]) -> ([f6
     );
 }
 
-/// `name`'s source with `n` people walking in through its door at seeded
-/// times over `[from_s, to_s]`: each 3 s from the doorway to `stand`, 30 s
-/// there, 3 s out.
+/// The scene of `source` (named `name`) with `n` people walking in through
+/// its door at seeded times over `[from_s, to_s]`: each 3 s from the
+/// doorway to `stand`, 30 s there, 3 s out.
 fn with_entries(
     name: &str,
+    source: &str,
     spot: ([f64; 2], [f64; 2]),
     n: usize,
     from_s: f64,
@@ -241,7 +244,7 @@ fn with_entries(
     use rand::{Rng, SeedableRng};
     let (stand, door_in) = spot;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut src = uvbot_scene::builtin_source(name).unwrap().to_string();
+    let mut src = source.to_string();
     for i in 0..n {
         let t: f64 = rng.random_range(from_s..to_s);
         src.push_str(&format!(
@@ -258,9 +261,28 @@ fn with_entries(
     s
 }
 
+/// The rooms the interlock is judged in: both built-in rooms and two of the
+/// suite's (an ICU bay and an exam room of seed 1), as `(name, source)`.
+fn interlock_rooms() -> Vec<(String, String)> {
+    let mut rooms: Vec<(String, String)> = uvbot_scene::BUILTIN_NAMES
+        .iter()
+        .map(|n| {
+            (
+                n.to_string(),
+                uvbot_scene::builtin_source(n).unwrap().to_string(),
+            )
+        })
+        .collect();
+    for i in [2, 4] {
+        let layout = uvbot_scene::suite::room(1, i, &uvbot_scene::suite::Kind::ALL);
+        rooms.push((layout.name.clone(), layout.toml(40.0)));
+    }
+    rooms
+}
+
 /// The interlock judged over 50 seeded entries through the door spread over
-/// each robot's mission (issue 28, item 2), in both built-in rooms, for
-/// Armbot-H and the Towerbot: each visitor walks to a spot clear of the
+/// each robot's mission (issue 28, item 2), in both built-in rooms and two
+/// suite rooms, for Armbot-H and the Towerbot: each visitor walks to a spot clear of the
 /// robot's stops, stands half a minute and leaves. Whoever is in the room
 /// while the robot watches (at a stop) is confirmed within 0.5 s of its
 /// first tick with them there, the lamps go off at that tick if they were
@@ -270,14 +292,15 @@ fn with_entries(
 #[test]
 fn fifty_entries_over_each_mission_are_seen_in_time_and_kept_under_the_limit() {
     let settings = MissionSettings::default();
-    for name in uvbot_scene::BUILTIN_NAMES {
+    for (name, source) in interlock_rooms() {
         for robot in [RobotKind::ArmbotH, RobotKind::Towerbot] {
-            let mut empty = uvbot_scene::builtin(name).unwrap().unwrap();
+            let mut empty =
+                uvbot_scene::parse_scene(&source, &format!("{name}.toml"), Path::new(".")).unwrap();
             empty.points_per_m2 = 40.0;
             let alone = run(&empty, &Room::new(&empty).unwrap(), robot, &settings, &()).unwrap();
             let span = alone.execution_time_s();
             let spot = visitor_spot(&empty, &alone.stops);
-            let scene = with_entries(name, spot, 50, 0.02 * span, 0.9 * span);
+            let scene = with_entries(&name, &source, spot, 50, 0.02 * span, 0.9 * span);
             let m = run(&scene, &Room::new(&scene).unwrap(), robot, &settings, &()).unwrap();
             let s = m.safety.as_ref().unwrap();
             assert_eq!(s.people.len(), 50);
