@@ -96,3 +96,71 @@ fn a_chair_in_the_way_is_listed_moved_and_the_sink_then_reached() {
     assert!(open.moves.is_empty(), "{open:?}");
     assert!(open.blocked_m2 < 0.3 * sink_area, "{open:?}");
 }
+
+/// A 4 × 4 m room, the door at y = 0, a bedside cabinet 2 cm from the walls
+/// of the far corner: its back and one side face the walls, where no head
+/// fits.
+fn corner_room() -> uvbot_scene::Scene {
+    let s = r#"name = "corner"
+[room]
+floor_polygon_m = [[0, 0], [4, 0], [4, 4], [0, 4]]
+height_m = 2.6
+[sampling]
+points_per_m2 = 100
+[[objects]]
+id = "door"
+class = "door"
+position_m = [1.0, 0.02, 0]
+geometry = { type = "box", size_m = [0.9, 0.04, 2.0] }
+[[objects]]
+id = "bedside-cabinet"
+class = "bedside_cabinet"
+position_m = [3.755, 3.755, 0]
+geometry = { type = "box", size_m = [0.45, 0.45, 0.8] }
+[[cards]]
+id = "top"
+object = "bedside-cabinet"
+position_m = [3.755, 3.755, 0.8]
+normal = [0, 0, 1]
+[[cards]]
+id = "back"
+object = "bedside-cabinet"
+position_m = [3.755, 3.98, 0.4]
+normal = [0, 1, 0]
+"#;
+    uvbot_scene::parse_scene(s, "corner.toml", std::path::Path::new(".")).unwrap()
+}
+
+#[test]
+fn a_bedside_cabinet_in_its_corner_is_pulled_into_the_open_and_its_back_then_reached() {
+    let scene = corner_room();
+    let area: f64 = uvbot_surface::sample_scene(&scene)
+        .points
+        .iter()
+        .filter(|p| p.hotspot)
+        .map(|p| p.area_m2)
+        .sum();
+    let prep = prepare::suggest(&scene, &MissionSettings::default()).unwrap();
+    // the faces toward the walls, as much of them as the sampler keeps
+    // (it drops what lies in contact), are out of reach
+    assert!(
+        prep.blocked_m2 > 0.25 * area,
+        "{prep:?}, cabinet {area:.2} m²"
+    );
+    assert_eq!(prep.moves.len(), 1, "{prep:?}");
+    let m = &prep.moves[0];
+    assert_eq!(m.piece, "bedside-cabinet");
+    assert!(m.to.starts_with("into the open"), "{m}");
+    assert!(m.cards.contains(&"back".to_string()), "{m}");
+    assert!(prep.blocked_prepared_m2 < 0.1 * area, "{prep:?}");
+    // where it then stands: clear of the walls by the open gap, on the floor
+    let prepared = prep.apply(&scene).unwrap();
+    let (lo, hi) = prepared.objects[prepared.object_index("bedside-cabinet").unwrap()].bounds();
+    let least = prepare::OPEN_GAPS_M
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    for d in [lo.x, lo.y, 4.0 - hi.x, 4.0 - hi.y] {
+        assert!(d >= least - 1e-9, "{lo:?} {hi:?}");
+    }
+}

@@ -11,7 +11,7 @@ pub(crate) fn section(p: &uvbot_mission::Preparation, made: bool) -> String {
     if p.moves.is_empty() {
         let _ = writeln!(
             h,
-            "<p>No move of movable furniture (chairs, over-bed tables, carts, bins, IV poles) lets the arm reach more of the {:.2} m² of hotspot surface it cannot reach.</p></section>",
+            "<p>No move of movable furniture (chairs, over-bed tables, carts, bins, IV poles, bedside cabinets) lets the arm reach more of the {:.2} m² of hotspot surface it cannot reach.</p></section>",
             p.blocked_m2
         );
         return h;
@@ -32,9 +32,10 @@ pub(crate) fn section(p: &uvbot_mission::Preparation, made: bool) -> String {
         let d = m.shift_m[0].hypot(m.shift_m[1]);
         let _ = writeln!(
             h,
-            "<tr><td class=\"words\">{}</td><td class=\"words\">{d:.1} m {}</td><td>{:.2} m²</td><td class=\"words\">{}</td></tr>",
+            "<tr><td class=\"words\">{}</td><td class=\"words\">{d:.1} m {}, {}</td><td>{:.2} m²</td><td class=\"words\">{}</td></tr>",
             escape(&m.piece),
             escape(&m.direction),
+            escape(&m.to),
             m.unlocks_hotspot_m2,
             escape(&m.cards.join(", "))
         );

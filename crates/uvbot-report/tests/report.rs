@@ -275,6 +275,7 @@ fn report_is_self_contained_with_labelled_plots() {
             parts: vec!["bin".into()],
             shift_m: [0.6, 0.8],
             direction: "toward the door".into(),
+            to: "against a wall".into(),
             unlocks_hotspot_m2: 0.42,
             cards: vec!["7".into(), "9".into()],
         }],
@@ -289,7 +290,7 @@ fn report_is_self_contained_with_labelled_plots() {
     let at = with.find("id=\"preparation\"").unwrap();
     assert!(at > with.find("<h2>").unwrap());
     let section = &with[at..at + with[at..].find("</section>").unwrap()];
-    assert!(section.contains("<td class=\"words\">bin</td><td class=\"words\">1.0 m toward the door</td><td>0.42 m²</td><td class=\"words\">7, 9</td>"), "{section}");
+    assert!(section.contains("<td class=\"words\">bin</td><td class=\"words\">1.0 m toward the door, against a wall</td><td>0.42 m²</td><td class=\"words\">7, 9</td>"), "{section}");
     assert!(
         section.contains("1.50 m²") && section.contains("1.08 m²"),
         "{section}"
