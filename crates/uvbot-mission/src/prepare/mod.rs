@@ -18,8 +18,9 @@
 //! tried at the nearest free spots against a wall (clear of the other
 //! furniture, the door's manoeuvring space and the dock, and not against
 //! another hotspot object) and, if it has hotspot parts, in the open
-//! ([`OPEN_GAPS_M`] clear of walls and furniture); every hotspot object's
-//! sweeps are planned again, and the move kept where the arm then reaches
+//! ([`OPEN_GAPS_M`] clear of walls and furniture), never near a card; the
+//! sweeps the move may change are planned again, and the move kept where
+//! every card the sweeps reached is still reached and the arm then reaches
 //! at least [`MIN_GAIN_M2`] more.
 
 mod spots;
@@ -58,8 +59,9 @@ pub const MOVABLE_CLASSES: &[&str] = &[
 /// wholly reach, m (the chassis' width and then some).
 pub const NEAR_M: f64 = 1.0;
 /// A move is listed when the arm then reaches at least this much more
-/// hotspot surface, m².
-pub const MIN_GAIN_M2: f64 = 0.02;
+/// hotspot surface, m² (a face of about 30 × 30 cm: less is not worth the
+/// staff's time, and is of the order of the estimate's own noise).
+pub const MIN_GAIN_M2: f64 = 0.1;
 
 /// One move of the list.
 #[derive(Debug, Clone, Serialize)]
@@ -170,19 +172,22 @@ impl<'a> Access<'a> {
             .collect()
     }
 
-    /// Area out of the arm's reach per object of `objects` (the others 0),
-    /// m², in `scene` (whose drivable floor is `room`); the points of the
-    /// objects in `shifts` moved by their shift.
-    fn out_of_reach(
+    /// What the arm reaches of `objects` in `scene` (whose drivable floor
+    /// is `room`); the points of the objects in `shifts` moved by their
+    /// shift (the scene's cards move with their objects already).
+    fn reach(
         &self,
         scene: &Scene,
         room: &Room,
         objects: &[usize],
         shifts: &[(usize, [f64; 2])],
-    ) -> Result<Vec<f64>, MissionError> {
+    ) -> Result<Reach, MissionError> {
         let sweeps =
             uvbot_arm::plan_sweeps_where(scene, &self.arm, objects, &|p| room.admissible(p));
-        let mut out = vec![0.0; scene.objects.len()];
+        let mut out = Reach {
+            blocked: vec![0.0; scene.objects.len()],
+            cards: vec![None; scene.cards.len()],
+        };
         for &k in objects {
             let heads: Vec<uvbot_core::Point3> = sweeps
                 .segments
@@ -195,24 +200,37 @@ impl<'a> Access<'a> {
                     ]
                 })
                 .collect();
+            let reached = |p: &uvbot_core::Point3, n: &uvbot_core::Vector3| {
+                heads
+                    .iter()
+                    .any(|h| (h - p).norm() <= REACH_M && (h - p).dot(n) > 0.0)
+            };
             let d = shifts
                 .iter()
                 .find(|(j, _)| *j == k)
                 .map_or([0.0, 0.0], |(_, d)| *d);
             let shift = uvbot_core::Vector3::new(d[0], d[1], 0.0);
-            out[k] = self.points[k]
+            out.blocked[k] = self.points[k]
                 .iter()
-                .filter(|(p, n, _)| {
-                    let p = p + shift;
-                    !heads
-                        .iter()
-                        .any(|h| (h - p).norm() <= REACH_M && (h - p).dot(n) > 0.0)
-                })
+                .filter(|(p, n, _)| !reached(&(p + shift), n))
                 .map(|(_, _, a)| a)
                 .sum();
+            for (c, card) in scene.cards.iter().enumerate() {
+                if card.object == k {
+                    out.cards[c] = Some(reached(&card.reading_point_m, &card.normal));
+                }
+            }
         }
         Ok(out)
     }
+}
+
+/// What the arm's sweeps reach: per object, the hotspot area out of reach
+/// (m²); per card on the objects judged, whether a sweep passes in front
+/// of its reading point (`None`: not judged).
+struct Reach {
+    blocked: Vec<f64>,
+    cards: Vec<Option<bool>>,
 }
 
 /// Where a shift points, in words.
@@ -242,7 +260,8 @@ pub fn suggest(scene: &Scene, settings: &MissionSettings) -> Result<Preparation,
     let access = Access::new(scene, settings)?;
     let targets = access.targets(scene);
     let room = Room::new(scene)?;
-    let before = access.out_of_reach(scene, &room, &targets, &[])?;
+    let first = access.reach(scene, &room, &targets, &[])?;
+    let before = first.blocked.clone();
     let start = room.start;
     let near_short = |ks: &[usize]| -> f64 {
         let f = footprint(scene, ks);
@@ -262,7 +281,7 @@ pub fn suggest(scene: &Scene, settings: &MissionSettings) -> Result<Preparation,
         scene: scene.clone(),
         room,
         shifts: Vec::new(),
-        blocked: before.clone(),
+        reach: first,
     };
     let mut moves = Vec::new();
     for (_, ks) in candidates {
@@ -276,7 +295,9 @@ pub fn suggest(scene: &Scene, settings: &MissionSettings) -> Result<Preparation,
     let after = if moves.is_empty() {
         before.clone()
     } else {
-        access.out_of_reach(&state.scene, &state.room, &targets, &state.shifts)?
+        access
+            .reach(&state.scene, &state.room, &targets, &state.shifts)?
+            .blocked
     };
     Ok(Preparation {
         moves,
@@ -291,8 +312,8 @@ struct Prepared {
     room: Room,
     /// Each moved object (of the original scene) with its shift.
     shifts: Vec<(usize, [f64; 2])>,
-    /// Area out of the arm's reach per object, m².
-    blocked: Vec<f64>,
+    /// What the arm reaches there.
+    reach: Reach,
 }
 
 /// The best of a piece's destinations in the room `state` (against a wall;
@@ -355,16 +376,35 @@ fn try_move(
     shifts.extend(here);
     let places = [footprint(&state.scene, ks), footprint(&moved, ks)];
     let near = affected(&state.scene, targets, &state.room, &room, &places);
-    let part = access.out_of_reach(&moved, &room, &near, &shifts)?;
-    let mut after = state.blocked.clone();
-    for &k in &near {
-        after[k] = part[k];
+    let part = access.reach(&moved, &room, &near, &shifts)?;
+    let was = &state.reach;
+    // a card the sweeps reached stays reached: a move does not trade a
+    // card (turned to a wall, cut off) for area elsewhere
+    let loses_card =
+        (0..part.cards.len()).any(|c| part.cards[c] == Some(false) && was.cards[c] == Some(true));
+    if loses_card {
+        return Ok(None);
     }
-    let gain: f64 = targets.iter().map(|&k| state.blocked[k] - after[k]).sum();
+    let mut after = Reach {
+        blocked: was.blocked.clone(),
+        cards: was.cards.clone(),
+    };
+    for &k in &near {
+        after.blocked[k] = part.blocked[k];
+    }
+    for (c, r) in part.cards.iter().enumerate() {
+        if r.is_some() {
+            after.cards[c] = *r;
+        }
+    }
+    let gain: f64 = targets
+        .iter()
+        .map(|&k| was.blocked[k] - after.blocked[k])
+        .sum();
     let gaining: Vec<usize> = targets
         .iter()
         .copied()
-        .filter(|&k| after[k] + 1e-9 < state.blocked[k])
+        .filter(|&k| after.blocked[k] + 1e-9 < was.blocked[k])
         .collect();
     let m = Move {
         piece: piece_name(scene, ks[0]),
@@ -384,7 +424,7 @@ fn try_move(
         scene: moved,
         room,
         shifts,
-        blocked: after,
+        reach: after,
     };
     Ok(Some((m, next)))
 }

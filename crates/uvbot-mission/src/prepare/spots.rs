@@ -23,6 +23,10 @@ const AGAINST_M: f64 = 0.15;
 /// other furniture up to its height, m: the head's standoff (0.15–0.45 m)
 /// and its own size beside it, tried widest first.
 pub const OPEN_GAPS_M: [f64; 2] = [0.6, 0.45];
+/// … and to the hotspot objects: room for the chassis (0.6 m wide, 5 cm
+/// clear each side) between the piece and a hotspot face with the head
+/// 0.3 m from it, m.
+const OPEN_HOTSPOT_GAP_M: f64 = 1.0;
 /// Clearance of a moved piece to the door's swing and manoeuvring space, m.
 const DOOR_GAP_M: f64 = 1.2;
 /// Destinations tried per piece and kind of spot, nearest first.
@@ -146,10 +150,20 @@ pub fn destinations(scene: &Scene, ks: &[usize], start: Pose2, spot: Spot) -> Ve
         Spot::AgainstWall => chassis.z,
         Spot::Open(_) => top.max(chassis.z),
     };
+    // furniture kept clear of, and the other pieces' cards (as hotspot
+    // points: a piece parked in front of a card shades it)
     let others: Vec<(bool, [f64; 4])> = (0..scene.objects.len())
         .filter(|k| !ks.contains(k))
         .filter(|&k| scene.objects[k].bounds().0.z < below)
         .map(|k| (scene.objects[k].hotspot, footprint(scene, &[k])))
+        .chain(
+            (scene.cards.iter())
+                .filter(|c| !ks.contains(&c.object))
+                .map(|c| {
+                    let p = c.reading_point_m;
+                    (true, [p.x, p.y, p.x, p.y])
+                }),
+        )
         .collect();
     let door = scene
         .objects
@@ -167,7 +181,7 @@ pub fn destinations(scene: &Scene, ks: &[usize], start: Pose2, spot: Spot) -> Ve
             Spot::AgainstWall => (GAP_M, GAP_M, HOTSPOT_GAP_M),
             Spot::Open(cm) => {
                 let d = cm as f64 / 100.0;
-                (d, d, d)
+                (d, d, OPEN_HOTSPOT_GAP_M)
             }
         };
         let inside = corners
