@@ -61,7 +61,9 @@ pub(crate) fn safety_section(missions: &[Mission]) -> String {
         "<section id=\"safety\"><h2>People and the UV interlock</h2>\n<p>People are found in the robot's own scans; \
          every lamp goes off at that control tick and comes back once the room has looked clear for 30 s; the stop then \
          goes on where it stopped (the plan's dose, made up). Exposure: each tube face-on at the eyes and at 1.1 m, \
-         against the ACGIH / ICNIRP limit of 6 mJ/cm² per 8 h at 254 nm.</p>\n<table>\n<tr><th>robot</th><th>person</th>\
+         against the ACGIH / ICNIRP limit of 6 mJ/cm² per 8 h at 254 nm. Someone in the room before the round whose legs \
+         furniture hides from both scanners (0.2 m above the floor; a person behind a bed) is never seen: the room must be \
+         checked empty before the lamps first go on.</p>\n<table>\n<tr><th>robot</th><th>person</th>\
          <th>entered</th><th>detected</th><th>lamps off</th><th>lamps on again</th><th>left</th><th>exposure, mJ/cm²</th>\
          <th>verdict</th></tr>\n",
     );
