@@ -377,11 +377,19 @@ fn try_move(
     let places = [footprint(&state.scene, ks), footprint(&moved, ks)];
     let near = affected(&state.scene, targets, &state.room, &room, &places);
     let part = access.reach(&moved, &room, &near, &shifts)?;
+    // the same objects' sweeps before the move, planned alike (sweeps are
+    // planned together: a subset's differ from the whole room's)
+    let base = if near.len() == targets.len() {
+        None
+    } else {
+        Some(access.reach(&state.scene, &state.room, &near, &state.shifts)?)
+    };
     let was = &state.reach;
+    let base = base.as_ref().unwrap_or(was);
     // a card the sweeps reached stays reached: a move does not trade a
     // card (turned to a wall, cut off) for area elsewhere
     let loses_card =
-        (0..part.cards.len()).any(|c| part.cards[c] == Some(false) && was.cards[c] == Some(true));
+        (0..part.cards.len()).any(|c| part.cards[c] == Some(false) && base.cards[c] == Some(true));
     if loses_card {
         return Ok(None);
     }
@@ -390,21 +398,21 @@ fn try_move(
         cards: was.cards.clone(),
     };
     for &k in &near {
-        after.blocked[k] = part.blocked[k];
+        after.blocked[k] = (was.blocked[k] + part.blocked[k] - base.blocked[k]).max(0.0);
     }
     for (c, r) in part.cards.iter().enumerate() {
-        if r.is_some() {
-            after.cards[c] = *r;
+        if *r == Some(true) {
+            after.cards[c] = Some(true);
         }
     }
-    let gain: f64 = targets
+    let gain: f64 = near
         .iter()
-        .map(|&k| was.blocked[k] - after.blocked[k])
+        .map(|&k| base.blocked[k] - part.blocked[k])
         .sum();
-    let gaining: Vec<usize> = targets
+    let gaining: Vec<usize> = near
         .iter()
         .copied()
-        .filter(|&k| after.blocked[k] + 1e-9 < was.blocked[k])
+        .filter(|&k| part.blocked[k] + 1e-9 < base.blocked[k])
         .collect();
     let m = Move {
         piece: piece_name(scene, ks[0]),

@@ -23,10 +23,10 @@ const AGAINST_M: f64 = 0.15;
 /// other furniture up to its height, m: the head's standoff (0.15–0.45 m)
 /// and its own size beside it, tried widest first.
 pub const OPEN_GAPS_M: [f64; 2] = [0.6, 0.45];
-/// … and to the hotspot objects: room for the chassis (0.6 m wide, 5 cm
-/// clear each side) between the piece and a hotspot face with the head
-/// 0.3 m from it, m.
-const OPEN_HOTSPOT_GAP_M: f64 = 1.0;
+/// … and to the hotspot objects and cards: room for the chassis (0.6 m
+/// wide, 5 cm clear each side) to stand between the piece and a hotspot
+/// face, m.
+const OPEN_HOTSPOT_GAP_M: f64 = 0.8;
 /// Clearance of a moved piece to the door's swing and manoeuvring space, m.
 const DOOR_GAP_M: f64 = 1.2;
 /// Destinations tried per piece and kind of spot, nearest first.
