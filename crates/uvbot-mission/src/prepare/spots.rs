@@ -139,79 +139,7 @@ pub fn shifted(f: &[f64; 4], s: [f64; 2]) -> [f64; 4] {
 /// the dock (`start`).
 pub fn destinations(scene: &Scene, ks: &[usize], start: Pose2, spot: Spot) -> Vec<[f64; 2]> {
     let f = footprint(scene, ks);
-    let chassis = scene.robot.chassis_size_m;
-    let top = ks
-        .iter()
-        .map(|&k| scene.objects[k].bounds().1.z)
-        .fold(0.0, f64::max);
-    // what a piece must keep clear of: furniture standing on the floor up
-    // to the chassis (parked) or up to the piece's own top (in the open)
-    let below = match spot {
-        Spot::AgainstWall => chassis.z,
-        Spot::Open(_) => top.max(chassis.z),
-    };
-    // furniture kept clear of, and the other pieces' cards (as hotspot
-    // points: a piece parked in front of a card shades it)
-    let others: Vec<(bool, [f64; 4])> = (0..scene.objects.len())
-        .filter(|k| !ks.contains(k))
-        .filter(|&k| scene.objects[k].bounds().0.z < below)
-        .map(|k| (scene.objects[k].hotspot, footprint(scene, &[k])))
-        .chain(
-            (scene.cards.iter())
-                .filter(|c| !ks.contains(&c.object))
-                .map(|c| {
-                    let p = c.reading_point_m;
-                    (true, [p.x, p.y, p.x, p.y])
-                }),
-        )
-        .collect();
-    let door = scene
-        .objects
-        .iter()
-        .position(|o| o.class == "door")
-        .map(|k| footprint(scene, &[k]));
-    let r = 0.5 * chassis.x.hypot(chassis.y) + 0.1;
-    let dock = [start.x_m - r, start.y_m - r, start.x_m + r, start.y_m + r];
-    let wall = |p: &[f64; 2]| {
-        uvbot_scene::checks::distance_to_boundary(&scene.floor_polygon_m, p[0], p[1])
-    };
-    let fits = |g: &[f64; 4]| -> bool {
-        let corners = [[g[0], g[1]], [g[2], g[1]], [g[2], g[3]], [g[0], g[3]]];
-        let (wall_gap, other_gap, hot_gap) = match spot {
-            Spot::AgainstWall => (GAP_M, GAP_M, HOTSPOT_GAP_M),
-            Spot::Open(cm) => {
-                let d = cm as f64 / 100.0;
-                (d, d, OPEN_HOTSPOT_GAP_M)
-            }
-        };
-        let inside = corners
-            .iter()
-            .all(|p| scene.floor_contains(p[0], p[1]) && wall(p) >= wall_gap);
-        // no corner of the floor poking into the piece's box (grown by the
-        // wall gap), which the corners' test alone would miss
-        let grown = [
-            g[0] - wall_gap,
-            g[1] - wall_gap,
-            g[2] + wall_gap,
-            g[3] + wall_gap,
-        ];
-        let corner_in = scene
-            .floor_polygon_m
-            .iter()
-            .any(|c| c[0] > grown[0] && c[0] < grown[2] && c[1] > grown[1] && c[1] < grown[3]);
-        let placed = match spot {
-            // as staff park what they move out of the way
-            Spot::AgainstWall => {
-                corners.iter().map(wall).fold(f64::INFINITY, f64::min) <= AGAINST_M
-            }
-            Spot::Open(_) => true,
-        };
-        let clear = others
-            .iter()
-            .all(|(hot, o)| gap(g, o) >= if *hot { hot_gap } else { other_gap });
-        let door_clear = door.is_none_or(|dr| gap(g, &dr) >= DOOR_GAP_M);
-        inside && !corner_in && placed && clear && door_clear && gap(g, &dock) > 0.0
-    };
+    let site = Site::new(scene, ks, start, spot);
     let mut out = Vec::new();
     let steps = (MAX_MOVE_M / 0.1) as usize;
     for i in 1..=steps {
@@ -219,7 +147,7 @@ pub fn destinations(scene: &Scene, ks: &[usize], start: Pose2, spot: Spot) -> Ve
         for a in 0..16 {
             let t = a as f64 * std::f64::consts::PI / 8.0;
             let s = [d * t.cos(), d * t.sin()];
-            if fits(&shifted(&f, s)) {
+            if site.fits(&shifted(&f, s)) {
                 out.push(s);
             }
         }
@@ -229,4 +157,107 @@ pub fn destinations(scene: &Scene, ks: &[usize], start: Pose2, spot: Spot) -> Ve
     }
     out.truncate(TRIES);
     out
+}
+
+/// What a spot of one kind for one piece must keep clear of.
+struct Site<'a> {
+    scene: &'a Scene,
+    spot: Spot,
+    /// Furniture up to the height that matters, and the other pieces'
+    /// cards (as hotspot points: a piece put down in front of a card
+    /// shades it), each with whether it is a hotspot.
+    others: Vec<(bool, [f64; 4])>,
+    door: Option<[f64; 4]>,
+    dock: [f64; 4],
+}
+
+impl<'a> Site<'a> {
+    fn new(scene: &'a Scene, ks: &[usize], start: Pose2, spot: Spot) -> Self {
+        let chassis = scene.robot.chassis_size_m;
+        let top = ks
+            .iter()
+            .map(|&k| scene.objects[k].bounds().1.z)
+            .fold(0.0, f64::max);
+        // furniture standing on the floor up to the chassis (parked) or up
+        // to the piece's own top (in the open)
+        let below = match spot {
+            Spot::AgainstWall => chassis.z,
+            Spot::Open(_) => top.max(chassis.z),
+        };
+        let others = (0..scene.objects.len())
+            .filter(|k| !ks.contains(k))
+            .filter(|&k| scene.objects[k].bounds().0.z < below)
+            .map(|k| (scene.objects[k].hotspot, footprint(scene, &[k])))
+            .chain(
+                (scene.cards.iter())
+                    .filter(|c| !ks.contains(&c.object))
+                    .map(|c| {
+                        let p = c.reading_point_m;
+                        (true, [p.x, p.y, p.x, p.y])
+                    }),
+            )
+            .collect();
+        let door = scene
+            .objects
+            .iter()
+            .position(|o| o.class == "door")
+            .map(|k| footprint(scene, &[k]));
+        let r = 0.5 * chassis.x.hypot(chassis.y) + 0.1;
+        Site {
+            scene,
+            spot,
+            others,
+            door,
+            dock: [start.x_m - r, start.y_m - r, start.x_m + r, start.y_m + r],
+        }
+    }
+
+    fn wall(&self, p: &[f64; 2]) -> f64 {
+        uvbot_scene::checks::distance_to_boundary(&self.scene.floor_polygon_m, p[0], p[1])
+    }
+
+    /// Whether the piece's box `g` may stand there.
+    fn fits(&self, g: &[f64; 4]) -> bool {
+        let corners = [[g[0], g[1]], [g[2], g[1]], [g[2], g[3]], [g[0], g[3]]];
+        let (wall_gap, other_gap, hot_gap) = match self.spot {
+            Spot::AgainstWall => (GAP_M, GAP_M, HOTSPOT_GAP_M),
+            Spot::Open(cm) => {
+                let d = cm as f64 / 100.0;
+                (d, d, OPEN_HOTSPOT_GAP_M)
+            }
+        };
+        let inside = corners
+            .iter()
+            .all(|p| self.scene.floor_contains(p[0], p[1]) && self.wall(p) >= wall_gap);
+        // no corner of the floor poking into the piece's box (grown by the
+        // wall gap), which the corners' test alone would miss
+        let grown = [
+            g[0] - wall_gap,
+            g[1] - wall_gap,
+            g[2] + wall_gap,
+            g[3] + wall_gap,
+        ];
+        let corner_in = self
+            .scene
+            .floor_polygon_m
+            .iter()
+            .any(|c| c[0] > grown[0] && c[0] < grown[2] && c[1] > grown[1] && c[1] < grown[3]);
+        let placed = match self.spot {
+            // as staff park what they move out of the way
+            Spot::AgainstWall => {
+                corners
+                    .iter()
+                    .map(|p| self.wall(p))
+                    .fold(f64::INFINITY, f64::min)
+                    <= AGAINST_M
+            }
+            Spot::Open(_) => true,
+        };
+        let clear = self
+            .others
+            .iter()
+            .all(|(hot, o)| gap(g, o) >= if *hot { hot_gap } else { other_gap });
+        let door_clear = self.door.is_none_or(|dr| gap(g, &dr) >= DOOR_GAP_M);
+        inside && !corner_in && placed && clear && door_clear && gap(g, &self.dock) > 0.0
+    }
 }
