@@ -293,10 +293,22 @@ impl Amcl {
         seed: u64,
     ) -> Amcl {
         let mut a = Amcl::with(settings, map, sensor_forward_m, seed);
-        let n = settings.max_particles;
-        a.particles = (0..n)
+        a.reset_at(pose, sigma);
+        a
+    }
+
+    /// Starts tracking again from `pose`: every particle redrawn around it
+    /// with standard deviations `sigma` (a pose fixed otherwise, e.g. by a
+    /// scan fitted to the map).
+    pub fn reset_at(&mut self, pose: Pose2, sigma: [f64; 3]) {
+        let n = self.settings.max_particles;
+        self.particles = (0..n)
             .map(|_| {
-                let g = [gauss(&mut a.rng), gauss(&mut a.rng), gauss(&mut a.rng)];
+                let g = [
+                    gauss(&mut self.rng),
+                    gauss(&mut self.rng),
+                    gauss(&mut self.rng),
+                ];
                 (
                     Pose2::new(
                         pose.x_m + sigma[0] * g[0],
@@ -307,7 +319,16 @@ impl Amcl {
                 )
             })
             .collect();
-        a
+    }
+
+    /// Moves every particle by the rigid motion `by` of the map frame
+    /// (`p ↦ by ∘ p`): the cloud keeps its spread, its mean goes where a
+    /// pose fixed otherwise (a scan fitted to the map) says it is.
+    pub fn shift(&mut self, by: Pose2) {
+        for (p, _) in &mut self.particles {
+            let q = by.compose(p);
+            *p = Pose2::new(q.x_m, q.y_m, wrap(q.yaw_rad));
+        }
     }
 
     /// Global localization: `max_particles` spread uniformly over the free

@@ -5,6 +5,7 @@
 //! model, likelihood field on the exact distance field, KLD-sampling,
 //! low-variance resampling, α_slow/α_fast recovery). [`carmen`] reads real
 //! laser logs and [`mapping`] maps them with their known poses;
+//! [`refine`] fits one scan to the map where a few centimetres matter;
 //! [`onboard`] is a robot's whole stack on readings (the replay of a log
 //! and the simulated readings are `uvbot-sim`'s).
 //!
@@ -18,6 +19,7 @@ pub mod ekf;
 pub mod mapping;
 pub mod onboard;
 pub mod people;
+pub mod refine;
 
 pub use amcl::{Amcl, AmclSettings, AmclStatus};
 pub use carmen::{read_log, CarmenLog, LogError, LogScan};
@@ -26,3 +28,4 @@ pub use ekf::{Ekf, EkfSettings};
 pub use mapping::{build_map, check_map, MappingSettings};
 pub use onboard::{Onboard, OnboardSettings};
 pub use people::{DetectorSettings, PersonDetector};
+pub use refine::{Fit, ScanMatcher};

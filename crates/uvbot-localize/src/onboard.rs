@@ -9,6 +9,7 @@ use uvbot_sense::{LidarSpec, MotionReading, Scan};
 
 use crate::amcl::{Amcl, AmclSettings, AmclStatus};
 use crate::deadreckoning::{DeadReckoning, DeadReckoningSettings};
+use crate::refine::{Fit, ScanMatcher};
 
 /// The stack's figures.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +48,12 @@ pub struct Onboard {
     /// EKF pose at the last scan handed to AMCL.
     last_scan_odom: Pose2,
     updates: usize,
+    /// The map as the scan matcher sees it.
+    matcher: ScanMatcher,
+    /// The front scanner.
+    lidar: LidarSpec,
+    /// Fits that moved the estimate.
+    refits: usize,
 }
 
 impl Onboard {
@@ -81,6 +88,9 @@ impl Onboard {
             anchor,
             last_scan_odom: start,
             updates: 1,
+            matcher: ScanMatcher::new(map),
+            lidar: s.lidar,
+            refits: 0,
         }
     }
 
@@ -112,10 +122,42 @@ impl Onboard {
         self.last_scan_odom = odom;
     }
 
+    /// Fits `scan` (the front scanner's, taken now) to the map from the
+    /// estimate ([`ScanMatcher::refine`]) and, when it fits well (inlier
+    /// RMS under 2 cm) no farther than 15 cm and 5° away, tracks on from
+    /// there (AMCL's particles redrawn around it, σ 2 cm and 1°). Returns
+    /// the fit taken.
+    pub fn relocalize(&mut self, scan: &Scan) -> Option<Fit> {
+        let est = self.estimate();
+        let fit = self.matcher.refine(est, &self.lidar, scan)?;
+        let d = est.between(&fit.pose);
+        let near = d.x_m.hypot(d.y_m) <= 0.15 && d.yaw_rad.abs() <= 5f64.to_radians();
+        if fit.rms_m > 0.02 || !near {
+            return None;
+        }
+        let odom = self.dr.ekf.pose();
+        self.amcl.shift(fit.pose.compose(&est.inverse()));
+        self.anchor = (fit.pose, odom);
+        self.refits += 1;
+        Some(fit)
+    }
+
+    /// Fits taken by [`Onboard::relocalize`].
+    pub fn refits(&self) -> usize {
+        self.refits
+    }
+
     /// The pose estimate: AMCL's last pose carried on by the odometry since.
     pub fn estimate(&self) -> Pose2 {
         let (pose, at) = self.anchor;
         pose.compose(&at.between(&self.dr.ekf.pose()))
+    }
+
+    /// The odometry's pose (the EKF of wheels and gyro, never corrected by
+    /// AMCL): smooth, drifting slowly; what short-lived local readings are
+    /// kept in.
+    pub fn odometry(&self) -> Pose2 {
+        self.dr.ekf.pose()
     }
 
     /// AMCL's covariance (3 × 3, row-major) and status.

@@ -8,6 +8,7 @@
 //! localization error.
 
 use uvbot_localize::{AmclStatus, Onboard, OnboardSettings};
+use uvbot_nav::monitor::{CollisionMonitor, MonitorSettings};
 use uvbot_sim::{SensorSpecs, TrueRobot};
 
 use super::*;
@@ -21,6 +22,11 @@ pub(super) struct SimulatedRobot {
     pub(super) map: GridMap,
     /// Its scanner.
     pub(super) lidar: uvbot_sense::LidarSpec,
+    /// The collision monitor and the rear scanner it watches with, if any.
+    monitor: Option<(CollisionMonitor, Option<uvbot_sense::LidarSpec>)>,
+    /// The distance field of `map`: the monitor watches only where the
+    /// estimate is within [`WATCH_WITHIN_M`] of the chassis' reach.
+    near: DistanceField,
     dt_s: f64,
     lost_steps: usize,
 }
@@ -35,20 +41,31 @@ impl SimulatedRobot {
     ) -> Option<Self> {
         settings.localization.map(|l| {
             let dt = 1.0 / settings.dwa.control_rate_hz;
+            let rear = settings.interlock.rear_lidar;
+            let monitor = settings.monitor.map(|m| (world.footprint, m, rear));
             SimulatedRobot::new(
                 scene,
                 TruePose::new(world.start),
                 &l,
                 settings.localization_seed,
                 dt,
+                monitor,
             )
         })
     }
 
-    fn new(scene: &Scene, start: TruePose, s: &OnboardSettings, seed: u64, dt_s: f64) -> Self {
+    fn new(
+        scene: &Scene,
+        start: TruePose,
+        s: &OnboardSettings,
+        seed: u64,
+        dt_s: f64,
+        monitor: Option<(Footprint, MonitorSettings, Option<uvbot_sense::LidarSpec>)>,
+    ) -> Self {
         let map = onboard_map(scene, s);
         let specs = SensorSpecs {
             lidar: s.lidar,
+            rear_lidar: monitor.and_then(|(_, _, rear)| rear),
             odometry: s.dead_reckoning.odometry_spec(),
             gyro: s.dead_reckoning.gyro,
         };
@@ -56,14 +73,19 @@ impl SimulatedRobot {
         // the robot knows its dock: it starts believing it is there
         let dock = start.as_perfect_estimate();
         let first_scan = body.scan();
-        SimulatedRobot {
+        let mut robot = SimulatedRobot {
             onboard: Onboard::new(&map, dock.pose(), &first_scan, s, seed),
             body,
-            map,
             lidar: s.lidar,
+            monitor: monitor.map(|(f, m, rear)| (CollisionMonitor::new(f, m), rear)),
+            near: DistanceField::new(&map),
+            map,
             dt_s,
             lost_steps: 0,
-        }
+        };
+        // the monitor sees round the dock before the first step
+        robot.watch();
+        robot
     }
 
     /// Where the robot truly is (the simulator's; for scoring).
@@ -75,17 +97,53 @@ impl SimulatedRobot {
     /// is where it thinks it is now) with Kanayama's tracking law, a twist
     /// per control step (a differential drive cannot move sideways); the
     /// body makes each motion and the stack fuses what its sensors read.
-    pub(super) fn follow(&mut self, believed: &[Pose2]) {
-        for w in believed.windows(2) {
+    /// Returns the index of the pose at which the collision monitor halted
+    /// the robot (the step from it was not driven), or `None`.
+    pub(super) fn follow(&mut self, believed: &[Pose2]) -> Option<usize> {
+        for (k, w) in believed.windows(2).enumerate() {
             let motion = track(self.onboard.estimate(), w[0], w[1], self.dt_s);
+            if let Some((m, _)) = &mut self.monitor {
+                if !m.allows(self.onboard.odometry(), &motion) {
+                    // halted: fit a scan to the map before trying again
+                    let scan = self.body.scan();
+                    self.onboard.relocalize(&scan);
+                    return Some(k);
+                }
+            }
             let readings = self.body.drive(&motion, self.dt_s);
             self.onboard.fuse_motion(&readings);
+            self.watch();
             if self.onboard.wants_scan() {
                 let scan = self.body.scan();
                 self.onboard.fuse_scan(&scan);
             }
             self.body.judge(self.estimate());
             self.lost_steps += usize::from(self.onboard.confidence().1 == AmclStatus::Lost);
+        }
+        None
+    }
+
+    /// With a monitor, near something: both scanners read what lies
+    /// within the monitor's range, and it takes the readings in. Far from
+    /// everything, the monitor forgets and nothing is read.
+    fn watch(&mut self) {
+        let est = self.onboard.estimate();
+        let clear_m = self
+            .map
+            .cell_of(est.x_m, est.y_m)
+            .map_or(0.0, |(i, j)| self.near.at(i, j));
+        let Some((monitor, rear)) = self.monitor.as_mut() else {
+            return;
+        };
+        if clear_m > WATCH_WITHIN_M {
+            monitor.forget();
+            return;
+        }
+        let odom = self.onboard.odometry();
+        let (front, back) = self.body.scan_near(monitor.range_m());
+        monitor.observe(odom, &self.lidar, &front);
+        if let (Some(spec), Some(scan)) = (rear.as_ref(), back) {
+            monitor.observe(odom, spec, &scan);
         }
     }
 
@@ -111,10 +169,16 @@ impl SimulatedRobot {
             lost_steps: self.lost_steps,
             contacts: e.contacts,
             touched: e.touched,
+            monitor_halts: self.monitor.as_ref().map_or(0, |(m, _)| m.halts()),
             amcl_updates: self.onboard.updates(),
         }
     }
 }
+
+/// How near (estimate to the nearest obstacle of its LiDAR map) the
+/// collision monitor watches, m: the chassis' half diagonal (0.5 m) and
+/// 0.4 m more, a second's drive at the cruising speed and any estimate error.
+const WATCH_WITHIN_M: f64 = 0.9;
 
 /// The LiDAR map a robot with `s` localizes on in `scene`, as a mapping
 /// run with known poses gives it (the simulator's: the room's
@@ -170,6 +234,8 @@ pub struct LocalizationStats {
     pub contacts: usize,
     /// What it met (object ids, `wall`), each once, in the order first met.
     pub touched: Vec<String>,
+    /// Control steps the collision monitor refused (each ends a leg there).
+    pub monitor_halts: usize,
     /// AMCL updates.
     pub amcl_updates: usize,
 }

@@ -218,15 +218,20 @@ impl TourDrive<'_> {
         let mut attempts = 0;
         loop {
             attempts += 1;
-            let leg = drive(
+            let mut leg = drive(
                 self.grid,
                 &self.room.footprint,
                 self.at,
                 goal,
                 &self.settings.dwa,
             );
+            if let Some(k) = self.follow(&leg.trajectory) {
+                // the monitor halted it: the leg ends where it stood
+                leg.trajectory.truncate(k + 1);
+                leg.time_s = k as f64 * self.dt;
+                leg.status = LegStatus::Halted;
+            }
             log.time_s += leg.time_s;
-            self.follow(&leg.trajectory);
             self.history
                 .extend_from_slice(&leg.trajectory[1.min(leg.trajectory.len())..]);
             self.record(&leg.trajectory, log);
@@ -238,6 +243,14 @@ impl TourDrive<'_> {
                 let t = (back.len() - 1) as f64 * self.dt;
                 self.undock = Some((back, t));
             }
+            if leg.status == LegStatus::Halted && attempts < LEG_ATTEMPTS {
+                // the robot fitted a scan to the map where it halted: on
+                // from where it now believes it is
+                if let Some(t) = self.truth.as_deref() {
+                    self.at = t.estimate().pose();
+                }
+                continue;
+            }
             let retry = matches!(leg.status, LegStatus::Stuck);
             if leg.status == LegStatus::Reached || !retry || attempts >= LEG_ATTEMPTS {
                 return (leg, attempts);
@@ -245,11 +258,21 @@ impl TourDrive<'_> {
         }
     }
 
-    /// Drives `back` (poses already known clear), ending at its last.
+    /// Drives `back` (poses already known clear; popped from the history),
+    /// ending at its last, or where the monitor halts it (the poses not
+    /// driven go back on the history).
     fn retrace(&mut self, back: &[Pose2], log: &mut LegLog) {
-        self.record(back, log);
-        self.at = back[back.len() - 1];
-        self.follow(back);
+        let driven = match self.follow(back) {
+            Some(k) => {
+                self.history
+                    .extend(back[k..back.len() - 1].iter().rev().copied());
+                log.time_s -= (back.len() - 1 - k) as f64 * self.dt;
+                &back[..=k]
+            }
+            None => back,
+        };
+        self.record(driven, log);
+        self.at = driven[driven.len() - 1];
     }
 
     /// Keeps every `trajectory_every`-th pose of `poses` in the leg's trajectory.
@@ -258,11 +281,10 @@ impl TourDrive<'_> {
         log.trajectory.extend(poses.iter().step_by(every).copied());
     }
 
-    /// The true robot follows `believed`, when it is simulated.
-    fn follow(&mut self, believed: &[Pose2]) {
-        if let Some(t) = self.truth.as_deref_mut() {
-            t.follow(believed);
-        }
+    /// The true robot follows `believed`, when it is simulated; where its
+    /// collision monitor halted it (the index of the pose it stood at).
+    fn follow(&mut self, believed: &[Pose2]) -> Option<usize> {
+        self.truth.as_deref_mut().and_then(|t| t.follow(believed))
     }
 
     /// Where the true robot parked, when it is simulated.

@@ -154,6 +154,10 @@ pub struct MissionSettings {
     pub localization_seed: u64,
     /// The UV interlock (acts with localization on and people in the scene).
     pub interlock: InterlockSettings,
+    /// The collision monitor on the scanners (the front one and the
+    /// interlock's `rear_lidar`), with localization on. Default on;
+    /// `None`: the robot trusts its estimate alone.
+    pub monitor: Option<uvbot_nav::monitor::MonitorSettings>,
 }
 
 impl Default for MissionSettings {
@@ -169,6 +173,7 @@ impl Default for MissionSettings {
             localization: Some(uvbot_localize::OnboardSettings::default()),
             localization_seed: 1,
             interlock: InterlockSettings::default(),
+            monitor: Some(uvbot_nav::monitor::MonitorSettings::default()),
         }
     }
 }

@@ -391,6 +391,7 @@ mod tests {
             lost_steps: 0,
             contacts: 0,
             touched: Vec::new(),
+            monitor_halts: 0,
             amcl_updates: 0,
         };
         let ev = Evaluation {

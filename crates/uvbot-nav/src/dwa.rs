@@ -96,6 +96,9 @@ pub enum LegStatus {
     NoPath,
     /// The controller made no progress (or ran out of time).
     Stuck,
+    /// The collision monitor ([`crate::monitor`]) halted the robot: its
+    /// scanners read something where the next step would take the chassis.
+    Halted,
 }
 
 /// One simulated leg.

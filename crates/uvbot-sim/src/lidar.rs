@@ -106,6 +106,26 @@ impl Lidar {
         self.noisy(&truth)
     }
 
+    /// One noisy scan from `chassis` that reads only what lies within
+    /// `reach_m` of the scanner (farther beams read no return): what a
+    /// collision monitor needs, cast against the nearby part of the room.
+    pub fn scan_near(&mut self, chassis: Pose2, reach_m: f64) -> Scan {
+        let p = self.sensor_pose(chassis);
+        let s = self.spec;
+        let near = self.section.near([p.x_m, p.y_m], reach_m);
+        let a0 = -0.5 * s.fov_rad;
+        let truth: Vec<f64> = (0..s.beams())
+            .map(|k| {
+                let a = p.yaw_rad + a0 + k as f64 * s.step_rad;
+                match near.cast([p.x_m, p.y_m], a, reach_m) {
+                    Some(r) if r >= s.min_range_m => r,
+                    _ => s.max_range_m,
+                }
+            })
+            .collect();
+        self.noisy(&truth)
+    }
+
     /// One noisy scan of given true ranges.
     pub fn noisy(&mut self, truth: &[f64]) -> Scan {
         let s = self.spec;

@@ -17,6 +17,8 @@ use crate::{Lidar, MotionSensors};
 pub struct SensorSpecs {
     /// The LiDAR.
     pub lidar: LidarSpec,
+    /// A second, rear scanner, if the robot has one.
+    pub rear_lidar: Option<LidarSpec>,
     /// The wheel odometry (its noise as simulated).
     pub odometry: OdometrySpec,
     /// The gyro.
@@ -27,6 +29,7 @@ pub struct SensorSpecs {
 pub struct TrueRobot {
     pose: TruePose,
     lidar: Lidar,
+    rear_lidar: Option<Lidar>,
     motion: MotionSensors,
     body: Body,
     contacts: usize,
@@ -42,6 +45,9 @@ impl TrueRobot {
         TrueRobot {
             pose: start,
             lidar: Lidar::new(scene, specs.lidar, seed ^ 0x11da),
+            rear_lidar: specs
+                .rear_lidar
+                .map(|spec| Lidar::new(scene, spec, seed ^ 0x4ea4)),
             motion: MotionSensors::new(specs.odometry, specs.gyro, start.pose(), seed),
             body: Body::new(scene),
             contacts: 0,
@@ -76,6 +82,15 @@ impl TrueRobot {
     /// One LiDAR scan from where the robot truly is.
     pub fn scan(&mut self) -> Scan {
         self.lidar.scan(self.pose.pose())
+    }
+
+    /// Scans of both scanners (the rear one if there is one) that read
+    /// only what lies within `reach_m` of each ([`Lidar::scan_near`]).
+    pub fn scan_near(&mut self, reach_m: f64) -> (Scan, Option<Scan>) {
+        let pose = self.pose.pose();
+        let front = self.lidar.scan_near(pose, reach_m);
+        let rear = self.rear_lidar.as_mut().map(|l| l.scan_near(pose, reach_m));
+        (front, rear)
     }
 
     /// Scores the stack's `estimate` now against the truth.

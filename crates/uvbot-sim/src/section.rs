@@ -70,6 +70,37 @@ impl Section {
         s
     }
 
+    /// The part of the section within `radius_m` of `origin` (what a cast
+    /// from there no longer than that can meet).
+    pub fn near(&self, origin: [f64; 2], radius_m: f64) -> Section {
+        let dist = |[a, b]: &[[f64; 2]; 2]| {
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let (wx, wy) = (origin[0] - a[0], origin[1] - a[1]);
+            let l2 = ex * ex + ey * ey;
+            let u = if l2 > 0.0 {
+                ((wx * ex + wy * ey) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (wx - u * ex).hypot(wy - u * ey)
+        };
+        Section {
+            height_m: self.height_m,
+            segments: self
+                .segments
+                .iter()
+                .filter(|s| dist(s) <= radius_m)
+                .copied()
+                .collect(),
+            circles: self
+                .circles
+                .iter()
+                .filter(|(c, r)| (c[0] - origin[0]).hypot(c[1] - origin[1]) - r <= radius_m)
+                .copied()
+                .collect(),
+        }
+    }
+
     /// Distance along the unit direction `(cos a, sin a)` from `origin` to
     /// the first segment or circle, if one lies within `max_m`.
     pub fn cast(&self, origin: [f64; 2], angle_rad: f64, max_m: f64) -> Option<f64> {
