@@ -245,9 +245,15 @@ impl TourDrive<'_> {
             }
             if leg.status == LegStatus::Halted && attempts < LEG_ATTEMPTS {
                 // the robot fitted a scan to the map where it halted: on
-                // from where it now believes it is
+                // from where it now believes it is (where the chassis fits
+                // on the map there; else from the pose it halted on, the
+                // controller closing the difference)
                 if let Some(t) = self.truth.as_deref() {
-                    self.at = t.estimate().pose();
+                    let p = t.estimate().pose();
+                    let fp = &self.room.footprint;
+                    if !fp.collides(self.grid.map, self.grid.field, p.x_m, p.y_m, p.yaw_rad) {
+                        self.at = p;
+                    }
                 }
                 continue;
             }

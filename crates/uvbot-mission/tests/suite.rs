@@ -7,8 +7,9 @@
 //! Towerbot on hotspot cards, its unreachable hotspot area the sum of its
 //! unreachable points' areas, every robot's true chassis and arm clear of
 //! every object and wall (zero contacts, judged against the objects
-//! themselves; the arm's links at every checkpoint at the true stop poses;
-//! one chassis step pinned as a known miss)
+//! themselves at every control step; the arm's links at every checkpoint
+//! at the true stop poses; one chassis step pinned as a known miss: a seat
+//! the collision monitor's scanners cannot see)
 //! and every leg reached, and every card Armbot-H leaves short explained
 //! by the head-pose oracle (no head pose sees it) but for the few it names.
 //! The other figures the goals are about (HCR = OCR = 100 %, hot area ≥
@@ -68,7 +69,9 @@ fn the_robots_on_rooms_nobody_arranged() {
             // error put it 1 control step onto the seat (since the arm kept
             // the clearance too, whose stops moved; the window preferring
             // commands that keep it closed this one and opened 288 steps on
-            // the 20 rooms: BENCHMARKS.md)
+            // the 20 rooms: BENCHMARKS.md). The collision monitor, which
+            // stops the chassis short of whatever its scanners see, cannot
+            // see a seat above their 25 cm plane
             let known =
                 usize::from(layout.name == "room-004-exam-room" && m.robot == RobotKind::ArmbotH);
             assert!(
