@@ -52,8 +52,6 @@ pub struct Onboard {
     matcher: ScanMatcher,
     /// The front scanner.
     lidar: LidarSpec,
-    /// Fits that moved the estimate.
-    refits: usize,
 }
 
 impl Onboard {
@@ -90,7 +88,6 @@ impl Onboard {
             updates: 1,
             matcher: ScanMatcher::new(map),
             lidar: s.lidar,
-            refits: 0,
         }
     }
 
@@ -138,13 +135,7 @@ impl Onboard {
         let odom = self.dr.ekf.pose();
         self.amcl.shift(fit.pose.compose(&est.inverse()));
         self.anchor = (fit.pose, odom);
-        self.refits += 1;
         Some(fit)
-    }
-
-    /// Fits taken by [`Onboard::relocalize`].
-    pub fn refits(&self) -> usize {
-        self.refits
     }
 
     /// The pose estimate: AMCL's last pose carried on by the odometry since.

@@ -58,13 +58,19 @@ impl Lidar {
     /// The room's own ranges from a chassis pose (cache them where the
     /// robot stands still).
     pub fn static_ranges(&self, chassis: Pose2) -> Vec<f64> {
+        self.ranges_on(&self.section, chassis, self.spec.max_range_m)
+    }
+
+    /// The true range of every beam from `chassis` against `section`, no
+    /// farther than `reach_m` (`max_range_m` for no return).
+    fn ranges_on(&self, section: &Section, chassis: Pose2, reach_m: f64) -> Vec<f64> {
         let p = self.sensor_pose(chassis);
         let s = &self.spec;
         let a0 = -0.5 * s.fov_rad;
         (0..s.beams())
             .map(|k| {
                 let a = p.yaw_rad + a0 + k as f64 * s.step_rad;
-                match self.section.cast([p.x_m, p.y_m], a, s.max_range_m) {
+                match section.cast([p.x_m, p.y_m], a, reach_m) {
                     Some(r) if r >= s.min_range_m => r,
                     _ => s.max_range_m,
                 }
@@ -111,18 +117,8 @@ impl Lidar {
     /// collision monitor needs, cast against the nearby part of the room.
     pub fn scan_near(&mut self, chassis: Pose2, reach_m: f64) -> Scan {
         let p = self.sensor_pose(chassis);
-        let s = self.spec;
         let near = self.section.near([p.x_m, p.y_m], reach_m);
-        let a0 = -0.5 * s.fov_rad;
-        let truth: Vec<f64> = (0..s.beams())
-            .map(|k| {
-                let a = p.yaw_rad + a0 + k as f64 * s.step_rad;
-                match near.cast([p.x_m, p.y_m], a, reach_m) {
-                    Some(r) if r >= s.min_range_m => r,
-                    _ => s.max_range_m,
-                }
-            })
-            .collect();
+        let truth = self.ranges_on(&near, chassis, reach_m);
         self.noisy(&truth)
     }
 
